@@ -1,0 +1,21 @@
+"""ament_python package flatservo_control; also installs with plain pip (pip install src/flatservo_control)."""
+from setuptools import find_packages, setup
+
+PACKAGE = "flatservo_control"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="flatservo maintainers",
+    maintainer_email="maintainers@flatservo.invalid",
+    description="Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), reference smoothing, altitude loop (eq. 3-5) and flatness-based tracking (eq. 28-35).",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+)

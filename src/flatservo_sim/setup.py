@@ -1,0 +1,21 @@
+"""ament_python package flatservo_sim; also installs with plain pip (pip install src/flatservo_sim)."""
+from setuptools import find_packages, setup
+
+PACKAGE = "flatservo_sim"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="flatservo maintainers",
+    maintainer_email="maintainers@flatservo.invalid",
+    description="Plant simulator for flatservo: quadrotor (eq. 1-2), car (eq. 36-38), wind, scenarios, in-process closed loop and evaluation.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+)
