@@ -1,0 +1,208 @@
+"""Dynamic IBVS trajectory generation (paper Sec. 3.2, eq. 6-17). No ROS imports.
+
+The camera is treated as a differential-drive robot (eq. 6) moving at the known depth; one
+image point S = (x_m, y_m) (eq. 8) drives it through the inverse planar interaction matrix
+(eq. 14) and the linearising law (eq. 16-17). Integrating eq. 6 gives (x_d, y_d, psi_d).
+
+Sign convention (docs/conventions.md): omega_r is the rotation about the optical axis, which
+points DOWN, so with a Z-up world psi_dot = -omega_r (eq. 6 writes psi_dot = omega_r).
+
+Loop closure. eq. 12 assumes the camera moves exactly with (v_r, omega_r); the real camera is
+carried by a quadrotor that lags the generated trajectory. Fed with the raw measurement, the
+generator would see that lag as image error and the loop would run through the quadrotor's
+dynamics. Instead each measurement is back-projected to the hood plane with the quadrotor's
+*measured* pose at the image's time stamp (known depth, as the paper assumes), and the
+generator runs a *virtual camera* at the generated pose: the virtual feature is the projection
+of that point into the virtual camera. Between images the point is held (paper mode) or
+predicted by the target-motion estimator (improved mode). The generator's own loop is then
+exactly the one of eq. 12-17: e_dot = -k e with k1 = k2 = 28, independent of the vehicle.
+
+Target-motion compensation (beyond the paper). With a moving target eq. 12 gains a term:
+    x_m_dot = -v_r/Z + y_m omega_r + (v_P . h)/Z,     y_m_dot = -x_m omega_r + (v_P . r)/Z
+(h: heading, r: right axis, v_P: velocity of P). A proportional law therefore trails by
+about f |v_P| / (Z k) pixels. A constant-velocity Kalman filter on the back-projected points
+estimates v_P from the images and the quadrotor's measured state only; its contribution is
+subtracted in the auxiliary inputs (eq. 17), which restores e_dot = -k e for a moving target.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flatservo_vision.camera import PinholeCamera
+
+from .gains import IBVSGains
+
+
+@dataclass(frozen=True)
+class IBVSParams:
+    """gains: eq. 17 (paper: k1 = k2 = 28). desired_px: the desired image of P (Fig. 5): on the
+    horizontal axis through the principal point (v* = c_v), ahead of it (u* = c_u + 108 px,
+    x* = 0.27, which puts the camera above the car's axle; see flatservo_sim.car.CarGeometry).
+    hood_height: known height of P above the ground [m]; depth = z - hood_height.
+    compensate: target-motion compensation (improved mode).
+    hold_between_frames: evaluate eq. 16 once per image and hold (v_r, omega_r) until the next one
+    (paper mode: the law as a discrete-time controller at the camera rate; with k T = 28/30 the
+    image error contracts by |1 - k T| = 0.07 per frame). Otherwise the law runs at every step on
+    the virtual feature predicted by the target estimator (improved mode).
+    xm_min: eq. 14 guard on |x_m|."""
+
+    gains: IBVSGains = field(default_factory=IBVSGains)
+    desired_px: tuple = (428.0, 240.0)
+    hood_height: float = 0.9
+    compensate: bool = False
+    hold_between_frames: bool = False
+    xm_min: float = 0.02
+    jerk_psd: float = 2.0        # Kalman filter process noise q [m^2/s^5]
+    meas_sigma_px: float = 0.5   # Kalman filter measurement noise [px]
+
+
+class TargetEstimator:
+    """Kalman filter of P's world (x, y), one decoupled filter per axis.
+
+    improved mode: constant-acceleration model, state (p, v, a), white-jerk process noise of
+    spectral density q [m^2/s^5]; paper mode (estimate_velocity=False): the last measurement is
+    held (v = a = 0), which is exactly what the paper's law sees between images.
+    """
+
+    def __init__(self, jerk_psd: float, meas_sigma_m: float, estimate_velocity: bool):
+        self.q, self.r2 = jerk_psd, meas_sigma_m ** 2
+        self.estimate_velocity = estimate_velocity
+        self.t = None
+        self.x = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+        self.P = [None, None]
+
+    @property
+    def ready(self) -> bool:
+        return self.t is not None
+
+    def _predict(self, dt: float) -> None:
+        F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        q = self.q
+        Q = q * np.array([[dt ** 5 / 20, dt ** 4 / 8, dt ** 3 / 6],
+                          [dt ** 4 / 8, dt ** 3 / 3, dt ** 2 / 2],
+                          [dt ** 3 / 6, dt ** 2 / 2, dt]])
+        for i in range(2):
+            self.x[i] = list(F @ np.asarray(self.x[i]))
+            self.P[i] = F @ self.P[i] @ F.T + Q
+
+    def update(self, t: float, xy) -> None:
+        if self.t is None or not self.estimate_velocity:
+            self.t = t
+            self.x = [[float(xy[0]), 0.0, 0.0], [float(xy[1]), 0.0, 0.0]]
+            self.P = [np.diag([self.r2, 1.0, 1.0]) for _ in range(2)]
+            return
+        if t > self.t:
+            self._predict(t - self.t)
+            self.t = t
+        for i in range(2):
+            P = self.P[i]
+            K = P[:, 0] / (P[0, 0] + self.r2)
+            innov = xy[i] - self.x[i][0]
+            self.x[i] = [float(a + k * innov) for a, k in zip(self.x[i], K)]
+            self.P[i] = P - np.outer(K, P[0, :])
+
+    def at(self, t: float):
+        """Predicted position, velocity and acceleration of P at time t (no state change)."""
+        dt = t - self.t
+        p = tuple(a[0] + a[1] * dt + a[2] * dt * dt / 2 for a in self.x)
+        v = tuple(a[1] + a[2] * dt for a in self.x)
+        return p, v, (self.x[0][2], self.x[1][2])
+
+
+@dataclass
+class IBVSOutput:
+    """Generated trajectory at one instant (the robot of eq. 6) and the law's internals."""
+
+    t: float
+    x: float
+    y: float
+    psi: float
+    x_dot: float
+    y_dot: float
+    psi_dot: float
+    v_r: float
+    omega_r: float
+    x_m: float
+    y_m: float
+    has_target: bool
+    acc_ff: tuple = (0.0, 0.0)  # estimated target acceleration (improved mode), smoother feed-forward
+
+
+class DynamicIBVS:
+    """The trajectory generator of Sec. 3.2 with the loop closure described above."""
+
+    def __init__(self, camera: PinholeCamera, params: IBVSParams, pose0):
+        self.camera, self.p = camera, params
+        self.x, self.y, self.psi = (float(a) for a in pose0)
+        self.x_star, self.y_star = camera.pixel_to_metric(*params.desired_px)  # eq. 8
+        if abs(self.x_star) < params.xm_min:
+            raise ValueError("the desired image point must not lie on the vertical axis through the "
+                             "principal point (eq. 14 needs x* != 0)")
+        sigma_m = params.meas_sigma_px / camera.fx * 4.0  # at a nominal 4 m depth
+        self.estimator = TargetEstimator(params.jerk_psd, sigma_m, params.compensate)
+        self.measurements = 0
+        self.rejected = 0
+        self.guard_hits = 0
+        self._fresh = False
+        self._held = (0.0, 0.0, math.nan, math.nan)
+
+    def measure(self, t: float, u: float, v: float, quad_pose) -> bool:
+        """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi).
+
+        A NaN point (target not visible) or an impossible geometry is rejected and counted.
+        """
+        if not (math.isfinite(u) and math.isfinite(v)) or quad_pose[2] - self.p.hood_height <= 0.1:
+            self.rejected += 1
+            return False
+        xy = self.camera.backproject_to_height(u, v, quad_pose, self.p.hood_height)
+        self.estimator.update(t, xy)
+        self.measurements += 1
+        self._fresh = True
+        return True
+
+    def step(self, t: float, dt: float, z_d: float) -> IBVSOutput:
+        """Law at time t (eq. 16-17) on the virtual camera at depth z_d - hood_height; then
+        integrate eq. 6 over dt. Returns the generated pose and rates at t."""
+        depth = z_d - self.p.hood_height
+        v_r = omega_r = 0.0
+        x_m = y_m = math.nan
+        acc_ff = (0.0, 0.0)
+        has = self.estimator.ready
+        if has and self.p.hold_between_frames and not self._fresh:
+            v_r, omega_r, x_m, y_m = self._held
+        elif has:
+            P, vP, aP = self.estimator.at(t)
+            c, s = math.cos(self.psi), math.sin(self.psi)
+            dx, dy = P[0] - self.x, P[1] - self.y
+            x_m, y_m = (dx * c + dy * s) / depth, (dx * s - dy * c) / depth   # eq. 8 in the virtual camera
+            k = self.p.gains
+            th_x = k.k1 * (self.x_star - x_m)                                 # eq. 17 (x* constant)
+            th_y = k.k2 * (self.y_star - y_m)
+            if self.p.compensate:
+                th_x -= (vP[0] * c + vP[1] * s) / depth
+                th_y -= (vP[0] * s - vP[1] * c) / depth
+                acc_ff = aP
+            xm = x_m
+            if abs(xm) < self.p.xm_min:
+                xm = math.copysign(self.p.xm_min, xm if xm != 0 else self.x_star)
+                self.guard_hits += 1
+            v_r = -depth * th_x - depth * y_m / xm * th_y                      # eq. 16
+            omega_r = -th_y / xm
+            self._held, self._fresh = (v_r, omega_r, x_m, y_m), False
+        psi_dot = -omega_r                      # omega_r turns about the downward optical axis
+        out = IBVSOutput(t, self.x, self.y, self.psi, v_r * math.cos(self.psi), v_r * math.sin(self.psi),
+                         psi_dot, v_r, omega_r, x_m, y_m, has, acc_ff)
+        # eq. 6, integrated exactly for constant (v_r, psi_dot) over dt
+        dpsi = psi_dot * dt
+        if abs(dpsi) < 1e-9:
+            self.x += v_r * dt * math.cos(self.psi + dpsi / 2)
+            self.y += v_r * dt * math.sin(self.psi + dpsi / 2)
+        else:
+            rad = v_r / psi_dot
+            self.x += rad * (math.sin(self.psi + dpsi) - math.sin(self.psi))
+            self.y -= rad * (math.cos(self.psi + dpsi) - math.cos(self.psi))
+        self.psi += dpsi
+        return out

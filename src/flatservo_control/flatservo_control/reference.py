@@ -1,0 +1,99 @@
+"""Reference smoothing: turns the generator's (x_r, y_r, psi_r) and rates into a flat-output
+reference with mutually consistent derivatives (x_d, y_d up to the 4th, psi_d up to the 2nd).
+No ROS imports.
+
+Eq. 6 integrates velocities, so x_r is only C^1, while eq. 31/35 need x_d^(4). A chain of
+integrators with piecewise-constant snap is driven towards the generator's state:
+
+    a_tgt = sat_{a_max}( a_ff + k_v (x_dot_r + k_p (x_r - x_d) - x_dot_d) )   (feed-forwards)
+    x_d^(4) = w^2 (a_tgt - x_dd_d) - 2 w x_ddd_d                                (critically damped)
+
+Linear part: s^4 + 2w s^3 + w^2 s^2 + w^2 k_v s + w^2 k_v k_p (checked Hurwitz). Ramps are
+followed with zero error; a constant acceleration A with error (A - a_ff)/(k_p k_v), where a_ff
+is the generator's acceleration feed-forward (the estimated target acceleration in improved
+mode, 0 in paper mode). Because the
+critically damped stage has a non-negative impulse response, |x_dd_d| <= a_max whenever the
+target is bounded by a_max: the saturation is the feasibility limit (tilt <= atan(a_max/g)).
+Within a step the snap is constant and the chain is integrated exactly (a quartic), so each
+published derivative is exactly the time derivative of the previous one.
+
+Heading: psi_dd_d = clip(w_psi^2 (psi_r - psi_d) + 2 w_psi (psi_dot_r - psi_dot_d), +-psi_dd_max).
+The yaw authority of a quadrotor is small (eq. 2: u4 = C (T1 - T2 + T3 - T4)/I3, about 4 rad/s^2
+for the default airframe), so an unlimited heading reference saturates the rotors and costs
+thrust; improved mode limits psi_dd_d.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .gains import GainError, check_hurwitz
+
+
+@dataclass
+class SmootherParams:
+    omega: float = 12.0
+    k_v: float = 4.0
+    k_p: float = 2.0
+    a_max: float = math.inf  # m/s^2, horizontal acceleration bound (inf = no limit)
+    omega_psi: float = 8.0
+    psi_dd_max: float = math.inf  # rad/s^2
+
+    def __post_init__(self):
+        for n in ("omega", "k_v", "k_p", "omega_psi"):
+            v = getattr(self, n)
+            if not (math.isfinite(v) and v > 0):
+                raise GainError(f"reference smoother {n} = {v!r} must be a positive number")
+        for n in ("a_max", "psi_dd_max"):
+            if not getattr(self, n) > 0:
+                raise GainError(f"reference smoother {n} = {getattr(self, n)!r} must be > 0")
+        w = self.omega
+        check_hurwitz("reference smoother (omega, k_v, k_p)",
+                      (2 * w, w * w, w * w * self.k_v, w * w * self.k_v * self.k_p))
+
+
+@dataclass
+class ReferenceSmoother:
+    params: SmootherParams = field(default_factory=SmootherParams)
+
+    def __post_init__(self):
+        self.chain = [[0.0] * 4, [0.0] * 4]  # per axis: (p, v, a, j)
+        self.psi = [0.0, 0.0]
+        self.limited_steps = 0
+
+    def reset(self, x: float, y: float, psi: float) -> None:
+        self.chain = [[x, 0.0, 0.0, 0.0], [y, 0.0, 0.0, 0.0]]
+        self.psi = [psi, 0.0]
+
+    def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0)):
+        """Reference at the current instant, then advance by dt.
+
+        Returns (x_derivs[5], y_derivs[5], psi_derivs[3]).
+        """
+        p = self.params
+        w = p.omega
+        tgt = [acc_ff[i] + p.k_v * (vel_r[i] + p.k_p * (pos_r[i] - self.chain[i][0]) - self.chain[i][1])
+               for i in range(2)]
+        n = math.hypot(tgt[0], tgt[1])
+        if n > p.a_max:
+            tgt = [t * p.a_max / n for t in tgt]
+            self.limited_steps += 1
+        out = []
+        for i in range(2):
+            x, v, a, j = self.chain[i]
+            s = w * w * (tgt[i] - a) - 2 * w * j
+            out.append((x, v, a, j, s))
+            self.chain[i] = [
+                x + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
+                v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
+                a + j * dt + s * dt ** 2 / 2,
+                j + s * dt,
+            ]
+        wp = p.omega_psi
+        ps, psd = self.psi
+        psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd)
+        if abs(psdd) > p.psi_dd_max:
+            psdd = math.copysign(p.psi_dd_max, psdd)
+            self.limited_steps += 1
+        self.psi = [ps + psd * dt + psdd * dt * dt / 2, psd + psdd * dt]
+        return out[0], out[1], (ps, psd, psdd)

@@ -1,0 +1,89 @@
+"""Metrics of a run, computed from its time series (the in-process SimLog or, later, a bag
+converted to the same arrays). One implementation for simulate.py, run_graph.py and bag tools.
+No ROS imports.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+METRIC_KEYS = ("scenario", "controller", "duration_s", "frames", "fov_fraction", "pixel_rms_px",
+               "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+
+
+def _rms(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.sqrt(np.mean(a * a))) if a.size else math.nan
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
+    """Summary metrics (the JSON keys of METRIC_KEYS plus extras).
+
+    Window for pixel/position errors: t >= meta['eval_start_s'] (20 s after the car starts).
+    pixel error: Euclidean distance of P's image to the desired point, over frames in view.
+    position error: quadrotor (x, y) vs the reference it tracks (x_d, y_d).
+    max tilt: over the whole run, acos(cos(theta) cos(phi)).
+    """
+    ft = frames["t"]
+    in_view = frames["in_view"] > 0.5
+    u_star, v_star = meta["desired_px"]
+    t0 = meta["eval_start_s"]
+    win_f = ft >= t0
+    sel = win_f & in_view
+    err = np.hypot(frames["u"][sel] - u_star, frames["v"][sel] - v_star)
+    tt = ticks["t"]
+    st = ticks["state"]
+    win_t = tt >= t0
+    pos_err = np.hypot(st[win_t, 0] - ticks["ref_x"][win_t, 0], st[win_t, 1] - ticks["ref_y"][win_t, 0])
+    tilt = np.degrees(np.arccos(np.clip(np.cos(st[:, 3]) * np.cos(st[:, 4]), -1, 1)))
+    out = {
+        "scenario": meta["scenario"],
+        "controller": meta["controller"],
+        "duration_s": float(meta["duration_s"]),
+        "frames": int(ft.size),
+        "fov_fraction": float(np.mean(in_view)) if ft.size else math.nan,
+        "pixel_rms_px": _rms(err),
+        "pixel_max_px": float(np.max(err)) if err.size else math.nan,
+        "position_rms_m": _rms(pos_err),
+        "max_tilt_deg": float(np.max(tilt)) if tilt.size else math.nan,
+        "wall_s": float(meta.get("wall_s", math.nan)),
+    }
+    out["realtime_factor"] = out["duration_s"] / out["wall_s"] if out["wall_s"] > 0 else math.nan
+    # ---- extras ----------------------------------------------------------------------------
+    out["eval_window_s"] = [float(t0), float(meta["duration_s"])]
+    out["frames_in_window"] = int(np.count_nonzero(win_f))
+    out["first_frame_out_of_view_s"] = float(ft[~in_view][0]) if np.any(~in_view) else None
+    # generated trajectory vs the car: the pose that puts P at the desired image point is the
+    # car's, shifted back along its heading by the camera-to-P distance d = x* Z.
+    car = ticks["car"]
+    gen = ticks["gen"]
+    depth = ticks["ref_z"][:, 0] - meta["hood_height_m"]
+    x_star = (u_star - meta["camera"]["k"][2]) / meta["camera"]["k"][0]
+    lead = meta["hood_offset_m"] - x_star * depth
+    ex = car[:, 0] + lead * np.cos(car[:, 2]) - gen[:, 0]
+    ey = car[:, 1] + lead * np.sin(car[:, 2]) - gen[:, 1]
+    out["generated_vs_car_rms_m"] = _rms(np.hypot(ex, ey)[win_t])
+    out["generated_heading_error_rms_deg"] = float(np.degrees(_rms(_wrap(gen[win_t, 2] - car[win_t, 2]))))
+    out["quad_vs_car_rms_m"] = _rms(np.hypot(car[:, 0] + lead * np.cos(car[:, 2]) - st[:, 0],
+                                             car[:, 1] + lead * np.sin(car[:, 2]) - st[:, 1])[win_t])
+    out["altitude_rms_m"] = _rms((st[:, 2] - ticks["ref_z"][:, 0])[win_t])
+    for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "eq14_guard_hits", "reference_limited_steps"):
+        if k in meta:
+            out[k] = meta[k]
+    return out
+
+
+def format_table(m: dict) -> str:
+    rows = [(k, m[k]) for k in METRIC_KEYS] + [(k, v) for k, v in m.items() if k not in METRIC_KEYS]
+    w = max(len(k) for k, _ in rows)
+    lines = []
+    for k, v in rows:
+        if isinstance(v, float):
+            v = f"{v:.4g}"
+        lines.append(f"  {k:<{w}}  {v}")
+    return "\n".join(lines)

@@ -1,0 +1,87 @@
+"""Time profiles used by scenarios: sums of sinusoids plus an offset (eq. 37, 38 and the
+altitude profile of Sec. 4.2), with analytic derivatives; piecewise windows; sample tables.
+No ROS imports.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SineTerm:
+    """amp * sin(w * t + phase), w in rad/s."""
+
+    amp: float
+    w: float
+    phase: float = 0.0
+
+
+@dataclass(frozen=True)
+class SinusoidSum:
+    """f(t) = offset + slope * t + sum_i amp_i sin(w_i t + phase_i)."""
+
+    offset: float = 0.0
+    terms: tuple = ()
+    slope: float = 0.0
+
+    def value(self, t: float) -> float:
+        return self.offset + self.slope * t + sum(k.amp * math.sin(k.w * t + k.phase) for k in self.terms)
+
+    def derivatives(self, t: float, order: int = 4) -> list[float]:
+        """[f, f', ..., f^(order)] analytically."""
+        out = [self.value(t)]
+        for n in range(1, order + 1):
+            # d^n/dt^n sin(wt+p) = w^n sin(wt + p + n*pi/2)
+            d = sum(k.amp * k.w ** n * math.sin(k.w * t + k.phase + n * math.pi / 2) for k in self.terms)
+            if n == 1:
+                d += self.slope
+            out.append(d)
+        return out
+
+
+@dataclass(frozen=True)
+class Window:
+    """Wheel speeds (omega1, omega2) [rad/s] on t_start <= t < t_end."""
+
+    t_start: float
+    t_end: float
+    omega1: SinusoidSum
+    omega2: SinusoidSum
+
+
+@dataclass(frozen=True)
+class WheelProfile:
+    """Car wheel speeds (omega1(t), omega2(t)): windows of sinusoid sums (eq. 37, eq. 38) or a
+    table of (t, omega1, omega2) samples, linearly interpolated (ends held). Outside every
+    window the wheels are still."""
+
+    windows: tuple = ()
+    table: tuple = ()
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        if self.table:
+            ts = [row[0] for row in self.table]
+            if t <= ts[0]:
+                return self.table[0][1], self.table[0][2]
+            if t >= ts[-1]:
+                return self.table[-1][1], self.table[-1][2]
+            i = bisect.bisect_right(ts, t)
+            (t0, a0, b0), (t1, a1, b1) = self.table[i - 1], self.table[i]
+            a = (t - t0) / (t1 - t0)
+            return a0 + a * (a1 - a0), b0 + a * (b1 - b0)
+        for w in self.windows:
+            if w.t_start <= t < w.t_end:
+                return w.omega1.value(t), w.omega2.value(t)
+        return 0.0, 0.0
+
+    def first_motion_time(self) -> float:
+        """Earliest time at which a wheel turns (start of the evaluation clock)."""
+        if self.table:
+            for t, a, b in self.table:
+                if abs(a) > 1e-9 or abs(b) > 1e-9:
+                    return float(t)
+            return math.inf
+        starts = [w.t_start for w in self.windows]
+        return min(starts) if starts else math.inf

@@ -1,0 +1,204 @@
+"""Scenario files: one YAML document per flight (scenarios/*.yaml). No ROS imports.
+
+Parsed with yaml.safe_load (no tags, no eval) and validated key by key: a malformed file is
+refused with a ScenarioError naming the file, the key and the reason. Schema (see
+scenarios/paper-4.2.yaml for a commented example):
+
+    name: str                      model: dynamic | kinematic        duration: s (> 0)
+    altitude:   {offset: m, slope: m/s, terms: [{amp, w | w_pi, phase}]}   # z_d(t)
+    quad_initial: {x, y, z, psi}    car_initial: {x, y, theta}
+    wheels: {windows: [{t_start, t_end, omega1: SUM, omega2: SUM}]} | {table: [[t, w1, w2], ...]}
+    wind: {speed, direction_deg, gusts, sigma_h, sigma_w, tau}           # optional
+    evaluation: {settle_s}                                                # optional
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import yaml
+
+from .profiles import SineTerm, SinusoidSum, WheelProfile, Window
+from .wind import WindParams
+
+SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    model: str
+    duration: float
+    altitude: SinusoidSum
+    quad_initial: tuple  # (x, y, z, psi)
+    car_initial: tuple   # (x, y, theta)
+    wheels: WheelProfile
+    wind: WindParams = field(default_factory=WindParams)
+    settle_s: float = 20.0
+    description: str = ""
+    source: str = ""
+
+    @property
+    def motion_start(self) -> float:
+        return self.wheels.first_motion_time()
+
+    @property
+    def eval_start(self) -> float:
+        """Metrics window start: settle_s after the car starts moving."""
+        return self.motion_start + self.settle_s
+
+    def with_wind(self, speed: float, seed_gusts: bool = True) -> "Scenario":
+        m = self.wind.mean
+        direction = math.degrees(math.atan2(m[1], m[0])) if math.hypot(m[0], m[1]) > 0 else 0.0
+        return replace(self, wind=replace(WindParams.from_speed(speed, direction, gusts=seed_gusts),
+                                          tau=self.wind.tau))
+
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, reason: str):
+        raise ScenarioError(f"{self.source}: key '{key}': {reason}")
+
+    def mapping(self, data, key, allowed, required=()):
+        if not isinstance(data, dict):
+            self.fail(key, f"expected a mapping, got {type(data).__name__}")
+        for k in data:
+            if k not in allowed:
+                self.fail(f"{key}.{k}" if key else str(k), f"unknown key (allowed: {', '.join(sorted(allowed))})")
+        for k in required:
+            if k not in data:
+                self.fail(f"{key}.{k}" if key else k, "missing")
+        return data
+
+    def number(self, data, key, name, default=None, positive=False, nonneg=False):
+        full = f"{key}.{name}" if key else name
+        if name not in data:
+            if default is None:
+                self.fail(full, "missing")
+            return float(default)
+        v = data[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(full, f"expected a number, got {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(full, f"must be finite, got {v}")
+        if positive and v <= 0:
+            self.fail(full, f"must be > 0, got {v:g}")
+        if nonneg and v < 0:
+            self.fail(full, f"must be >= 0, got {v:g}")
+        return v
+
+    def sinsum(self, data, key) -> SinusoidSum:
+        if isinstance(data, (int, float)) and not isinstance(data, bool):
+            return SinusoidSum(offset=float(data))
+        self.mapping(data, key, {"offset", "slope", "terms"})
+        terms = data.get("terms", [])
+        if not isinstance(terms, list):
+            self.fail(f"{key}.terms", "expected a list of {amp, w | w_pi, phase}")
+        out = []
+        for i, tm in enumerate(terms):
+            tk = f"{key}.terms[{i}]"
+            self.mapping(tm, tk, {"amp", "w", "w_pi", "phase"}, ("amp",))
+            if ("w" in tm) == ("w_pi" in tm):
+                self.fail(tk, "give exactly one of 'w' (rad/s) or 'w_pi' (multiples of pi rad/s)")
+            w = self.number(tm, tk, "w") if "w" in tm else math.pi * self.number(tm, tk, "w_pi")
+            out.append(SineTerm(self.number(tm, tk, "amp"), w, self.number(tm, tk, "phase", 0.0)))
+        return SinusoidSum(self.number(data, key, "offset", 0.0), tuple(out), self.number(data, key, "slope", 0.0))
+
+    def wheels(self, data, key) -> WheelProfile:
+        self.mapping(data, key, {"windows", "table"})
+        if ("windows" in data) == ("table" in data):
+            self.fail(key, "give exactly one of 'windows' or 'table'")
+        if "table" in data:
+            rows = data["table"]
+            if not isinstance(rows, list) or len(rows) < 2:
+                self.fail(f"{key}.table", "expected a list of at least two [t, omega1, omega2] rows")
+            table = []
+            for i, row in enumerate(rows):
+                if (not isinstance(row, list) or len(row) != 3
+                        or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in row)):
+                    self.fail(f"{key}.table[{i}]", f"expected [t, omega1, omega2] numbers, got {row!r}")
+                if table and row[0] <= table[-1][0]:
+                    self.fail(f"{key}.table[{i}]", "times must increase strictly")
+                table.append(tuple(float(a) for a in row))
+            return WheelProfile(table=tuple(table))
+        wins = data["windows"]
+        if not isinstance(wins, list):
+            self.fail(f"{key}.windows", "expected a list")
+        out = []
+        for i, w in enumerate(wins):
+            wk = f"{key}.windows[{i}]"
+            self.mapping(w, wk, {"t_start", "t_end", "omega1", "omega2"}, ("t_start", "t_end", "omega1", "omega2"))
+            t0, t1 = self.number(w, wk, "t_start"), self.number(w, wk, "t_end")
+            if t1 <= t0:
+                self.fail(f"{wk}.t_end", f"must be > t_start ({t0:g}), got {t1:g}")
+            out.append(Window(t0, t1, self.sinsum(w["omega1"], f"{wk}.omega1"), self.sinsum(w["omega2"], f"{wk}.omega2")))
+        return WheelProfile(windows=tuple(out))
+
+
+TOP_KEYS = {"name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
+            "wheels", "wind", "evaluation"}
+
+
+def parse_scenario(data, source: str = "<scenario>") -> Scenario:
+    r = _Reader(source)
+    r.mapping(data, "", TOP_KEYS, ("name", "model", "duration", "altitude", "quad_initial", "car_initial", "wheels"))
+    name = data["name"]
+    if not isinstance(name, str) or not name:
+        r.fail("name", "expected a non-empty string")
+    model = data["model"]
+    if model not in ("dynamic", "kinematic"):
+        r.fail("model", f"expected 'dynamic' or 'kinematic', got {model!r}")
+    duration = r.number(data, "", "duration", positive=True)
+    alt = r.sinsum(data["altitude"], "altitude")
+    q = r.mapping(data["quad_initial"], "quad_initial", {"x", "y", "z", "psi"}, ("x", "y", "z"))
+    quad0 = (r.number(q, "quad_initial", "x"), r.number(q, "quad_initial", "y"),
+             r.number(q, "quad_initial", "z", nonneg=True), r.number(q, "quad_initial", "psi", 0.0))
+    c = r.mapping(data["car_initial"], "car_initial", {"x", "y", "theta"}, ("x", "y"))
+    car0 = (r.number(c, "car_initial", "x"), r.number(c, "car_initial", "y"), r.number(c, "car_initial", "theta", 0.0))
+    wheels = r.wheels(data["wheels"], "wheels")
+    wind = WindParams()
+    if "wind" in data and data["wind"] is not None:
+        w = r.mapping(data["wind"], "wind", {"speed", "direction_deg", "gusts", "sigma_h", "sigma_w", "tau"})
+        gusts = w.get("gusts", True)
+        if not isinstance(gusts, bool):
+            r.fail("wind.gusts", f"expected true or false, got {gusts!r}")
+        base = WindParams.from_speed(r.number(w, "wind", "speed", 0.0, nonneg=True),
+                                     r.number(w, "wind", "direction_deg", 0.0), gusts)
+        wind = replace(base, tau=r.number(w, "wind", "tau", 2.0, positive=True),
+                       sigma_h=r.number(w, "wind", "sigma_h", nonneg=True) if "sigma_h" in w else None,
+                       sigma_w=r.number(w, "wind", "sigma_w", nonneg=True) if "sigma_w" in w else None)
+    settle = 20.0
+    if "evaluation" in data and data["evaluation"] is not None:
+        e = r.mapping(data["evaluation"], "evaluation", {"settle_s"})
+        settle = r.number(e, "evaluation", "settle_s", 20.0, nonneg=True)
+    desc = data.get("description", "")
+    return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source)
+
+
+def list_scenarios() -> list[str]:
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    """A scenario by name (scenarios/<name>.yaml) or by path to a YAML file."""
+    p = Path(name_or_path)
+    if not (p.suffix in (".yaml", ".yml") or p.exists()):
+        p = SCENARIO_DIR / f"{name_or_path}.yaml"
+        if not p.exists():
+            raise ScenarioError(f"unknown scenario {name_or_path!r}: not a file, and not one of "
+                                f"{', '.join(list_scenarios())}")
+    if not p.is_file():
+        raise ScenarioError(f"{p}: no such scenario file")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{p}: not valid YAML: {exc}") from None
+    return parse_scenario(data, str(p))

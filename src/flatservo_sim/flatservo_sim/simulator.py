@@ -1,0 +1,179 @@
+"""In-process closed loop on the core library (no middleware, no ROS imports).
+
+Time runs on an integer tick grid at the plant rate (default 1 kHz). The camera samples at
+`camera_rate` (frame k at the first tick at or after k / camera_rate), the generator and the
+controller run every plant_rate / control_rate ticks with a zero-order hold on the command.
+
+paper-4.1 style (model: kinematic): no quadrotor; the camera is at the generated pose
+(x_r, y_r, z_d, psi_r) at every instant, as in Sec. 4.1. Ticks are the control ticks.
+paper-4.2 style (model: dynamic): the full eq. 1-2 plant with rotor limits and wind.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flatservo_control.flatness import FlatReference
+from flatservo_control.ibvs import DynamicIBVS
+from flatservo_control.modes import mode_config
+from flatservo_control.reference import ReferenceSmoother
+from flatservo_vision.camera import PinholeCamera
+
+from .car import Car, CarGeometry
+from .quadrotor import Quadrotor, QuadrotorParams
+from .scenario import Scenario
+from .wind import Wind
+
+
+@dataclass
+class SimConfig:
+    mode: str = "improved"
+    plant_rate: int = 1000
+    control_rate: int = 200
+    camera_rate: float = 30.0
+    seed: int = 0
+    duration: float | None = None  # None: the scenario's
+    camera: PinholeCamera = field(default_factory=PinholeCamera)
+    quad: QuadrotorParams = field(default_factory=QuadrotorParams)
+    car: CarGeometry = field(default_factory=CarGeometry)
+    measure_fn: object = None  # optional (t, quad_pose, car) -> (u, v); default: exact projection
+
+    def __post_init__(self):
+        if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
+            raise ValueError("rates must be positive")
+        if self.control_rate < 200:
+            raise ValueError(f"control_rate must be >= 200 Hz, got {self.control_rate}")
+        if self.plant_rate % self.control_rate:
+            raise ValueError(f"plant_rate ({self.plant_rate}) must be a multiple of control_rate ({self.control_rate})")
+
+
+@dataclass
+class SimLog:
+    """Time series of one run. Frames: one row per camera frame. Ticks: one per control step."""
+
+    frames: dict
+    ticks: dict
+    meta: dict
+
+
+class _Recorder:
+    def __init__(self):
+        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "car_x", "car_y", "car_theta")}
+        self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
+                                      "u_applied", "car")}
+
+    def arrays(self):
+        return ({k: np.asarray(v, dtype=float) for k, v in self.frames.items()},
+                {k: np.asarray(v, dtype=float) for k, v in self.ticks.items()})
+
+
+def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimLog:
+    cfg = cfg or SimConfig()
+    mode = mode_config(cfg.mode)
+    duration = scenario.duration if cfg.duration is None else float(cfg.duration)
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0, got {duration}")
+    cam, geom = cfg.camera, cfg.car
+    kinematic = scenario.model == "kinematic"
+    tick_rate = cfg.control_rate if kinematic else cfg.plant_rate
+    dt = 1.0 / tick_rate
+    ctrl_every = 1 if kinematic else cfg.plant_rate // cfg.control_rate
+    dt_c = ctrl_every * dt
+    n_ticks = int(round(duration * tick_rate))
+
+    x0, y0, z0, psi0 = scenario.quad_initial
+    car = Car(scenario.wheels, geom, pose=scenario.car_initial)
+    gen = DynamicIBVS(cam, mode.ibvs_params(hood_height=geom.hood_height), (x0, y0, psi0))
+    smoother = ReferenceSmoother(mode.smoother_params())
+    smoother.reset(x0, y0, psi0)
+    quad = Quadrotor(cfg.quad)
+    quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    ctrl = mode.controller(u1_max=cfg.quad.u1_max, g=cfg.quad.g)
+    wind = Wind(scenario.wind, seed=cfg.seed)
+    windy = wind.active and not kinematic
+    rec = _Recorder()
+    fr, tk = rec.frames, rec.ticks
+    alt = scenario.altitude
+    u_cmd = (cfg.quad.g, 0.0, 0.0, 0.0)
+    frame_k = 0
+    next_frame_tick = 0
+    wall0 = time.perf_counter()
+
+    def camera_pose():
+        if kinematic:
+            return gen.x, gen.y, alt.value(t), gen.psi
+        s = quad.state
+        return s[0], s[1], s[2], s[5]
+
+    n = 0
+    while True:
+        t = n * dt
+        # ---- camera frame --------------------------------------------------------------
+        if n == next_frame_tick:
+            car.advance_to(t)
+            pose = camera_pose()
+            if cfg.measure_fn is None:
+                u, v, depth = cam.project(car.hood_point(), pose)
+            else:
+                u, v, depth = cfg.measure_fn(t, pose, car)
+            seen = cam.in_image(u, v)
+            fr["t"].append(t); fr["u"].append(u if seen else math.nan); fr["v"].append(v if seen else math.nan)
+            fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
+            fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
+            gen.measure(t, u if seen else math.nan, v if seen else math.nan, pose)
+            frame_k += 1
+            next_frame_tick = math.ceil(frame_k * tick_rate / cfg.camera_rate - 1e-9)
+        if n >= n_ticks:
+            break
+        # ---- generator + controller ---------------------------------------------------
+        if n % ctrl_every == 0:
+            zd = alt.derivatives(t, 4)
+            out = gen.step(t, dt_c, zd[0])
+            if kinematic:
+                state = [out.x, out.y, zd[0], 0.0, 0.0, out.psi, out.x_dot, out.y_dot, zd[1], 0.0, 0.0, out.psi_dot]
+                rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
+                u_applied = u_cmd = (0.0, 0.0, 0.0, 0.0)
+            else:
+                rx, ry, rpsi = smoother.step(dt_c, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot,
+                                             out.acc_ff)
+                state = quad.state
+                u_cmd = ctrl.compute(state, FlatReference(rx, ry, tuple(zd), rpsi), dt_c)
+                u_applied = quad.realisable(u_cmd)[0]
+            car.advance_to(t)
+            tk["t"].append(t); tk["state"].append(list(state)); tk["ref_x"].append(rx); tk["ref_y"].append(ry)
+            tk["ref_z"].append(zd); tk["ref_psi"].append(rpsi)
+            tk["gen"].append((out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m))
+            tk["u_cmd"].append(u_cmd); tk["u_applied"].append(u_applied); tk["car"].append(car.pose)
+            if progress is not None and n % (ctrl_every * 200) == 0:
+                progress(t, duration)
+        # ---- plant ---------------------------------------------------------------------
+        if kinematic:
+            n += 1
+        elif windy:  # wind force depends on the velocity: one RK4 step at a time
+            s = quad.state
+            quad.step(u_cmd, dt, wind.force(wind.step(dt), (s[6], s[7], s[8])))
+            n += 1
+        else:  # no external force: integrate up to the next event in one call
+            nxt = min(next_frame_tick, (n // ctrl_every + 1) * ctrl_every, n_ticks)
+            k = max(1, nxt - n)
+            quad.step(u_cmd, dt, steps=k)
+            n += k
+    wall = time.perf_counter() - wall0
+    frames, ticks = rec.arrays()
+    meta = {
+        "scenario": scenario.name, "controller": cfg.mode, "duration_s": duration, "model": scenario.model,
+        "wall_s": wall, "desired_px": list(gen.p.desired_px), "eval_start_s": scenario.eval_start,
+        "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
+        "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
+        "rotor_saturation_fraction": quad.sat.fraction if not kinematic else 0.0,
+        "frames_rejected_by_generator": gen.rejected, "eq14_guard_hits": gen.guard_hits,
+        "reference_limited_steps": smoother.limited_steps,
+        "rates_hz": {"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate,
+                     "camera": cfg.camera_rate},
+        "seed": cfg.seed, "wind_mean_mps": list(scenario.wind.mean), "wind_gusts": scenario.wind.gusts,
+    }
+    return SimLog(frames, ticks, meta)
+
