@@ -141,7 +141,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
                                              out.acc_ff)
                 state = quad.state
                 u_cmd = ctrl.compute(state, FlatReference(rx, ry, tuple(zd), rpsi), dt_c)
-                u_applied = quad.realisable(u_cmd)[0]
+                u_applied = quad.realisable(u_cmd)[0]  # what the rotors will produce (logged)
             car.advance_to(t)
             tk["t"].append(t); tk["state"].append(list(state)); tk["ref_x"].append(rx); tk["ref_y"].append(ry)
             tk["ref_z"].append(zd); tk["ref_psi"].append(rpsi)

@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Run a scenario in-process on the core library (no middleware) and report its metrics.
+
+    python3 scripts/simulate.py                                   # paper-4.2, improved
+    python3 scripts/simulate.py --scenario paper-4.1 --controller paper --plots out/fig
+    python3 scripts/simulate.py --wind 5 --seed 3 --summary-json out/summary.json
+"""
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bootstrap import ensure_venv  # noqa: E402
+
+ensure_venv()
+
+from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
+from flatservo_sim.evaluation import evaluate, format_table  # noqa: E402
+from flatservo_sim.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
+from flatservo_sim.simulator import SimConfig, run  # noqa: E402
+
+
+def _nonneg(kind):
+    def parse(s):
+        try:
+            v = kind(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {s!r}") from None
+        if not math.isfinite(v) or v < 0:
+            raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {s}")
+        return v
+    return parse
+
+
+def _positive(s):
+    v = _nonneg(float)(s)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
+    return v
+
+
+def build_parser():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", default="paper-4.2",
+                   help=f"a scenario name ({', '.join(list_scenarios())}) or a path to a YAML file")
+    p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE, help="controller mode (default: %(default)s)")
+    p.add_argument("--wind", type=_nonneg(float), default=None, metavar="MEAN_MPS",
+                   help="mean wind speed [m/s] with gusts (direction from the scenario)")
+    p.add_argument("--seed", type=_nonneg(int), default=0, help="seed of the gust process (default: 0)")
+    p.add_argument("--duration", type=_positive, default=None, metavar="S", help="simulated seconds (default: the scenario's)")
+    p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"simulate.py: error: {exc}", file=sys.stderr)
+        return 2
+    if args.wind is not None:
+        scenario = scenario.with_wind(args.wind)
+    cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration)
+
+    def progress(t, total):
+        if not args.quiet and sys.stderr.isatty():
+            print(f"\r  sim t = {t:7.1f} / {total:.0f} s", end="", file=sys.stderr, flush=True)
+
+    log = run(scenario, cfg, progress=progress)
+    if not args.quiet and sys.stderr.isatty():
+        print(file=sys.stderr)
+    metrics = evaluate(log.frames, log.ticks, log.meta)
+    print(f"{scenario.name} / {args.controller}  ({scenario.source})")
+    print(format_table(metrics))
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(metrics, indent=2, allow_nan=True) + "\n")
+        print(f"summary: {args.summary_json}")
+    if args.plots:
+        from flatservo_sim.plots import write_figures
+
+        for f in write_figures(log.frames, log.ticks, log.meta, args.plots):
+            print(f"figure: {f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
