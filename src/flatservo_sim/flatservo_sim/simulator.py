@@ -18,7 +18,7 @@ import numpy as np
 
 from flatservo_control.flatness import FlatReference
 from flatservo_control.ibvs import DynamicIBVS
-from flatservo_control.modes import mode_config
+from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_control.reference import ReferenceSmoother
 from flatservo_vision.camera import PinholeCamera
 
@@ -30,7 +30,7 @@ from .wind import Wind
 
 @dataclass
 class SimConfig:
-    mode: str = "improved"
+    mode: object = "improved"  # a mode name ("paper", "improved") or a ModeConfig (ablations)
     plant_rate: int = 1000
     control_rate: int = 200
     camera_rate: float = 30.0
@@ -72,7 +72,7 @@ class _Recorder:
 
 def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimLog:
     cfg = cfg or SimConfig()
-    mode = mode_config(cfg.mode)
+    mode = cfg.mode if isinstance(cfg.mode, ModeConfig) else mode_config(cfg.mode)
     duration = scenario.duration if cfg.duration is None else float(cfg.duration)
     if not duration > 0:
         raise ValueError(f"duration must be > 0, got {duration}")
@@ -164,7 +164,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     wall = time.perf_counter() - wall0
     frames, ticks = rec.arrays()
     meta = {
-        "scenario": scenario.name, "controller": cfg.mode, "duration_s": duration, "model": scenario.model,
+        "scenario": scenario.name, "controller": mode.name, "duration_s": duration, "model": scenario.model,
         "wall_s": wall, "desired_px": list(gen.p.desired_px), "eval_start_s": scenario.eval_start,
         "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
         "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,

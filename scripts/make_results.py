@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Regenerate the measured tables of docs/results.md (in-process simulator, core issue).
+
+    python3 scripts/make_results.py            # about 1 minute on 2 cores
+"""
+import dataclasses
+import re
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bootstrap import ROOT, ensure_venv  # noqa: E402
+
+ensure_venv()
+
+from flatservo_control.modes import mode_config  # noqa: E402
+from flatservo_sim.evaluation import evaluate  # noqa: E402
+from flatservo_sim.scenario import load_scenario  # noqa: E402
+from flatservo_sim.simulator import SimConfig, run  # noqa: E402
+
+DOC = ROOT / "docs" / "results.md"
+COLS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg",
+        "generated_vs_car_rms_m", "generated_heading_error_rms_deg", "first_frame_out_of_view_s", "realtime_factor")
+
+
+def fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"
+    return str(v)
+
+
+def row(label, sc_name, mode, wind=None, seed=0):
+    sc = load_scenario(sc_name)
+    if wind is not None:
+        sc = sc.with_wind(wind)
+    m = evaluate(*_run(sc, mode, seed))
+    print(f"  {label:45s} fov={m['fov_fraction']:.3f} pix_rms={m['pixel_rms_px']:.3g}", flush=True)
+    return "| " + " | ".join([label] + [fmt(m[c]) for c in COLS]) + " |"
+
+
+def _run(sc, mode, seed):
+    log = run(sc, SimConfig(mode=mode, seed=seed))
+    return log.frames, log.ticks, log.meta
+
+
+def table(rows):
+    head = "| run | " + " | ".join(COLS) + " |\n|" + "---|" * (len(COLS) + 1)
+    return head + "\n" + "\n".join(rows) + "\n"
+
+
+def replace(text, tag, body):
+    pat = re.compile(rf"<!-- results:{tag} -->.*?<!-- /results:{tag} -->", re.S)
+    block = f"<!-- results:{tag} -->\n{body}<!-- /results:{tag} -->"
+    if not pat.search(text):
+        raise SystemExit(f"docs/results.md has no '{tag}' section markers")
+    return pat.sub(lambda _: block, text)
+
+
+def main():
+    paper = mode_config("paper")
+    main_rows = [
+        row("paper-4.2 improved, no wind", "paper-4.2", "improved"),
+        row("paper-4.2 paper, no wind", "paper-4.2", "paper"),
+        row("paper-4.2 improved, --wind 5 (seed 0)", "paper-4.2", "improved", 5.0, 0),
+        row("paper-4.2 improved, --wind 5 (seed 1)", "paper-4.2", "improved", 5.0, 1),
+        row("paper-4.2 paper, --wind 5 (seed 0)", "paper-4.2", "paper", 5.0, 0),
+        row("paper-4.1 improved", "paper-4.1", "improved"),
+        row("paper-4.1 paper", "paper-4.1", "paper"),
+    ]
+    abl = [
+        row("paper", "paper-4.2", paper),
+        row("paper + yaw-acceleration limit", "paper-4.2", dataclasses.replace(paper, name="paper+psi", psi_dd_max=2.0)),
+        row("paper + tilt limit", "paper-4.2", dataclasses.replace(paper, name="paper+tilt", a_max=4.575)),
+        row("paper + both limits", "paper-4.2", dataclasses.replace(paper, name="paper+limits", psi_dd_max=2.0, a_max=4.575)),
+        row("paper + both limits + compensation", "paper-4.2",
+            dataclasses.replace(paper, name="paper+limits+comp", psi_dd_max=2.0, a_max=4.575, compensate=True)),
+    ]
+    text = DOC.read_text()
+    text = replace(text, "main", table(main_rows))
+    text = replace(text, "ablation", table(abl))
+    DOC.write_text(text)
+    print(f"wrote {DOC.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
