@@ -52,6 +52,11 @@ def build_parser():
     p.add_argument("--duration", type=_positive, default=None, metavar="S", help="simulated seconds (default: the scenario's)")
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures")
+    p.add_argument("--render", action="store_true",
+                   help="close the loop through the renderer and the hood detector (real pixels) instead of "
+                        "the exact projection of P")
+    p.add_argument("--pixel-noise", type=_nonneg(float), default=0.0, metavar="SIGMA",
+                   help="with --render: Gaussian pixel noise std [grey levels]")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
@@ -66,6 +71,16 @@ def main(argv=None) -> int:
     if args.wind is not None:
         scenario = scenario.with_wind(args.wind)
     cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration)
+    measure = None
+    if args.render:
+        from flatservo_vision.pipeline import RenderedMeasurement
+        from flatservo_vision.scene import RenderParams
+
+        measure = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=args.pixel_noise, seed=args.seed))
+        cfg.measure_fn = measure
+    elif args.pixel_noise:
+        print("simulate.py: error: --pixel-noise needs --render", file=sys.stderr)
+        return 2
 
     def progress(t, total):
         if not args.quiet and sys.stderr.isatty():
@@ -75,6 +90,9 @@ def main(argv=None) -> int:
     if not args.quiet and sys.stderr.isatty():
         print(file=sys.stderr)
     metrics = evaluate(log.frames, log.ticks, log.meta)
+    metrics["measurement"] = "render+detect" if args.render else "projection"
+    if measure is not None:
+        metrics["detector_status_counts"] = measure.status_counts
     print(f"{scenario.name} / {args.controller}  ({scenario.source})")
     print(format_table(metrics))
     if args.summary_json:

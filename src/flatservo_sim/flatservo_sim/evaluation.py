@@ -72,6 +72,11 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     out["quad_vs_car_rms_m"] = _rms(np.hypot(car[:, 0] + lead * np.cos(car[:, 2]) - st[:, 0],
                                              car[:, 1] + lead * np.sin(car[:, 2]) - st[:, 1])[win_t])
     out["altitude_rms_m"] = _rms((st[:, 2] - ticks["ref_z"][:, 0])[win_t])
+    if "u_meas" in frames:  # measured (detected) vs true image point, over frames where both exist
+        de = np.hypot(frames["u_meas"] - frames["u"], frames["v_meas"] - frames["v"])
+        de = de[np.isfinite(de)]
+        out["measurement_error_rms_px"] = _rms(de)
+        out["frames_without_measurement"] = int(np.count_nonzero(~np.isfinite(frames["u_meas"])))
     for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "eq14_guard_hits", "reference_limited_steps"):
         if k in meta:
             out[k] = meta[k]

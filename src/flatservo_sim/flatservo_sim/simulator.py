@@ -39,7 +39,8 @@ class SimConfig:
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)
     car: CarGeometry = field(default_factory=CarGeometry)
-    measure_fn: object = None  # optional (t, quad_pose, car) -> (u, v); default: exact projection
+    measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v), NaN if not found;
+    #                            default: the exact projection of P (projection only)
 
     def __post_init__(self):
         if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
@@ -61,7 +62,8 @@ class SimLog:
 
 class _Recorder:
     def __init__(self):
-        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "car_x", "car_y", "car_theta")}
+        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "u_meas", "v_meas", "car_x", "car_y",
+                                       "car_theta")}
         self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
                                       "u_applied", "car")}
 
@@ -115,15 +117,16 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         if n == next_frame_tick:
             car.advance_to(t)
             pose = camera_pose()
-            if cfg.measure_fn is None:
-                u, v, depth = cam.project(car.hood_point(), pose)
-            else:
-                u, v, depth = cfg.measure_fn(t, pose, car)
+            u, v, depth = cam.project(car.hood_point(), pose)   # ground truth, for the metrics
             seen = cam.in_image(u, v)
-            fr["t"].append(t); fr["u"].append(u if seen else math.nan); fr["v"].append(v if seen else math.nan)
+            if not seen:
+                u = v = math.nan
+            um, vm = (u, v) if cfg.measure_fn is None else cfg.measure_fn(t, pose, car.pose)
+            fr["t"].append(t); fr["u"].append(u); fr["v"].append(v)
             fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
+            fr["u_meas"].append(um); fr["v_meas"].append(vm)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
-            gen.measure(t, u if seen else math.nan, v if seen else math.nan, pose)
+            gen.measure(t, um, vm, pose)
             frame_k += 1
             next_frame_tick = math.ceil(frame_k * tick_rate / cfg.camera_rate - 1e-9)
         if n >= n_ticks:

@@ -1,0 +1,102 @@
+"""Single-point hood detector: colour segmentation, largest valid blob, sub-pixel centroid by
+image moments. No ROS imports.
+
+Two passes keep it well under a millisecond at 640x480: the colour mask and the connected
+components are computed on a 4x subsampled view to find the largest hood-coloured blob, then
+the mask and its moments are computed at full resolution inside that blob's (padded) box.
+Status: VISIBLE, PARTIAL (the blob touches the image border: its centroid is biased towards the
+inside) or NOT_VISIBLE (no blob of at least min_area_px).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+VISIBLE, PARTIAL, NOT_VISIBLE = "visible", "partial", "not_visible"
+CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
+
+
+class ImageError(ValueError):
+    """An image that cannot be interpreted (bad encoding, size, step or data length)."""
+
+
+@dataclass(frozen=True)
+class Detection:
+    u: float
+    v: float
+    area_px: float
+    status: str
+
+    @property
+    def visible(self) -> bool:
+        return self.status != NOT_VISIBLE
+
+
+NONE = Detection(math.nan, math.nan, 0.0, NOT_VISIBLE)
+
+
+def image_from_fields(height: int, width: int, encoding: str, step: int, data) -> np.ndarray:
+    """sensor_msgs/Image fields -> HxW(xC) uint8 array view (zero-copy; padded rows allowed).
+
+    Raises ImageError naming the problem for: unsupported encoding, zero size, step smaller
+    than width * channels, or data length different from height * step.
+    """
+    if encoding not in CHANNELS:
+        raise ImageError(f"unsupported encoding {encoding!r} (supported: {', '.join(CHANNELS)})")
+    if height <= 0 or width <= 0:
+        raise ImageError(f"zero-size image {width}x{height}")
+    ch = CHANNELS[encoding]
+    if step < width * ch:
+        raise ImageError(f"step {step} < width*channels = {width * ch}")
+    buf = np.frombuffer(data, dtype=np.uint8)
+    if buf.size != height * step:
+        raise ImageError(f"data length {buf.size} != height*step = {height * step}")
+    rows = buf.reshape(height, step)[:, : width * ch]
+    return rows.reshape(height, width, ch) if ch > 1 else rows
+
+
+@dataclass
+class HoodDetector:
+    """Segments HOOD_RGB-coloured pixels (box thresholds in RGB, tolerant to noise and blur)."""
+
+    lo_rgb: tuple = (170, 40, 0)
+    hi_rgb: tuple = (255, 160, 90)
+    min_area_px: float = 30.0
+    coarse: int = 4
+
+    def detect(self, img: np.ndarray, encoding: str = "rgb8") -> Detection:
+        if encoding == "mono8" or img.ndim != 3:
+            raise ImageError("the hood detector segments colour: mono8 images are not supported")
+        if encoding == "bgr8":
+            lo, hi = self.lo_rgb[::-1], self.hi_rgb[::-1]
+        elif encoding == "rgb8":
+            lo, hi = self.lo_rgb, self.hi_rgb
+        else:
+            raise ImageError(f"unsupported encoding {encoding!r}")
+        h, w = img.shape[:2]
+        c = self.coarse
+        small = cv2.inRange(np.ascontiguousarray(img[::c, ::c]), lo, hi)
+        n, _, stats, _ = cv2.connectedComponentsWithStats(small, connectivity=8)
+        if n <= 1:
+            return NONE
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        x0, y0, bw, bh = (int(a) for a in stats[k, :4])
+        X0, Y0 = max(0, (x0 - 1) * c), max(0, (y0 - 1) * c)
+        X1, Y1 = min(w, (x0 + bw + 1) * c), min(h, (y0 + bh + 1) * c)
+        mask = cv2.inRange(img[Y0:Y1, X0:X1], lo, hi)
+        n2, lab, st2, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n2 <= 1:
+            return NONE
+        k2 = 1 + int(np.argmax(st2[1:, cv2.CC_STAT_AREA]))
+        area = float(st2[k2, cv2.CC_STAT_AREA])
+        if area < self.min_area_px:
+            return NONE
+        blob = (lab == k2).astype(np.uint8) if n2 > 2 else mask
+        m = cv2.moments(blob, binaryImage=True)
+        u, v = X0 + m["m10"] / m["m00"], Y0 + m["m01"] / m["m00"]
+        bx, by, bw2, bh2 = (int(a) for a in st2[k2, :4])
+        touches = X0 + bx <= 0 or Y0 + by <= 0 or X0 + bx + bw2 >= w or Y0 + by + bh2 >= h
+        return Detection(float(u), float(v), area, PARTIAL if touches else VISIBLE)
