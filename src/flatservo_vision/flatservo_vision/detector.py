@@ -20,7 +20,12 @@ CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
 
 
 class ImageError(ValueError):
-    """An image that cannot be interpreted (bad encoding, size, step or data length)."""
+    """An image that cannot be interpreted; `kind` is one of encoding, size, step, length,
+    intrinsics (used as the rejection counter's name)."""
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(message)
+        self.kind = kind
 
 
 @dataclass(frozen=True)
@@ -45,15 +50,15 @@ def image_from_fields(height: int, width: int, encoding: str, step: int, data) -
     than width * channels, or data length different from height * step.
     """
     if encoding not in CHANNELS:
-        raise ImageError(f"unsupported encoding {encoding!r} (supported: {', '.join(CHANNELS)})")
+        raise ImageError("encoding", f"unsupported encoding {encoding!r} (supported: {', '.join(CHANNELS)})")
     if height <= 0 or width <= 0:
-        raise ImageError(f"zero-size image {width}x{height}")
+        raise ImageError("size", f"zero-size image {width}x{height}")
     ch = CHANNELS[encoding]
     if step < width * ch:
-        raise ImageError(f"step {step} < width*channels = {width * ch}")
+        raise ImageError("step", f"step {step} < width*channels = {width * ch}")
     buf = np.frombuffer(data, dtype=np.uint8)
     if buf.size != height * step:
-        raise ImageError(f"data length {buf.size} != height*step = {height * step}")
+        raise ImageError("length", f"data length {buf.size} != height*step = {height * step}")
     rows = buf.reshape(height, step)[:, : width * ch]
     return rows.reshape(height, width, ch) if ch > 1 else rows
 
@@ -69,13 +74,13 @@ class HoodDetector:
 
     def detect(self, img: np.ndarray, encoding: str = "rgb8") -> Detection:
         if encoding == "mono8" or img.ndim != 3:
-            raise ImageError("the hood detector segments colour: mono8 images are not supported")
+            raise ImageError("encoding", "the hood detector segments colour: mono8 images are not supported")
         if encoding == "bgr8":
             lo, hi = self.lo_rgb[::-1], self.hi_rgb[::-1]
         elif encoding == "rgb8":
             lo, hi = self.lo_rgb, self.hi_rgb
         else:
-            raise ImageError(f"unsupported encoding {encoding!r}")
+            raise ImageError("encoding", f"unsupported encoding {encoding!r}")
         h, w = img.shape[:2]
         c = self.coarse
         small = cv2.inRange(np.ascontiguousarray(img[::c, ::c]), lo, hi)

@@ -1,0 +1,99 @@
+"""camera node: renders what the gimbaled down-camera sees and publishes sensor_msgs/Image and
+sensor_msgs/CameraInfo with identical stamps (the pose's sim time). Thin wrapper over scene.py.
+
+Subscribes /quad/odom and /car/odom (nav_msgs/Odometry). A frame is due every 1/rate seconds of
+the poses' time stamps: the first /quad/odom whose stamp reaches the next frame time is rendered
+with the car pose of the same stamp (or the latest earlier one), and both messages carry that
+stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.camera_node`.
+"""
+from __future__ import annotations
+
+import bisect
+
+from .camera import PinholeCamera
+from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
+from .ros_conv import camera_info_msg, fill_image, new_image_buffer, odom_pose, stamp_to_ns
+from .scene import ENCODINGS, RenderParams, SceneRenderer
+
+CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
+
+
+def make_node():
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from sensor_msgs.msg import CameraInfo, Image
+
+    class CameraNode(Node):
+        def __init__(self):
+            super().__init__("camera")
+            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+            w = d("width", 640, "image width [px]", lambda v: 8 <= v <= 8192, "8..8192")
+            h = d("height", 480, "image height [px]", lambda v: 8 <= v <= 8192, "8..8192")
+            fx = d("fx", 400.0, "focal length f*alpha_u [px]", positive, "must be > 0")
+            fy = d("fy", 400.0, "focal length f*alpha_v [px]", positive, "must be > 0")
+            cx = d("cx", -1.0, "principal point u [px] (-1: width/2)", lambda v: v == -1.0 or 0 <= v < w, "in [0, width)")
+            cy = d("cy", -1.0, "principal point v [px] (-1: height/2)", lambda v: v == -1.0 or 0 <= v < h, "in [0, height)")
+            self.rate = d("rate", 30.0, "frame rate [Hz] of pose time", lambda v: positive(v) and v <= 1000, "in (0, 1000]")
+            self.encoding = d("encoding", "rgb8", "rgb8, bgr8 or mono8", lambda v: v in ENCODINGS, f"one of {ENCODINGS}")
+            noise = d("noise_sigma", 0.0, "Gaussian pixel noise std [grey levels]", nonneg, "must be >= 0")
+            blur = d("motion_blur_px", 0.0, "motion blur length along u [px]", nonneg, "must be >= 0")
+            seed = d("seed", 0, "seed of the scene texture and noise", lambda v: v >= 0, "must be >= 0")
+            self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
+                              lambda v: len(v) > 0, "non-empty")
+            try:
+                self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
+                self.renderer = SceneRenderer(self.cam, params=RenderParams(
+                    encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed))
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
+            self.period_ns = int(round(1e9 / self.rate))
+            self.next_frame_ns = 0
+            self.car_stamps, self.car_poses = [], []
+            self.frames = 0
+            self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
+            self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
+            self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"))
+            self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"))
+            self._Image, self._CameraInfo = Image, CameraInfo
+            self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
+
+        def on_car(self, msg):
+            t = stamp_to_ns(msg.header.stamp)
+            x, y, _, yaw = odom_pose(msg)
+            if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
+                self.car_stamps, self.car_poses = [], []
+            self.car_stamps.append(t)
+            self.car_poses.append((x, y, yaw))
+            if len(self.car_stamps) > 512:
+                del self.car_stamps[:256], self.car_poses[:256]
+
+        def on_quad(self, msg):
+            t = stamp_to_ns(msg.header.stamp)
+            if t + self.period_ns < self.next_frame_ns:  # time went backwards: start again
+                self.next_frame_ns = 0
+            if t < self.next_frame_ns or not self.car_stamps:
+                return
+            i = bisect.bisect_right(self.car_stamps, t) - 1
+            if i < 0:
+                return
+            self.next_frame_ns = (t // self.period_ns + 1) * self.period_ns
+            ch = CHANNELS[self.encoding]
+            buf, view = new_image_buffer(self.cam.height, self.cam.width, ch)
+            self.renderer.render(odom_pose(msg), self.car_poses[i], out=view)
+            img = self._Image()
+            img.header.stamp = msg.header.stamp
+            img.header.frame_id = self.frame_id
+            fill_image(img, buf, self.cam.height, self.cam.width, ch, self.encoding)
+            self.pub_img.publish(img)
+            self.pub_info.publish(camera_info_msg(self.cam, img.header, self._CameraInfo))
+            self.frames += 1
+
+    return CameraNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

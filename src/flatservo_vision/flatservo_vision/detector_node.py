@@ -1,0 +1,99 @@
+"""detector node: one hood-point answer per image. Thin wrapper over detector.py.
+
+Subscribes /camera/image_raw (sensor_msgs/Image) and /camera/camera_info; publishes, stamped with
+the image's header, /vision/target (geometry_msgs/PointStamped: point.x = u, point.y = v [px],
+point.z = blob area [px]; all NaN when the hood is not visible or the image was rejected) and
+/vision/status (diagnostic_msgs/DiagnosticArray: the detection status and the running counters).
+Malformed input (unsupported encoding, step != width*channels with too short rows, data length
+!= height*step, zero size, non-finite intrinsics) is rejected with a throttled log line naming
+the problem and counted; the node keeps running.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
+from .ros_common import declare, positive, qos, run_node
+from .ros_conv import camera_from_info, image_to_array
+
+
+def make_node():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import PointStamped
+    from rclpy.node import Node
+    from sensor_msgs.msg import CameraInfo, Image
+
+    def rgb_triplet(v):
+        return isinstance(v, list) and len(v) == 3 and all(isinstance(a, int) and 0 <= a <= 255 for a in v)
+
+    class DetectorNode(Node):
+        def __init__(self):
+            super().__init__("detector")
+            lo = declare(self, "hood_rgb_min", [170, 40, 0], "lower RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
+            hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
+            area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")
+            self.det = HoodDetector(tuple(lo), tuple(hi), area)
+            self.counts = Counter()
+            self.info_error = None
+            self.pub = self.create_publisher(PointStamped, "/vision/target", qos("state"))
+            self.pub_status = self.create_publisher(DiagnosticArray, "/vision/status", qos("state"))
+            self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
+            self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"))
+            self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
+
+        def on_info(self, msg):
+            try:
+                camera_from_info(msg)
+                self.info_error = None
+            except ValueError as exc:
+                self.info_error = f"camera_info rejected: {exc}"
+
+        def reject(self, reason: str, key: str):
+            self.counts["rejected"] += 1
+            self.counts[f"rejected_{key}"] += 1
+            self.get_logger().warn(f"image rejected: {reason}", throttle_duration_sec=2.0)
+
+        def on_image(self, msg):
+            PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue = self._types
+            self.counts["frames"] += 1
+            u = v = area = math.nan
+            status, text = "rejected", ""
+            try:
+                if self.info_error:
+                    raise ImageError("intrinsics", self.info_error)
+                img = image_to_array(msg)
+                d = self.det.detect(img, msg.encoding)
+                status = d.status
+                self.counts[status] += 1
+                if d.visible:
+                    u, v, area = d.u, d.v, d.area_px
+            except ImageError as exc:
+                text = str(exc)
+                self.reject(text, exc.kind)
+            out = PointStamped()
+            out.header = msg.header
+            out.point.x, out.point.y, out.point.z = float(u), float(v), float(area)
+            self.pub.publish(out)
+            st = DiagnosticStatus()
+            st.name, st.hardware_id = "flatservo/hood_detector", msg.header.frame_id
+            st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
+                        NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
+            st.message = status if not text else f"{status}: {text}"
+            st.values = [KeyValue(key="u", value=f"{u:.3f}"), KeyValue(key="v", value=f"{v:.3f}"),
+                         KeyValue(key="area_px", value=f"{area:.0f}")] + [
+                KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
+            arr = DiagnosticArray()
+            arr.header = msg.header
+            arr.status = [st]
+            self.pub_status.publish(arr)
+
+    return DetectorNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

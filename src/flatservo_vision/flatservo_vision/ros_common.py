@@ -1,0 +1,158 @@
+"""What every flatservo node shares at the ROS edge: transport profile, environment, domain
+allocation, QoS choices, validated parameters and a clean run loop. Imports rclpy lazily so the
+environment helpers can be used by launchers before any ROS library is loaded."""
+from __future__ import annotations
+
+import fcntl
+import math
+import os
+import sys
+from pathlib import Path
+
+FASTDDS_PROFILE = Path(__file__).resolve().parent / "config" / "fastdds_shm.xml"
+DOMAIN_RANGE = range(1, 102)  # ROS 2 domain ids usable on one host: 0..101 (0 left to the user)
+
+
+def ros_env(domain_id: int | None = None, base=None) -> dict:
+    """Environment for a flatservo process: its own domain, localhost-only discovery, Fast DDS with
+    the shared-memory profile (unless the user configured Fast DDS themselves)."""
+    env = dict(os.environ if base is None else base)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(int(domain_id))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    if "FASTRTPS_DEFAULT_PROFILES_FILE" not in env and "FASTDDS_DEFAULT_PROFILES_FILE" not in env:
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
+    return env
+
+
+def apply_transport_defaults() -> None:
+    """Called by every node's main() before rclpy.init: same defaults as ros_env()."""
+    for k, v in ros_env().items():
+        if os.environ.get(k) != v:
+            os.environ[k] = v
+
+
+class DomainLease:
+    """An exclusive ROS domain id on this host, held by an flock'ed file until released, so that
+    parallel runs and tests never share a domain."""
+
+    def __init__(self, preferred: int | None = None, lock_dir: str = "/tmp"):
+        self.fd = None
+        ids = [preferred] if preferred is not None else list(DOMAIN_RANGE)
+        if preferred is None:  # spread parallel callers: start at a pid-dependent offset
+            k = os.getpid() % len(ids)
+            ids = ids[k:] + ids[:k]
+        for i in ids:
+            fd = os.open(os.path.join(lock_dir, f"flatservo-ros-domain-{i}.lock"), os.O_CREAT | os.O_RDWR, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                continue
+            self.fd, self.domain_id = fd, i
+            return
+        raise RuntimeError("no free ROS domain id" if preferred is None else f"ROS domain {preferred} is in use by another flatservo run")
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+# ---- QoS ---------------------------------------------------------------------------------------
+def qos(kind: str):
+    """The project's QoS choices (docs/topics.md):
+    state   reliable, keep last 50, volatile — odometry, references, commands, detections: every
+            sample matters for determinism and for the bag, and a burst must not drop one;
+    image   reliable, keep last 5 — lossless on the host (shared memory), small history because an
+            image is 900 KiB;
+    latched reliable, keep last 1, transient local — camera_info-like configuration;
+    clock   best effort, keep last 1 — what rclpy's TimeSource subscribes with.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    if kind == "state":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    if kind == "image":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    if kind == "latched":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    if kind == "clock":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    raise ValueError(f"unknown QoS kind {kind!r}")
+
+
+# ---- parameters ----------------------------------------------------------------------------------
+class ParameterError(ValueError):
+    pass
+
+
+def declare(node, name: str, default, description: str = "", check=None, why: str = ""):
+    """Declare a parameter and validate its value; a bad value raises ParameterError naming it."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    value = node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if type(value) is not type(default) and not (isinstance(default, list)):
+        raise ParameterError(f"parameter '{name}' must be of type {type(default).__name__}, got {value!r}")
+    if check is not None and not check(value):
+        raise ParameterError(f"parameter '{name}' = {value!r} is refused: {why or 'invalid value'}")
+    return value
+
+
+def positive(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+
+
+def nonneg(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
+
+
+def run_node(make_node, argv=None) -> int:
+    """rclpy.init -> make_node() -> spin until SIGINT/SIGTERM -> clean shutdown (exit 0).
+
+    A ParameterError at start-up is printed and the process exits with status 2.
+    Executor: SingleThreadedExecutor. rclpy 7.1.6's experimental EventsExecutor is opt-in with
+    FLATSERVO_EXECUTOR=events: in our nodes its callbacks never ran, it spun one core at 100 % and
+    ignored SIGINT/SIGTERM (seen on this platform, Dec 2026).
+    """
+    apply_transport_defaults()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=sys.argv if argv is None else argv)
+    node = None
+    try:
+        try:
+            node = make_node()
+        except ParameterError as exc:
+            print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
+            return 2
+        if os.environ.get("FLATSERVO_EXECUTOR", "single") == "events":
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+        else:
+            from rclpy.executors import SingleThreadedExecutor
+            executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()

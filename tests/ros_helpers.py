@@ -1,0 +1,72 @@
+"""Helpers for tests that run flatservo nodes as separate processes in an isolated ROS domain."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from flatservo_vision.ros_common import DomainLease, ros_env
+
+
+class NodeProcess:
+    """`python -m module` in its own session (so a whole process group can be signalled)."""
+
+    def __init__(self, module: str, env: dict, log_dir: Path, params: dict | None = None):
+        args = [sys.executable, "-m", module]
+        if params:
+            args += ["--ros-args"] + sum((["-p", f"{k}:={v}"] for k, v in params.items()), [])
+        self.log = Path(log_dir) / (module.split(".")[-1] + ".log")
+        self._fh = open(self.log, "w")
+        self.proc = subprocess.Popen(args, env=env, stdout=self._fh, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        self._fh.close()
+        return self.proc.returncode
+
+    def text(self) -> str:
+        self._fh.flush()
+        return self.log.read_text()
+
+
+class RosTestContext:
+    """A leased domain, its environment, and an rclpy context + node for the test process."""
+
+    def __init__(self, name: str = "flatservo_test"):
+        self.lease = DomainLease()
+        self.env = ros_env(self.lease.domain_id)
+        for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "FASTRTPS_DEFAULT_PROFILES_FILE"):
+            os.environ[k] = self.env[k]
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.lease.domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return predicate()
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.executor.shutdown()
+        self.rclpy.try_shutdown(context=self.context)
+        self.lease.release()

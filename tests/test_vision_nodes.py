@@ -1,0 +1,111 @@
+"""The camera and detector nodes as two processes in an isolated domain."""
+import math
+
+import numpy as np
+import pytest
+
+from ros_helpers import NodeProcess, RosTestContext
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture()
+def ros():
+    ctx = RosTestContext()
+    yield ctx
+    ctx.close()
+
+
+def odom(msg_type, stamp, x, y, z, yaw, frame="world"):
+    from flatservo_vision.ros_conv import quaternion_from_euler
+
+    m = msg_type()
+    m.header.stamp = stamp
+    m.header.frame_id = frame
+    m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z = float(x), float(y), float(z)
+    q = quaternion_from_euler(0.0, 0.0, yaw)
+    o = m.pose.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return m
+
+
+def test_renderer_and_detector_nodes(ros, tmp_path):
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PointStamped
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import Image
+
+    from flatservo_vision.camera import PinholeCamera
+    from flatservo_vision.car_model import CarGeometry
+    from flatservo_vision.ros_common import qos
+    from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
+
+    cam_node = NodeProcess("flatservo_vision.camera_node", ros.env, tmp_path)
+    det_node = NodeProcess("flatservo_vision.detector_node", ros.env, tmp_path)
+    try:
+        n = ros.node
+        pub_quad = n.create_publisher(Odometry, "/quad/odom", qos("state"))
+        pub_car = n.create_publisher(Odometry, "/car/odom", qos("state"))
+        pub_img = n.create_publisher(Image, "/camera/image_raw", qos("image"))
+        targets, statuses = {}, {}
+        n.create_subscription(PointStamped, "/vision/target", lambda m: targets.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+        n.create_subscription(DiagnosticArray, "/vision/status", lambda m: statuses.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+        ready = lambda: (pub_quad.get_subscription_count() and pub_car.get_subscription_count()  # noqa: E731
+                         and pub_img.get_subscription_count() and n.count_publishers("/vision/target"))
+        assert ros.spin_until(ready, 30.0), cam_node.text() + det_node.text()
+
+        cam, car = PinholeCamera(), CarGeometry()
+        rng = np.random.default_rng(4)
+        period = 1_000_000_000 // 30
+        errors = []
+
+        def send(k, pose, carpose):
+            stamp = ns_to_stamp(k * period, Time)
+            pub_car.publish(odom(Odometry, stamp, carpose[0], carpose[1], 0.0, carpose[2]))
+            pub_quad.publish(odom(Odometry, stamp, *pose))
+            return k * period
+
+        for k in range(1, 13):
+            th = rng.uniform(-math.pi, math.pi)
+            cp = (rng.uniform(-20, 20), rng.uniform(-20, 20), th)
+            P = (cp[0] + car.hood_offset * math.cos(th), cp[1] + car.hood_offset * math.sin(th), car.hood_height)
+            pose = (P[0] + rng.uniform(-1, 1), P[1] + rng.uniform(-1, 1), rng.uniform(4.5, 6.0), rng.uniform(-math.pi, math.pi))
+            t = send(k, pose, cp)
+            assert ros.spin_until(lambda: t in targets, 10.0), cam_node.text() + det_node.text()
+            u, v, _ = cam.project(P, pose)
+            m = targets[t]
+            errors.append(math.hypot(m.point.x - u, m.point.y - v))
+        assert max(errors) < 0.5, errors
+
+        # a malformed image: rows shorter than width * 3
+        bad = Image()
+        bad.header.stamp = ns_to_stamp(100 * period, Time)
+        bad.height, bad.width, bad.encoding, bad.step = 480, 640, "rgb8", 1000
+        bad.data = bytes(480 * 1000)
+        pub_img.publish(bad)
+        t_bad = 100 * period
+        assert ros.spin_until(lambda: t_bad in targets and t_bad in statuses, 10.0)
+        assert math.isnan(targets[t_bad].point.x)
+        st = statuses[t_bad].status[0]
+        values = {kv.key: kv.value for kv in st.values}
+        assert "rejected" in st.message and "step" in st.message and values.get("rejected_step") == "1"
+        # ... and the node keeps answering good frames
+        k = 101
+        cp = (0.0, 0.0, 0.2)
+        P = (car.hood_offset * math.cos(0.2), car.hood_offset * math.sin(0.2), car.hood_height)
+        t = send(k, (P[0] - 1.0, P[1], 5.0, 0.2), cp)
+        assert ros.spin_until(lambda: t in targets, 10.0)
+        u, v, _ = cam.project(P, (P[0] - 1.0, P[1], 5.0, 0.2))
+        assert math.hypot(targets[t].point.x - u, targets[t].point.y - v) < 0.5
+        assert det_node.proc.poll() is None and cam_node.proc.poll() is None
+    finally:
+        rc = [cam_node.stop(), det_node.stop()]
+    assert rc == [0, 0], (rc, cam_node.text(), det_node.text())
+
+
+def test_bad_parameter_is_refused_at_start_up(ros, tmp_path):
+    p = NodeProcess("flatservo_vision.camera_node", ros.env, tmp_path, {"rate": -5.0})
+    p.proc.wait(30)
+    assert p.proc.returncode == 2 and "parameter 'rate'" in p.text()
+    p.stop()
