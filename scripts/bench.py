@@ -3,8 +3,8 @@
 
     python3 scripts/bench.py core [--json FILE] [--no-write]
 
-Suites: core (in-process paper-4.2 real-time factor). Later suites (vision, transport, graph)
-register in SUITES below.
+Suites: core (in-process paper-4.2 real-time factor), vision (render/detect time and accuracy),
+transport (image latency between two processes). Later suites register in SUITES below.
 """
 import argparse
 import datetime
@@ -46,7 +46,68 @@ def suite_core(args):
     return figures, "\n".join(table) + "\n\nTarget: >= 50x for the improved run (JSON key `realtime_factor`).\n"
 
 
-SUITES = {"core": suite_core}
+def suite_vision(args):
+    """Render and detect timings (median over >= 300 frames, 640x480) and accuracy (1000 views)."""
+    from flatservo_vision.accuracy import measure
+    from flatservo_vision.detector import HoodDetector
+    from flatservo_vision.scene import RenderParams, SceneRenderer
+
+    r = SceneRenderer(params=RenderParams(seed=0))
+    measure(r, HoodDetector(), 20, seed=99)  # warm-up (caches, first allocations)
+    m = measure(r, HoodDetector(), 1000, seed=1)
+    noisy = measure(SceneRenderer(params=RenderParams(seed=0, noise_sigma=8.0)), HoodDetector(), 300, seed=2)
+    figures = {"render_ms_median": round(m["render_ms_median"], 3), "detect_ms_median": round(m["detect_ms_median"], 3),
+               "accuracy_median_px": round(m["median_px"], 4), "accuracy_max_px": round(m["max_px"], 4),
+               "frames": m["n"], "noise8_accuracy_median_px": round(noisy["median_px"], 4),
+               "noise8_accuracy_max_px": round(noisy["max_px"], 4), "noise8_render_ms_median": round(noisy["render_ms_median"], 3)}
+    print(f"  render {figures['render_ms_median']} ms, detect {figures['detect_ms_median']} ms (median, {m['n']} frames)")
+    print(f"  accuracy median {figures['accuracy_median_px']} px, max {figures['accuracy_max_px']} px; "
+          f"with noise sigma 8: median {figures['noise8_accuracy_median_px']} px, max {figures['noise8_accuracy_max_px']} px")
+    body = ("| figure | value | target |\n|---|---|---|\n"
+            f"| render, 640x480 rgb8 (median of {m['n']}) | {figures['render_ms_median']} ms | <= 2 ms |\n"
+            f"| detect (median of {m['n']}) | {figures['detect_ms_median']} ms | <= 1 ms |\n"
+            f"| centroid vs exact projection of P, median / max ({m['n']} random unoccluded views, noise off) | "
+            f"{figures['accuracy_median_px']} / {figures['accuracy_max_px']} px | <= 0.3 / 1.5 px |\n"
+            f"| same, pixel noise sigma = 8 (300 views) | {figures['noise8_accuracy_median_px']} / {figures['noise8_accuracy_max_px']} px | report |\n"
+            f"| render with noise (median) | {figures['noise8_render_ms_median']} ms | - |\n")
+    return figures, body
+
+
+def suite_transport(args):
+    """640x480 rgb8 between two processes at 30 Hz for 30 s: with our SHM profile and without."""
+    import subprocess
+    import tempfile
+
+    from flatservo_vision.ros_common import DomainLease, ros_env
+
+    results = {}
+    for label, shm in (("shm_profile", True), ("fastdds_default", False)):
+        with DomainLease() as lease, tempfile.TemporaryDirectory() as tmp:
+            env = ros_env(lease.domain_id)
+            if not shm:
+                env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
+            out = f"{tmp}/sub.json"
+            mod = [sys.executable, "-m", "flatservo_vision.transport_probe"]
+            sub = subprocess.Popen(mod + ["sub", "--expect", "900", "--seconds", "30", "--out", out], env=env)
+            pub = subprocess.run(mod + ["pub", "--rate", "30", "--seconds", "30"], env=env, capture_output=True, text=True, timeout=180)
+            sub.wait(timeout=180)
+            sent = json.loads(pub.stdout.strip().splitlines()[-1])["frames_sent"]
+            r = json.loads(Path(out).read_text())
+            results[label] = {"frames_sent": sent, "frames_lost": sent - r["frames_received"],
+                              "latency_ms_median": round(r["latency_ms_median"], 3), "latency_ms_p99": round(r["latency_ms_p99"], 3),
+                              "latency_ms_max": round(r["latency_ms_max"], 3)}
+            print(f"  {label:16s} {results[label]}")
+    figures = dict(results["shm_profile"])
+    figures["fastdds_default"] = results["fastdds_default"]
+    body = ("| transport (640x480 rgb8, 30 Hz, 30 s, reliable keep-last 5) | median | p99 | max | sent | lost |\n|---|---|---|---|---|---|\n"
+            + "".join(f"| {k} | {v['latency_ms_median']} ms | {v['latency_ms_p99']} ms | {v['latency_ms_max']} ms | "
+                      f"{v['frames_sent']} | {v['frames_lost']} |\n" for k, v in results.items())
+            + "\nTarget: median <= 3 ms and no frame lost with the shipped profile "
+              "(`src/flatservo_vision/flatservo_vision/config/fastdds_shm.xml`, used by every node by default).\n")
+    return figures, body
+
+
+SUITES = {"core": suite_core, "vision": suite_vision, "transport": suite_transport}
 
 
 def machine() -> str:

@@ -44,7 +44,8 @@ class RosTestContext:
     def __init__(self, name: str = "flatservo_test"):
         self.lease = DomainLease()
         self.env = ros_env(self.lease.domain_id)
-        for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "FASTRTPS_DEFAULT_PROFILES_FILE"):
+        for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "FASTRTPS_DEFAULT_PROFILES_FILE",
+                  "RMW_FASTRTPS_PUBLICATION_MODE"):
             os.environ[k] = self.env[k]
         import rclpy
         from rclpy.context import Context

@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from flatservo_vision.accuracy import measure, random_views
 from flatservo_vision.camera import PinholeCamera
 from flatservo_vision.car_model import CarGeometry
 from flatservo_vision.detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, image_from_fields
@@ -22,34 +23,10 @@ def hood_point(car):
     return x + CAR.hood_offset * math.cos(th), y + CAR.hood_offset * math.sin(th), CAR.hood_height
 
 
-def random_views(renderer, n, seed, margin=1.0):
-    """Random car and camera poses with the hood fully in the frame and not occluded."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n:
-        th = rng.uniform(-math.pi, math.pi)
-        car = (rng.uniform(-80, 80), rng.uniform(-80, 80), th)
-        P = hood_point(car)
-        pose = (P[0] + rng.uniform(-2.5, 2.5), P[1] + rng.uniform(-2.5, 2.5), rng.uniform(3.5, 8.0), rng.uniform(-math.pi, math.pi))
-        poly = renderer.hood_polygon_px(pose, car)
-        if (poly.min(axis=0) < margin).any() or poly[:, 0].max() > CAM.width - 1 - margin or poly[:, 1].max() > CAM.height - 1 - margin:
-            continue
-        if renderer.hood_occluded(pose, car):
-            continue
-        out.append((pose, car, P))
-    return out
-
-
 def test_centroid_matches_exact_projection_over_1000_random_poses(renderer):
-    det = HoodDetector()
-    errs = []
-    for pose, car, P in random_views(renderer, 1000, seed=11):
-        d = det.detect(renderer.render(pose, car))
-        assert d.status == VISIBLE
-        u, v, _ = CAM.project(P, pose)
-        errs.append(math.hypot(d.u - u, d.v - v))
-    errs = np.array(errs)
-    assert np.median(errs) <= 0.3 and errs.max() <= 1.5, (np.median(errs), errs.max())
+    m = measure(renderer, HoodDetector(), 1000, seed=11)
+    assert m["n"] == 1000 and m["all_visible"], m["statuses"]
+    assert m["median_px"] <= 0.3 and m["max_px"] <= 1.5, m
 
 
 def test_with_noise_and_blur_the_detector_still_finds_the_hood():

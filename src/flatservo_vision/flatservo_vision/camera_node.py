@@ -12,7 +12,8 @@ import bisect
 
 from .camera import PinholeCamera
 from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
-from .ros_conv import camera_info_msg, fill_image, new_image_buffer, odom_pose, stamp_to_ns
+from .image_cdr import encode_image
+from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
 from .scene import ENCODINGS, RenderParams, SceneRenderer
 
 CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
@@ -54,7 +55,7 @@ def make_node():
             self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
             self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"))
             self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"))
-            self._Image, self._CameraInfo = Image, CameraInfo
+            self._CameraInfo = CameraInfo
             self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
 
         def on_car(self, msg):
@@ -78,14 +79,14 @@ def make_node():
                 return
             self.next_frame_ns = (t // self.period_ns + 1) * self.period_ns
             ch = CHANNELS[self.encoding]
-            buf, view = new_image_buffer(self.cam.height, self.cam.width, ch)
-            self.renderer.render(odom_pose(msg), self.car_poses[i], out=view)
-            img = self._Image()
-            img.header.stamp = msg.header.stamp
-            img.header.frame_id = self.frame_id
-            fill_image(img, buf, self.cam.height, self.cam.width, ch, self.encoding)
-            self.pub_img.publish(img)
-            self.pub_info.publish(camera_info_msg(self.cam, img.header, self._CameraInfo))
+            pixels = self.renderer.render(odom_pose(msg), self.car_poses[i])
+            st = msg.header.stamp
+            # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py)
+            self.pub_img.publish(encode_image(st.sec, st.nanosec, self.frame_id, self.cam.height, self.cam.width,
+                                              self.encoding, self.cam.width * ch, pixels))
+            info = camera_info_msg(self.cam, msg.header, self._CameraInfo)
+            info.header.frame_id = self.frame_id
+            self.pub_info.publish(info)
             self.frames += 1
 
     return CameraNode()

@@ -15,7 +15,8 @@ from collections import Counter
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
 from .ros_common import declare, positive, qos, run_node
-from .ros_conv import camera_from_info, image_to_array
+from .image_cdr import CdrError, decode_image, image_view
+from .ros_conv import camera_from_info, ns_to_stamp
 
 
 def make_node():
@@ -39,8 +40,10 @@ def make_node():
             self.pub = self.create_publisher(PointStamped, "/vision/target", qos("state"))
             self.pub_status = self.create_publisher(DiagnosticArray, "/vision/status", qos("state"))
             self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
-            self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"))
+            # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
+            self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"), raw=True)
             self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
+            self._Time = type(PointStamped().header.stamp)
 
         def on_info(self, msg):
             try:
@@ -54,16 +57,22 @@ def make_node():
             self.counts[f"rejected_{key}"] += 1
             self.get_logger().warn(f"image rejected: {reason}", throttle_duration_sec=2.0)
 
-        def on_image(self, msg):
+        def on_image(self, data: bytes):
             PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue = self._types
             self.counts["frames"] += 1
             u = v = area = math.nan
             status, text = "rejected", ""
             try:
+                raw = decode_image(data)
+            except CdrError as exc:
+                self.reject(str(exc), "cdr")
+                return
+            stamp, frame_id = ns_to_stamp(raw.stamp_ns, self._Time), raw.frame_id
+            try:
                 if self.info_error:
                     raise ImageError("intrinsics", self.info_error)
-                img = image_to_array(msg)
-                d = self.det.detect(img, msg.encoding)
+                img = image_view(raw)
+                d = self.det.detect(img, raw.encoding)
                 status = d.status
                 self.counts[status] += 1
                 if d.visible:
@@ -72,11 +81,11 @@ def make_node():
                 text = str(exc)
                 self.reject(text, exc.kind)
             out = PointStamped()
-            out.header = msg.header
+            out.header.stamp, out.header.frame_id = stamp, frame_id
             out.point.x, out.point.y, out.point.z = float(u), float(v), float(area)
             self.pub.publish(out)
             st = DiagnosticStatus()
-            st.name, st.hardware_id = "flatservo/hood_detector", msg.header.frame_id
+            st.name, st.hardware_id = "flatservo/hood_detector", frame_id
             st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
                         NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
             st.message = status if not text else f"{status}: {text}"
@@ -84,7 +93,7 @@ def make_node():
                          KeyValue(key="area_px", value=f"{area:.0f}")] + [
                 KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
             arr = DiagnosticArray()
-            arr.header = msg.header
+            arr.header = out.header
             arr.status = [st]
             self.pub_status.publish(arr)
 

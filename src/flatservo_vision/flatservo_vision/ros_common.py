@@ -15,12 +15,16 @@ DOMAIN_RANGE = range(1, 102)  # ROS 2 domain ids usable on one host: 0..101 (0 l
 
 def ros_env(domain_id: int | None = None, base=None) -> dict:
     """Environment for a flatservo process: its own domain, localhost-only discovery, Fast DDS with
-    the shared-memory profile (unless the user configured Fast DDS themselves)."""
+    the shared-memory profile (unless the user configured Fast DDS themselves), synchronous
+    publication."""
     env = dict(os.environ if base is None else base)
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    # publish from the calling thread: no hand-off to Fast DDS's asynchronous writer thread
+    # (measured: 640x480 image latency median 4.0 ms vs 5.3-5.6 ms asynchronous, docs/benchmarks.md)
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     if "FASTRTPS_DEFAULT_PROFILES_FILE" not in env and "FASTDDS_DEFAULT_PROFILES_FILE" not in env:
         env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
     return env

@@ -1,0 +1,53 @@
+"""Detector accuracy against the exact projection of P over random views. No ROS imports.
+Shared by tests/test_vision.py and `scripts/bench.py vision`."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .detector import VISIBLE, HoodDetector
+from .scene import SceneRenderer
+
+
+def random_views(renderer: SceneRenderer, n: int, seed: int, margin: float = 1.0):
+    """n random (camera pose, car pose, P) with the hood fully inside the frame and unoccluded.
+
+    Car anywhere within +-80 m, any heading; camera within +-2.5 m of P horizontally, 3.5-8 m
+    high, any yaw."""
+    cam, car = renderer.camera, renderer.car
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        th = rng.uniform(-math.pi, math.pi)
+        cp = (rng.uniform(-80, 80), rng.uniform(-80, 80), th)
+        P = (cp[0] + car.hood_offset * math.cos(th), cp[1] + car.hood_offset * math.sin(th), car.hood_height)
+        pose = (P[0] + rng.uniform(-2.5, 2.5), P[1] + rng.uniform(-2.5, 2.5), rng.uniform(3.5, 8.0), rng.uniform(-math.pi, math.pi))
+        poly = renderer.hood_polygon_px(pose, cp)
+        if (poly.min(axis=0) < margin).any() or poly[:, 0].max() > cam.width - 1 - margin \
+                or poly[:, 1].max() > cam.height - 1 - margin or renderer.hood_occluded(pose, cp):
+            continue
+        out.append((pose, cp, P))
+    return out
+
+
+def measure(renderer: SceneRenderer, detector: HoodDetector, n: int, seed: int) -> dict:
+    """Render + detect n random views; errors [px] and per-frame timings [ms]."""
+    errs, t_render, t_detect, statuses = [], [], [], {}
+    for pose, cp, P in random_views(renderer, n, seed):
+        t0 = time.perf_counter()
+        img = renderer.render(pose, cp)
+        t1 = time.perf_counter()
+        d = detector.detect(img, renderer.p.encoding)
+        t2 = time.perf_counter()
+        t_render.append(1e3 * (t1 - t0))
+        t_detect.append(1e3 * (t2 - t1))
+        statuses[d.status] = statuses.get(d.status, 0) + 1
+        u, v, _ = renderer.camera.project(P, pose)
+        errs.append(math.hypot(d.u - u, d.v - v) if d.visible else math.inf)
+    e = np.array(errs)
+    return {"n": int(e.size), "median_px": float(np.median(e)), "max_px": float(np.max(e)),
+            "p99_px": float(np.percentile(e, 99)), "render_ms_median": float(np.median(t_render)),
+            "detect_ms_median": float(np.median(t_detect)), "all_visible": statuses.get(VISIBLE, 0) == e.size,
+            "statuses": statuses}

@@ -1,0 +1,113 @@
+"""sensor_msgs/Image <-> CDR bytes by hand, for the image hot path. No ROS imports.
+
+rclpy's generic conversion (Python message -> C struct -> CDR and back) costs about 0.7 ms to
+serialise and 0.5 ms to deserialise a 640x480 rgb8 image here; publishing pre-serialised bytes
+(`Publisher.publish(bytes)`) and subscribing with `raw=True` replaces it with one copy on the
+publishing side and a zero-copy numpy view on the receiving side. The wire format is the
+standard one (XCDR1 little-endian, what rmw_fastrtps_cpp writes), so a full ROS install's
+`ros2 topic echo /camera/image_raw` and rosbag2 see ordinary messages.
+
+Layout after the 4-byte encapsulation header (alignment is relative to the byte after it):
+    int32 sec, uint32 nanosec, string frame_id, uint32 height, uint32 width, string encoding,
+    uint8 is_bigendian, [pad to 4] uint32 step, uint32 len(data), uint8 data[len]
+where a string is uint32 length (including the trailing NUL), the bytes, NUL.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+ENCAPSULATION_LE = b"\x00\x01\x00\x00"
+
+
+class CdrError(ValueError):
+    pass
+
+
+def _pad(n: int, align: int) -> int:
+    return (-n) % align
+
+
+def _string(s: str, offset: int) -> tuple[bytes, int]:
+    b = s.encode() + b"\x00"
+    pre = b"\x00" * _pad(offset, 4)
+    out = pre + struct.pack("<I", len(b)) + b
+    return out, offset + len(out)
+
+
+def encode_image(sec: int, nanosec: int, frame_id: str, height: int, width: int, encoding: str,
+                 step: int, data) -> bytes:
+    """CDR bytes of a sensor_msgs/Image (data: any buffer of height*step bytes)."""
+    mv = memoryview(data).cast("B")
+    parts, off = [struct.pack("<iI", sec, nanosec)], 8
+    b, off = _string(frame_id, off)
+    parts.append(b)
+    parts.append(b"\x00" * _pad(off, 4)); off += _pad(off, 4)
+    parts.append(struct.pack("<II", height, width)); off += 8
+    b, off = _string(encoding, off)
+    parts.append(b)
+    parts.append(b"\x00"); off += 1                     # is_bigendian = 0
+    parts.append(b"\x00" * _pad(off, 4)); off += _pad(off, 4)
+    parts.append(struct.pack("<II", step, len(mv)))
+    return b"".join([ENCAPSULATION_LE] + parts + [mv])
+
+
+@dataclass
+class RawImage:
+    sec: int
+    nanosec: int
+    frame_id: str
+    height: int
+    width: int
+    encoding: str
+    is_bigendian: int
+    step: int
+    data: memoryview  # zero-copy view into the received buffer
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.sec * 1_000_000_000 + self.nanosec
+
+
+def decode_image(buf) -> RawImage:
+    """Parse CDR bytes of a sensor_msgs/Image; the data field is a view (no copy)."""
+    mv = memoryview(buf).cast("B")
+    if len(mv) < 4 or bytes(mv[:2]) not in (b"\x00\x01",):
+        raise CdrError("not a little-endian CDR sensor_msgs/Image (bad encapsulation header)")
+    body = mv[4:]
+    try:
+        sec, nanosec = struct.unpack_from("<iI", body, 0)
+        off = 8
+
+        def string(off):
+            off += _pad(off, 4)
+            (n,) = struct.unpack_from("<I", body, off)
+            off += 4
+            if n == 0 or off + n > len(body):
+                raise CdrError("string length out of range")
+            return bytes(body[off:off + n - 1]).decode(), off + n
+
+        frame_id, off = string(off)
+        off += _pad(off, 4)
+        height, width = struct.unpack_from("<II", body, off)
+        off += 8
+        encoding, off = string(off)
+        is_be = body[off]
+        off += 1
+        off += _pad(off, 4)
+        step, n = struct.unpack_from("<II", body, off)
+        off += 8
+    except struct.error:
+        raise CdrError("truncated sensor_msgs/Image") from None
+    if off + n > len(body):
+        raise CdrError(f"data length {n} exceeds the message ({len(body) - off} bytes left)")
+    return RawImage(sec, nanosec, frame_id, height, width, encoding, is_be, step, body[off:off + n])
+
+
+def image_view(raw: RawImage) -> np.ndarray:
+    """Validated numpy view of a decoded image (detector.ImageError if malformed)."""
+    from .detector import image_from_fields
+
+    return image_from_fields(raw.height, raw.width, raw.encoding, raw.step, raw.data)

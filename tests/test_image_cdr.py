@@ -1,0 +1,35 @@
+"""The hand-written sensor_msgs/Image CDR codec against rclpy's serializer."""
+import numpy as np
+import pytest
+
+from flatservo_vision.image_cdr import CdrError, decode_image, encode_image
+
+
+@pytest.mark.parametrize("frame_id, enc, w, h, ch", [("camera_optical", "rgb8", 640, 480, 3), ("c", "mono8", 33, 7, 1),
+                                                     ("", "bgr8", 5, 3, 3), ("abcdefg", "rgb8", 1, 1, 3)])
+def test_codec_matches_rclpy(frame_id, enc, w, h, ch):
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import Image
+
+    from flatservo_vision.ros_conv import fill_image, new_image_buffer
+
+    buf, view = new_image_buffer(h, w, ch)
+    view[...] = np.random.default_rng(w).integers(0, 255, view.shape)
+    m = Image()
+    fill_image(m, buf, h, w, ch, enc)
+    m.header.frame_id, m.header.stamp.sec, m.header.stamp.nanosec = frame_id, 1234, 567890
+    ours = encode_image(1234, 567890, frame_id, h, w, enc, w * ch, view)
+    assert len(ours) == len(serialize_message(m))
+    back = deserialize_message(ours, Image)            # rclpy reads what we write
+    assert (back.header.frame_id, back.header.stamp.sec, back.header.stamp.nanosec) == (frame_id, 1234, 567890)
+    assert (back.height, back.width, back.encoding, back.step) == (h, w, enc, w * ch) and bytes(back.data) == bytes(buf)
+    raw = decode_image(serialize_message(m))           # we read what rclpy writes
+    assert (raw.frame_id, raw.sec, raw.nanosec, raw.height, raw.width, raw.encoding, raw.step) == (frame_id, 1234, 567890, h, w, enc, w * ch)
+    assert bytes(raw.data) == bytes(buf)
+
+
+def test_truncated_or_foreign_bytes_are_refused():
+    good = encode_image(1, 2, "f", 4, 4, "rgb8", 12, bytes(48))
+    for bad in (b"", b"\x01\x00\x00\x00" + good[4:], good[:30], good[:-1]):
+        with pytest.raises(CdrError):
+            decode_image(bad)
