@@ -31,22 +31,27 @@ def fmt(v):
     return str(v)
 
 
-def row(label, sc_name, mode, wind=None, seed=0):
+def row(label, sc_name, mode, wind=None, seed=0, render=None, cols=COLS):
     sc = load_scenario(sc_name)
     if wind is not None:
         sc = sc.with_wind(wind)
-    m = evaluate(*_run(sc, mode, seed))
+    m = evaluate(*_run(sc, mode, seed, render))
     print(f"  {label:45s} fov={m['fov_fraction']:.3f} pix_rms={m['pixel_rms_px']:.3g}", flush=True)
-    return "| " + " | ".join([label] + [fmt(m[c]) for c in COLS]) + " |"
+    return "| " + " | ".join([label] + [fmt(m.get(c)) for c in cols]) + " |"
 
 
-def _run(sc, mode, seed):
-    log = run(sc, SimConfig(mode=mode, seed=seed))
+def _run(sc, mode, seed, render=None):
+    cfg = SimConfig(mode=mode, seed=seed)
+    if render is not None:  # RenderParams: close the loop through the renderer and the detector
+        from flatservo_vision.pipeline import RenderedMeasurement
+
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render)
+    log = run(sc, cfg)
     return log.frames, log.ticks, log.meta
 
 
-def table(rows):
-    head = "| run | " + " | ".join(COLS) + " |\n|" + "---|" * (len(COLS) + 1)
+def table(rows, cols=COLS):
+    head = "| run | " + " | ".join(cols) + " |\n|" + "---|" * (len(cols) + 1)
     return head + "\n" + "\n".join(rows) + "\n"
 
 
@@ -77,7 +82,18 @@ def main():
         row("paper + both limits + compensation", "paper-4.2",
             dataclasses.replace(paper, name="paper+limits+comp", psi_dd_max=2.0, a_max=4.575, compensate=True)),
     ]
+    from flatservo_vision.scene import RenderParams
+
+    vcols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg",
+             "measurement_error_rms_px", "frames_without_measurement", "realtime_factor")
+    vision_rows = [
+        row("improved, projection only", "paper-4.2", "improved", cols=vcols),
+        row("improved, --render", "paper-4.2", "improved", render=RenderParams(seed=0), cols=vcols),
+        row("improved, --render --pixel-noise 8", "paper-4.2", "improved", render=RenderParams(seed=0, noise_sigma=8.0), cols=vcols),
+        row("improved, --render, --wind 5", "paper-4.2", "improved", wind=5.0, render=RenderParams(seed=0), cols=vcols),
+    ]
     text = DOC.read_text()
+    text = replace(text, "vision", table(vision_rows, vcols))
     text = replace(text, "main", table(main_rows))
     text = replace(text, "ablation", table(abl))
     DOC.write_text(text)

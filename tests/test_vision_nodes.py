@@ -48,11 +48,22 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
         pub_quad = n.create_publisher(Odometry, "/quad/odom", qos("state"))
         pub_car = n.create_publisher(Odometry, "/car/odom", qos("state"))
         pub_img = n.create_publisher(Image, "/camera/image_raw", qos("image"))
-        targets, statuses = {}, {}
-        n.create_subscription(PointStamped, "/vision/target", lambda m: targets.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
-        n.create_subscription(DiagnosticArray, "/vision/status", lambda m: statuses.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state"))
+        from sensor_msgs.msg import CameraInfo
+
+        targets, statuses, img_stamps, info_stamps = {}, {}, [], []
+        subs = [
+            n.create_subscription(Image, "/camera/image_raw", lambda m: img_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, m.encoding, m.step)), qos("image")),
+            n.create_subscription(CameraInfo, "/camera/camera_info", lambda m: info_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, tuple(m.k))), qos("image")),
+        ]
+        subs += [
+            n.create_subscription(PointStamped, "/vision/target", lambda m: targets.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")),
+            n.create_subscription(DiagnosticArray, "/vision/status", lambda m: statuses.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")),
+        ]
+        # every endpoint matched (not just discovered) before the first pose is sent; the image
+        # subscription also matches this test's own malformed-image publisher, hence >= 2
         ready = lambda: (pub_quad.get_subscription_count() and pub_car.get_subscription_count()  # noqa: E731
-                         and pub_img.get_subscription_count() and n.count_publishers("/vision/target"))
+                         and pub_img.get_subscription_count() and subs[0].get_publisher_count() >= 2
+                         and all(s.get_publisher_count() for s in subs[1:]))
         assert ros.spin_until(ready, 30.0), cam_node.text() + det_node.text()
 
         cam, car = PinholeCamera(), CarGeometry()
@@ -77,6 +88,11 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
             m = targets[t]
             errors.append(math.hypot(m.point.x - u, m.point.y - v))
         assert max(errors) < 0.5, errors
+        # image and camera_info carry the pose's stamp, the same frame_id, and the intrinsics
+        assert ros.spin_until(lambda: len(img_stamps) >= 12 and len(info_stamps) >= 12, 10.0), (img_stamps, info_stamps)
+        assert [s[0] for s in img_stamps[:12]] == [s[0] for s in info_stamps[:12]] == [k * period for k in range(1, 13)]
+        assert {s[1] for s in img_stamps} == {s[1] for s in info_stamps} == {"camera_optical"}
+        assert img_stamps[0][2:] == ("rgb8", 1920) and info_stamps[0][2] == (400.0, 0.0, 320.0, 0.0, 400.0, 240.0, 0.0, 0.0, 1.0)
 
         # a malformed image: rows shorter than width * 3
         bad = Image()
