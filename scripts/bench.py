@@ -87,7 +87,7 @@ def suite_transport(args):
             if not shm:
                 env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
             out = f"{tmp}/sub.json"
-            mod = [sys.executable, "-m", "flatservo_vision.transport_probe"]
+            mod = [sys.executable, "-m", "flatservo_vision.ros_transport_probe"]
             sub = subprocess.Popen(mod + ["sub", "--expect", "900", "--seconds", "30", "--out", out], env=env)
             pub = subprocess.run(mod + ["pub", "--rate", "30", "--seconds", "30"], env=env, capture_output=True, text=True, timeout=180)
             sub.wait(timeout=180)

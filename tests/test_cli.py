@@ -40,12 +40,16 @@ def test_bad_arguments_exit_2_with_a_message(tmp_path):
 
 
 def test_core_modules_never_import_rclpy():
+    """Only the ROS edge (`*_node.py`, `ros_*.py`) may import rclpy."""
     import ast
 
+    checked = 0
     for pkg in ("flatservo_sim", "flatservo_vision", "flatservo_control"):
         for f in (ROOT / "src" / pkg / pkg).rglob("*.py"):
-            if "node" in f.name:
+            if f.name.endswith("_node.py") or f.name.startswith("ros_"):
                 continue
+            checked += 1
             for n in ast.walk(ast.parse(f.read_text())):
                 names = [a.name for a in n.names] if isinstance(n, ast.Import) else [n.module or ""] if isinstance(n, ast.ImportFrom) else []
                 assert not any(x.split(".")[0] == "rclpy" for x in names), f
+    assert checked >= 15

@@ -3,8 +3,8 @@ images at a fixed rate stamped with the wall clock, another measures publish sta
 latency and counts losses (sequence number in frame_id). Uses the project's QoS and transport
 environment (the caller chooses whether the SHM profile is set).
 
-    python -m flatservo_vision.transport_probe pub --rate 30 --seconds 30
-    python -m flatservo_vision.transport_probe sub --expect 900 --out result.json
+    python -m flatservo_vision.ros_transport_probe pub --rate 30 --seconds 30
+    python -m flatservo_vision.ros_transport_probe sub --expect 900 --out result.json
 """
 from __future__ import annotations
 
