@@ -45,7 +45,7 @@ class RosTestContext:
         self.lease = DomainLease()
         self.env = ros_env(self.lease.domain_id)
         for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                  "RMW_FASTRTPS_PUBLICATION_MODE"):
+                  "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"):
             os.environ[k] = self.env[k]
         import rclpy
         from rclpy.context import Context

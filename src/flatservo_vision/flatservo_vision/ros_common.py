@@ -11,6 +11,22 @@ from pathlib import Path
 
 FASTDDS_PROFILE = Path(__file__).resolve().parent / "config" / "fastdds_shm.xml"
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain ids usable on one host: 0..101 (0 left to the user)
+MALLOC_MMAP_THRESHOLD = 16 * 1024 * 1024
+MALLOC_TRIM_THRESHOLD = 128 * 1024 * 1024
+
+
+def tune_malloc() -> bool:
+    """Same as the MALLOC_* variables of ros_env(), for a process that is already running
+    (glibc reads the variables only at start-up): mallopt(M_MMAP_THRESHOLD), mallopt(M_TRIM_THRESHOLD)."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+        return bool(libc.mallopt(M_MMAP_THRESHOLD, MALLOC_MMAP_THRESHOLD)) and bool(libc.mallopt(M_TRIM_THRESHOLD, MALLOC_TRIM_THRESHOLD))
+    except (OSError, AttributeError):  # not glibc: nothing to tune
+        return False
 
 
 def ros_env(domain_id: int | None = None, base=None) -> dict:
@@ -25,6 +41,10 @@ def ros_env(domain_id: int | None = None, base=None) -> dict:
     # publish from the calling thread: no hand-off to Fast DDS's asynchronous writer thread
     # (measured: 640x480 image latency median 4.0 ms vs 5.3-5.6 ms asynchronous, docs/benchmarks.md)
     env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    # keep ~1 MB image buffers on the heap instead of a fresh mmap (and ~225 page faults) per
+    # message and per copy along the path: measured median 2.9 ms vs 4.1 ms (docs/benchmarks.md)
+    env.setdefault("MALLOC_MMAP_THRESHOLD_", str(MALLOC_MMAP_THRESHOLD))
+    env.setdefault("MALLOC_TRIM_THRESHOLD_", str(MALLOC_TRIM_THRESHOLD))
     if "FASTRTPS_DEFAULT_PROFILES_FILE" not in env and "FASTDDS_DEFAULT_PROFILES_FILE" not in env:
         env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
     return env
@@ -35,6 +55,7 @@ def apply_transport_defaults() -> None:
     for k, v in ros_env().items():
         if os.environ.get(k) != v:
             os.environ[k] = v
+    tune_malloc()
 
 
 class DomainLease:

@@ -25,7 +25,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="")
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
+    ap.add_argument("--plain", action="store_true", help="do not apply flatservo's transport defaults (baseline)")
     a = ap.parse_args(argv)
+    if not a.plain:
+        from .ros_common import apply_transport_defaults
+
+        apply_transport_defaults()
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import Image
