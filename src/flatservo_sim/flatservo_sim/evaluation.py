@@ -21,6 +21,17 @@ def _wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
+def car_camera_pose(ticks: dict, meta: dict):
+    """Per tick, the camera pose (x, y, heading) that puts P at the desired image point when the
+    camera is aligned with the car: the car's (x_v, y_v) moved along theta_v by L_P - x* Z (zero at
+    the nominal altitude, see docs/conventions.md)."""
+    car = ticks["car"]
+    depth = ticks["ref_z"][:, 0] - meta["hood_height_m"]
+    x_star = (meta["desired_px"][0] - meta["camera"]["k"][2]) / meta["camera"]["k"][0]
+    lead = meta["hood_offset_m"] - x_star * depth
+    return car[:, 0] + lead * np.cos(car[:, 2]), car[:, 1] + lead * np.sin(car[:, 2]), car[:, 2]
+
+
 def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     """Summary metrics (the JSON keys of METRIC_KEYS plus extras).
 
@@ -58,19 +69,12 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     out["eval_window_s"] = [float(t0), float(meta["duration_s"])]
     out["frames_in_window"] = int(np.count_nonzero(win_f))
     out["first_frame_out_of_view_s"] = float(ft[~in_view][0]) if np.any(~in_view) else None
-    # generated trajectory vs the car: the pose that puts P at the desired image point is the
-    # car's, shifted back along its heading by the camera-to-P distance d = x* Z.
-    car = ticks["car"]
+    # generated trajectory and quadrotor vs the car
+    cx, cy, cth = car_camera_pose(ticks, meta)
     gen = ticks["gen"]
-    depth = ticks["ref_z"][:, 0] - meta["hood_height_m"]
-    x_star = (u_star - meta["camera"]["k"][2]) / meta["camera"]["k"][0]
-    lead = meta["hood_offset_m"] - x_star * depth
-    ex = car[:, 0] + lead * np.cos(car[:, 2]) - gen[:, 0]
-    ey = car[:, 1] + lead * np.sin(car[:, 2]) - gen[:, 1]
-    out["generated_vs_car_rms_m"] = _rms(np.hypot(ex, ey)[win_t])
-    out["generated_heading_error_rms_deg"] = float(np.degrees(_rms(_wrap(gen[win_t, 2] - car[win_t, 2]))))
-    out["quad_vs_car_rms_m"] = _rms(np.hypot(car[:, 0] + lead * np.cos(car[:, 2]) - st[:, 0],
-                                             car[:, 1] + lead * np.sin(car[:, 2]) - st[:, 1])[win_t])
+    out["generated_vs_car_rms_m"] = _rms(np.hypot(cx - gen[:, 0], cy - gen[:, 1])[win_t])
+    out["generated_heading_error_rms_deg"] = float(np.degrees(_rms(_wrap(gen[win_t, 2] - cth[win_t]))))
+    out["quad_vs_car_rms_m"] = _rms(np.hypot(cx - st[:, 0], cy - st[:, 1])[win_t])
     out["altitude_rms_m"] = _rms((st[:, 2] - ticks["ref_z"][:, 0])[win_t])
     if "u_meas" in frames:  # measured (detected) vs true image point, over frames where both exist
         de = np.hypot(frames["u_meas"] - frames["u"], frames["v_meas"] - frames["v"])

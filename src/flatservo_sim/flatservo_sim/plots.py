@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .evaluation import car_camera_pose
+
 
 def _plt():
     import matplotlib
@@ -17,21 +19,12 @@ def _plt():
     return plt
 
 
-def _car_cam(ticks, meta):
-    """The car's pose and the camera pose that puts P at the desired image point."""
-    car = ticks["car"]
-    depth = ticks["ref_z"][:, 0] - meta["hood_height_m"]
-    x_star = (meta["desired_px"][0] - meta["camera"]["k"][2]) / meta["camera"]["k"][0]
-    lead = meta["hood_offset_m"] - x_star * depth
-    return car[:, 0] + lead * np.cos(car[:, 2]), car[:, 1] + lead * np.sin(car[:, 2]), car[:, 2]
-
-
 def write_figures(frames: dict, ticks: dict, meta: dict, out_dir) -> list[Path]:
     plt = _plt()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t, st, gen = ticks["t"], ticks["state"], ticks["gen"]
-    cx, cy, cth = _car_cam(ticks, meta)
+    cx, cy, cth = car_camera_pose(ticks, meta)
     tag = f"{meta['scenario']} / {meta['controller']}"
     files = []
     ft = frames["t"]

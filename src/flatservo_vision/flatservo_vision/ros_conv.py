@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 
-from .detector import image_from_fields
-
 
 def yaw_from_quaternion(q) -> float:
     """ZYX yaw of a geometry_msgs/Quaternion."""
@@ -50,11 +48,6 @@ def fill_image(msg, buf, height: int, width: int, channels: int, encoding: str) 
     msg.is_bigendian = 0
     msg.step = width * channels
     msg.data = buf  # array.array('B'): assigned as is (no per-byte check)
-
-
-def image_to_array(msg) -> np.ndarray:
-    """sensor_msgs/Image -> numpy view (zero-copy; raises detector.ImageError if malformed)."""
-    return image_from_fields(msg.height, msg.width, msg.encoding, msg.step, msg.data)
 
 
 def camera_info_msg(camera, header, msg_type):

@@ -183,14 +183,11 @@ class SceneRenderer:
         cv2.warpAffine(self.texture, M, (cam.width, cam.height), dst=out,
                        flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_WRAP)
 
-    def render(self, quad_pose, car_pose, out: np.ndarray | None = None) -> np.ndarray:
+    def render(self, quad_pose, car_pose) -> np.ndarray:
         """Image seen from quad_pose of the car at car_pose, in the configured encoding.
 
-        Returns a new array each call, or renders into `out` (HxWxC uint8 of the configured
-        encoding, e.g. a view into a message buffer) and returns it."""
-        target = out
-        if out is None or self.p.encoding != "rgb8" or self.p.noise_sigma > 0 or self.p.motion_blur_px >= 1.0:
-            out = np.empty((self.camera.height, self.camera.width, 3), np.uint8)
+        Returns a new array each call (safe to hand to a publisher)."""
+        out = np.empty((self.camera.height, self.camera.width, 3), np.uint8)
         self._ground(quad_pose, out)
         z = quad_pose[2]
         if self._all_pts[:, 2].max() < z - 0.05:  # every face below the camera
@@ -206,12 +203,9 @@ class SceneRenderer:
         if self.p.noise_sigma > 0:
             img = self._add_noise(img)
         if self.p.encoding == "bgr8":
-            img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-        elif self.p.encoding == "mono8":
-            img = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
-        if target is not None and img is not target:
-            target[...] = img
-            return target
+            return cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+        if self.p.encoding == "mono8":
+            return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
         return img
 
     def _add_noise(self, img):
