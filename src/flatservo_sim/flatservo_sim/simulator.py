@@ -16,10 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatservo_control.flatness import FlatReference
-from flatservo_control.ibvs import DynamicIBVS
+from flatservo_control.generator import TrajectoryGenerator
 from flatservo_control.modes import ModeConfig, mode_config
-from flatservo_control.reference import ReferenceSmoother
 from flatservo_vision.camera import PinholeCamera
 
 from .car import Car, CarGeometry
@@ -88,9 +86,8 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
 
     x0, y0, z0, psi0 = scenario.quad_initial
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
-    gen = DynamicIBVS(cam, mode.ibvs_params(hood_height=geom.hood_height), (x0, y0, psi0))
-    smoother = ReferenceSmoother(mode.smoother_params())
-    smoother.reset(x0, y0, psi0)
+    loop2 = TrajectoryGenerator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic)
+    gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     ctrl = mode.controller(u1_max=cfg.quad.u1_max, g=cfg.quad.g)
@@ -134,16 +131,14 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         # ---- generator + controller ---------------------------------------------------
         if n % ctrl_every == 0:
             zd = alt.derivatives(t, 4)
-            out = gen.step(t, dt_c, zd[0])
+            ref, out = loop2.step(t, dt_c, zd)
+            rx, ry, rpsi = ref.x, ref.y, ref.psi
             if kinematic:
                 state = [out.x, out.y, zd[0], 0.0, 0.0, out.psi, out.x_dot, out.y_dot, zd[1], 0.0, 0.0, out.psi_dot]
-                rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
                 u_applied = u_cmd = (0.0, 0.0, 0.0, 0.0)
             else:
-                rx, ry, rpsi = smoother.step(dt_c, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot,
-                                             out.acc_ff)
                 state = quad.state
-                u_cmd = ctrl.compute(state, FlatReference(rx, ry, tuple(zd), rpsi), dt_c)
+                u_cmd = ctrl.compute(state, ref, dt_c)
                 u_applied = quad.realisable(u_cmd)[0]  # what the rotors will produce (logged)
             car.advance_to(t)
             tk["t"].append(t); tk["state"].append(list(state)); tk["ref_x"].append(rx); tk["ref_y"].append(ry)
@@ -173,7 +168,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
         "rotor_saturation_fraction": quad.sat.fraction if not kinematic else 0.0,
         "frames_rejected_by_generator": gen.rejected, "eq14_guard_hits": gen.guard_hits,
-        "reference_limited_steps": smoother.limited_steps,
+        "reference_limited_steps": loop2.smoother.limited_steps,
         "rates_hz": {"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate,
                      "camera": cfg.camera_rate},
         "seed": cfg.seed, "wind_mean_mps": list(scenario.wind.mean), "wind_gusts": scenario.wind.gusts,

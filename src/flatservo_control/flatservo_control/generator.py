@@ -1,0 +1,52 @@
+"""Loop 2 as one object: Dynamic IBVS (ibvs.py) + reference smoothing (reference.py), giving the
+flat-output reference the controller tracks. Shared by the in-process simulator and the ibvs node.
+Also the packing of that reference into named values (the /ibvs/reference message). No ROS."""
+from __future__ import annotations
+
+from flatservo_vision.camera import PinholeCamera
+
+from .flatness import FlatReference
+from .ibvs import DynamicIBVS, IBVSOutput
+from .modes import ModeConfig
+from .reference import ReferenceSmoother
+
+REFERENCE_NAMES = tuple(
+    [f"{a}{s}" for a in ("x", "y", "z") for s in ("", "_d1", "_d2", "_d3", "_d4")]
+    + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m"]
+)
+
+
+class TrajectoryGenerator:
+    """step(t, dt, z_d derivatives) -> (FlatReference at t, IBVSOutput at t); then advances by dt.
+
+    kinematic=True (Sec. 4.1): the reference is the raw generated pose (no smoothing)."""
+
+    def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False):
+        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height), pose0)
+        self.smoother = ReferenceSmoother(mode.smoother_params())
+        self.smoother.reset(*pose0)
+        self.kinematic = kinematic
+
+    def measure(self, t, u, v, quad_pose) -> bool:
+        return self.ibvs.measure(t, u, v, quad_pose)
+
+    def step(self, t: float, dt: float, zd) -> tuple[FlatReference, IBVSOutput]:
+        out = self.ibvs.step(t, dt, zd[0])
+        if self.kinematic:
+            rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
+        else:
+            rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff)
+        return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
+
+
+def pack_reference(ref: FlatReference, out: IBVSOutput) -> list[float]:
+    """Values in the order of REFERENCE_NAMES."""
+    return [float(a) for a in (*ref.x, *ref.y, *ref.z, *ref.psi, out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m)]
+
+
+def unpack_reference(values) -> tuple[FlatReference, tuple]:
+    """Inverse of pack_reference: (FlatReference, (gen_x, gen_y, gen_psi, v_r, omega_r, x_m, y_m))."""
+    v = [float(a) for a in values]
+    if len(v) != len(REFERENCE_NAMES):
+        raise ValueError(f"expected {len(REFERENCE_NAMES)} reference values, got {len(v)}")
+    return FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])), tuple(v[18:25])

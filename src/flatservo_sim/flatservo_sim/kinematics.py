@@ -1,0 +1,61 @@
+"""State <-> odometry conventions (REP-105: twist in the body frame). No ROS imports.
+
+ZYX Euler angles (phi roll, theta pitch, psi yaw), R = Rz(psi) Ry(theta) Rx(phi). Body angular
+velocity (p, q, r) from the Euler rates of eq. 1:
+    p = phi_dot - psi_dot sin(theta)
+    q = theta_dot cos(phi) + psi_dot cos(theta) sin(phi)
+    r = -theta_dot sin(phi) + psi_dot cos(theta) cos(phi)
+"""
+from __future__ import annotations
+
+import math
+
+
+def rotation(phi: float, theta: float, psi: float):
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    return ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
+            (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
+            (-st, ct * sf, ct * cf))
+
+
+def euler_rates_to_body(phi, theta, phi_d, theta_d, psi_d):
+    return (phi_d - psi_d * math.sin(theta),
+            theta_d * math.cos(phi) + psi_d * math.cos(theta) * math.sin(phi),
+            -theta_d * math.sin(phi) + psi_d * math.cos(theta) * math.cos(phi))
+
+
+def body_to_euler_rates(phi, theta, p, q, r):
+    """Inverse of euler_rates_to_body (singular at theta = +-90 deg)."""
+    sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(theta), math.cos(theta)
+    return p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct
+
+
+def euler_from_quaternion(x, y, z, w):
+    """(phi, theta, psi) of a unit quaternion, ZYX."""
+    phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return phi, theta, psi
+
+
+def state_to_odometry(s):
+    """12-state of eq. 1 -> (position, quaternion xyzw, body linear velocity, body angular velocity)."""
+    x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = s
+    R = rotation(ph, th, ps)
+    v_body = tuple(R[0][i] * vx + R[1][i] * vy + R[2][i] * vz for i in range(3))  # R^T v
+    cr, sr = math.cos(ph / 2), math.sin(ph / 2)
+    cp, sp = math.cos(th / 2), math.sin(th / 2)
+    cy, sy = math.cos(ps / 2), math.sin(ps / 2)
+    q = (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+    return (x, y, z), q, v_body, euler_rates_to_body(ph, th, wph, wth, wps)
+
+
+def odometry_to_state(position, quat, v_body, w_body, psi_hint: float | None = None):
+    """Inverse of state_to_odometry. psi is unwrapped towards psi_hint when given."""
+    ph, th, ps = euler_from_quaternion(*quat)
+    if psi_hint is not None:
+        ps += 2 * math.pi * round((psi_hint - ps) / (2 * math.pi))
+    R = rotation(ph, th, ps)
+    v = tuple(R[i][0] * v_body[0] + R[i][1] * v_body[1] + R[i][2] * v_body[2] for i in range(3))
+    wph, wth, wps = body_to_euler_rates(ph, th, *w_body)
+    return [position[0], position[1], position[2], th, ph, ps, v[0], v[1], v[2], wth, wph, wps]

@@ -1,0 +1,31 @@
+import math
+
+import numpy as np
+
+from flatservo_sim.kinematics import odometry_to_state, state_to_odometry
+from flatservo_sim.quadrotor import Quadrotor
+
+
+def test_state_odometry_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        s = list(rng.uniform(-1, 1, 12))
+        s[3], s[4] = rng.uniform(-1.2, 1.2, 2)
+        s[5] = rng.uniform(-20, 20)  # unwrapped yaw
+        back = odometry_to_state(*state_to_odometry(s), psi_hint=s[5])
+        assert np.allclose(back, s, atol=1e-9)
+
+
+def test_body_rates_match_rotation_derivative():
+    """omega_body^ = R^T R_dot, with R from the plant's Euler angles."""
+    from flatservo_sim.kinematics import rotation
+    q = Quadrotor()
+    q.state = [0, 0, 5, 0.3, -0.2, 0.7, 0, 0, 0, 0.4, -0.5, 0.9]
+    _, _, _, w = state_to_odometry(q.state)
+    R0 = np.array(rotation(q.state[4], q.state[3], q.state[5]))
+    dt = 1e-6
+    s1 = list(q.state)
+    s1[3] += dt * s1[9]; s1[4] += dt * s1[10]; s1[5] += dt * s1[11]
+    R1 = np.array(rotation(s1[4], s1[3], s1[5]))
+    W = R0.T @ (R1 - R0) / dt
+    assert np.allclose([W[2, 1], W[0, 2], W[1, 0]], w, atol=1e-5)
