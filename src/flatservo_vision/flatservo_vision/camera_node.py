@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bisect
 
-from .camera import PinholeCamera
+from .camera import FrameSchedule, PinholeCamera
 from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
 from .image_cdr import encode_image
 from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
@@ -47,9 +47,9 @@ def make_node():
                     encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed))
             except ValueError as exc:
                 raise ParameterError(str(exc)) from None
-            self.period_ns = int(round(1e9 / self.rate))
-            self.next_frame_ns = 0
+            self.schedule = FrameSchedule(self.rate)
             self.car_stamps, self.car_poses = [], []
+            self.pending = None  # a due frame whose car pose (same stamp) has not arrived yet
             self.frames = 0
             self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
             self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
@@ -67,17 +67,24 @@ def make_node():
             self.car_poses.append((x, y, yaw))
             if len(self.car_stamps) > 512:
                 del self.car_stamps[:256], self.car_poses[:256]
+            if self.pending is not None and t >= stamp_to_ns(self.pending.header.stamp):
+                msg, self.pending = self.pending, None
+                self.render(msg)
 
         def on_quad(self, msg):
+            # DDS does not order messages of different writers: a frame at t waits for the car
+            # pose stamped t (deterministic pairing), rendered from on_car if it comes later
             t = stamp_to_ns(msg.header.stamp)
-            if t + self.period_ns < self.next_frame_ns:  # time went backwards: start again
-                self.next_frame_ns = 0
-            if t < self.next_frame_ns or not self.car_stamps:
+            if not self.schedule.due(t):
                 return
+            if not self.car_stamps or self.car_stamps[-1] < t:
+                self.pending = msg
+                return
+            self.render(msg)
+
+        def render(self, msg):
+            t = stamp_to_ns(msg.header.stamp)
             i = bisect.bisect_right(self.car_stamps, t) - 1
-            if i < 0:
-                return
-            self.next_frame_ns = (t // self.period_ns + 1) * self.period_ns
             ch = CHANNELS[self.encoding]
             pixels = self.renderer.render(odom_pose(msg), self.car_poses[i])
             st = msg.header.stamp

@@ -1,0 +1,231 @@
+#!/usr/bin/env python3
+"""Start the flatservo node graph (plant, camera, detector, ibvs, controller + recorder), each
+its own process, in a ROS domain of its own; run the scenario in lockstep; print the metrics
+computed from the recorded bag.
+
+    python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
+    python3 scripts/run_graph.py --duration 60 --wind 5 --summary-json out/graph.json
+"""
+import argparse
+import datetime
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bootstrap import ROOT, ensure_venv  # noqa: E402
+
+ensure_venv()
+
+from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
+from flatservo_sim.scenario import ScenarioError, load_scenario  # noqa: E402
+from flatservo_vision.camera import PinholeCamera  # noqa: E402
+from flatservo_vision.car_model import CarGeometry  # noqa: E402
+from flatservo_vision.ros_common import DomainLease, ros_env  # noqa: E402
+
+NODES = (  # (name, module)
+    ("plant", "flatservo_sim.plant_node"),
+    ("camera", "flatservo_vision.camera_node"),
+    ("detector", "flatservo_vision.detector_node"),
+    ("ibvs", "flatservo_control.ibvs_node"),
+    ("controller", "flatservo_control.controller_node"),
+    ("recorder", "flatservo_sim.recorder_node"),
+)
+
+
+def _nonneg(s):
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {s!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {s}")
+    return v
+
+
+def _positive(s):
+    v = _nonneg(s)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
+    return v
+
+
+def build_parser():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path (dynamic scenarios)")
+    p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE)
+    p.add_argument("--duration", type=_positive, default=None, metavar="S")
+    p.add_argument("--wind", type=_nonneg, default=None, metavar="MPS")
+    p.add_argument("--seed", type=int, default=0)
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", action="store_true", default=True, help="deterministic lockstep (default)")
+    mode.add_argument("--realtime", action="store_true", help="paced to the wall clock (not implemented yet)")
+    rec = p.add_mutually_exclusive_group()
+    rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
+    rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
+    p.add_argument("--summary-json", type=Path, default=None, metavar="FILE")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR")
+    p.add_argument("--domain-id", type=int, default=None, metavar="N")
+    p.add_argument("--quiet", action="store_true")
+    return p
+
+
+class Graph:
+    def __init__(self, env, log_dir: Path, params: dict):
+        self.env, self.log_dir, self.procs = env, log_dir, {}
+        for name, module in NODES:
+            if name not in params:
+                continue
+            args = [sys.executable, "-m", module, "--ros-args", "-r", f"__node:={name}"]
+            for k, v in params[name].items():
+                args += ["-p", f"{k}:={v}"]
+            log = open(log_dir / f"{name}.log", "w")
+            self.procs[name] = (subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log)
+
+    def poll(self):
+        return {n: p.poll() for n, (p, _) in self.procs.items()}
+
+    def tail(self, name, n=12):
+        try:
+            return "".join((self.log_dir / f"{name}.log").read_text().splitlines(True)[-n:])
+        except OSError:
+            return ""
+
+    def stop(self, names=None, timeout=15.0):
+        names = names or list(self.procs)
+        for n in names:
+            p, _ = self.procs[n]
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        end = time.monotonic() + timeout
+        for n in names:
+            p, log = self.procs[n]
+            try:
+                p.wait(max(0.1, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+            log.close()
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.realtime:
+        print("run_graph.py: error: --realtime is not implemented yet (lockstep only)", file=sys.stderr)
+        return 2
+    try:
+        sc = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
+    if sc.model != "dynamic":
+        print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
+        return 2
+    duration = args.duration or sc.duration
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    bag = None if args.no_record else (args.record or run_dir / "bag")
+    try:
+        lease = DomainLease(args.domain_id)
+    except RuntimeError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
+    env = ros_env(lease.domain_id)
+    print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
+          f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+          f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo /vision/target", flush=True)
+    cam, geom = PinholeCamera(), CarGeometry()
+    meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
+            "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
+            "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
+            "seed": args.seed, "wind_mps": args.wind}
+    common = {"use_sim_time": "true"}
+    params = {
+        "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
+                      wind=float(args.wind if args.wind is not None else -1.0),
+                      expected_subscribers=3 if bag is None else 4),
+        "camera": dict(common, seed=args.seed),
+        "detector": dict(common),
+        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source)),
+        "controller": dict(common, mode=args.controller),
+    }
+    if bag is not None:
+        params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+    graph = Graph(env, run_dir, params)
+    interrupted = []
+
+    def on_signal(signum, _frame):
+        interrupted.append(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    wall0 = time.monotonic()
+    rc = 0
+    try:
+        while True:
+            time.sleep(0.2)
+            states = graph.poll()
+            if interrupted:
+                print(f"\ninterrupted ({signal.Signals(interrupted[0]).name}): stopping the graph", file=sys.stderr)
+                rc = 128 + interrupted[0]
+                break
+            if states["plant"] is not None:
+                if states["plant"] != 0:
+                    print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
+                    rc = 1
+                break
+            dead = [n for n, s in states.items() if s is not None]
+            if dead:
+                n = dead[0]
+                print(f"\nnode '{n}' died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)
+                rc = 1
+                break
+            if not args.quiet and sys.stdout.isatty():
+                print(f"\r  wall {time.monotonic() - wall0:6.1f} s", end="", flush=True)
+    finally:
+        graph.stop()
+        lease.release()
+    wall = time.monotonic() - wall0
+    if not args.quiet and sys.stdout.isatty():
+        print()
+    if rc != 0 or bag is None:
+        if bag is not None:
+            print(f"bag: {bag}")
+        return rc
+    from flatservo_sim.bag_eval import BagError, read_run
+    from flatservo_sim.evaluation import evaluate, format_table
+
+    try:
+        frames, ticks, bmeta = read_run(bag)
+    except BagError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 1
+    bmeta["wall_s"] = wall
+    metrics = evaluate(frames, ticks, bmeta)
+    metrics["measurement"] = "graph (render+detect, lockstep)"
+    metrics["topic_counts"] = bmeta["topic_counts"]
+    print(f"{sc.name} / {args.controller}  (graph, lockstep, domain {lease.domain_id})")
+    print(format_table(metrics))
+    print(f"bag: {bag}")
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(metrics, indent=2) + "\n")
+    if args.plots:
+        from flatservo_sim.plots import write_figures
+
+        for f in write_figures(frames, ticks, bmeta, args.plots):
+            print(f"figure: {f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""controller node: loop 1 (altitude, eq. 3-5) + loop 3 (flatness tracking, eq. 28-35), mode
+paper or improved. For every step it pairs /quad/odom and /ibvs/reference by stamp and publishes
+/controller/command (geometry_msgs/AccelStamped, docs/topics.md) with the same stamp.
+"""
+from __future__ import annotations
+
+from flatservo_sim.kinematics import odometry_to_state
+from flatservo_sim.quadrotor import QuadrotorParams
+from flatservo_vision.ros_common import declare, qos, run_node
+from flatservo_vision.ros_conv import stamp_to_ns
+
+from .generator import REFERENCE_NAMES, unpack_reference
+from .modes import MODES, mode_config
+
+
+def make_node():
+    from geometry_msgs.msg import AccelStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from trajectory_msgs.msg import JointTrajectory
+
+    class ControllerNode(Node):
+        def __init__(self):
+            super().__init__("controller")
+            mode = declare(self, "mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
+            self.rate = declare(self, "control_rate", 200, "control rate [Hz]", lambda v: v >= 200, ">= 200")
+            p = QuadrotorParams()
+            self.ctrl = mode_config(mode).controller(u1_max=p.u1_max, g=p.g)
+            self.odom, self.refs = {}, {}
+            self.psi = None
+            self.rejected = 0
+            self.pub = self.create_publisher(AccelStamped, "/controller/command", qos("state"))
+            self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"))
+            self.create_subscription(JointTrajectory, "/ibvs/reference", self.on_ref, qos("state"))
+            self._Accel = AccelStamped
+
+        def on_odom(self, msg):
+            p, o, v, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear, msg.twist.twist.angular
+            s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), self.psi)
+            self.psi = s[5]
+            self.odom[stamp_to_ns(msg.header.stamp)] = s
+            self.try_step()
+
+        def on_ref(self, msg):
+            if list(msg.joint_names) != list(REFERENCE_NAMES) or len(msg.points) != 1:
+                self.rejected += 1
+                self.get_logger().warn("reference rejected: unexpected joint_names or points", throttle_duration_sec=2.0)
+                return
+            self.refs[stamp_to_ns(msg.header.stamp)] = unpack_reference(msg.points[0].positions)[0]
+            self.try_step()
+
+        def try_step(self):
+            for t in sorted(set(self.odom) & set(self.refs)):
+                u1, u2, u3, u4 = self.ctrl.compute(self.odom.pop(t), self.refs.pop(t), 1.0 / self.rate)
+                m = self._Accel()
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
+                m.header.frame_id = "quad/base_link"
+                m.accel.linear.z, m.accel.angular.y, m.accel.angular.x, m.accel.angular.z = u1, u2, u3, u4
+                self.pub.publish(m)
+            for store in (self.odom, self.refs):  # drop unmatched entries older than 2 s
+                if store:
+                    newest = max(store)
+                    for old in [s for s in store if s < newest - 2_000_000_000]:
+                        del store[old]
+
+    return ControllerNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

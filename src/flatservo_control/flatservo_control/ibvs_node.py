@@ -1,0 +1,134 @@
+"""ibvs node: loop 2 (Dynamic IBVS eq. 6-17 + loop closure + target-motion compensation +
+reference smoothing) over flatservo_control.generator. Publishes /ibvs/reference per odometry
+step (trajectory_msgs/JointTrajectory, names in generator.REFERENCE_NAMES).
+
+Synchronisation by stamps, with a fixed latency: the reference for step t_k uses every detection
+of a frame stamped t_f <= t_k - latency_steps / control_rate (one control period by default). The
+node replays the camera's frame schedule (camera.FrameSchedule) on the odometry stamps, so it
+knows which detections must exist and waits for them: the result does not depend on how long
+rendering and detection took. A detection that does not come within detection_timeout_s of wall
+time stops the node with an error naming the frame (exit 3).
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+
+from flatservo_vision.camera import FrameSchedule, PinholeCamera
+from flatservo_vision.car_model import CarGeometry
+from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
+
+from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
+from .gains import GainError
+from .modes import MODES, mode_config
+
+EXIT_STALL = 3
+
+
+def make_node():
+    from geometry_msgs.msg import PointStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from flatservo_sim.scenario import ScenarioError, load_scenario
+
+    class IBVSNode(Node):
+        def __init__(self):
+            super().__init__("ibvs")
+            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+            mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
+            name = d("scenario", "paper-4.2", "scenario (for the altitude profile z_d(t))")
+            self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
+            cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
+            self.latency = d("latency_steps", 1, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
+            self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
+            k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
+            k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
+            try:
+                import dataclasses
+
+                from .gains import IBVSGains
+                self.mode = dataclasses.replace(mode_config(mode), ibvs_gains=IBVSGains(k1, k2))
+                self.alt = load_scenario(name).altitude
+            except (ScenarioError, GainError) as exc:
+                raise ParameterError(str(exc)) from None
+            self.camera, self.car = PinholeCamera(), CarGeometry()
+            self.schedule = FrameSchedule(cam_rate)
+            self.dt = 1.0 / self.control_rate
+            self.gen = None
+            self.poses = {}            # t_ns -> (x, y, z, psi) measured at that stamp
+            self.pending = deque()     # odometry stamps waiting for their reference
+            self.frames = deque()      # due frame stamps, in order
+            self.detections = {}       # t_ns -> (u, v)
+            self.wait_since = None
+            self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
+            self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"))
+            self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
+            # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
+            # which only advances once the run has started
+            from rclpy.clock import Clock as RosClock, ClockType
+            self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+            self._types = (JointTrajectory, JointTrajectoryPoint)
+
+        def on_odom(self, msg):
+            t = stamp_to_ns(msg.header.stamp)
+            pose = odom_pose(msg)
+            if self.gen is None:
+                self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height)
+            self.poses[t] = pose
+            if self.schedule.due(t):
+                self.frames.append(t)
+            self.pending.append(t)
+            self.process()
+
+        def on_target(self, msg):
+            self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y)
+            self.process()
+
+        def process(self):
+            JointTrajectory, JointTrajectoryPoint = self._types
+            lat = self.latency * 1_000_000_000 // self.control_rate
+            while self.pending:
+                tk = self.pending[0]
+                while self.frames and self.frames[0] <= tk - lat:
+                    tf = self.frames[0]
+                    if tf not in self.detections:
+                        self.wait_since = self.wait_since or time.monotonic()
+                        return  # wait for the detection of frame tf
+                    u, v = self.detections.pop(tf)
+                    self.gen.measure(tf / 1e9, u, v, self.poses[tf])
+                    self.frames.popleft()
+                self.pending.popleft()
+                self.wait_since = None
+                t = tk / 1e9
+                ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
+                msg = JointTrajectory()
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tk, 1_000_000_000)
+                msg.header.frame_id = "world"
+                msg.joint_names = list(REFERENCE_NAMES)
+                pt = JointTrajectoryPoint()
+                pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out)]
+                msg.points = [pt]
+                self.pub.publish(msg)
+                oldest = self.frames[0] if self.frames else tk
+                for old in [s for s in self.poses if s < min(oldest, tk) - 1_000_000_000]:
+                    del self.poses[old]
+
+        def watchdog(self):
+            if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:
+                self.get_logger().error(f"stalled: no /vision/target for the frame stamped {self.frames[0] / 1e9:.3f} s "
+                                        f"within {self.timeout:g} s (camera or detector not answering)")
+                raise SystemExit(EXIT_STALL)
+
+    return IBVSNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

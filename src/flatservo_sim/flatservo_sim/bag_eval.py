@@ -1,0 +1,109 @@
+"""A recorded graph run (rosbag2 + MCAP) -> the same time series as the in-process SimLog, so the
+metrics and figures come from flatservo_sim.evaluation / plots. Reads with `rosbags` (no rclpy).
+
+Ticks: the control steps that have odometry, reference and command with the same stamp.
+Frames: one per /vision/target; the ground-truth image point is recomputed from the recorded
+/quad/odom and /car/odom at the frame's stamp with the same camera model.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
+from flatservo_vision.camera import PinholeCamera
+from flatservo_vision.car_model import CarGeometry
+
+from .kinematics import euler_from_quaternion, odometry_to_state
+
+
+class BagError(ValueError):
+    pass
+
+
+def read_run(bag: Path):
+    """-> (frames, ticks, meta) for evaluation.evaluate, plus per-topic counts in meta['topic_counts']."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    bag = Path(bag)
+    try:
+        reader = AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY))
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for unreadable bags
+        raise BagError(f"{bag}: cannot open the bag: {exc}") from None
+    try:
+        quad, car, ref, cmd, target = {}, {}, {}, {}, {}
+        counts = {}
+        psi_prev = None
+        for conn, t, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic not in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/vision/target"):
+                continue
+            m = reader.deserialize(raw, conn.msgtype)
+            stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            if conn.topic == "/quad/odom":
+                p, o, v, w = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
+                s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), psi_prev)
+                psi_prev = s[5]
+                quad[stamp] = s
+            elif conn.topic == "/car/odom":
+                o = m.pose.pose.orientation
+                car[stamp] = (m.pose.pose.position.x, m.pose.pose.position.y, euler_from_quaternion(o.x, o.y, o.z, o.w)[2])
+            elif conn.topic == "/ibvs/reference":
+                if list(m.joint_names) != list(REFERENCE_NAMES):
+                    raise BagError(f"{bag}: /ibvs/reference has unexpected joint_names")
+                ref[stamp] = unpack_reference(m.points[0].positions)
+            elif conn.topic == "/controller/command":
+                a = m.accel
+                cmd[stamp] = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
+            else:
+                target[stamp] = (m.point.x, m.point.y)
+    finally:
+        reader.close()
+    import yaml
+
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        meta = json.loads((info.get("custom_data") or {}).get("flatservo", "{}"))
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
+        raise BagError(f"{bag}: unreadable metadata.yaml: {exc}") from None
+    if not meta:
+        raise BagError(f"{bag}: no flatservo run metadata (custom_data) in metadata.yaml")
+    stamps = sorted(set(quad) & set(ref) & set(cmd) & set(car))
+    if not stamps:
+        raise BagError(f"{bag}: no control step with odometry, reference and command")
+    # unwrap the car heading for plots and heading errors
+    car_th = np.unwrap([car[s][2] for s in stamps])
+    ticks = {
+        "t": np.array(stamps, float) / 1e9,
+        "state": np.array([quad[s] for s in stamps]),
+        "ref_x": np.array([ref[s][0].x for s in stamps]), "ref_y": np.array([ref[s][0].y for s in stamps]),
+        "ref_z": np.array([ref[s][0].z for s in stamps]), "ref_psi": np.array([ref[s][0].psi for s in stamps]),
+        "gen": np.array([ref[s][1] for s in stamps]),
+        "u_cmd": np.array([cmd[s] for s in stamps]), "u_applied": np.array([cmd[s] for s in stamps]),
+        "car": np.column_stack([[car[s][0] for s in stamps], [car[s][1] for s in stamps], car_th]),
+    }
+    cam = PinholeCamera()
+    geom = CarGeometry()
+    fr = {k: [] for k in ("t", "u", "v", "depth", "in_view", "u_meas", "v_meas", "car_x", "car_y", "car_theta")}
+    for s in sorted(target):
+        if s not in quad or s not in car:
+            continue
+        q, c = quad[s], car[s]
+        P = (c[0] + geom.hood_offset * math.cos(c[2]), c[1] + geom.hood_offset * math.sin(c[2]), geom.hood_height)
+        u, v, depth = cam.project(P, (q[0], q[1], q[2], q[5]))
+        seen = cam.in_image(u, v)
+        fr["t"].append(s / 1e9); fr["u"].append(u if seen else math.nan); fr["v"].append(v if seen else math.nan)
+        fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
+        fr["u_meas"].append(target[s][0]); fr["v_meas"].append(target[s][1])
+        fr["car_x"].append(c[0]); fr["car_y"].append(c[1]); fr["car_theta"].append(c[2])
+    frames = {k: np.asarray(v, float) for k, v in fr.items()}
+    meta["topic_counts"] = counts
+    meta.setdefault("camera", cam.camera_info_fields())
+    meta.setdefault("hood_offset_m", geom.hood_offset)
+    meta.setdefault("hood_height_m", geom.hood_height)
+    return frames, ticks, meta

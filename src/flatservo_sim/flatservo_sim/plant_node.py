@@ -1,0 +1,146 @@
+"""plant node: quadrotor (eq. 1-2) + car (eq. 36-38) + wind; owns time. Thin wrapper over the core.
+
+Lockstep protocol (deterministic): at control step k (t_k = k / control_rate) it publishes
+/clock, /car/odom then /quad/odom stamped t_k, waits for /controller/command stamped t_k, applies
+it for one control period (plant_rate / control_rate RK4 steps, wind included) and moves to k+1.
+It starts when the expected subscribers are matched, exits 0 after `duration`, and exits 3 with
+an error naming what it waited for if no command arrives within step_timeout_s of wall time.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from flatservo_vision.ros_common import ParameterError, declare, nonneg, positive, qos, run_node
+from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
+
+from .car import Car
+from .kinematics import state_to_odometry
+from .quadrotor import Quadrotor, QuadrotorParams
+from .scenario import ScenarioError, load_scenario
+from .wind import Wind
+
+EXIT_STALL = 3
+
+
+def make_node():
+    from geometry_msgs.msg import AccelStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+
+    class PlantNode(Node):
+        def __init__(self):
+            super().__init__("plant")
+            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+            name = d("scenario", "paper-4.2", "scenario name or YAML path")
+            self.seed = d("seed", 0, "gust seed", lambda v: v >= 0, ">= 0")
+            wind = d("wind", -1.0, "mean wind [m/s] (-1: the scenario's)", lambda v: v == -1.0 or nonneg(v), ">= 0 or -1")
+            dur = d("duration", -1.0, "simulated seconds (-1: the scenario's)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
+            self.plant_rate = d("plant_rate", 1000, "RK4 rate [Hz]", lambda v: v > 0, "> 0")
+            self.control_rate = d("control_rate", 200, "control/odometry rate [Hz]",
+                                  lambda v: 200 <= v <= self.plant_rate and self.plant_rate % v == 0,
+                                  ">= 200 and a divisor of plant_rate")
+            self.expected = d("expected_subscribers", 3, "subscribers of /quad/odom to wait for", lambda v: v >= 0, ">= 0")
+            self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
+            try:
+                sc = load_scenario(name)
+            except ScenarioError as exc:
+                raise ParameterError(f"parameter 'scenario': {exc}") from None
+            if sc.model != "dynamic":
+                raise ParameterError(f"parameter 'scenario': {sc.name} is kinematic; the graph runs dynamic scenarios")
+            if wind >= 0:
+                sc = sc.with_wind(wind)
+            self.sc = sc
+            self.duration = sc.duration if dur == -1.0 else dur
+            x0, y0, z0, psi0 = sc.quad_initial
+            self.quad = Quadrotor(QuadrotorParams())
+            self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            self.car = Car(sc.wheels, pose=sc.car_initial)
+            self.wind = Wind(sc.wind, seed=self.seed)
+            self.k = 0
+            self.n_steps = int(round(self.duration * self.control_rate))
+            self.sub_steps = self.plant_rate // self.control_rate
+            self.started = False
+            self.last_progress = time.monotonic()
+            self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
+            self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
+            self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
+            self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
+            # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
+            # which only advances once the run has started
+            from rclpy.clock import Clock as RosClock, ClockType
+            self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+            self._types = (Clock, Odometry)
+            self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, lockstep")
+
+        def t_ns(self, k):
+            return k * 1_000_000_000 // self.control_rate
+
+        def publish_step(self):
+            Clock, Odometry = self._types
+            stamp = ns_to_stamp(self.t_ns(self.k), type(Clock().clock))
+            c = Clock()
+            c.clock = stamp
+            self.pub_clock.publish(c)
+            t = self.t_ns(self.k) / 1e9
+            self.car.advance_to(t)
+            v, w = self.car.velocities(t)
+            cm = Odometry()
+            cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
+            cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
+            cm.pose.pose.orientation.z, cm.pose.pose.orientation.w = math.sin(self.car.pose[2] / 2), math.cos(self.car.pose[2] / 2)
+            cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
+            self.pub_car.publish(cm)
+            pos, q, vb, wb = state_to_odometry(self.quad.state)
+            qm = Odometry()
+            qm.header.stamp, qm.header.frame_id, qm.child_frame_id = stamp, "world", "quad/base_link"
+            p = qm.pose.pose
+            p.position.x, p.position.y, p.position.z = pos
+            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+            tw = qm.twist.twist
+            tw.linear.x, tw.linear.y, tw.linear.z = vb
+            tw.angular.x, tw.angular.y, tw.angular.z = wb
+            self.pub_quad.publish(qm)
+            self.last_progress = time.monotonic()
+
+        def watchdog(self):
+            if not self.started:
+                if self.pub_quad.get_subscription_count() >= self.expected and self.pub_car.get_subscription_count() >= 1:
+                    self.started = True
+                    self.get_logger().info("subscribers matched: starting")
+                    self.publish_step()
+                return
+            if time.monotonic() - self.last_progress > self.step_timeout:
+                self.get_logger().error(f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
+                                        f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
+                raise SystemExit(EXIT_STALL)
+
+        def on_command(self, msg):
+            t = stamp_to_ns(msg.header.stamp)
+            if not self.started or t != self.t_ns(self.k):
+                return  # a stale or foreign command: ignored (counted by the recorder)
+            a = msg.accel
+            u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
+            dt = 1.0 / self.plant_rate
+            if self.wind.active:
+                for _ in range(self.sub_steps):
+                    s = self.quad.state
+                    self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
+            else:
+                self.quad.step(u, dt, steps=self.sub_steps)
+            self.k += 1
+            if self.k > self.n_steps:
+                self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}")
+                raise SystemExit(0)
+            self.publish_step()
+
+    return PlantNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

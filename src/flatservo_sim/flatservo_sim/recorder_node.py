@@ -1,0 +1,82 @@
+"""recorder node: subscribes every graph topic serialized (raw=True, no re-encoding) and writes a
+rosbag2 directory: metadata.yaml (version 9, storage mcap, topics with types, counts and offered
+QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, zstd-compressed chunks), written
+with `rosbags`. The log time of a message is its sim-time stamp (every recorded type starts with a
+Header or is a Clock, so the stamp is the first 8 bytes after the CDR encapsulation header).
+SIGINT/SIGTERM close the bag cleanly.
+"""
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+from flatservo_vision.ros_common import ParameterError, declare, qos, run_node
+
+from .graph_topics import GRAPH_TOPICS
+
+
+def _rosbags_qos(kind: str):
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    depth = {"state": 50, "image": 5, "clock": 1}[kind]
+    rel = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
+    inf = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
+    return Qos(history=QosHistory.KEEP_LAST, depth=depth, reliability=rel, durability=QosDurability.VOLATILE,
+               deadline=inf, lifespan=inf, liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=inf,
+               avoid_ros_namespace_conventions=False)
+
+
+def make_node():
+    from rclpy.node import Node
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    import importlib
+
+    class RecorderNode(Node):
+        def __init__(self):
+            super().__init__("recorder")
+            bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
+            meta = declare(self, "run_metadata", "{}", "JSON stored in the bag's custom_data['flatservo']")
+            if Path(bag).exists():
+                raise ParameterError(f"parameter 'bag': {bag} already exists")
+            try:
+                json.loads(meta)
+            except ValueError as exc:
+                raise ParameterError(f"parameter 'run_metadata': not JSON: {exc}") from None
+            ts = get_typestore(Stores.ROS2_JAZZY)
+            self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            self.writer.set_custom_data("flatservo", meta)
+            self.writer.open()
+            self.counts = {}
+            for topic, msgtype, kind in GRAPH_TOPICS:
+                conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
+                pkg, _, name = msgtype.split("/")
+                cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
+                self.counts[topic] = 0
+                self.create_subscription(cls, topic, lambda data, c=conn, t=topic: self.write(c, t, data), qos(kind), raw=True)
+            self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
+
+        def write(self, conn, topic, data: bytes):
+            sec, nsec = struct.unpack_from("<iI", data, 4)
+            self.writer.write(conn, sec * 1_000_000_000 + nsec, data)
+            self.counts[topic] += 1
+
+        def destroy_node(self):
+            if self.writer is not None:
+                self.writer.close()
+                self.writer = None
+                self.get_logger().info("bag closed: " + ", ".join(f"{t} {n}" for t, n in self.counts.items()))
+            return super().destroy_node()
+
+    return RecorderNode()
+
+
+def main(argv=None) -> int:
+    return run_node(make_node, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
