@@ -104,7 +104,7 @@ def suite_transport(args):
             print(f"  {label:16s} {results[label]}")
     figures = dict(results["flatservo_defaults"])
     figures["fastdds_default"] = results["fastdds_default"]
-    body = ("| transport (640x480 rgb8, 30 Hz, 30 s, reliable keep-last 5) | median | p99 | max | sent | lost |\n|---|---|---|---|---|---|\n"
+    body = ("| transport (640x480 rgb8, 30 Hz, 30 s, reliable keep-all) | median | p99 | max | sent | lost |\n|---|---|---|---|---|---|\n"
             + "".join(f"| {k} | {v['latency_ms_median']} ms | {v['latency_ms_p99']} ms | {v['latency_ms_max']} ms | "
                       f"{v['frames_sent']} | {v['frames_lost']} |\n" for k, v in results.items())
             + "\nTarget: median <= 3 ms and no frame lost with flatservo's defaults, which every node applies "

@@ -71,6 +71,8 @@ def build_parser():
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR")
     p.add_argument("--domain-id", type=int, default=None, metavar="N")
+    p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
+                   help="wall seconds a node may take to answer one step before the run stops (default 20)")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -152,15 +154,17 @@ def main(argv=None) -> int:
     params = {
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
-                      expected_subscribers=3 if bag is None else 4),
+                      expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
+                      step_timeout_s=args.step_timeout),
         "camera": dict(common, seed=args.seed),
         "detector": dict(common),
-        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source)),
+        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout),
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
     graph = Graph(env, run_dir, params)
+    (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
     interrupted = []
 
     def on_signal(signum, _frame):
@@ -182,6 +186,8 @@ def main(argv=None) -> int:
                 if states["plant"] != 0:
                     print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
                     rc = 1
+                else:
+                    time.sleep(2.0)  # let the last messages reach the recorder before stopping it
                 break
             dead = [n for n, s in states.items() if s is not None]
             if dead:

@@ -12,6 +12,10 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    entry_points={"console_scripts": [
+        "ibvs_node = flatservo_control.ibvs_node:main",
+        "controller_node = flatservo_control.controller_node:main",
+    ]},
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",

@@ -12,6 +12,10 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    entry_points={"console_scripts": [
+        "plant_node = flatservo_sim.plant_node:main",
+        "recorder_node = flatservo_sim.recorder_node:main",
+    ]},
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",

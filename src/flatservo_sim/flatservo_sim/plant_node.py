@@ -42,6 +42,8 @@ def make_node():
                                   lambda v: 200 <= v <= self.plant_rate and self.plant_rate % v == 0,
                                   ">= 200 and a divisor of plant_rate")
             self.expected = d("expected_subscribers", 3, "subscribers of /quad/odom to wait for", lambda v: v >= 0, ">= 0")
+            self.expected_car = d("expected_car_subscribers", 1, "subscribers of /car/odom to wait for", lambda v: v >= 0, ">= 0")
+            self.grace = d("start_grace_s", 1.0, "wall seconds to wait after matching, for the other pairs", nonneg, ">= 0")
             self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
             try:
                 sc = load_scenario(name)
@@ -62,11 +64,12 @@ def make_node():
             self.n_steps = int(round(self.duration * self.control_rate))
             self.sub_steps = self.plant_rate // self.control_rate
             self.started = False
+            self.matched_at = None
             self.last_progress = time.monotonic()
             self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
             self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
             self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
-            self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
+            self.sub_cmd = self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
             # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
             # which only advances once the run has started
             from rclpy.clock import Clock as RosClock, ClockType
@@ -106,7 +109,14 @@ def make_node():
 
         def watchdog(self):
             if not self.started:
-                if self.pub_quad.get_subscription_count() >= self.expected and self.pub_car.get_subscription_count() >= 1:
+                matched = (self.pub_quad.get_subscription_count() >= self.expected
+                           and self.pub_car.get_subscription_count() >= self.expected_car
+                           and self.sub_cmd.get_publisher_count() >= 1)
+                if not matched:
+                    self.matched_at = None
+                elif self.matched_at is None:
+                    self.matched_at = time.monotonic()
+                elif time.monotonic() - self.matched_at >= self.grace:
                     self.started = True
                     self.get_logger().info("subscribers matched: starting")
                     self.publish_step()

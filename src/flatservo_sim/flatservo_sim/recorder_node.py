@@ -19,10 +19,10 @@ from .graph_topics import GRAPH_TOPICS
 def _rosbags_qos(kind: str):
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-    depth = {"state": 50, "image": 5, "clock": 1}[kind]
+    depth = 1 if kind == "clock" else 0
     rel = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
     inf = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
-    return Qos(history=QosHistory.KEEP_LAST, depth=depth, reliability=rel, durability=QosDurability.VOLATILE,
+    return Qos(history=QosHistory.KEEP_LAST if kind == "clock" else QosHistory.KEEP_ALL, depth=depth, reliability=rel, durability=QosDurability.VOLATILE,
                deadline=inf, lifespan=inf, liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=inf,
                avoid_ros_namespace_conventions=False)
 

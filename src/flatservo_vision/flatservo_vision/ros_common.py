@@ -94,20 +94,21 @@ class DomainLease:
 # ---- QoS ---------------------------------------------------------------------------------------
 def qos(kind: str):
     """The project's QoS choices (docs/topics.md):
-    state   reliable, keep last 50, volatile — odometry, references, commands, detections: every
-            sample matters for determinism and for the bag, and a burst must not drop one;
-    image   reliable, keep last 5 — lossless on the host (shared memory), small history because an
-            image is 900 KiB;
+    state   reliable, keep all, volatile — odometry, references, commands, detections: every sample
+            matters for determinism and for the bag; keep-all makes a slow reader (the recorder)
+            throttle the writers instead of losing samples (keep-last lost ~4 % of them);
+    image   reliable, keep all — lossless; in lockstep a slow reader throttles the camera (with keep
+            last 5 the recorder lost ~1 % of the images while compressing chunks);
     latched reliable, keep last 1, transient local — camera_info-like configuration;
     clock   best effort, keep last 1 — what rclpy's TimeSource subscribes with.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     if kind == "state":
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
+        return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
     if kind == "image":
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.RELIABLE,
+        return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
     if kind == "latched":
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,

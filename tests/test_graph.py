@@ -1,0 +1,136 @@
+"""The five-node graph started by scripts/run_graph.py (slow tier): tracking from the bag,
+determinism, SIGINT, a dying node, a stalled node, two graphs at once, no orphan processes."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = str(ROOT / "tests" / "data" / "graph-short.yaml")
+
+
+def run_graph(tmp, *args, wait=True, timeout=600):
+    cmd = [sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--record", str(tmp / "bag"), "--quiet", *args]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    if not wait:
+        return p
+    out, err = p.communicate(timeout=timeout)
+    return p.returncode, out, err
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is not a running orphan
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def assert_no_orphans(tmp):
+    pids = json.loads((tmp / "pids.json").read_text())
+    assert len(pids) == 6
+    end = time.monotonic() + 5
+    while any(alive(p) for p in pids.values()) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert not [n for n, p in pids.items() if alive(p)]
+
+
+def commands(bag):
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as r:
+        return [(t, bytes(raw)) for c, t, raw in r.messages() if c.topic == "/controller/command"]
+
+
+def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
+    rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--summary-json", str(tmp_path / "m.json"))
+    assert rc == 0, out + err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 3.0 and m["max_tilt_deg"] <= 35.0, m
+    counts = m["topic_counts"]
+    steps = 30 * 200 + 1
+    assert counts["/quad/odom"] == counts["/car/odom"] == counts["/ibvs/reference"] == counts["/controller/command"] == steps
+    assert counts["/camera/image_raw"] == counts["/camera/camera_info"] == counts["/vision/target"] == 30 * 30 + 1
+    # the bag is a rosbag2 directory readable by rosbags and by the mcap reader
+    from mcap.reader import make_reader
+
+    meta = (tmp_path / "bag" / "metadata.yaml").read_text()
+    assert "version: 9" in meta and "storage_identifier: mcap" in meta
+    with open(next((tmp_path / "bag").glob("*.mcap")), "rb") as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        assert header.profile == "ros2"
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        assert {ci.compression for ci in summary.chunk_indexes} == {"zstd"}
+    assert_no_orphans(tmp_path)
+
+
+def test_graph_is_deterministic(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    pa = run_graph(a, "--scenario", SHORT, "--duration", "8", "--seed", "3", wait=False)
+    pb = run_graph(b, "--scenario", SHORT, "--duration", "8", "--seed", "3", wait=False)  # at once: own domains
+    for p in (pa, pb):
+        out, err = p.communicate(timeout=600)
+        assert p.returncode == 0, out + err
+    ca, cb = commands(a / "bag"), commands(b / "bag")
+    assert len(ca) == 8 * 200 + 1 and ca == cb  # bit-identical command streams
+
+
+def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
+    p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
+    end = time.monotonic() + 120
+    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
+        time.sleep(0.2)
+    time.sleep(6.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, out + err
+    assert_no_orphans(tmp_path)
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([tmp_path / "bag"]) as r:
+        assert sum(1 for _ in r.messages()) > 0
+
+
+def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
+    p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
+    end = time.monotonic() + 120
+    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
+        time.sleep(0.2)
+    time.sleep(5.0)
+    os.kill(json.loads((tmp_path / "pids.json").read_text())["detector"], signal.SIGKILL)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 1 and "detector" in err, out + err
+    assert_no_orphans(tmp_path)
+
+
+def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
+    p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", wait=False)
+    end = time.monotonic() + 120
+    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
+        time.sleep(0.2)
+    time.sleep(5.0)
+    pid = json.loads((tmp_path / "pids.json").read_text())["detector"]
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        out, err = p.communicate(timeout=120)
+    finally:
+        try:
+            os.kill(pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
+    assert p.returncode == 1 and "stalled" in err, out + err
+    assert_no_orphans(tmp_path)
