@@ -27,17 +27,25 @@ class SinusoidSum:
     slope: float = 0.0
 
     def value(self, t: float) -> float:
-        return self.offset + self.slope * t + sum(k.amp * math.sin(k.w * t + k.phase) for k in self.terms)
+        v = self.offset + self.slope * t
+        for k in self.terms:
+            v += k.amp * math.sin(k.w * t + k.phase)
+        return v
 
     def derivatives(self, t: float, order: int = 4) -> list[float]:
-        """[f, f', ..., f^(order)] analytically."""
-        out = [self.value(t)]
-        for n in range(1, order + 1):
-            # d^n/dt^n sin(wt+p) = w^n sin(wt + p + n*pi/2)
-            d = sum(k.amp * k.w ** n * math.sin(k.w * t + k.phase + n * math.pi / 2) for k in self.terms)
-            if n == 1:
-                d += self.slope
-            out.append(d)
+        """[f, f', ..., f^(order)] analytically: d^n/dt^n sin(a) = w^n sin(a + n pi/2), i.e. the
+        cycle sin, cos, -sin, -cos (one sin and one cos per term)."""
+        out = [self.offset + self.slope * t] + [0.0] * order
+        if order >= 1:
+            out[1] = self.slope
+        for k in self.terms:
+            a = k.w * t + k.phase
+            s, c = math.sin(a), math.cos(a)
+            cyc = (s, c, -s, -c)
+            wn = k.amp
+            for n in range(order + 1):
+                out[n] += wn * cyc[n % 4]
+                wn *= k.w
         return out
 
 

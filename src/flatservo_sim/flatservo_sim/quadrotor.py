@@ -102,7 +102,16 @@ class Quadrotor:
         return tuple(a * u1 + b * u2 + c * u3 + d * u4 for a, b, c, d in self._unmix_rows)
 
     def realisable(self, u) -> tuple[tuple, tuple, bool]:
-        """Clip the thrusts for u to the rotor limits; return (u_applied, T, saturated)."""
+        """Clip the thrusts for u to the rotor limits; return (u_applied, T, saturated).
+        The last result is reused while the same command object is applied (zero-order hold)."""
+        cached = getattr(self, "_realised", None)
+        if cached is not None and cached[0] is u:
+            return cached[1]
+        result = self._realise(u)
+        self._realised = (u, result)
+        return result
+
+    def _realise(self, u) -> tuple[tuple, tuple, bool]:
         lo, hi = self.params.thrust_min, self.params.thrust_max
         T = self.thrusts_for(u)
         Tc = tuple(lo if x < lo else hi if x > hi else x for x in T)
