@@ -4,7 +4,7 @@
     python3 scripts/bench.py core [--json FILE] [--no-write]
 
 Suites: core (in-process paper-4.2 real-time factor), vision (render/detect time and accuracy),
-transport (image latency between two processes). Later suites register in SUITES below.
+transport (image latency between two processes), graph (the full lockstep node graph, ~4 min).
 """
 import argparse
 import datetime
@@ -118,7 +118,32 @@ def suite_transport(args):
     return figures, body
 
 
-SUITES = {"core": suite_core, "vision": suite_vision, "transport": suite_transport}
+def suite_graph(args):
+    """The full 200 s paper-4.2 lockstep graph run with rendering, detection and recording."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "m.json"
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "200", "--quiet",
+                            "--record", f"{tmp}/bag", "--summary-json", str(out)], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"run_graph failed ({r.returncode}):\n{r.stderr[-3000:]}")
+        m = json.loads(out.read_text())
+    figures = {"realtime_factor": round(m["realtime_factor"], 3), "wall_s": round(m["wall_s"], 1),
+               "cpu_s_per_node": m["cpu_s_per_node"], "latency_ms_median": None, "latency_ms_p99": None,
+               "deadline_misses": None, "pixel_rms_px": round(m["pixel_rms_px"], 4), "fov_fraction": m["fov_fraction"]}
+    print(f"  200 s in {figures['wall_s']} s wall -> {figures['realtime_factor']}x; CPU per node {figures['cpu_s_per_node']}")
+    body = ("| figure | value | target |\n|---|---|---|\n"
+            f"| wall time, 200 s paper-4.2 lockstep (render + detect + record, 640x480 / 30 Hz) | {figures['wall_s']} s | - |\n"
+            f"| real-time factor | {figures['realtime_factor']}x | >= 5x (not met) |\n"
+            + "".join(f"| CPU, {n} | {v} s | - |\n" for n, v in figures["cpu_s_per_node"].items())
+            + "| --realtime latency median / p99, deadline misses | not measured: --realtime is not implemented yet | <= 10 ms, 0 |\n"
+            f"\nTracking in the same run: fov_fraction {figures['fov_fraction']}, pixel RMS {figures['pixel_rms_px']} px.\n")
+    return figures, body
+
+
+SUITES = {"core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
 
 
 def machine() -> str:

@@ -89,6 +89,24 @@ class Graph:
             log = open(log_dir / f"{name}.log", "w")
             self.procs[name] = (subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log)
 
+    def cpu_seconds(self) -> dict:
+        """user + system CPU time of each live child (from /proc), before it is stopped."""
+        tick = os.sysconf("SC_CLK_TCK")
+        out = {}
+        for n, (p, _) in self.procs.items():
+            try:
+                fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
+                out[n] = round((int(fields[11]) + int(fields[12])) / tick, 2)
+            except (OSError, IndexError, ValueError):
+                out[n] = None
+        return out
+
+    def progress(self) -> str:
+        for line in reversed(self.tail("plant", 3).splitlines()):
+            if "sim t = " in line:
+                return line.split("sim t = ")[1]
+        return "starting"
+
     def poll(self):
         return {n: p.poll() for n, (p, _) in self.procs.items()}
 
@@ -196,8 +214,13 @@ def main(argv=None) -> int:
                 rc = 1
                 break
             if not args.quiet and sys.stdout.isatty():
-                print(f"\r  wall {time.monotonic() - wall0:6.1f} s", end="", flush=True)
+                print(f"\r  sim {graph.progress():>10s} / {duration:g} s   wall {time.monotonic() - wall0:6.1f} s",
+                      end="", flush=True)
     finally:
+        cpu = graph.cpu_seconds()
+        done = [ln for ln in graph.tail("plant", 3).splitlines() if "done:" in ln and "cpu " in ln]
+        if done and cpu.get("plant") is None:  # the plant has exited: it logs its own CPU time
+            cpu["plant"] = float(done[-1].rsplit("cpu ", 1)[1].split()[0])
         graph.stop()
         lease.release()
     wall = time.monotonic() - wall0
@@ -218,6 +241,7 @@ def main(argv=None) -> int:
     bmeta["wall_s"] = wall
     metrics = evaluate(frames, ticks, bmeta)
     metrics["measurement"] = "graph (render+detect, lockstep)"
+    metrics["cpu_s_per_node"] = cpu
     metrics["topic_counts"] = bmeta["topic_counts"]
     print(f"{sc.name} / {args.controller}  (graph, lockstep, domain {lease.domain_id})")
     print(format_table(metrics))

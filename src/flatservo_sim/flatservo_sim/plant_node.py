@@ -140,8 +140,11 @@ def make_node():
             else:
                 self.quad.step(u, dt, steps=self.sub_steps)
             self.k += 1
+            if self.k % (10 * self.control_rate) == 0:
+                self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
             if self.k > self.n_steps:
-                self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}")
+                self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}; "
+                                       f"cpu {time.process_time():.2f} s")
                 raise SystemExit(0)
             self.publish_step()
 
