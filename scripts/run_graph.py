@@ -9,7 +9,6 @@ computed from the recorded bag.
 import argparse
 import datetime
 import json
-import math
 import os
 import signal
 import subprocess
@@ -18,6 +17,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _cli import nonneg, positive as _positive  # noqa: E402
 from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
@@ -38,30 +38,13 @@ NODES = (  # (name, module)
 )
 
 
-def _nonneg(s):
-    try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {s!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {s}")
-    return v
-
-
-def _positive(s):
-    v = _nonneg(s)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
-    return v
-
-
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path (dynamic scenarios)")
     p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE)
     p.add_argument("--duration", type=_positive, default=None, metavar="S")
-    p.add_argument("--wind", type=_nonneg, default=None, metavar="MPS")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--wind", type=nonneg(float), default=None, metavar="MPS")
+    p.add_argument("--seed", type=nonneg(int), default=0)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", default=True, help="deterministic lockstep (default)")
     mode.add_argument("--realtime", action="store_true", help="paced to the wall clock (not implemented yet)")

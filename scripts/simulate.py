@@ -7,11 +7,11 @@
 """
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _cli import nonneg as _nonneg, positive as _positive  # noqa: E402
 from bootstrap import ensure_venv  # noqa: E402
 
 ensure_venv()
@@ -20,25 +20,6 @@ from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_sim.evaluation import evaluate, format_table  # noqa: E402
 from flatservo_sim.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
 from flatservo_sim.simulator import SimConfig, run  # noqa: E402
-
-
-def _nonneg(kind):
-    def parse(s):
-        try:
-            v = kind(s)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {s!r}") from None
-        if not math.isfinite(v) or v < 0:
-            raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {s}")
-        return v
-    return parse
-
-
-def _positive(s):
-    v = _nonneg(float)(s)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {s}")
-    return v
 
 
 def build_parser():

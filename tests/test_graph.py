@@ -24,6 +24,16 @@ def run_graph(tmp, *args, wait=True, timeout=600):
     return p.returncode, out, err
 
 
+def started(p, tmp, settle=5.0):
+    """Wait until run_graph has started its nodes (pids.json), then let the flight run a little."""
+    end = time.monotonic() + 120
+    while not (tmp / "pids.json").exists() and time.monotonic() < end:
+        assert p.poll() is None, p.communicate()
+        time.sleep(0.2)
+    time.sleep(settle)
+    return json.loads((tmp / "pids.json").read_text())
+
+
 def alive(pid):
     try:
         os.kill(pid, 0)
@@ -91,10 +101,7 @@ def test_graph_is_deterministic(tmp_path):
 
 def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
-    end = time.monotonic() + 120
-    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
-        time.sleep(0.2)
-    time.sleep(6.0)
+    started(p, tmp_path, 6.0)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 130, out + err
@@ -107,11 +114,7 @@ def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
 
 def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
-    end = time.monotonic() + 120
-    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
-        time.sleep(0.2)
-    time.sleep(5.0)
-    os.kill(json.loads((tmp_path / "pids.json").read_text())["detector"], signal.SIGKILL)
+    os.kill(started(p, tmp_path)["detector"], signal.SIGKILL)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 1 and "detector" in err, out + err
     assert_no_orphans(tmp_path)
@@ -119,11 +122,7 @@ def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
 
 def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", wait=False)
-    end = time.monotonic() + 120
-    while not (tmp_path / "pids.json").exists() and time.monotonic() < end:
-        time.sleep(0.2)
-    time.sleep(5.0)
-    pid = json.loads((tmp_path / "pids.json").read_text())["detector"]
+    pid = started(p, tmp_path)["detector"]
     os.kill(pid, signal.SIGSTOP)
     try:
         out, err = p.communicate(timeout=120)
