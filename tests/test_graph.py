@@ -133,3 +133,33 @@ def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
             pass
     assert p.returncode == 1 and "stalled" in err, out + err
     assert_no_orphans(tmp_path)
+
+
+def test_bag_tools_on_a_recorded_bag(tmp_path):
+    import shutil
+
+    import yaml
+
+    rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "3")
+    assert rc == 0, out + err
+    bagpy = [sys.executable, str(ROOT / "scripts" / "bag.py")]
+    r = subprocess.run(bagpy + ["info", str(tmp_path / "bag")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    for t in meta["topics_with_message_count"]:  # every topic, with the count of metadata.yaml
+        assert f"Topic: {t['topic_metadata']['name']} | Type: {t['topic_metadata']['type']} | Count: {t['message_count']} |" in r.stdout
+    assert "zstd (mcap chunks)" in r.stdout and "Storage id:        mcap" in r.stdout
+    r = subprocess.run(bagpy + ["plot", str(tmp_path / "bag"), "--out", str(tmp_path / "fig")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and len(list((tmp_path / "fig").glob("*.png"))) == 5, r.stderr
+    # damaged bags: a clear error and exit 2 from every tool, never a traceback
+    bad = tmp_path / "bad"
+    shutil.copytree(tmp_path / "bag", bad)
+    mcap_file = next(bad.glob("*.mcap"))
+    with open(mcap_file, "r+b") as f:
+        f.truncate(mcap_file.stat().st_size // 2)
+    for cmd in (["info", str(bad)], ["plot", str(bad), "--out", str(tmp_path / "f2")]):
+        r = subprocess.run(bagpy + cmd, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and "bag.py: error:" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    (bad / "metadata.yaml").write_text("rosbag2_bagfile_information: [broken")
+    r = subprocess.run(bagpy + ["info", str(bad)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "unreadable metadata.yaml" in r.stderr and "Traceback" not in r.stderr

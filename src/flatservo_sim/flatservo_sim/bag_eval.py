@@ -24,6 +24,37 @@ class BagError(ValueError):
     pass
 
 
+def _collect(reader, bag):
+    """The topics the evaluation needs, by stamp."""
+    quad, car, ref, cmd, target = {}, {}, {}, {}, {}
+    counts = {}
+    psi_prev = None
+    for conn, t, raw in reader.messages():
+        counts[conn.topic] = counts.get(conn.topic, 0) + 1
+        if conn.topic not in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/vision/target"):
+            continue
+        m = reader.deserialize(raw, conn.msgtype)
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if conn.topic == "/quad/odom":
+            p, o, v, w = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
+            s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), psi_prev)
+            psi_prev = s[5]
+            quad[stamp] = s
+        elif conn.topic == "/car/odom":
+            o = m.pose.pose.orientation
+            car[stamp] = (m.pose.pose.position.x, m.pose.pose.position.y, euler_from_quaternion(o.x, o.y, o.z, o.w)[2])
+        elif conn.topic == "/ibvs/reference":
+            if list(m.joint_names) != list(REFERENCE_NAMES):
+                raise BagError(f"{bag}: /ibvs/reference has unexpected joint_names")
+            ref[stamp] = unpack_reference(m.points[0].positions)
+        elif conn.topic == "/controller/command":
+            a = m.accel
+            cmd[stamp] = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
+        else:
+            target[stamp] = (m.point.x, m.point.y)
+    return quad, car, ref, cmd, target, counts
+
+
 def read_run(bag: Path):
     """-> (frames, ticks, meta) for evaluation.evaluate, plus per-topic counts in meta['topic_counts']."""
     from rosbags.highlevel import AnyReader
@@ -36,32 +67,12 @@ def read_run(bag: Path):
     except Exception as exc:  # rosbags raises several types for unreadable bags
         raise BagError(f"{bag}: cannot open the bag: {exc}") from None
     try:
-        quad, car, ref, cmd, target = {}, {}, {}, {}, {}
-        counts = {}
-        psi_prev = None
-        for conn, t, raw in reader.messages():
-            counts[conn.topic] = counts.get(conn.topic, 0) + 1
-            if conn.topic not in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/vision/target"):
-                continue
-            m = reader.deserialize(raw, conn.msgtype)
-            stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-            if conn.topic == "/quad/odom":
-                p, o, v, w = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
-                s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), psi_prev)
-                psi_prev = s[5]
-                quad[stamp] = s
-            elif conn.topic == "/car/odom":
-                o = m.pose.pose.orientation
-                car[stamp] = (m.pose.pose.position.x, m.pose.pose.position.y, euler_from_quaternion(o.x, o.y, o.z, o.w)[2])
-            elif conn.topic == "/ibvs/reference":
-                if list(m.joint_names) != list(REFERENCE_NAMES):
-                    raise BagError(f"{bag}: /ibvs/reference has unexpected joint_names")
-                ref[stamp] = unpack_reference(m.points[0].positions)
-            elif conn.topic == "/controller/command":
-                a = m.accel
-                cmd[stamp] = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
-            else:
-                target[stamp] = (m.point.x, m.point.y)
+        try:
+            quad, car, ref, cmd, target, counts = _collect(reader, bag)
+        except BagError:
+            raise
+        except Exception as exc:  # truncated or corrupted data: a clear error, not a traceback
+            raise BagError(f"{bag}: cannot read the messages ({exc.__class__.__name__}: {exc})") from None
     finally:
         reader.close()
     import yaml

@@ -1,0 +1,81 @@
+"""Bag tools for the pip-only install (no ros2 bag): `info` like `ros2 bag info`. No ROS imports."""
+from __future__ import annotations
+
+import datetime
+from pathlib import Path
+
+import yaml
+
+from .bag_eval import BagError
+
+
+def load_metadata(bag: Path) -> dict:
+    bag = Path(bag)
+    if not bag.exists():
+        raise BagError(f"{bag}: no such bag")
+    if not bag.is_dir() or not (bag / "metadata.yaml").is_file():
+        raise BagError(f"{bag}: not a rosbag2 directory (no metadata.yaml)")
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        _ = info["topics_with_message_count"], info["duration"]["nanoseconds"], info["starting_time"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError) as exc:
+        raise BagError(f"{bag}: unreadable metadata.yaml ({exc.__class__.__name__}: {exc})") from None
+    return info
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+
+
+def _when(ns: int) -> str:
+    t = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc)
+    return f"{t:%b %d %Y %H:%M:%S}.{ns % 1_000_000_000:09d} ({ns / 1e9:.9f})"
+
+
+def mcap_chunk_compression(path: Path) -> str:
+    """Compression of the chunks of an .mcap file, from its summary (BagError if unreadable)."""
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception as exc:  # the mcap reader raises several types for damaged files
+        raise BagError(f"{path}: unreadable MCAP file ({exc.__class__.__name__}: {exc}); "
+                       f"a recorder that was killed leaves no summary") from None
+    if summary is None:
+        raise BagError(f"{path}: MCAP file without a summary section (recorder killed?)")
+    kinds = sorted({c.compression or "none" for c in summary.chunk_indexes})
+    return ", ".join(kinds) or "no chunks"
+
+
+def info_text(bag: Path) -> str:
+    """The `ros2 bag info` summary, plus each topic's mean frequency."""
+    bag = Path(bag)
+    info = load_metadata(bag)
+    files = info.get("relative_file_paths") or []
+    size = sum((bag / f).stat().st_size for f in files if (bag / f).exists())
+    dur = info["duration"]["nanoseconds"]
+    start = info["starting_time"]["nanoseconds_since_epoch"]
+    lines = [
+        f"Files:             {', '.join(files)}",
+        f"Bag size:          {_size(size)}",
+        f"Storage id:        {info.get('storage_identifier', '?')}",
+        f"ROS Distro:        {info.get('ros_distro', '?')}",
+        f"Duration:          {dur / 1e9:.9f}s",
+        f"Start:             {_when(start)}",
+        f"End:               {_when(start + dur)}",
+        f"Messages:          {info.get('message_count', 0)}",
+        "Compression:       " + (
+            f"{mcap_chunk_compression(bag / files[0])} (mcap chunks)" if info.get("storage_identifier") == "mcap" and files
+            else f"{info.get('compression_format') or 'none'} ({info.get('compression_mode') or 'none'})"),
+        "Topic information:",
+    ]
+    for t in info["topics_with_message_count"]:
+        m, n = t["topic_metadata"], t["message_count"]
+        hz = f"{n / (dur / 1e9):.2f} Hz" if dur > 0 else "-"
+        lines.append(f"  Topic: {m['name']} | Type: {m['type']} | Count: {n} | Frequency: {hz} | "
+                     f"Serialization Format: {m.get('serialization_format', 'cdr')}")
+    return "\n".join(lines)
