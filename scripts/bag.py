@@ -3,8 +3,9 @@
 
     python3 scripts/bag.py info BAG              # like `ros2 bag info`
     python3 scripts/bag.py plot BAG --out DIR    # paper-style figures + metrics from the bag alone
+    python3 scripts/bag.py play BAG [--topics T ...] [--rate R] [--clock] [--start S] [--loop] [--domain-id N]
 
-(play and reindex are not implemented yet.)
+(reindex is not implemented yet.)
 """
 import argparse
 import json
@@ -29,8 +30,18 @@ def main(argv=None) -> int:
     pl.add_argument("bag", type=Path)
     pl.add_argument("--out", type=Path, required=True, metavar="DIR")
     pl.add_argument("--summary-json", type=Path, default=None, metavar="FILE")
+    py = sub.add_parser("play", help="republish the recorded messages with their original timing")
+    py.add_argument("bag", type=Path)
+    py.add_argument("--topics", nargs="+", default=None)
+    py.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
+    py.add_argument("--clock", action="store_true", help="also publish /clock from the bag's time")
+    py.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
+    py.add_argument("--loop", action="store_true")
+    py.add_argument("--domain-id", type=int, default=None)
     a = p.parse_args(argv)
     try:
+        if a.cmd == "play":
+            return play(a)
         if a.cmd == "info":
             print(info_text(a.bag))
             return 0
@@ -50,6 +61,70 @@ def main(argv=None) -> int:
     except BagError as exc:
         print(f"bag.py: error: {exc}", file=sys.stderr)
         return 2
+
+
+def play(a) -> int:
+    import math
+    import os
+    import time
+
+    from flatservo_sim.bag_tools import load_metadata
+    from flatservo_sim.graph_topics import GRAPH_TOPICS
+
+    if not (math.isfinite(a.rate) and a.rate > 0) or a.start < 0:
+        print("bag.py: error: --rate must be > 0 and --start >= 0", file=sys.stderr)
+        return 2
+    info = load_metadata(a.bag)  # clear error for a missing or damaged bag
+    recorded = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in info["topics_with_message_count"]}
+    topics = a.topics or [t for t in recorded if not (a.clock and t == "/clock")]
+    unknown = [t for t in topics if t not in recorded]
+    if unknown:
+        print(f"bag.py: error: not in the bag: {', '.join(unknown)} (it has {', '.join(recorded)})", file=sys.stderr)
+        return 2
+    if a.domain_id is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
+    from flatservo_vision.ros_common import apply_transport_defaults, qos
+
+    apply_transport_defaults()
+    import rclpy
+    from rosbags.highlevel import AnyReader
+    from rosgraph_msgs.msg import Clock
+
+    from flatservo_vision.ros_introspect import message_class
+
+    kinds = {t: k for t, _, k in GRAPH_TOPICS}
+    rclpy.init()
+    node = rclpy.create_node("flatservo_bag_play")
+    pubs = {t: node.create_publisher(message_class(recorded[t]), t, qos(kinds.get(t, "state"))) for t in topics}
+    clock_pub = node.create_publisher(Clock, "/clock", qos("clock")) if a.clock else None
+    time.sleep(1.0)  # discovery
+    try:
+        while True:
+            with AnyReader([a.bag]) as r:
+                conns = [c for c in r.connections if c.topic in pubs]
+                t0 = r.start_time + int(a.start * 1e9)
+                wall0 = None
+                for conn, t, raw in r.messages(connections=conns, start=t0):
+                    if wall0 is None:
+                        wall0 = time.monotonic()
+                    delay = wall0 + (t - t0) / 1e9 / a.rate - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    if clock_pub is not None:
+                        c = Clock()
+                        c.clock.sec, c.clock.nanosec = divmod(t, 1_000_000_000)
+                        clock_pub.publish(c)
+                    pubs[conn.topic].publish(bytes(raw))
+            if not a.loop:
+                return 0
+    except KeyboardInterrupt:
+        return 0
+    except Exception as exc:  # damaged data found while playing
+        print(f"bag.py: error: {a.bag}: cannot play ({exc.__class__.__name__}: {exc})", file=sys.stderr)
+        return 2
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":

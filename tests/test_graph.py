@@ -163,3 +163,22 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
     (bad / "metadata.yaml").write_text("rosbag2_bagfile_information: [broken")
     r = subprocess.run(bagpy + ["info", str(bad)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "unreadable metadata.yaml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
+    from flatservo_vision.ros_common import DomainLease
+
+    rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6")
+    assert rc == 0, out + err
+    with DomainLease() as lease:
+        env = dict(os.environ)
+        play = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "bag.py"), "play", str(tmp_path / "bag"),
+                                 "--topics", "/camera/image_raw", "--clock", "--domain-id", str(lease.domain_id)],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "topic.py"), "--domain-id", str(lease.domain_id),
+                            "hz", "/camera/image_raw", "--duration", "5"], env=env, capture_output=True, text=True, timeout=60)
+        p_out, p_err = play.communicate(timeout=60)
+    assert play.returncode == 0, p_err
+    rates = [float(line.split(":")[1]) for line in r.stdout.splitlines() if line.startswith("average rate")]
+    recorded = (6 * 30 + 1) / 6.0
+    assert rates and abs(rates[-1] - recorded) / recorded < 0.05, (rates, r.stderr)
