@@ -81,15 +81,12 @@ def suite_transport(args):
     from flatservo_vision.ros_common import DomainLease, ros_env
 
     results = {}
-    plain = {k: v for k, v in os.environ.items() if not k.startswith(("MALLOC_", "RMW_FASTRTPS_PUBLICATION"))}
+    tuned = ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")
     for label, shm in (("flatservo_defaults", True), ("fastdds_default", False)):
         with DomainLease() as lease, tempfile.TemporaryDirectory() as tmp:
-            if shm:
-                env = ros_env(lease.domain_id)
-            else:  # plain Fast DDS: no profile, asynchronous publication, default malloc
-                env = ros_env(lease.domain_id, base=dict(plain, FASTRTPS_DEFAULT_PROFILES_FILE=""))
-                for k in ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"):
-                    env.pop(k, None)
+            env = ros_env(lease.domain_id)
+            if not shm:  # plain Fast DDS: no profile, asynchronous publication, default malloc
+                env = {k: v for k, v in env.items() if k not in tuned}
             out = f"{tmp}/sub.json"
             mod = [sys.executable, "-m", "flatservo_vision.ros_transport_probe"]
             flag = [] if shm else ["--plain"]

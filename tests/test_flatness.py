@@ -4,8 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from flatservo_control.flatness import (FlatnessController, FlatReference, altitude_thrust, flat_map,
-                                        translational_chain)
+from flatservo_control.flatness import (FlatnessController, FlatReference, altitude_thrust, flat_map)
 from flatservo_control.gains import (AltitudeGains, FlatnessGains, GainError, IBVSGains, TABLE1,
                                      check_hurwitz)
 from flatservo_control.reference import ReferenceSmoother, SmootherParams

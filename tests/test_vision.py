@@ -19,8 +19,7 @@ def renderer():
 
 
 def hood_point(car):
-    x, y, th = car
-    return x + CAR.hood_offset * math.cos(th), y + CAR.hood_offset * math.sin(th), CAR.hood_height
+    return CAR.hood_point(car)
 
 
 def test_centroid_matches_exact_projection_over_1000_random_poses(renderer):

@@ -17,7 +17,7 @@ def ros():
 
 
 def odom(msg_type, stamp, x, y, z, yaw, frame="world"):
-    from flatservo_vision.ros_conv import quaternion_from_euler
+    from flatservo_vision.rotations import quaternion_from_euler
 
     m = msg_type()
     m.header.stamp = stamp
@@ -80,7 +80,7 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
         for k in range(1, 13):
             th = rng.uniform(-math.pi, math.pi)
             cp = (rng.uniform(-20, 20), rng.uniform(-20, 20), th)
-            P = (cp[0] + car.hood_offset * math.cos(th), cp[1] + car.hood_offset * math.sin(th), car.hood_height)
+            P = car.hood_point(cp)
             pose = (P[0] + rng.uniform(-1, 1), P[1] + rng.uniform(-1, 1), rng.uniform(4.5, 6.0), rng.uniform(-math.pi, math.pi))
             t = send(k, pose, cp)
             assert ros.spin_until(lambda: t in targets, 10.0), cam_node.text() + det_node.text()
@@ -109,7 +109,7 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
         # ... and the node keeps answering good frames
         k = 101
         cp = (0.0, 0.0, 0.2)
-        P = (car.hood_offset * math.cos(0.2), car.hood_offset * math.sin(0.2), car.hood_height)
+        P = car.hood_point(cp)
         t = send(k, (P[0] - 1.0, P[1], 5.0, 0.2), cp)
         assert ros.spin_until(lambda: t in targets, 10.0)
         u, v, _ = cam.project(P, (P[0] - 1.0, P[1], 5.0, 0.2))

@@ -173,7 +173,7 @@ class DisturbanceObserver:
     velocity:  v_hat' = a_model + d_hat + l1 (v - v_hat),  d_hat' = l2 (v - v_hat),
     l1 = 2 w_o, l2 = w_o^2 (double pole at -w_o). a_model = u1 R e3 - g e3 (eq. 1, no drag)."""
 
-    omega: float = 8.0
+    omega: float = 20.0
     v_hat: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
     d_hat: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
     initialised: bool = False

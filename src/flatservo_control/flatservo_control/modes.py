@@ -45,7 +45,7 @@ class ModeConfig:
     def controller(self, u1_max: float = math.inf, g: float = G0) -> FlatnessController:
         return FlatnessController(
             variant=self.variant, gains=self.flatness_gains, altitude_gains=self.altitude_gains,
-            g=g, u1_max=u1_max, observer=DisturbanceObserver(omega=20.0) if self.observer else None,
+            g=g, u1_max=u1_max, observer=DisturbanceObserver() if self.observer else None,
         )
 
 

@@ -17,7 +17,9 @@ from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
 from flatservo_vision.camera import PinholeCamera
 from flatservo_vision.car_model import CarGeometry
 
-from .kinematics import euler_from_quaternion, odometry_to_state
+from flatservo_vision.rotations import euler_from_quaternion
+
+from .kinematics import odometry_to_state
 
 
 class BagError(ValueError):
@@ -105,8 +107,7 @@ def read_run(bag: Path):
         if s not in quad or s not in car:
             continue
         q, c = quad[s], car[s]
-        P = (c[0] + geom.hood_offset * math.cos(c[2]), c[1] + geom.hood_offset * math.sin(c[2]), geom.hood_height)
-        u, v, depth = cam.project(P, (q[0], q[1], q[2], q[5]))
+        u, v, depth = cam.project(geom.hood_point(c), (q[0], q[1], q[2], q[5]))
         seen = cam.in_image(u, v)
         fr["t"].append(s / 1e9); fr["u"].append(u if seen else math.nan); fr["v"].append(v if seen else math.nan)
         fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)

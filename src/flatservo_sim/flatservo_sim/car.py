@@ -55,6 +55,4 @@ class Car:
 
     def hood_point(self) -> tuple[float, float, float]:
         """World coordinates of P, the centre of the hood."""
-        x, y, th = self.pose
-        d = self.geometry.hood_offset
-        return x + d * math.cos(th), y + d * math.sin(th), self.geometry.hood_height
+        return self.geometry.hood_point(self.pose)

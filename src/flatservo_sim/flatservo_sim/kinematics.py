@@ -10,6 +10,11 @@ from __future__ import annotations
 
 import math
 
+from flatservo_vision.rotations import euler_from_quaternion, quaternion_from_euler
+
+__all__ = ["rotation", "euler_rates_to_body", "body_to_euler_rates", "euler_from_quaternion",
+           "state_to_odometry", "odometry_to_state"]
+
 
 def rotation(phi: float, theta: float, psi: float):
     cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
@@ -30,24 +35,12 @@ def body_to_euler_rates(phi, theta, p, q, r):
     return p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct
 
 
-def euler_from_quaternion(x, y, z, w):
-    """(phi, theta, psi) of a unit quaternion, ZYX."""
-    phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return phi, theta, psi
-
-
 def state_to_odometry(s):
     """12-state of eq. 1 -> (position, quaternion xyzw, body linear velocity, body angular velocity)."""
     x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = s
     R = rotation(ph, th, ps)
     v_body = tuple(R[0][i] * vx + R[1][i] * vy + R[2][i] * vz for i in range(3))  # R^T v
-    cr, sr = math.cos(ph / 2), math.sin(ph / 2)
-    cp, sp = math.cos(th / 2), math.sin(th / 2)
-    cy, sy = math.cos(ps / 2), math.sin(ps / 2)
-    q = (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-    return (x, y, z), q, v_body, euler_rates_to_body(ph, th, wph, wth, wps)
+    return (x, y, z), quaternion_from_euler(ph, th, ps), v_body, euler_rates_to_body(ph, th, wph, wth, wps)
 
 
 def odometry_to_state(position, quat, v_body, w_body, psi_hint: float | None = None):

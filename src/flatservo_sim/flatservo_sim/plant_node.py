@@ -8,11 +8,11 @@ an error naming what it waited for if no command arrives within step_timeout_s o
 """
 from __future__ import annotations
 
-import math
 import time
 
 from flatservo_vision.ros_common import ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
+from flatservo_vision.rotations import quaternion_from_euler
 
 from .car import Car
 from .kinematics import state_to_odometry
@@ -92,7 +92,8 @@ def make_node():
             cm = Odometry()
             cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
             cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
-            cm.pose.pose.orientation.z, cm.pose.pose.orientation.w = math.sin(self.car.pose[2] / 2), math.cos(self.car.pose[2] / 2)
+            o = cm.pose.pose.orientation
+            o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
             cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
             self.pub_car.publish(cm)
             pos, q, vb, wb = state_to_odometry(self.quad.state)

@@ -94,6 +94,7 @@ class Quadrotor:
         self.sat = SaturationStats()
         self.last_thrusts = (0.0,) * 4
         self.last_u = (0.0,) * 4
+        self._realised = None  # (command object, realisable result) of the held command
 
     # ---- eq. 2 --------------------------------------------------------------------------
     def thrusts_for(self, u) -> tuple:
@@ -104,9 +105,8 @@ class Quadrotor:
     def realisable(self, u) -> tuple[tuple, tuple, bool]:
         """Clip the thrusts for u to the rotor limits; return (u_applied, T, saturated).
         The last result is reused while the same command object is applied (zero-order hold)."""
-        cached = getattr(self, "_realised", None)
-        if cached is not None and cached[0] is u:
-            return cached[1]
+        if self._realised is not None and self._realised[0] is u:
+            return self._realised[1]
         result = self._realise(u)
         self._realised = (u, result)
         return result

@@ -22,7 +22,7 @@ def random_views(renderer: SceneRenderer, n: int, seed: int, margin: float = 1.0
     while len(out) < n:
         th = rng.uniform(-math.pi, math.pi)
         cp = (rng.uniform(-80, 80), rng.uniform(-80, 80), th)
-        P = (cp[0] + car.hood_offset * math.cos(th), cp[1] + car.hood_offset * math.sin(th), car.hood_height)
+        P = car.hood_point(cp)
         pose = (P[0] + rng.uniform(-2.5, 2.5), P[1] + rng.uniform(-2.5, 2.5), rng.uniform(3.5, 8.0), rng.uniform(-math.pi, math.pi))
         poly = renderer.hood_polygon_px(pose, cp)
         if (poly.min(axis=0) < margin).any() or poly[:, 0].max() > cam.width - 1 - margin \

@@ -39,6 +39,11 @@ class CarGeometry:
         """Distance of P (hood centre) ahead of (x_v, y_v)."""
         return 0.5 * (self.hood_start + self.hood_end)
 
+    def hood_point(self, pose) -> tuple[float, float, float]:
+        """World coordinates of P, the hood centre, for the car pose (x_v, y_v, theta_v)."""
+        x, y, th = pose
+        return x + self.hood_offset * math.cos(th), y + self.hood_offset * math.sin(th), self.hood_height
+
     def body_to_world(self, pose, pts_body: np.ndarray) -> np.ndarray:
         """(N,2) points in the car frame (x forward from the rear axle, y left) -> world XY."""
         x, y, th = pose

@@ -2,22 +2,15 @@
 from __future__ import annotations
 
 import array
-import math
 
 import numpy as np
+
+from .rotations import euler_from_quaternion
 
 
 def yaw_from_quaternion(q) -> float:
     """ZYX yaw of a geometry_msgs/Quaternion."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
-def quaternion_from_euler(roll: float, pitch: float, yaw: float):
-    """(x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+    return euler_from_quaternion(q.x, q.y, q.z, q.w)[2]
 
 
 def odom_pose(msg) -> tuple[float, float, float, float]:
