@@ -4,8 +4,7 @@
     python3 scripts/bag.py info BAG              # like `ros2 bag info`
     python3 scripts/bag.py plot BAG --out DIR    # paper-style figures + metrics from the bag alone
     python3 scripts/bag.py play BAG [--topics T ...] [--rate R] [--clock] [--start S] [--loop] [--domain-id N]
-
-(reindex is not implemented yet.)
+    python3 scripts/bag.py reindex BAG           # recover a bag whose recorder was killed (SIGKILL, power loss)
 """
 import argparse
 import json
@@ -38,8 +37,20 @@ def main(argv=None) -> int:
     py.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     py.add_argument("--loop", action="store_true")
     py.add_argument("--domain-id", type=int, default=None)
+    rx = sub.add_parser("reindex", help="make a bag whose recorder was killed readable again (rewrites the "
+                                         ".mcap summary and metadata.yaml; loses at most the last unfinished chunk)")
+    rx.add_argument("bag", type=Path)
     a = p.parse_args(argv)
     try:
+        if a.cmd == "reindex":
+            from flatservo_sim.bag_reindex import reindex
+
+            r = reindex(a.bag)
+            print(f"reindexed {r['file']}: {r['messages']} messages kept, {r['bytes_dropped']} of "
+                  f"{r['bytes_scanned']} bytes dropped (scan stopped at: {r['stopped_at']})")
+            for t, n in r["topics"].items():
+                print(f"  {t}: {n}")
+            return 0
         if a.cmd == "play":
             return play(a)
         if a.cmd == "info":

@@ -163,6 +163,11 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
     (bad / "metadata.yaml").write_text("rosbag2_bagfile_information: [broken")
     r = subprocess.run(bagpy + ["info", str(bad)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "unreadable metadata.yaml" in r.stderr and "Traceback" not in r.stderr
+    # reindex: the truncated file with a broken metadata.yaml becomes a readable bag again
+    r = subprocess.run(bagpy + ["reindex", str(bad)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "messages kept" in r.stdout, r.stderr
+    r = subprocess.run(bagpy + ["info", str(bad)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "Topic: /controller/command" in r.stdout, r.stderr
 
 
 def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):

@@ -67,14 +67,15 @@ def read_run(bag: Path):
         reader = AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY))
         reader.open()
     except Exception as exc:  # rosbags raises several types for unreadable bags
-        raise BagError(f"{bag}: cannot open the bag: {exc}") from None
+        raise BagError(f"{bag}: cannot open the bag: {exc} (if its recorder was killed: `bag.py reindex {bag}`)") from None
     try:
         try:
             quad, car, ref, cmd, target, counts = _collect(reader, bag)
         except BagError:
             raise
         except Exception as exc:  # truncated or corrupted data: a clear error, not a traceback
-            raise BagError(f"{bag}: cannot read the messages ({exc.__class__.__name__}: {exc})") from None
+            raise BagError(f"{bag}: cannot read the messages ({exc.__class__.__name__}: {exc}); "
+                           f"if its recorder was killed: `bag.py reindex {bag}`") from None
     finally:
         reader.close()
     import yaml

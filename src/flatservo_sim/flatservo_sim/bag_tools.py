@@ -44,9 +44,10 @@ def mcap_chunk_compression(path: Path) -> str:
             summary = make_reader(f).get_summary()
     except Exception as exc:  # the mcap reader raises several types for damaged files
         raise BagError(f"{path}: unreadable MCAP file ({exc.__class__.__name__}: {exc}); "
-                       f"a recorder that was killed leaves no summary") from None
+                       f"a recorder that was killed leaves no summary: recover it with `bag.py reindex {path.parent}`") from None
     if summary is None:
-        raise BagError(f"{path}: MCAP file without a summary section (recorder killed?)")
+        raise BagError(f"{path}: MCAP file without a summary section (recorder killed?): "
+                       f"recover it with `bag.py reindex {path.parent}`")
     kinds = sorted({c.compression or "none" for c in summary.chunk_indexes})
     return ", ".join(kinds) or "no chunks"
 

@@ -4,6 +4,10 @@ QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, zstd-compressed c
 with `rosbags`. The log time of a message is its sim-time stamp (every recorded type starts with a
 Header or is a Clock, so the stamp is the first 8 bytes after the CDR encapsulation header).
 SIGINT/SIGTERM close the bag cleanly.
+
+Crash safety (for `bag.py reindex`): a preliminary metadata.yaml (zero counts, the run metadata in
+custom_data) is written at start-up and replaced at close, and the file is flushed to the kernel
+every time a chunk is closed, so a SIGKILLed recorder loses at most the chunk it was filling.
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from pathlib import Path
 
 from flatservo_vision.ros_common import ParameterError, declare, qos, run_node
 
+from .bag_reindex import metadata_dict, write_metadata
 from .graph_topics import GRAPH_TOPICS
 
 
@@ -50,6 +55,8 @@ def make_node():
             self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             self.writer.set_custom_data("flatservo", meta)
             self.writer.open()
+            write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
+            self._chunks = 0
             self.counts = {}
             for topic, msgtype, kind in GRAPH_TOPICS:
                 conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
@@ -63,6 +70,10 @@ def make_node():
             sec, nsec = struct.unpack_from("<iI", data, 4)
             self.writer.write(conn, sec * 1_000_000_000 + nsec, data)
             self.counts[topic] += 1
+            storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
+            if len(storage.chunks) != self._chunks:
+                self._chunks = len(storage.chunks)
+                storage.bio.flush()
 
         def destroy_node(self):
             if self.writer is not None:

@@ -1,0 +1,84 @@
+"""The recorder node killed with SIGKILL: bag.py reindex recovers its bag and loses at most the chunk
+the recorder was filling (slow tier: the recorder runs as its own process in a leased domain)."""
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ros_helpers import NodeProcess, RosTestContext
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[1]
+CHUNK = 2**20  # rosbags closes a chunk once it holds more than 1 MiB (uncompressed)
+
+
+def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
+    import numpy as np
+    from nav_msgs.msg import Odometry
+    from rclpy.duration import Duration
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import Image
+
+    from flatservo_vision.ros_common import qos
+
+    ros = RosTestContext()
+    bag = tmp_path / "bag"
+    rec = NodeProcess("flatservo_sim.recorder_node", ros.env, tmp_path,
+                      {"bag": str(bag), "run_metadata": json.dumps(json.dumps({"seed": 11}))})
+    try:
+        odom_pub = ros.node.create_publisher(Odometry, "/quad/odom", qos("state"))
+        img_pub = ros.node.create_publisher(Image, "/camera/image_raw", qos("image"))
+        assert ros.spin_until(lambda: odom_pub.get_subscription_count() and img_pub.get_subscription_count(), 60), rec.text()
+        rng = np.random.default_rng(0)
+        sent = {"/quad/odom": [], "/camera/image_raw": []}
+        for i in range(4000):  # 20 s of 200 Hz odometry with a 640x480 image every 40 steps
+            t = 1_000_000_000 + i * 5_000_000
+            m = Odometry()
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
+            m.header.frame_id = "world"
+            m.pose.pose.position.x = float(i)
+            m.pose.pose.orientation.w = 1.0
+            odom_pub.publish(m)
+            sent["/quad/odom"].append(m)
+            if i % 40 == 0:
+                im = Image()
+                im.header.stamp = m.header.stamp
+                im.height, im.width, im.encoding, im.step = 480, 640, "rgb8", 1920
+                im.data = rng.integers(0, 255, 480 * 640 * 3, dtype=np.uint8).tobytes()
+                img_pub.publish(im)
+                sent["/camera/image_raw"].append(im)
+        assert odom_pub.wait_for_all_acked(Duration(seconds=30)) and img_pub.wait_for_all_acked(Duration(seconds=30))
+        time.sleep(2.0)  # acked = in the recorder's DDS reader; give its callbacks time to write them
+        assert rec.proc.poll() is None, rec.text()
+        rec.stop(signal.SIGKILL)
+    finally:
+        rec.stop()
+        ros.close()
+    bagpy = [sys.executable, str(ROOT / "scripts" / "bag.py")]
+    r = subprocess.run(bagpy + ["info", str(bag)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "reindex" in r.stderr and "Traceback" not in r.stderr, r.stdout + r.stderr
+    r = subprocess.run(bagpy + ["reindex", str(bag)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    from rosbags.highlevel import AnyReader
+
+    got = {k: [] for k in sent}
+    types = {"/quad/odom": Odometry, "/camera/image_raw": Image}
+    with AnyReader([bag]) as reader:
+        for c, _, raw in reader.messages():  # compared as messages: CDR padding bytes are not defined
+            got[c.topic].append(deserialize_message(bytes(raw), types[c.topic]))
+    lost_bytes = 0
+    for topic in sent:  # each topic: exactly the first messages sent, unchanged
+        assert got[topic] == sent[topic][:len(got[topic])], topic
+        lost_bytes += sum(len(serialize_message(m)) + 31 for m in sent[topic][len(got[topic]):])
+    assert len(got["/quad/odom"]) > 0.5 * len(sent["/quad/odom"])
+    assert lost_bytes <= CHUNK + 480 * 640 * 3 + 1000, lost_bytes  # at most the unfinished chunk
+    r = subprocess.run(bagpy + ["info", str(bag)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and f"Topic: /quad/odom | Type: nav_msgs/msg/Odometry | Count: {len(got['/quad/odom'])} |" in r.stdout
+    import yaml
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert json.loads(meta["custom_data"]["flatservo"]) == {"seed": 11}  # run metadata survives the kill
