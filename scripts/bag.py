@@ -4,6 +4,7 @@
     python3 scripts/bag.py info BAG              # like `ros2 bag info`
     python3 scripts/bag.py plot BAG --out DIR    # paper-style figures + metrics from the bag alone
     python3 scripts/bag.py play BAG [--topics T ...] [--rate R] [--clock] [--start S] [--loop] [--domain-id N]
+                                    [--wait-for-subscribers TOPIC=N ...]
     python3 scripts/bag.py reindex BAG           # recover a bag whose recorder was killed (SIGKILL, power loss)
 """
 import argparse
@@ -37,6 +38,9 @@ def main(argv=None) -> int:
     py.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
     py.add_argument("--loop", action="store_true")
     py.add_argument("--domain-id", type=int, default=None)
+    py.add_argument("--wait-for-subscribers", nargs="+", default=(), metavar="TOPIC=N",
+                    help="before playing, wait until TOPIC has N matched subscribers (instead of a 1 s discovery pause)")
+    py.add_argument("--wait-timeout", type=float, default=30.0, metavar="S")
     rx = sub.add_parser("reindex", help="make a bag whose recorder was killed readable again (rewrites the "
                                          ".mcap summary and metadata.yaml; loses at most the last unfinished chunk)")
     rx.add_argument("bag", type=Path)
@@ -92,6 +96,14 @@ def play(a) -> int:
     if unknown:
         print(f"bag.py: error: not in the bag: {', '.join(unknown)} (it has {', '.join(recorded)})", file=sys.stderr)
         return 2
+    wait_for = {}
+    for item in a.wait_for_subscribers:
+        topic, _, n = item.rpartition("=")
+        if topic not in topics or not n.isdigit() or int(n) < 1:
+            print(f"bag.py: error: --wait-for-subscribers {item}: expected TOPIC=N with N >= 1 and TOPIC one of "
+                  f"the played topics ({', '.join(topics)})", file=sys.stderr)
+            return 2
+        wait_for[topic] = int(n)
     if a.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
     from flatservo_vision.ros_common import apply_transport_defaults, qos
@@ -108,7 +120,18 @@ def play(a) -> int:
     node = rclpy.create_node("flatservo_bag_play")
     pubs = {t: node.create_publisher(message_class(recorded[t]), t, qos(kinds.get(t, "state"))) for t in topics}
     clock_pub = node.create_publisher(Clock, "/clock", qos("clock")) if a.clock else None
-    time.sleep(1.0)  # discovery
+    if wait_for:
+        end = time.monotonic() + a.wait_timeout
+        while any(pubs[t].get_subscription_count() < n for t, n in wait_for.items()):
+            if time.monotonic() > end:
+                have = ", ".join(f"{t} {pubs[t].get_subscription_count()}/{n}" for t, n in wait_for.items())
+                print(f"bag.py: error: subscribers not matched within {a.wait_timeout:g} s ({have})", file=sys.stderr)
+                node.destroy_node()
+                rclpy.try_shutdown()
+                return 1
+            time.sleep(0.05)
+    else:
+        time.sleep(1.0)  # discovery
     try:
         while True:
             with AnyReader([a.bag]) as r:
@@ -127,6 +150,10 @@ def play(a) -> int:
                         clock_pub.publish(c)
                     pubs[conn.topic].publish(bytes(raw))
             if not a.loop:
+                from rclpy.duration import Duration
+
+                for pub in pubs.values():  # reliable topics: deliver the last messages before exiting
+                    pub.wait_for_all_acked(Duration(seconds=10))
                 return 0
     except KeyboardInterrupt:
         return 0
