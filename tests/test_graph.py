@@ -108,8 +108,16 @@ def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
     assert_no_orphans(tmp_path)
     from rosbags.highlevel import AnyReader
 
-    with AnyReader([tmp_path / "bag"]) as r:
-        assert sum(1 for _ in r.messages()) > 0
+    import yaml
+
+    meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    with AnyReader([tmp_path / "bag"]) as r:  # complete: every message metadata.yaml counts is readable
+        counts = {}
+        for c, _, _ in r.messages():
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+    assert counts == {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+                      if t["message_count"]}
+    assert counts["/controller/command"] > 200
 
 
 def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
@@ -157,9 +165,20 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
     mcap_file = next(bad.glob("*.mcap"))
     with open(mcap_file, "r+b") as f:
         f.truncate(mcap_file.stat().st_size // 2)
-    for cmd in (["info", str(bad)], ["plot", str(bad), "--out", str(tmp_path / "f2")]):
+    for cmd in (["info", str(bad)], ["plot", str(bad), "--out", str(tmp_path / "f2")], ["play", str(bad), "--rate", "50"]):
         r = subprocess.run(bagpy + cmd, capture_output=True, text=True, timeout=120)
-        assert r.returncode == 2 and "bag.py: error:" in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert r.returncode == 2 and "bag.py: error:" in r.stderr and "Traceback" not in r.stderr, (cmd, r.stderr)
+    # corrupted in the middle (summary intact): reading the data fails cleanly, reindex keeps what is before
+    zeroed = tmp_path / "zeroed"
+    shutil.copytree(tmp_path / "bag", zeroed)
+    mcap_file = next(zeroed.glob("*.mcap"))
+    with open(mcap_file, "r+b") as f:
+        f.seek(mcap_file.stat().st_size // 2)
+        f.write(b"\0" * 65536)
+    r = subprocess.run(bagpy + ["plot", str(zeroed), "--out", str(tmp_path / "f3")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "bag.py: error:" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    r = subprocess.run(bagpy + ["reindex", str(zeroed)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "damaged record" in r.stdout, r.stdout + r.stderr
     (bad / "metadata.yaml").write_text("rosbag2_bagfile_information: [broken")
     r = subprocess.run(bagpy + ["info", str(bad)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "unreadable metadata.yaml" in r.stderr and "Traceback" not in r.stderr
