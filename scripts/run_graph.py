@@ -114,6 +114,7 @@ class Graph:
             try:
                 p.wait(max(0.1, end - time.monotonic()))
             except subprocess.TimeoutExpired:
+                print(f"node '{n}' did not stop within {timeout:g} s of SIGINT: killed", file=sys.stderr)
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
             log.close()
@@ -159,7 +160,8 @@ def main(argv=None) -> int:
                       step_timeout_s=args.step_timeout),
         "camera": dict(common, seed=args.seed),
         "detector": dict(common),
-        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout),
+        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
+                     duration=float(duration)),
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:

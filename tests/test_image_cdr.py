@@ -33,3 +33,19 @@ def test_truncated_or_foreign_bytes_are_refused():
     for bad in (b"", b"\x01\x00\x00\x00" + good[4:], good[:30], good[:-1]):
         with pytest.raises(CdrError):
             decode_image(bad)
+
+
+def test_header_stamp_from_raw_bytes_of_several_types():
+    from geometry_msgs.msg import AccelStamped
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from flatservo_vision.image_cdr import header_stamp_ns
+
+    for m, stamp in ((Odometry(), lambda m: m.header.stamp), (AccelStamped(), lambda m: m.header.stamp), (Clock(), lambda m: m.clock)):
+        s = stamp(m)
+        s.sec, s.nanosec = 77, 123456789
+        assert header_stamp_ns(serialize_message(m)) == 77_123_456_789
+    with pytest.raises(CdrError):
+        header_stamp_ns(b"\x00\x01\x00\x00abc")

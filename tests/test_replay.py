@@ -111,7 +111,7 @@ def test_ibvs_and_controller_replay_match_the_recorded_streams(mode, tmp_path):
     cmds = recorded(bag, "/controller/command", AccelStamped)
     assert len(refs) == len(cmds) == 6 * 200 + 1
     params = {"use_sim_time": "true", "mode": mode}
-    got = run_replay(tmp_path, bag, [("flatservo_control.ibvs_node", dict(params, scenario=str(SCENARIO))),
+    got = run_replay(tmp_path, bag, [("flatservo_control.ibvs_node", dict(params, scenario=str(SCENARIO), duration=6.0)),
                            ("flatservo_control.controller_node", params)],
                      {"/ibvs/reference": JointTrajectory, "/controller/command": AccelStamped},
                      ["/quad/odom", "/vision/target"], ["/quad/odom=2", "/vision/target=1"],

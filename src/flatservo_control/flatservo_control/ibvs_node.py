@@ -8,6 +8,15 @@ node replays the camera's frame schedule (camera.FrameSchedule) on the odometry 
 knows which detections must exist and waits for them: the result does not depend on how long
 rendering and detection took. A detection that does not come within detection_timeout_s of wall
 time stops the node with an error naming the frame (exit 3).
+
+Publishing ahead: the reference for t_k needs nothing newer than the odometry of t_(k-latency)
+(the poses of the frames it uses) and their detections, so on the lockstep grid (stamps
+k / control_rate, as the plant publishes them) it is published as soon as those are in, before
+the odometry of t_k exists. The values are the same; the reference is simply off the plant ->
+ibvs -> controller -> plant critical path on steps without a due frame. Odometry off that grid
+(a real vehicle) turns this off: one reference per odometry stamp, after it. `duration` (from
+run_graph) stops at the scenario's last step. Odometry is subscribed raw and deserialised only
+for the first message and the frames' poses.
 """
 from __future__ import annotations
 
@@ -18,6 +27,7 @@ from collections import deque
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 from flatservo_vision.car_model import CarGeometry
 from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_vision.image_cdr import header_stamp_ns
 from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
 
 from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
@@ -45,6 +55,8 @@ def make_node():
             cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
             self.latency = d("latency_steps", 1, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
             self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
+            dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
+            self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
             k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
             k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
             try:
@@ -59,29 +71,54 @@ def make_node():
             self.schedule = FrameSchedule(cam_rate)
             self.dt = 1.0 / self.control_rate
             self.gen = None
-            self.poses = {}            # t_ns -> (x, y, z, psi) measured at that stamp
-            self.pending = deque()     # odometry stamps waiting for their reference
+            self.k_max = None if dur == -1.0 else int(round(dur * self.control_rate))
+            self.poses = {}            # frame t_ns -> (x, y, z, psi) measured at that stamp
+            self.pending = deque()     # reference stamps to publish, in order
+            self.k_sched = -1          # grid index of the newest scheduled reference
+            self.rejected = 0
             self.frames = deque()      # due frame stamps, in order
             self.detections = {}       # t_ns -> (u, v)
             self.wait_since = None
             self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
-            self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"))
+            self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
             self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
             # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
             # which only advances once the run has started
             from rclpy.clock import Clock as RosClock, ClockType
             self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-            self._types = (JointTrajectory, JointTrajectoryPoint)
+            self._types = (JointTrajectory, JointTrajectoryPoint, Odometry)
 
-        def on_odom(self, msg):
-            t = stamp_to_ns(msg.header.stamp)
-            pose = odom_pose(msg)
+        def grid(self, k):
+            return k * 1_000_000_000 // self.control_rate
+
+        def on_odom(self, data):
+            from rclpy.serialization import deserialize_message
+
+            try:
+                t = header_stamp_ns(data)
+                due = self.schedule.due(t)
+                pose = odom_pose(deserialize_message(data, self._types[2])) if (due or self.gen is None) else None
+            except Exception as exc:  # CdrError, or malformed CDR (rclpy raises several types)
+                self.rejected += 1
+                self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
+                return
             if self.gen is None:
                 self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height)
-            self.poses[t] = pose
-            if self.schedule.due(t):
+            if due:
+                self.poses[t] = pose
                 self.frames.append(t)
-            self.pending.append(t)
+            k = round(t * self.control_rate / 1e9)
+            if self.ahead and self.grid(k) != t:
+                self.ahead = False
+                self.get_logger().warn(f"odometry stamp {t} ns is off the {self.control_rate} Hz grid: "
+                                       "publishing one reference per odometry message")
+            if self.ahead:
+                last = k + self.latency if self.k_max is None else min(k + self.latency, self.k_max)
+                while self.k_sched < last:
+                    self.k_sched += 1
+                    self.pending.append(self.grid(self.k_sched))
+            elif self.k_max is None or t <= self.grid(self.k_max):
+                self.pending.append(t)
             self.process()
 
         def on_target(self, msg):
@@ -89,7 +126,7 @@ def make_node():
             self.process()
 
         def process(self):
-            JointTrajectory, JointTrajectoryPoint = self._types
+            JointTrajectory, JointTrajectoryPoint, _ = self._types
             lat = self.latency * 1_000_000_000 // self.control_rate
             while self.pending:
                 tk = self.pending[0]
@@ -99,7 +136,7 @@ def make_node():
                         self.wait_since = self.wait_since or time.monotonic()
                         return  # wait for the detection of frame tf
                     u, v = self.detections.pop(tf)
-                    self.gen.measure(tf / 1e9, u, v, self.poses[tf])
+                    self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf))
                     self.frames.popleft()
                 self.pending.popleft()
                 self.wait_since = None
@@ -113,9 +150,6 @@ def make_node():
                 pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out)]
                 msg.points = [pt]
                 self.pub.publish(msg)
-                oldest = self.frames[0] if self.frames else tk
-                for old in [s for s in self.poses if s < min(oldest, tk) - 1_000_000_000]:
-                    del self.poses[old]
 
         def watchdog(self):
             if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:

@@ -81,21 +81,10 @@ def make_node():
             return k * 1_000_000_000 // self.control_rate
 
         def publish_step(self):
+            """Odometry of the quad first (it is on the critical path: controller), then the car
+            (camera), then /clock."""
             Clock, Odometry = self._types
             stamp = ns_to_stamp(self.t_ns(self.k), type(Clock().clock))
-            c = Clock()
-            c.clock = stamp
-            self.pub_clock.publish(c)
-            t = self.t_ns(self.k) / 1e9
-            self.car.advance_to(t)
-            v, w = self.car.velocities(t)
-            cm = Odometry()
-            cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
-            cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
-            o = cm.pose.pose.orientation
-            o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
-            cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
-            self.pub_car.publish(cm)
             pos, q, vb, wb = state_to_odometry(self.quad.state)
             qm = Odometry()
             qm.header.stamp, qm.header.frame_id, qm.child_frame_id = stamp, "world", "quad/base_link"
@@ -106,6 +95,19 @@ def make_node():
             tw.linear.x, tw.linear.y, tw.linear.z = vb
             tw.angular.x, tw.angular.y, tw.angular.z = wb
             self.pub_quad.publish(qm)
+            t = self.t_ns(self.k) / 1e9
+            self.car.advance_to(t)
+            v, w = self.car.velocities(t)
+            cm = Odometry()
+            cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
+            cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
+            o = cm.pose.pose.orientation
+            o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
+            cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
+            self.pub_car.publish(cm)
+            c = Clock()
+            c.clock = stamp
+            self.pub_clock.publish(c)
             self.last_progress = time.monotonic()
 
         def watchdog(self):
@@ -144,6 +146,11 @@ def make_node():
             if self.k % (10 * self.control_rate) == 0:
                 self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
             if self.k > self.n_steps:
+                from rclpy.duration import Duration
+
+                for pub in (self.pub_quad, self.pub_car):  # reliable: deliver the last steps before exiting
+                    if not pub.wait_for_all_acked(Duration(seconds=10)):
+                        self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
                 self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}; "
                                        f"cpu {time.process_time():.2f} s")
                 raise SystemExit(0)

@@ -5,6 +5,10 @@ Subscribes /quad/odom and /car/odom (nav_msgs/Odometry). A frame is due every 1/
 the poses' time stamps: the first /quad/odom whose stamp reaches the next frame time is rendered
 with the car pose of the same stamp (or the latest earlier one), and both messages carry that
 stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.camera_node`.
+
+Odometry arrives at the control rate (200 Hz) but only ~1 in 7 messages starts a frame, so both
+subscriptions are raw: the stamp is read from the CDR bytes (image_cdr.header_stamp_ns) and a
+message is deserialised only when it is rendered.
 """
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ import bisect
 
 from .camera import FrameSchedule, PinholeCamera
 from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
-from .image_cdr import encode_image
+from .image_cdr import CdrError, encode_image, header_stamp_ns
 from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
 from .scene import ENCODINGS, RenderParams, SceneRenderer
 
@@ -48,45 +52,64 @@ def make_node():
             except ValueError as exc:
                 raise ParameterError(str(exc)) from None
             self.schedule = FrameSchedule(self.rate)
-            self.car_stamps, self.car_poses = [], []
-            self.pending = None  # a due frame whose car pose (same stamp) has not arrived yet
+            self.car_stamps, self.car_raw = [], []
+            self.pending = None  # (t, raw) of a due frame whose car pose (same stamp) has not arrived yet
             self.frames = 0
+            self.rejected = 0
             self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
             self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
-            self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"))
-            self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"))
-            self._CameraInfo = CameraInfo
+            self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"), raw=True)
+            self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"), raw=True)
+            self._CameraInfo, self._Odometry = CameraInfo, Odometry
             self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
 
-        def on_car(self, msg):
-            t = stamp_to_ns(msg.header.stamp)
-            x, y, _, yaw = odom_pose(msg)
-            if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
-                self.car_stamps, self.car_poses = [], []
-            self.car_stamps.append(t)
-            self.car_poses.append((x, y, yaw))
-            if len(self.car_stamps) > 512:
-                del self.car_stamps[:256], self.car_poses[:256]
-            if self.pending is not None and t >= stamp_to_ns(self.pending.header.stamp):
-                msg, self.pending = self.pending, None
-                self.render(msg)
+        def stamp(self, data):
+            try:
+                return header_stamp_ns(data)
+            except CdrError:
+                self.rejected += 1
+                self.get_logger().warn("odometry rejected: not CDR with a header", throttle_duration_sec=2.0)
+                return None
 
-        def on_quad(self, msg):
+        def on_car(self, data):
+            t = self.stamp(data)
+            if t is None:
+                return
+            if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
+                self.car_stamps, self.car_raw = [], []
+            self.car_stamps.append(t)
+            self.car_raw.append(data)
+            if len(self.car_stamps) > 512:
+                del self.car_stamps[:256], self.car_raw[:256]
+            if self.pending is not None and t >= self.pending[0]:
+                (tq, raw), self.pending = self.pending, None
+                self.render(raw)
+
+        def on_quad(self, data):
             # DDS does not order messages of different writers: a frame at t waits for the car
             # pose stamped t (deterministic pairing), rendered from on_car if it comes later
-            t = stamp_to_ns(msg.header.stamp)
-            if not self.schedule.due(t):
+            t = self.stamp(data)
+            if t is None or not self.schedule.due(t):
                 return
             if not self.car_stamps or self.car_stamps[-1] < t:
-                self.pending = msg
+                self.pending = (t, data)
                 return
-            self.render(msg)
+            self.render(data)
 
-        def render(self, msg):
-            t = stamp_to_ns(msg.header.stamp)
+        def render(self, raw):
+            from rclpy.serialization import deserialize_message
+
+            t = header_stamp_ns(raw)
             i = bisect.bisect_right(self.car_stamps, t) - 1
+            try:
+                msg = deserialize_message(raw, self._Odometry)
+                x, y, _, yaw = odom_pose(deserialize_message(self.car_raw[i], self._Odometry))
+            except Exception as exc:  # malformed CDR: rclpy raises several types
+                self.rejected += 1
+                self.get_logger().warn(f"odometry rejected: cannot deserialise ({exc})", throttle_duration_sec=2.0)
+                return
             ch = CHANNELS[self.encoding]
-            pixels = self.renderer.render(odom_pose(msg), self.car_poses[i])
+            pixels = self.renderer.render(odom_pose(msg), (x, y, yaw))
             st = msg.header.stamp
             # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py)
             self.pub_img.publish(encode_image(st.sec, st.nanosec, self.frame_id, self.cam.height, self.cam.width,

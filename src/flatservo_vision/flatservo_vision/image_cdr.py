@@ -111,3 +111,13 @@ def image_view(raw: RawImage) -> np.ndarray:
     from .detector import image_from_fields
 
     return image_from_fields(raw.height, raw.width, raw.encoding, raw.step, raw.data)
+
+
+def header_stamp_ns(buf) -> int:
+    """Stamp [ns] of CDR bytes of any message that starts with a std_msgs/Header (or is a
+    rosgraph_msgs/Clock): the first 8 bytes after the encapsulation header. Lets raw
+    subscribers look at a stamp without deserialising the message."""
+    if len(buf) < 12 or buf[0] != 0 or buf[1] not in (0, 1):
+        raise CdrError("not a CDR message with a header stamp")
+    sec, nanosec = struct.unpack_from("<iI" if buf[1] == 1 else ">iI", buf, 4)
+    return sec * 1_000_000_000 + nanosec

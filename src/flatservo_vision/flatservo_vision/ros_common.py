@@ -149,15 +149,27 @@ def run_node(make_node, argv=None) -> int:
     """rclpy.init -> make_node() -> spin until SIGINT/SIGTERM -> clean shutdown (exit 0).
 
     A ParameterError at start-up is printed and the process exits with status 2.
-    Executor: SingleThreadedExecutor. rclpy 7.1.6's experimental EventsExecutor is opt-in with
-    FLATSERVO_EXECUTOR=events: in our nodes its callbacks never ran, it spun one core at 100 % and
-    ignored SIGINT/SIGTERM (seen on this platform, Dec 2026).
+    Executor: ros_executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's
+    SingleThreadedExecutor (=single), or rclpy 7.1.6's experimental EventsExecutor (=events: in our
+    nodes its callbacks never ran, it spun one core at 100 % and ignored SIGINT/SIGTERM; seen on this
+    platform, Dec 2026).
     """
     apply_transport_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    rclpy.init(args=sys.argv if argv is None else argv)
+    kind = os.environ.get("FLATSERVO_EXECUTOR", "lean")
+    stop = []
+    if kind == "lean":  # our handlers: a flag the executor looks at between callbacks
+        import signal
+
+        from rclpy.signals import SignalHandlerOptions
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda signum, _frame: stop.append(signum))
+        rclpy.init(args=sys.argv if argv is None else argv, signal_handler_options=SignalHandlerOptions.NO)
+    else:
+        rclpy.init(args=sys.argv if argv is None else argv)
     node = None
     try:
         try:
@@ -165,15 +177,18 @@ def run_node(make_node, argv=None) -> int:
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2
-        if os.environ.get("FLATSERVO_EXECUTOR", "single") == "events":
+        if kind == "events":
             from rclpy.experimental import EventsExecutor
             executor = EventsExecutor()
-        else:
+        elif kind == "single":
             from rclpy.executors import SingleThreadedExecutor
             executor = SingleThreadedExecutor()
+        else:
+            from .ros_executor import LeanExecutor
+            executor = LeanExecutor()
         executor.add_node(node)
         try:
-            executor.spin()
+            executor.spin(lambda: bool(stop)) if kind == "lean" else executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         return 0

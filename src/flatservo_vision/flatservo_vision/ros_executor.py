@@ -1,0 +1,122 @@
+"""A lean single-threaded executor for flatservo's nodes (ROS edge).
+
+Why: in the lockstep graph every node handles several messages per 5 ms control step, and
+rclpy 7.1.6's SingleThreadedExecutor spends most of a node's CPU *around* the callbacks: every
+spin_once rebuilds the entity lists, enters a context manager per handle, builds a new rcl wait
+set and walks every QoS-event waitable (profiled in the graph: ~1-2 ms of Python per step per
+node). Its experimental EventsExecutor would fix that, but hangs with our nodes (ros_common).
+
+What this one does, per wake-up: one reusable rcl wait set filled with the node's
+subscriptions, timers, services, QoS-event waitables, the SIGINT guard condition; after the wait,
+each ready subscription is *drained* (all queued messages taken in order), ready timers and
+services are run, ready waitables executed. Callbacks are plain functions (no coroutines, no
+callback groups: everything in our nodes is mutually exclusive anyway). Entities created after
+spin() started are picked up (the lists are re-read when their length changes).
+
+Semantics kept: per-topic message order; context shutdown ends spin(); an exception in a
+callback (e.g. SystemExit from a node deciding to stop) propagates out of spin(), as with rclpy's
+executors.
+
+Signals (see ros_common.run_node): the process's SIGINT/SIGTERM handlers only set a flag that
+`stop()` reports; the wait wakes every 100 ms to look at it. So a signal never interrupts a
+callback half-way (with rclpy's handlers a KeyboardInterrupt could land inside a bag write), and
+on a stop request spin() first drains what is already queued (a recorder keeps every message it
+had received), for at most `drain_s`, then returns.
+"""
+from __future__ import annotations
+
+MESSAGE_ONLY = None
+
+
+class LeanExecutor:
+    def __init__(self, context=None):
+        import rclpy
+        from rclpy.signals import SignalHandlerGuardCondition
+
+        self._context = context or rclpy.get_default_context()
+        self._sigint_gc = SignalHandlerGuardCondition(self._context)
+        self._nodes = []
+
+    def add_node(self, node) -> bool:
+        self._nodes.append(node)
+        return True
+
+    def shutdown(self, timeout_sec=None) -> bool:
+        if self._sigint_gc is not None:
+            self._sigint_gc.destroy()
+            self._sigint_gc = None
+        return True
+
+    def _entities(self):
+        n = self._nodes
+        return ([s for node in n for s in node.subscriptions], [t for node in n for t in node.timers],
+                [s for node in n for s in node.services], [w for node in n for w in node.waitables])
+
+    def spin(self, stop=lambda: False, drain_s: float = 2.0) -> None:
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.subscription import Subscription
+
+        global MESSAGE_ONLY
+        MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
+
+        import time
+
+        ctx = self._context
+        sizes = None
+        ws = None
+        deadline = None
+        while ctx.ok():
+            if deadline is None and stop():
+                deadline = time.monotonic() + drain_s
+            now = tuple(len(list(x)) for node in self._nodes for x in (node.subscriptions, node.timers, node.services, node.waitables))
+            if now != sizes:  # entities added or removed: rebuild the wait set
+                sizes = now
+                subs, timers, srvs, waitables = self._entities()
+                n_ev = sum(w.get_num_entities().num_events for w in waitables)
+                n_gc = 1 + sum(w.get_num_entities().num_guard_conditions for w in waitables)
+                n_tm = len(timers) + sum(w.get_num_entities().num_timers for w in waitables)
+                n_sub = len(subs) + sum(w.get_num_entities().num_subscriptions for w in waitables)
+                ws = _rclpy.WaitSet(n_sub, n_gc, n_tm, 0, len(srvs), n_ev, ctx.handle)
+            ws.clear_entities()
+            for s in subs:
+                ws.add_subscription(s.handle)
+            for t in timers:
+                ws.add_timer(t.handle)
+            for s in srvs:
+                ws.add_service(s.handle)
+            ws.add_guard_condition(self._sigint_gc.handle)
+            for w in waitables:
+                w.add_to_wait_set(ws)
+            ws.wait(0 if deadline is not None else 100_000_000)
+            if not ctx.ok():
+                return
+            ready = ws.get_ready_entities("subscription")
+            if deadline is not None and (not ready or time.monotonic() > deadline):
+                return  # stop requested and nothing (more) queued
+            if ready:
+                for s in subs:
+                    if s.handle.pointer in ready:
+                        take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
+                        only_msg = s._callback_type is MESSAGE_ONLY
+                        while (got := take(mtype, raw)) is not None:  # drain: every queued message, in order
+                            cb(got[0]) if only_msg else cb(*got)
+            ready = ws.get_ready_entities("timer")
+            if ready:
+                for t in timers:
+                    if t.handle.pointer in ready and t.handle.is_timer_ready():
+                        t.handle.call_timer()
+                        t.callback()
+            ready = ws.get_ready_entities("service")
+            if ready:
+                for s in srvs:
+                    if s.handle.pointer in ready:
+                        request, header = s.handle.service_take_request(s.srv_type.Request)
+                        if header is not None:
+                            s.send_response(s.callback(request, s.srv_type.Response()), header)
+            for w in waitables:
+                if w.is_ready(ws):
+                    coro = w.execute(w.take_data())
+                    try:
+                        coro.send(None)
+                    except StopIteration:
+                        pass
