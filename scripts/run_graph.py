@@ -22,6 +22,7 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
+from flatservo_control.generator import LATENCY_STEPS  # noqa: E402
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
@@ -56,6 +57,8 @@ def build_parser():
     p.add_argument("--domain-id", type=int, default=None, metavar="N")
     p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
                    help="wall seconds a node may take to answer one step before the run stops (default 20)")
+    p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
+                   help="fixed image-pipeline latency in control steps (default: flatservo_control.generator.LATENCY_STEPS)")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -66,7 +69,8 @@ class Graph:
         for name, module in NODES:
             if name not in params:
                 continue
-            args = [sys.executable, "-m", module, "--ros-args", "-r", f"__node:={name}"]
+            prof = ["-m", "cProfile", "-o", f"/tmp/fsprof/{name}.prof"] if name in os.environ.get("FS_PROFILE", "").split(",") else []
+            args = [sys.executable, *prof, "-m", module, "--ros-args", "-r", f"__node:={name}"]
             for k, v in params[name].items():
                 args += ["-p", f"{k}:={v}"]
             log = open(log_dir / f"{name}.log", "w")
@@ -151,7 +155,8 @@ def main(argv=None) -> int:
     meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
             "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
             "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
-            "seed": args.seed, "wind_mps": args.wind}
+            "seed": args.seed, "wind_mps": args.wind,
+            "latency_steps": LATENCY_STEPS if args.latency_steps is None else args.latency_steps}
     common = {"use_sim_time": "true"}
     params = {
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
@@ -161,7 +166,7 @@ def main(argv=None) -> int:
         "camera": dict(common, seed=args.seed),
         "detector": dict(common),
         "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
-                     duration=float(duration)),
+                     duration=float(duration), latency_steps=meta["latency_steps"]),
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:

@@ -38,6 +38,8 @@ def build_parser():
                         "the exact projection of P")
     p.add_argument("--pixel-noise", type=_nonneg(float), default=0.0, metavar="SIGMA",
                    help="with --render: Gaussian pixel noise std [grey levels]")
+    p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
+                   help="image-pipeline latency in control steps (default: flatservo_control.generator.LATENCY_STEPS, as the graph)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
@@ -52,6 +54,8 @@ def main(argv=None) -> int:
     if args.wind is not None:
         scenario = scenario.with_wind(args.wind)
     cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration)
+    if args.latency_steps is not None:
+        cfg.latency_steps = args.latency_steps
     measure = None
     if args.render:
         from flatservo_vision.pipeline import RenderedMeasurement

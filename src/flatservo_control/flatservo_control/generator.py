@@ -10,6 +10,11 @@ from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
 from .reference import ReferenceSmoother
 
+LATENCY_STEPS = 1
+"""Fixed image-pipeline latency [control steps] of the lockstep graph and the in-process simulator:
+the reference for control step t_k uses the detections of the frames stamped t_f <= t_k - LATENCY_STEPS
+control periods (5 ms at 200 Hz). The same rule in flatservo_sim.simulator and the ibvs node."""
+
 REFERENCE_NAMES = tuple(
     [f"{a}{s}" for a in ("x", "y", "z") for s in ("", "_d1", "_d2", "_d3", "_d4")]
     + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m"]

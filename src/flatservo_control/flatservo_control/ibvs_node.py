@@ -3,7 +3,7 @@ reference smoothing) over flatservo_control.generator. Publishes /ibvs/reference
 step (trajectory_msgs/JointTrajectory, names in generator.REFERENCE_NAMES).
 
 Synchronisation by stamps, with a fixed latency: the reference for step t_k uses every detection
-of a frame stamped t_f <= t_k - latency_steps / control_rate (one control period by default). The
+of a frame stamped t_f <= t_k - latency_steps / control_rate (generator.LATENCY_STEPS by default). The
 node replays the camera's frame schedule (camera.FrameSchedule) on the odometry stamps, so it
 knows which detections must exist and waits for them: the result does not depend on how long
 rendering and detection took. A detection that does not come within detection_timeout_s of wall
@@ -30,7 +30,7 @@ from flatservo_vision.ros_common import ParameterError, declare, positive, qos, 
 from flatservo_vision.image_cdr import header_stamp_ns
 from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
 
-from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
+from .generator import LATENCY_STEPS, REFERENCE_NAMES, TrajectoryGenerator, pack_reference
 from .gains import GainError
 from .modes import MODES, mode_config
 
@@ -53,7 +53,7 @@ def make_node():
             name = d("scenario", "paper-4.2", "scenario (for the altitude profile z_d(t))")
             self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
             cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
-            self.latency = d("latency_steps", 1, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
+            self.latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
             self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
             dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
             self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")

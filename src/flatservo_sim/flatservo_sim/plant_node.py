@@ -66,6 +66,7 @@ def make_node():
             self.started = False
             self.matched_at = None
             self.last_progress = time.monotonic()
+            self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
             self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
             self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
             self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
@@ -133,6 +134,7 @@ def make_node():
             t = stamp_to_ns(msg.header.stamp)
             if not self.started or t != self.t_ns(self.k):
                 return  # a stale or foreign command: ignored (counted by the recorder)
+            self.round_trips.append(time.monotonic() - self.last_progress)
             a = msg.accel
             u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
             dt = 1.0 / self.plant_rate
@@ -151,8 +153,10 @@ def make_node():
                 for pub in (self.pub_quad, self.pub_car):  # reliable: deliver the last steps before exiting
                     if not pub.wait_for_all_acked(Duration(seconds=10)):
                         self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
+                rt = sorted(self.round_trips)
                 self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}; "
-                                       f"cpu {time.process_time():.2f} s")
+                                       f"cpu {time.process_time():.2f} s; step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, "
+                                       f"p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, max {rt[-1] * 1e3:.2f} ms")
                 raise SystemExit(0)
             self.publish_step()
 

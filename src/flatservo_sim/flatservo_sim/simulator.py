@@ -1,8 +1,12 @@
 """In-process closed loop on the core library (no middleware, no ROS imports).
 
-Time runs on an integer tick grid at the plant rate (default 1 kHz). The camera samples at
-`camera_rate` (frame k at the first tick at or after k / camera_rate), the generator and the
-controller run every plant_rate / control_rate ticks with a zero-order hold on the command.
+Time runs on an integer tick grid at the plant rate (default 1 kHz). The generator and the
+controller run every plant_rate / control_rate ticks with a zero-order hold on the command. The
+camera samples at `camera_rate` on the control grid, with the graph's camera.FrameSchedule (frame k
+at the first control step at or after k / camera_rate), so the in-process loop and the lockstep
+node graph see the same frames. A frame's
+measurement reaches the generator `latency_steps` control periods after its stamp (the first control
+step t_k >= t_f + latency_steps / control_rate), the same fixed latency as the lockstep node graph.
 
 paper-4.1 style (model: kinematic): no quadrotor; the camera is at the generated pose
 (x_r, y_r, z_d, psi_r) at every instant, as in Sec. 4.1. Ticks are the control ticks.
@@ -16,9 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flatservo_control.generator import TrajectoryGenerator
+from collections import deque
+
+from flatservo_control.generator import LATENCY_STEPS, TrajectoryGenerator
 from flatservo_control.modes import ModeConfig, mode_config
-from flatservo_vision.camera import PinholeCamera
+from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
 from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
@@ -33,6 +39,7 @@ class SimConfig:
     control_rate: int = 200
     camera_rate: float = 30.0
     seed: int = 0
+    latency_steps: int = LATENCY_STEPS  # image-pipeline latency [control steps], as in the graph
     duration: float | None = None  # None: the scenario's
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)
@@ -43,6 +50,8 @@ class SimConfig:
     def __post_init__(self):
         if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
             raise ValueError("rates must be positive")
+        if self.latency_steps < 0:
+            raise ValueError(f"latency_steps must be >= 0, got {self.latency_steps}")
         if self.control_rate < 200:
             raise ValueError(f"control_rate must be >= 200 Hz, got {self.control_rate}")
         if self.plant_rate % self.control_rate:
@@ -97,8 +106,8 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     fr, tk = rec.frames, rec.ticks
     alt = scenario.altitude
     u_cmd = (cfg.quad.g, 0.0, 0.0, 0.0)
-    frame_k = 0
-    next_frame_tick = 0
+    schedule = FrameSchedule(cfg.camera_rate)
+    measurements = deque()  # (tick at which it may be used, t_f, u, v, pose at t_f)
     wall0 = time.perf_counter()
 
     def camera_pose():
@@ -110,8 +119,8 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     n = 0
     while True:
         t = n * dt
-        # ---- camera frame --------------------------------------------------------------
-        if n == next_frame_tick:
+        # ---- camera frame (on the control grid, as the graph's camera) -------------------
+        if n % ctrl_every == 0 and schedule.due((n // ctrl_every) * 1_000_000_000 // cfg.control_rate):
             car.advance_to(t)
             pose = camera_pose()
             u, v, depth = cam.project(car.hood_point(), pose)   # ground truth, for the metrics
@@ -123,13 +132,13 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
             fr["u_meas"].append(um); fr["v_meas"].append(vm)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
-            gen.measure(t, um, vm, pose)
-            frame_k += 1
-            next_frame_tick = math.ceil(frame_k * tick_rate / cfg.camera_rate - 1e-9)
+            measurements.append((n + cfg.latency_steps * ctrl_every, t, um, vm, pose))
         if n >= n_ticks:
             break
         # ---- generator + controller ---------------------------------------------------
         if n % ctrl_every == 0:
+            while measurements and measurements[0][0] <= n:  # frames old enough (fixed latency)
+                gen.measure(*measurements.popleft()[1:])
             zd = alt.derivatives(t, 4)
             ref, out = loop2.step(t, dt_c, zd)
             rx, ry, rpsi = ref.x, ref.y, ref.psi
@@ -155,7 +164,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             quad.step(u_cmd, dt, wind.force(wind.step(dt), (s[6], s[7], s[8])))
             n += 1
         else:  # no external force: integrate up to the next event in one call
-            nxt = min(next_frame_tick, (n // ctrl_every + 1) * ctrl_every, n_ticks)
+            nxt = min((n // ctrl_every + 1) * ctrl_every, n_ticks)
             k = max(1, nxt - n)
             quad.step(u_cmd, dt, steps=k)
             n += k
@@ -163,6 +172,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     frames, ticks = rec.arrays()
     meta = {
         "scenario": scenario.name, "controller": mode.name, "duration_s": duration, "model": scenario.model,
+        "latency_steps": cfg.latency_steps,
         "wall_s": wall, "desired_px": list(gen.p.desired_px), "eval_start_s": scenario.eval_start,
         "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
         "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,

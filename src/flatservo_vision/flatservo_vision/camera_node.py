@@ -13,6 +13,7 @@ message is deserialised only when it is rendered.
 from __future__ import annotations
 
 import bisect
+from collections import deque
 
 from .camera import FrameSchedule, PinholeCamera
 from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
@@ -53,7 +54,7 @@ def make_node():
                 raise ParameterError(str(exc)) from None
             self.schedule = FrameSchedule(self.rate)
             self.car_stamps, self.car_raw = [], []
-            self.pending = None  # (t, raw) of a due frame whose car pose (same stamp) has not arrived yet
+            self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
             self.frames = 0
             self.rejected = 0
             self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
@@ -81,9 +82,8 @@ def make_node():
             self.car_raw.append(data)
             if len(self.car_stamps) > 512:
                 del self.car_stamps[:256], self.car_raw[:256]
-            if self.pending is not None and t >= self.pending[0]:
-                (tq, raw), self.pending = self.pending, None
-                self.render(raw)
+            while self.pending and t >= self.pending[0][0]:
+                self.render(self.pending.popleft()[1])
 
         def on_quad(self, data):
             # DDS does not order messages of different writers: a frame at t waits for the car
@@ -91,8 +91,8 @@ def make_node():
             t = self.stamp(data)
             if t is None or not self.schedule.due(t):
                 return
-            if not self.car_stamps or self.car_stamps[-1] < t:
-                self.pending = (t, data)
+            if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
+                self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame
                 return
             self.render(data)
 
