@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Start the flatservo node graph (plant, camera, detector, ibvs, controller + recorder), each
-its own process, in a ROS domain of its own; run the scenario in lockstep; print the metrics
+its own process, in a ROS domain of its own; run the scenario in lockstep (or --realtime); print the metrics
 computed from the recorded bag.
 
     python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
@@ -48,7 +48,8 @@ def build_parser():
     p.add_argument("--seed", type=nonneg(int), default=0)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", default=True, help="deterministic lockstep (default)")
-    mode.add_argument("--realtime", action="store_true", help="paced to the wall clock (not implemented yet)")
+    mode.add_argument("--realtime", action="store_true",
+                      help="plant paced to the wall clock, nodes as fast as they can; reports deadline misses and latency")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
     rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
@@ -69,8 +70,7 @@ class Graph:
         for name, module in NODES:
             if name not in params:
                 continue
-            prof = ["-m", "cProfile", "-o", f"/tmp/fsprof/{name}.prof"] if name in os.environ.get("FS_PROFILE", "").split(",") else []
-            args = [sys.executable, *prof, "-m", module, "--ros-args", "-r", f"__node:={name}"]
+            args = [sys.executable, "-m", module, "--ros-args", "-r", f"__node:={name}"]
             for k, v in params[name].items():
                 args += ["-p", f"{k}:={v}"]
             log = open(log_dir / f"{name}.log", "w")
@@ -88,11 +88,16 @@ class Graph:
                 out[n] = None
         return out
 
-    def progress(self) -> str:
-        for line in reversed(self.tail("plant", 3).splitlines()):
-            if "sim t = " in line:
-                return line.split("sim t = ")[1]
-        return "starting"
+    def progress(self):
+        """(sim t, pixel error, target visible) from the ibvs node's last progress line, or None."""
+        for line in reversed(self.tail("ibvs", 4).splitlines()):
+            if "progress: t = " in line:
+                try:
+                    t, e, vis = line.split("progress: t = ")[1].split(", ")
+                    return float(t.split()[0]), float(e.split()[2]), vis.endswith(" visible")
+                except (ValueError, IndexError):
+                    return None
+        return None
 
     def poll(self):
         return {n: p.poll() for n, (p, _) in self.procs.items()}
@@ -126,9 +131,7 @@ class Graph:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    if args.realtime:
-        print("run_graph.py: error: --realtime is not implemented yet (lockstep only)", file=sys.stderr)
-        return 2
+    pacing = "realtime" if args.realtime else "lockstep"
     try:
         sc = load_scenario(args.scenario)
     except ScenarioError as exc:
@@ -155,18 +158,19 @@ def main(argv=None) -> int:
     meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
             "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
             "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
-            "seed": args.seed, "wind_mps": args.wind,
+            "seed": args.seed, "wind_mps": args.wind, "pacing": pacing,
             "latency_steps": LATENCY_STEPS if args.latency_steps is None else args.latency_steps}
     common = {"use_sim_time": "true"}
     params = {
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
-                      step_timeout_s=args.step_timeout),
+                      step_timeout_s=args.step_timeout, pacing=pacing, timing_file=str(run_dir / "timing.json")),
         "camera": dict(common, seed=args.seed),
         "detector": dict(common),
         "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
-                     duration=float(duration), latency_steps=meta["latency_steps"]),
+                     duration=float(duration), latency_steps=meta["latency_steps"],
+                     sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:
@@ -181,6 +185,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     wall0 = time.monotonic()
+    sim_start = None
     rc = 0
     try:
         while True:
@@ -204,8 +209,16 @@ def main(argv=None) -> int:
                 rc = 1
                 break
             if not args.quiet and sys.stdout.isatty():
-                print(f"\r  sim {graph.progress():>10s} / {duration:g} s   wall {time.monotonic() - wall0:6.1f} s",
-                      end="", flush=True)
+                pr = graph.progress()
+                if pr is None:
+                    line = "starting ..."
+                else:
+                    sim_start = sim_start or (time.monotonic(), pr[0])
+                    el = time.monotonic() - sim_start[0]
+                    rtf = f"{(pr[0] - sim_start[1]) / el:5.2f}x" if el > 1 else "  -  "
+                    line = (f"sim {pr[0]:6.1f} / {duration:g} s  {rtf} real time  pixel error {pr[1]:6.2f} px  "
+                            f"target {'visible' if pr[2] else 'NOT VISIBLE'}")
+                print(f"\r  {line:<90s}", end="", flush=True)
     finally:
         cpu = graph.cpu_seconds()
         done = [ln for ln in graph.tail("plant", 3).splitlines() if "done:" in ln and "cpu " in ln]
@@ -230,10 +243,22 @@ def main(argv=None) -> int:
         return 1
     bmeta["wall_s"] = wall
     metrics = evaluate(frames, ticks, bmeta)
-    metrics["measurement"] = "graph (render+detect, lockstep)"
+    metrics["measurement"] = f"graph (render+detect, {pacing})"
+    if args.realtime:
+        import numpy as np
+
+        from flatservo_sim.timing import frame_latencies
+
+        try:
+            timing = json.loads((run_dir / "timing.json").read_text())
+        except (OSError, ValueError) as exc:
+            print(f"run_graph.py: error: no plant timing file ({exc})", file=sys.stderr)
+            return 1
+        metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
+                                       np.round(frames["t"] * 1e9).astype(np.int64)))
     metrics["cpu_s_per_node"] = cpu
     metrics["topic_counts"] = bmeta["topic_counts"]
-    print(f"{sc.name} / {args.controller}  (graph, lockstep, domain {lease.domain_id})")
+    print(f"{sc.name} / {args.controller}  (graph, {pacing}, domain {lease.domain_id})")
     print(format_table(metrics))
     print(f"bag: {bag}")
     if args.summary_json:

@@ -206,3 +206,20 @@ def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
     rates = [float(line.split(":")[1]) for line in r.stdout.splitlines() if line.startswith("average rate")]
     recorded = (6 * 30 + 1) / 6.0
     assert rates and abs(rates[-1] - recorded) / recorded < 0.05, (rates, r.stderr)
+
+
+def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
+    rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "18", "--realtime",
+                             "--summary-json", str(tmp_path / "m.json"))
+    assert rc == 0, out + err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["measurement"] == "graph (render+detect, realtime)" and m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 3.0
+    # every frame's latency measured (a few may be superseded on a loaded machine), and plausible:
+    # at least render + detect + one control step, and far below a frame period's worth of backlog
+    assert m["frames_with_latency"] >= 0.9 * m["frames"] and m["frames_never_used"] <= 0.1 * m["frames"]
+    assert 5.0 <= m["latency_ms_median"] <= 100.0, m
+    assert m["steps"] == 18 * 200 and 0 <= m["deadline_misses"] <= 0.5 * m["steps"], m
+    # paced to the wall clock: the flight took at least its simulated duration
+    timing = json.loads((tmp_path / "timing.json").read_text())
+    span_s = (timing["published_ns"][-1] - timing["published_ns"][0]) / 1e9
+    assert 18.0 - 0.01 <= span_s <= 18.0 + 2.0, span_s

@@ -17,8 +17,12 @@ control periods (5 ms at 200 Hz). The same rule in flatservo_sim.simulator and t
 
 REFERENCE_NAMES = tuple(
     [f"{a}{s}" for a in ("x", "y", "z") for s in ("", "_d1", "_d2", "_d3", "_d4")]
-    + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m"]
+    + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m", "t_meas"]
 )
+"""/ibvs/reference values: the flat outputs x, y, z with 4 derivatives and psi with 2 (eq. 28-31), the
+virtual robot (x_r, y_r, psi_r, v_r, omega_r; eq. 6, 16), the image point in the virtual camera
+(eq. 8), and t_meas: the stamp [s] of the newest frame whose detection the reference includes (NaN
+before the first) -- what a latency measurement needs."""
 
 
 class TrajectoryGenerator:
@@ -31,8 +35,11 @@ class TrajectoryGenerator:
         self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)
         self.kinematic = kinematic
+        self.t_meas = float("nan")
 
     def measure(self, t, u, v, quad_pose) -> bool:
+        """The detection (u, v) of the frame stamped t (NaN: not seen), taken at quad_pose."""
+        self.t_meas = t
         return self.ibvs.measure(t, u, v, quad_pose)
 
     def step(self, t: float, dt: float, zd) -> tuple[FlatReference, IBVSOutput]:
@@ -44,14 +51,15 @@ class TrajectoryGenerator:
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
 
 
-def pack_reference(ref: FlatReference, out: IBVSOutput) -> list[float]:
+def pack_reference(ref: FlatReference, out: IBVSOutput, t_meas: float = float("nan")) -> list[float]:
     """Values in the order of REFERENCE_NAMES."""
-    return [float(a) for a in (*ref.x, *ref.y, *ref.z, *ref.psi, out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m)]
+    return [float(a) for a in (*ref.x, *ref.y, *ref.z, *ref.psi, out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m,
+                               t_meas)]
 
 
-def unpack_reference(values) -> tuple[FlatReference, tuple]:
-    """Inverse of pack_reference: (FlatReference, (gen_x, gen_y, gen_psi, v_r, omega_r, x_m, y_m))."""
+def unpack_reference(values) -> tuple[FlatReference, tuple, float]:
+    """Inverse of pack_reference: (FlatReference, (gen_x, gen_y, gen_psi, v_r, omega_r, x_m, y_m), t_meas)."""
     v = [float(a) for a in values]
     if len(v) != len(REFERENCE_NAMES):
         raise ValueError(f"expected {len(REFERENCE_NAMES)} reference values, got {len(v)}")
-    return FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])), tuple(v[18:25])
+    return FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])), tuple(v[18:25]), v[25]

@@ -17,6 +17,14 @@ ibvs -> controller -> plant critical path on steps without a due frame. Odometry
 (a real vehicle) turns this off: one reference per odometry stamp, after it. `duration` (from
 run_graph) stops at the scenario's last step. Odometry is subscribed raw and deserialised only
 for the first message and the frames' poses.
+
+sync = latest (run_graph --realtime): never wait. Each reference (computed when the odometry of
+the step before arrives, or its own off the grid) includes every detection that has arrived by then
+(in stamp order; one older than a detection already used is dropped and counted). The reference's t_meas says which frame it
+includes, so the end-to-end latency can be measured.
+
+Once per second of sim time it logs `progress: t = ... s, e = ... px, target visible|not visible`
+(e: distance of the newest detection from the desired image point), which run_graph shows.
 """
 from __future__ import annotations
 
@@ -57,6 +65,8 @@ def make_node():
             self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
             dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
             self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
+            self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
+                          lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
             k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
             k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
             try:
@@ -79,6 +89,8 @@ def make_node():
             self.frames = deque()      # due frame stamps, in order
             self.detections = {}       # t_ns -> (u, v)
             self.wait_since = None
+            self.dropped = 0           # sync=latest: detections older than one already used
+            self.last_uv = (math.nan, math.nan)
             self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
             self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
             self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
@@ -113,7 +125,8 @@ def make_node():
                 self.get_logger().warn(f"odometry stamp {t} ns is off the {self.control_rate} Hz grid: "
                                        "publishing one reference per odometry message")
             if self.ahead:
-                last = k + self.latency if self.k_max is None else min(k + self.latency, self.k_max)
+                look = self.latency if self.sync == "stamps" else 1  # latest: the next step, with what has arrived
+                last = k + look if self.k_max is None else min(k + look, self.k_max)
                 while self.k_sched < last:
                     self.k_sched += 1
                     self.pending.append(self.grid(self.k_sched))
@@ -123,13 +136,30 @@ def make_node():
 
         def on_target(self, msg):
             self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y)
-            self.process()
+            if self.sync == "stamps":
+                self.process()  # sync=latest: detections are used at the next odometry
+
+        def use_arrived(self, tk):
+            """sync=latest: apply every detection that has arrived with a stamp <= tk, oldest first."""
+            for tf in sorted(s for s in self.detections if s <= tk):
+                u, v = self.detections.pop(tf)
+                pose = self.poses.pop(tf, None)
+                if pose is None or tf / 1e9 <= self.gen.t_meas:
+                    self.dropped += 1
+                    continue
+                self.gen.measure(tf / 1e9, u, v, pose)
+                self.last_uv = (u, v)
+            for old in [s for s in self.poses if s < tk - 2_000_000_000]:
+                del self.poses[old]
 
         def process(self):
             JointTrajectory, JointTrajectoryPoint, _ = self._types
             lat = self.latency * 1_000_000_000 // self.control_rate
             while self.pending:
                 tk = self.pending[0]
+                if self.sync == "latest":
+                    self.use_arrived(tk)
+                    self.frames.clear()
                 while self.frames and self.frames[0] <= tk - lat:
                     tf = self.frames[0]
                     if tf not in self.detections:
@@ -137,6 +167,7 @@ def make_node():
                         return  # wait for the detection of frame tf
                     u, v = self.detections.pop(tf)
                     self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf))
+                    self.last_uv = (u, v)
                     self.frames.popleft()
                 self.pending.popleft()
                 self.wait_since = None
@@ -147,9 +178,15 @@ def make_node():
                 msg.header.frame_id = "world"
                 msg.joint_names = list(REFERENCE_NAMES)
                 pt = JointTrajectoryPoint()
-                pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out)]
+                pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out, self.gen.t_meas)]
                 msg.points = [pt]
                 self.pub.publish(msg)
+                if tk % 1_000_000_000 == 0:
+                    u, v = self.last_uv
+                    us, vs = self.gen.ibvs.p.desired_px
+                    seen = math.isfinite(u)
+                    self.get_logger().info(f"progress: t = {t:.1f} s, e = {math.hypot(u - us, v - vs) if seen else math.nan:.2f} px, "
+                                           f"target {'visible' if seen else 'not visible'}")
 
         def watchdog(self):
             if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:

@@ -98,6 +98,7 @@ def read_run(bag: Path):
         "ref_x": np.array([ref[s][0].x for s in stamps]), "ref_y": np.array([ref[s][0].y for s in stamps]),
         "ref_z": np.array([ref[s][0].z for s in stamps]), "ref_psi": np.array([ref[s][0].psi for s in stamps]),
         "gen": np.array([ref[s][1] for s in stamps]),
+        "t_meas": np.array([ref[s][2] for s in stamps]),
         "u_cmd": np.array([cmd[s] for s in stamps]), "u_applied": np.array([cmd[s] for s in stamps]),
         "car": np.column_stack([[car[s][0] for s in stamps], [car[s][1] for s in stamps], car_th]),
     }

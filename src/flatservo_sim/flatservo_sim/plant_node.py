@@ -5,9 +5,18 @@ Lockstep protocol (deterministic): at control step k (t_k = k / control_rate) it
 it for one control period (plant_rate / control_rate RK4 steps, wind included) and moves to k+1.
 It starts when the expected subscribers are matched, exits 0 after `duration`, and exits 3 with
 an error naming what it waited for if no command arrives within step_timeout_s of wall time.
+
+pacing = realtime: step k is integrated and published at wall time t0 + k / control_rate (a
+steady-clock timer; if the plant itself falls behind it catches up and counts an overrun). It
+applies the newest command it has; a step whose own command (stamped t_(k-1)) had not arrived in
+time is a deadline miss (the previous command is held; hover before the first). Steps integrated
+to catch up after the plant itself was late count as overruns, not misses. It records when
+it published each step and when each command arrived (steady clock, shared by all processes of the
+machine) to `timing_file` (JSON) at the end, for the end-to-end latency (flatservo_sim.timing).
 """
 from __future__ import annotations
 
+import json
 import time
 
 from flatservo_vision.ros_common import ParameterError, declare, nonneg, positive, qos, run_node
@@ -45,6 +54,9 @@ def make_node():
             self.expected_car = d("expected_car_subscribers", 1, "subscribers of /car/odom to wait for", lambda v: v >= 0, ">= 0")
             self.grace = d("start_grace_s", 1.0, "wall seconds to wait after matching, for the other pairs", nonneg, ">= 0")
             self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
+            self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
+                            lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
+            self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
             try:
                 sc = load_scenario(name)
             except ScenarioError as exc:
@@ -67,6 +79,11 @@ def make_node():
             self.matched_at = None
             self.last_progress = time.monotonic()
             self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
+            self.published_at, self.command_at = [], {}   # realtime: steady ns per step / per command stamp
+            self.latest_u = (QuadrotorParams().g, 0.0, 0.0, 0.0)  # hover until the first command
+            self.latest_t = -1
+            self.misses = self.overruns = 0
+            self.t0 = None
             self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
             self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
             self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
@@ -76,7 +93,8 @@ def make_node():
             from rclpy.clock import Clock as RosClock, ClockType
             self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
             self._types = (Clock, Odometry)
-            self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, lockstep")
+            self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
+                                   f"{self.pacing}")
 
         def t_ns(self, k):
             return k * 1_000_000_000 // self.control_rate
@@ -110,6 +128,8 @@ def make_node():
             c.clock = stamp
             self.pub_clock.publish(c)
             self.last_progress = time.monotonic()
+            if self.pacing == "realtime":
+                self.published_at.append(time.monotonic_ns())
 
         def watchdog(self):
             if not self.started:
@@ -123,6 +143,11 @@ def make_node():
                 elif time.monotonic() - self.matched_at >= self.grace:
                     self.started = True
                     self.get_logger().info("subscribers matched: starting")
+                    if self.pacing == "realtime":
+                        from rclpy.clock import Clock as RosClock, ClockType
+
+                        self.t0 = time.monotonic()
+                        self.create_timer(1.0 / self.control_rate, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
                     self.publish_step()
                 return
             if time.monotonic() - self.last_progress > self.step_timeout:
@@ -132,11 +157,33 @@ def make_node():
 
         def on_command(self, msg):
             t = stamp_to_ns(msg.header.stamp)
+            a = msg.accel
+            u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
+            if self.pacing == "realtime":
+                if self.started and t not in self.command_at:
+                    self.command_at[t] = time.monotonic_ns()
+                if t > self.latest_t:
+                    self.latest_t, self.latest_u = t, u
+                return
             if not self.started or t != self.t_ns(self.k):
                 return  # a stale or foreign command: ignored (counted by the recorder)
             self.round_trips.append(time.monotonic() - self.last_progress)
-            a = msg.accel
-            u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
+            self.advance(u)
+
+        def tick(self):
+            """realtime: integrate and publish every step that is due by the wall clock."""
+            due = int((time.monotonic() - self.t0) * self.control_rate)
+            first = True
+            while self.k < due:
+                if not first:
+                    self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
+                elif self.latest_t != self.t_ns(self.k):
+                    self.misses += 1  # the command for the step published on time is not in: hold the newest
+                first = False
+                self.advance(self.latest_u)
+
+        def advance(self, u):
+            """Apply u for one control period, move to the next step, publish it (or finish)."""
             dt = 1.0 / self.plant_rate
             if self.wind.active:
                 for _ in range(self.sub_steps):
@@ -153,10 +200,19 @@ def make_node():
                 for pub in (self.pub_quad, self.pub_car):  # reliable: deliver the last steps before exiting
                     if not pub.wait_for_all_acked(Duration(seconds=10)):
                         self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
-                rt = sorted(self.round_trips)
+                if self.pacing == "realtime":
+                    timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
+                    if self.timing_file:
+                        with open(self.timing_file, "w") as f:
+                            json.dump({"control_rate": self.control_rate, "published_ns": self.published_at,
+                                       "command_ns": {str(k): v for k, v in self.command_at.items()},
+                                       "deadline_misses": self.misses, "overruns": self.overruns, "steps": self.n_steps}, f)
+                else:
+                    rt = sorted(self.round_trips)
+                    timing = (f"step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, "
+                              f"max {rt[-1] * 1e3:.2f} ms")
                 self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}; "
-                                       f"cpu {time.process_time():.2f} s; step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, "
-                                       f"p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, max {rt[-1] * 1e3:.2f} ms")
+                                       f"cpu {time.process_time():.2f} s; {timing}")
                 raise SystemExit(0)
             self.publish_step()
 

@@ -15,7 +15,7 @@ import json
 import struct
 from pathlib import Path
 
-from flatservo_vision.ros_common import ParameterError, declare, qos, run_node
+from flatservo_vision.ros_common import ParameterError, declare, declare_nice, qos, run_node
 
 from .bag_reindex import metadata_dict, write_metadata
 from .graph_topics import GRAPH_TOPICS
@@ -44,6 +44,7 @@ def make_node():
             super().__init__("recorder")
             bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
             meta = declare(self, "run_metadata", "{}", "JSON stored in the bag's custom_data['flatservo']")
+            declare_nice(self, 10)
             if Path(bag).exists():
                 raise ParameterError(f"parameter 'bag': {bag} already exists")
             try:

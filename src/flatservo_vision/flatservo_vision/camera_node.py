@@ -16,7 +16,7 @@ import bisect
 from collections import deque
 
 from .camera import FrameSchedule, PinholeCamera
-from .ros_common import ParameterError, declare, nonneg, positive, qos, run_node
+from .ros_common import ParameterError, declare, declare_nice, nonneg, positive, qos, run_node
 from .image_cdr import CdrError, encode_image, header_stamp_ns
 from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
 from .scene import ENCODINGS, RenderParams, SceneRenderer
@@ -44,6 +44,12 @@ def make_node():
             noise = d("noise_sigma", 0.0, "Gaussian pixel noise std [grey levels]", nonneg, "must be >= 0")
             blur = d("motion_blur_px", 0.0, "motion blur length along u [px]", nonneg, "must be >= 0")
             seed = d("seed", 0, "seed of the scene texture and noise", lambda v: v >= 0, "must be >= 0")
+            threads = d("render_threads", 1, "OpenCV threads for rendering (1: leave the other cores to the control loop)",
+                        lambda v: v >= 1, "must be >= 1")
+            import cv2
+
+            cv2.setNumThreads(threads)
+            declare_nice(self, 5)
             self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
                               lambda v: len(v) > 0, "non-empty")
             try:

@@ -14,7 +14,7 @@ import math
 from collections import Counter
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
-from .ros_common import declare, positive, qos, run_node
+from .ros_common import declare, declare_nice, positive, qos, run_node
 from .image_cdr import CdrError, decode_image, image_view
 from .ros_conv import camera_from_info, ns_to_stamp
 
@@ -31,6 +31,7 @@ def make_node():
     class DetectorNode(Node):
         def __init__(self):
             super().__init__("detector")
+            declare_nice(self, 5)
             lo = declare(self, "hood_rgb_min", [170, 40, 0], "lower RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
             hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
             area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")

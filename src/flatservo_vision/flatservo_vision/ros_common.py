@@ -137,6 +137,16 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
     return value
 
 
+def declare_nice(node, default: int) -> int:
+    """A `nice` parameter (0..19) added to the process's CPU niceness. The image pipeline and the
+    recorder run nicer than the control loop (plant, ibvs, controller: 0) so that on a machine
+    with few cores the 200 Hz loop is scheduled first; they have queues (reliable, keep-all)."""
+    nice = declare(node, "nice", default, "added CPU niceness of this process (0: none)", lambda v: 0 <= v <= 19, "0..19")
+    if nice:
+        os.nice(nice)
+    return nice
+
+
 def positive(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v) and v > 0
 
@@ -187,6 +197,10 @@ def run_node(make_node, argv=None) -> int:
             from .ros_executor import LeanExecutor
             executor = LeanExecutor()
         executor.add_node(node)
+        import gc
+
+        gc.collect()
+        gc.freeze()  # start-up objects (modules, messages types, the scene texture) out of every later collection
         try:
             executor.spin(lambda: bool(stop)) if kind == "lean" else executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
