@@ -4,7 +4,8 @@
     python3 scripts/bench.py core [--json FILE] [--no-write]
 
 Suites: core (in-process paper-4.2 real-time factor), vision (render/detect time and accuracy),
-transport (image latency between two processes), graph (the full lockstep node graph, ~4 min).
+transport (image latency between two processes), graph (the full node graph: lockstep, lockstep with a
+40 ms image latency, --realtime; ~10 min).
 """
 import argparse
 import datetime
@@ -115,28 +116,81 @@ def suite_transport(args):
     return figures, body
 
 
-def suite_graph(args):
-    """The full 200 s paper-4.2 lockstep graph run with rendering, detection and recording."""
+def _graph_run(tmp: Path, name: str, *extra):
     import subprocess
+
+    out = tmp / f"{name}.json"
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "200", "--quiet",
+                        "--record", str(tmp / name / "bag"), "--summary-json", str(out), *extra], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"run_graph {' '.join(extra)} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+    m = json.loads(out.read_text())
+    done = [ln for ln in (tmp / name / "plant.log").read_text().splitlines() if "done:" in ln]
+    m["plant_done"] = done[-1].split("done: ", 1)[1] if done else ""
+    print(f"  {name}: wall {m['wall_s']:.1f} s, flight {m.get('flight_wall_s')} s; {m['plant_done']}", flush=True)
+    return m
+
+
+def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
+    """A bare Python loop sleeping to 200 Hz deadlines (no ROS, nothing else running): how often
+    the machine itself wakes it more than one period late."""
+    import time
+
+    import numpy as np
+
+    late, t0 = [], time.monotonic()
+    for k in range(1, int(seconds * rate) + 1):
+        target = t0 + k / rate
+        while (now := time.monotonic()) < target:
+            time.sleep(max(0.0, target - now - 2e-4))
+        late.append((time.monotonic() - target) * 1e3)
+    a = np.asarray(late)
+    return {"ticks": len(a), "late_over_5ms": int((a > 1000 / rate).sum()), "lateness_ms_p99": round(float(np.percentile(a, 99)), 2),
+            "lateness_ms_max": round(float(a.max()), 2)}
+
+
+def suite_graph(args):
+    """The full 200 s paper-4.2 graph with rendering, detection and recording (640x480 / 30 Hz):
+    lockstep (default latency), lockstep with an 8-step (40 ms) image latency, and --realtime."""
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "m.json"
-        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "200", "--quiet",
-                            "--record", f"{tmp}/bag", "--summary-json", str(out)], capture_output=True, text=True)
-        if r.returncode != 0:
-            raise SystemExit(f"run_graph failed ({r.returncode}):\n{r.stderr[-3000:]}")
-        m = json.loads(out.read_text())
-    figures = {"realtime_factor": round(m["realtime_factor"], 3), "wall_s": round(m["wall_s"], 1),
-               "cpu_s_per_node": m["cpu_s_per_node"], "latency_ms_median": None, "latency_ms_p99": None,
-               "deadline_misses": None, "pixel_rms_px": round(m["pixel_rms_px"], 4), "fov_fraction": m["fov_fraction"]}
-    print(f"  200 s in {figures['wall_s']} s wall -> {figures['realtime_factor']}x; CPU per node {figures['cpu_s_per_node']}")
+        tmp = Path(tmp)
+        lock = _graph_run(tmp, "lockstep")
+        lock8 = _graph_run(tmp, "lockstep-latency8", "--latency-steps", "8")
+        rt = _graph_run(tmp, "realtime", "--realtime")
+    jitter = platform_jitter()
+    print(f"  platform: {jitter}")
+    r3 = lambda v: None if v is None else round(v, 3)  # noqa: E731
+    figures = {"realtime_factor": r3(lock["realtime_factor"]), "wall_s": round(lock["wall_s"], 1),
+               "flight_realtime_factor": r3(lock.get("flight_realtime_factor")), "flight_wall_s": lock.get("flight_wall_s"),
+               "cpu_s_per_node": lock["cpu_s_per_node"],
+               "latency8_realtime_factor": r3(lock8["realtime_factor"]), "latency8_flight_realtime_factor": r3(lock8.get("flight_realtime_factor")),
+               "latency_ms_median": r3(rt["latency_ms_median"]), "latency_ms_p99": r3(rt["latency_ms_p99"]),
+               "deadline_misses": rt["deadline_misses"], "plant_overruns": rt["plant_overruns"], "steps": rt["steps"],
+               "realtime_frames_never_used": rt["frames_never_used"], "realtime_cpu_s_per_node": rt["cpu_s_per_node"],
+               "pixel_rms_px": r3(lock["pixel_rms_px"]), "fov_fraction": lock["fov_fraction"],
+               "latency8_pixel_rms_px": r3(lock8["pixel_rms_px"]), "realtime_pixel_rms_px": r3(rt["pixel_rms_px"]),
+               "realtime_fov_fraction": rt["fov_fraction"], "platform_jitter": jitter,
+               "lockstep_plant": lock["plant_done"]}
     body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| wall time, 200 s paper-4.2 lockstep (render + detect + record, 640x480 / 30 Hz) | {figures['wall_s']} s | - |\n"
-            f"| real-time factor | {figures['realtime_factor']}x | >= 5x (not met) |\n"
+            f"| lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run | {figures['wall_s']} s | - |\n"
+            f"| real-time factor, whole run (start-up and bag closing included) | {figures['realtime_factor']}x | >= 5x (**not met**) |\n"
+            f"| real-time factor, flight alone ({figures['flight_wall_s']} s) | {figures['flight_realtime_factor']}x | - |\n"
             + "".join(f"| CPU, {n} | {v} s | - |\n" for n, v in figures["cpu_s_per_node"].items())
-            + "| --realtime latency median / p99, deadline misses | not measured: --realtime is not implemented yet | <= 10 ms, 0 |\n"
-            f"\nTracking in the same run: fov_fraction {figures['fov_fraction']}, pixel RMS {figures['pixel_rms_px']} px.\n")
+            + f"| lockstep, `--latency-steps 8` (40 ms image latency): real-time factor whole / flight | "
+            f"{figures['latency8_realtime_factor']}x / {figures['latency8_flight_realtime_factor']}x | - |\n"
+            f"| `--realtime` end-to-end latency (pose stamp -> first command using the frame) median / p99 | "
+            f"{figures['latency_ms_median']} ms / {figures['latency_ms_p99']} ms | median <= 10 ms (**not met**) |\n"
+            f"| `--realtime` deadline misses (command not back before the next 5 ms step) | {figures['deadline_misses']} of {figures['steps']}"
+            f" (+ {figures['plant_overruns']} plant overruns) | 0 (**not met**) |\n"
+            f"| platform: bare Python 200 Hz sleep loop, ticks > 5 ms late | {jitter['late_over_5ms']} of {jitter['ticks']} "
+            f"(p99 {jitter['lateness_ms_p99']} ms, max {jitter['lateness_ms_max']} ms) | - |\n"
+            f"\nTracking: lockstep fov_fraction {figures['fov_fraction']}, pixel RMS {figures['pixel_rms_px']} px; "
+            f"latency 8: {figures['latency8_pixel_rms_px']} px; realtime: fov {figures['realtime_fov_fraction']}, "
+            f"{figures['realtime_pixel_rms_px']} px. Lockstep plant: {figures['lockstep_plant']}.\n"
+            f"\n`--realtime` CPU per node: {figures['realtime_cpu_s_per_node']}; frames whose detection was never used: "
+            f"{figures['realtime_frames_never_used']}.\n")
     return figures, body
 
 

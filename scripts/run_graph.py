@@ -224,7 +224,10 @@ def main(argv=None) -> int:
         done = [ln for ln in graph.tail("plant", 3).splitlines() if "done:" in ln and "cpu " in ln]
         if done and cpu.get("plant") is None:  # the plant has exited: it logs its own CPU time
             cpu["plant"] = float(done[-1].rsplit("cpu ", 1)[1].split()[0])
-        graph.stop()
+        sim_wall = float(done[-1].split(" s wall")[0].rsplit(" ", 1)[1]) if done and " s wall" in done[-1] else None
+        graph.stop([n for n in graph.procs if n != "recorder"])
+        if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
+            graph.stop(["recorder"], timeout=90.0)
         lease.release()
     wall = time.monotonic() - wall0
     if not args.quiet and sys.stdout.isatty():
@@ -257,6 +260,9 @@ def main(argv=None) -> int:
         metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
                                        np.round(frames["t"] * 1e9).astype(np.int64)))
     metrics["cpu_s_per_node"] = cpu
+    if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
+        metrics["flight_wall_s"] = sim_wall
+        metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
     print(f"{sc.name} / {args.controller}  (graph, {pacing}, domain {lease.domain_id})")
     print(format_table(metrics))

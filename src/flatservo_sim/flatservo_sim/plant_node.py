@@ -142,6 +142,7 @@ def make_node():
                     self.matched_at = time.monotonic()
                 elif time.monotonic() - self.matched_at >= self.grace:
                     self.started = True
+                    self.started_at = time.monotonic()
                     self.get_logger().info("subscribers matched: starting")
                     if self.pacing == "realtime":
                         from rclpy.clock import Clock as RosClock, ClockType
@@ -211,8 +212,8 @@ def make_node():
                     rt = sorted(self.round_trips)
                     timing = (f"step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, "
                               f"max {rt[-1] * 1e3:.2f} ms")
-                self.get_logger().info(f"done: {self.duration:g} s simulated; rotor saturation {self.quad.sat.fraction:.4%}; "
-                                       f"cpu {time.process_time():.2f} s; {timing}")
+                self.get_logger().info(f"done: {self.duration:g} s simulated in {time.monotonic() - self.started_at:.2f} s wall; "
+                                       f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
                 raise SystemExit(0)
             self.publish_step()
 

@@ -87,7 +87,8 @@ def make_node():
 
 
 def main(argv=None) -> int:
-    return run_node(make_node, argv)
+    # on SIGINT/SIGTERM: write everything already queued before closing (up to a minute)
+    return run_node(make_node, argv, drain_s=60.0)
 
 
 if __name__ == "__main__":

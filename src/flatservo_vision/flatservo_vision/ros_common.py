@@ -155,7 +155,19 @@ def nonneg(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
 
 
-def run_node(make_node, argv=None) -> int:
+def _deliver(node, timeout_s: float = 2.0) -> None:
+    """Before a node goes away: let its reliable publishers deliver what they sent (a subscriber
+    that has not acknowledged the last messages would lose them with the writer)."""
+    from rclpy.duration import Duration
+
+    for pub in list(node.publishers):
+        try:
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+        except Exception:  # a publisher already destroyed, or a context shut down
+            pass
+
+
+def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     """rclpy.init -> make_node() -> spin until SIGINT/SIGTERM -> clean shutdown (exit 0).
 
     A ParameterError at start-up is printed and the process exits with status 2.
@@ -202,12 +214,13 @@ def run_node(make_node, argv=None) -> int:
         gc.collect()
         gc.freeze()  # start-up objects (modules, messages types, the scene texture) out of every later collection
         try:
-            executor.spin(lambda: bool(stop)) if kind == "lean" else executor.spin()
+            executor.spin(lambda: bool(stop), drain_s) if kind == "lean" else executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         return 0
     finally:
         if node is not None:
+            _deliver(node)
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

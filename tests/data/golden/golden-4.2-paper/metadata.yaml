@@ -8,21 +8,22 @@ rosbag2_bagfile_information:
       "d": [0.0, 0.0, 0.0, 0.0, 0.0], "k": [400.0, 0.0, 320.0, 0.0, 400.0, 240.0,
       0.0, 0.0, 1.0], "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], "p": [400.0,
       0.0, 320.0, 0.0, 0.0, 400.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]}, "hood_offset_m":
-      1.107, "hood_height_m": 0.9, "seed": 0, "wind_mps": 3.0}'
+      1.107, "hood_height_m": 0.9, "seed": 0, "wind_mps": 3.0, "pacing": "lockstep",
+      "latency_steps": 1}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpvgw41syt/bag
-      --quiet", "commit": "1cb917c2efdf318ec11c37e878ade27c5bc98060", "image_window_s":
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpzgt7n2l9/bag
+      --quiet", "commit": "c4770ad94a3d6819e00f88cdb6801fe44faf7a46", "image_window_s":
       null}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 6141
+    message_count: 5986
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 6141
+  message_count: 5986
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -30,7 +31,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 975
+  - message_count: 820
     topic_metadata:
       name: /clock
       offered_qos_profiles:
