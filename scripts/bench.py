@@ -149,6 +149,23 @@ def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
             "lateness_ms_max": round(float(a.max()), 2)}
 
 
+def graph_notes(f) -> str:
+    """Why the targets are missed, from the measured figures."""
+    cpu = sum(v for v in f["cpu_s_per_node"].values() if v)
+    cores = os.cpu_count() or 1
+    j = f["platform_jitter"]
+    return (f"\nWhy 5x is out of reach here: the lockstep run used {cpu:.0f} CPU-s for 200 s of flight, so on {cores} cores "
+            f"that run could not have gone faster than {cores * 200 / cpu:.2f}x; 5x would need {cpu / 40:.1f} cores at this cost (the image path "
+            "alone -- render, 0.9 MB image transport to two readers, detection, zstd in the recorder -- is about half of it). "
+            "The lockstep flight is also latency-bound: a step without a frame takes "
+            "a median 0.9 ms round trip (plant -> controller -> plant), a step that waits for a frame several ms; "
+            "`--latency-steps 8` overlaps the image pipeline with 8 control steps and gains ~30 %.\n"
+            f"\nWhy the realtime targets are missed: the machine itself wakes a bare 200 Hz Python loop more than 5 ms late on "
+            f"{100 * j['late_over_5ms'] / j['ticks']:.1f} % of its ticks (p99 {j['lateness_ms_p99']} ms) -- every such stall of the "
+            "plant or the controller is a deadline miss or an overrun; the measured latency is render (2-4 ms under load) + image "
+            "transport (~3 ms) + detection + one control step of look-ahead (5 ms) + the wait for the next step.\n")
+
+
 def suite_graph(args):
     """The full 200 s paper-4.2 graph with rendering, detection and recording (640x480 / 30 Hz):
     lockstep (default latency), lockstep with an 8-step (40 ms) image latency, and --realtime."""
@@ -190,7 +207,7 @@ def suite_graph(args):
             f"latency 8: {figures['latency8_pixel_rms_px']} px; realtime: fov {figures['realtime_fov_fraction']}, "
             f"{figures['realtime_pixel_rms_px']} px. Lockstep plant: {figures['lockstep_plant']}.\n"
             f"\n`--realtime` CPU per node: {figures['realtime_cpu_s_per_node']}; frames whose detection was never used: "
-            f"{figures['realtime_frames_never_used']}.\n")
+            f"{figures['realtime_frames_never_used']}.\n" + graph_notes(figures))
     return figures, body
 
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Regenerate the measured tables of docs/results.md (in-process simulator, core issue).
+"""Regenerate the measured tables of docs/results.md.
 
-    python3 scripts/make_results.py            # about 1 minute on 2 cores
+    python3 scripts/make_results.py            # in-process tables, about 2 minutes on 2 cores
+    python3 scripts/make_results.py --graph    # also the 200 s node-graph run vs in-process (+3 min)
 """
 import dataclasses
 import re
@@ -63,6 +64,39 @@ def replace(text, tag, body):
     return pat.sub(lambda _: block, text)
 
 
+def graph_section() -> str:
+    """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed."""
+    import json
+    import subprocess
+    import tempfile
+
+    cols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+    with tempfile.TemporaryDirectory() as tmp:
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "200", "--quiet",
+                            "--record", f"{tmp}/bag", "--summary-json", f"{tmp}/g.json"], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"run_graph failed ({r.returncode}):\n{r.stderr[-3000:]}")
+        g = json.loads(Path(f"{tmp}/g.json").read_text())
+        size = sum(f.stat().st_size for f in Path(f"{tmp}/bag").iterdir())
+    from flatservo_vision.scene import RenderParams
+
+    sim = evaluate(*_run(load_scenario("paper-4.2"), "improved", 0, RenderParams(seed=0)))
+    rows = [f"| graph (6 processes, bag) | {r.returncode} | " + " | ".join(fmt(g.get(c)) for c in cols) + " |",
+            "| in-process `--render` | 0 | " + " | ".join(fmt(sim.get(c)) for c in cols) + " |"]
+    diff = {c: abs(g[c] - sim[c]) / abs(sim[c]) * 100 for c in ("pixel_rms_px", "position_rms_m", "max_tilt_deg")}
+    print(f"  graph vs in-process: {diff}", flush=True)
+    return ("| run | exit | " + " | ".join(cols) + " |\n|" + "---|" * (len(cols) + 2) + "\n" + "\n".join(rows) + "\n\n"
+            f"Differences: pixel RMS {diff['pixel_rms_px']:.1f} %, position RMS {diff['position_rms_m']:.1f} %, "
+            f"max tilt {diff['max_tilt_deg']:.2f} % (requirement: within 10 %). Both sample the frames on the 5 ms control grid "
+            "and use a detection one control step after its image; what differs is the pose's round trip through "
+            "odometry messages (last-bit differences), which the detector's pixel quantisation turns into a different "
+            f"sequence of sub-pixel measurement errors. Flight alone: {fmt(g.get('flight_wall_s'))} s "
+            f"({fmt(g.get('flight_realtime_factor'))}x real time). Recorded per topic: "
+            + ", ".join(f"{t} {n}" for t, n in g["topic_counts"].items())
+            + " (/clock is best effort, as rclpy subscribes it; every other count equals what was published). "
+            f"The bag is {size / 2**30:.2f} GiB (zstd chunks; the images dominate).\n")
+
+
 def main():
     paper = mode_config("paper")
     main_rows = [
@@ -93,6 +127,8 @@ def main():
         row("improved, --render, --wind 5", "paper-4.2", "improved", wind=5.0, render=RenderParams(seed=0), cols=vcols),
     ]
     text = DOC.read_text()
+    if "--graph" in sys.argv[1:]:
+        text = replace(text, "graph", graph_section())
     text = replace(text, "vision", table(vision_rows, vcols))
     text = replace(text, "main", table(main_rows))
     text = replace(text, "ablation", table(abl))

@@ -223,3 +223,15 @@ def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
     timing = json.loads((tmp_path / "timing.json").read_text())
     span_s = (timing["published_ns"][-1] - timing["published_ns"][0]) / 1e9
     assert 18.0 - 0.01 <= span_s <= 18.0 + 2.0, span_s
+
+
+@pytest.mark.parametrize("module, param", [("flatservo_sim.plant_node", "pacing:=fast"), ("flatservo_control.ibvs_node", "sync:=soon"),
+                                           ("flatservo_sim.recorder_node", "nice:=-5"), ("flatservo_sim.plant_node", "step_timeout_s:=-1.0")])
+def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
+    from flatservo_vision.ros_common import DomainLease, ros_env
+
+    with DomainLease() as lease:
+        args = ["--ros-args", "-p", param] + (["-p", f"bag:={tmp_path / 'b'}"] if "recorder" in module else [])
+        r = subprocess.run([sys.executable, "-m", module, *args], env=ros_env(lease.domain_id), capture_output=True, text=True, timeout=60)
+    name = param.split(":=")[0]
+    assert r.returncode == 2 and f"parameter '{name}'" in r.stderr, r.stdout + r.stderr
