@@ -6,9 +6,13 @@ from __future__ import annotations
 
 from flatservo_sim.kinematics import odometry_to_state
 from flatservo_sim.quadrotor import QuadrotorParams
-from flatservo_vision.ros_common import declare, qos, run_node
+import dataclasses
+import math
+
+from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_vision.ros_conv import stamp_to_ns
 
+from .gains import AltitudeGains, FlatnessGains, GainError
 from .generator import REFERENCE_NAMES, unpack_reference
 from .modes import MODES, mode_config
 
@@ -24,8 +28,27 @@ def make_node():
             super().__init__("controller")
             mode = declare(self, "mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
             self.rate = declare(self, "control_rate", 200, "control rate [Hz]", lambda v: v >= 200, ">= 200")
+            cfg = mode_config(mode)
+            fg, ag = cfg.flatness_gains, cfg.altitude_gains
+            four = lambda v: len(v) == 4 and all(math.isfinite(a) for a in v)  # noqa: E731
+            kx = declare(self, "kx", [float(a) for a in fg.kx], "eq. 35 x gains k21..k24 (default: the mode's)", four, "four numbers")
+            ky = declare(self, "ky", [float(a) for a in fg.ky], "eq. 35 y gains k31..k34 (default: the mode's)", four, "four numbers")
+            kpsi = declare(self, "kpsi", [float(a) for a in fg.kpsi], "eq. 35 yaw gains k41, k42 (default: the mode's)",
+                           lambda v: len(v) == 2, "two numbers")
+            k11 = declare(self, "k11", float(ag.k11), "eq. 5 altitude gain k11", positive, "must be > 0 (eq. 5)")
+            k12 = declare(self, "k12", float(ag.k12), "eq. 5 altitude gain k12", positive, "must be > 0 (eq. 5)")
+            for names, make in ((("kx", "ky", "kpsi"), lambda: FlatnessGains(tuple(kx), tuple(ky), tuple(kpsi))),
+                                (("k11", "k12"), lambda: AltitudeGains(k11, k12))):
+                try:
+                    gains = make()
+                except GainError as exc:  # not Hurwitz: named, with the worst root
+                    msg = str(exc)
+                    name = next((n for n, key in zip(names, ("x-channel", "y-channel", "yaw")) if msg.startswith(key)), names[0])
+                    raise ParameterError(f"parameter '{name}': {msg}") from None
+                field = "flatness_gains" if isinstance(gains, FlatnessGains) else "altitude_gains"
+                cfg = dataclasses.replace(cfg, **{field: gains})
             p = QuadrotorParams()
-            self.ctrl = mode_config(mode).controller(u1_max=p.u1_max, g=p.g)
+            self.ctrl = cfg.controller(u1_max=p.u1_max, g=p.g)
             self.odom, self.refs = {}, {}
             self.psi = None
             self.rejected = 0
