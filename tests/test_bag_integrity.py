@@ -75,6 +75,8 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
         assert got[topic] == sent[topic][:len(got[topic])], topic
         lost_bytes += sum(len(serialize_message(m)) + 31 for m in sent[topic][len(got[topic]):])
     assert len(got["/quad/odom"]) > 0.5 * len(sent["/quad/odom"])
+    print(f"recovered {len(got['/quad/odom'])}/{len(sent['/quad/odom'])} odometry, {len(got['/camera/image_raw'])}/"
+          f"{len(sent['/camera/image_raw'])} images; lost {lost_bytes} bytes")
     assert lost_bytes <= CHUNK + 480 * 640 * 3 + 1000, lost_bytes  # at most the unfinished chunk
     r = subprocess.run(bagpy + ["info", str(bag)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and f"Topic: /quad/odom | Type: nav_msgs/msg/Odometry | Count: {len(got['/quad/odom'])} |" in r.stdout
