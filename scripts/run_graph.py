@@ -60,6 +60,8 @@ def build_parser():
                    help="wall seconds a node may take to answer one step before the run stops (default 20)")
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
                    help="fixed image-pipeline latency in control steps (default: flatservo_control.generator.LATENCY_STEPS)")
+    p.add_argument("--keep-alive", action="store_true",
+                   help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -165,7 +167,7 @@ def main(argv=None) -> int:
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
-                      step_timeout_s=args.step_timeout, pacing=pacing, timing_file=str(run_dir / "timing.json")),
+                      step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(), timing_file=str(run_dir / "timing.json")),
         "camera": dict(common, seed=args.seed),
         "detector": dict(common),
         "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
@@ -186,15 +188,25 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     wall0 = time.monotonic()
     sim_start = None
+    kept_alive = False
     rc = 0
     try:
         while True:
             time.sleep(0.2)
             states = graph.poll()
             if interrupted:
+                if kept_alive:  # the scenario had finished: a normal end
+                    print(f"\n{signal.Signals(interrupted[0]).name}: stopping the graph", file=sys.stderr)
+                    break
                 print(f"\ninterrupted ({signal.Signals(interrupted[0]).name}): stopping the graph", file=sys.stderr)
                 rc = 128 + interrupted[0]
                 break
+            if args.keep_alive and not kept_alive and "keep_alive: idle" in graph.tail("plant", 3):
+                kept_alive = True
+                print(f"\nscenario done; the graph stays up in domain {lease.domain_id} for inspection "
+                      "(ros2 topic/node/param, scripts/topic.py). Ctrl-C to stop and evaluate.", flush=True)
+            if kept_alive:
+                continue
             if states["plant"] is not None:
                 if states["plant"] != 0:
                     print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)

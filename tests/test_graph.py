@@ -237,3 +237,20 @@ def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
         r = subprocess.run([sys.executable, "-m", module, *args], env=ros_env(lease.domain_id), capture_output=True, text=True, timeout=60)
     name = param.split(":=")[0]
     assert r.returncode == 2 and f"parameter '{name}'" in r.stderr, r.stdout + r.stderr
+
+
+def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
+    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "3", "--keep-alive", "--summary-json", str(tmp_path / "m.json"), wait=False)
+    pids = started(p, tmp_path, 0.0)
+    end = time.monotonic() + 120
+    while "keep_alive: idle" not in (tmp_path / "plant.log").read_text() and time.monotonic() < end:
+        assert p.poll() is None, p.communicate()
+        time.sleep(0.2)
+    time.sleep(3.0)  # well after the scenario's end: everything still up
+    assert p.poll() is None and all(alive(pid) for pid in pids.values())
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 0 and "scenario done; the graph stays up" in out, out + err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["topic_counts"]["/controller/command"] == 3 * 200 + 1
+    assert_no_orphans(tmp_path)

@@ -56,6 +56,8 @@ def make_node():
             self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
             self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
                             lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
+            self.keep_alive = d("keep_alive", False, "stay up (idle) after the scenario ends, for inspection")
+            self.finished = False
             self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
             try:
                 sc = load_scenario(name)
@@ -151,12 +153,14 @@ def make_node():
                         self.create_timer(1.0 / self.control_rate, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
                     self.publish_step()
                 return
-            if time.monotonic() - self.last_progress > self.step_timeout:
+            if not self.finished and time.monotonic() - self.last_progress > self.step_timeout:
                 self.get_logger().error(f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
                                         f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
                 raise SystemExit(EXIT_STALL)
 
         def on_command(self, msg):
+            if self.finished:
+                return
             t = stamp_to_ns(msg.header.stamp)
             a = msg.accel
             u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
@@ -175,7 +179,7 @@ def make_node():
             """realtime: integrate and publish every step that is due by the wall clock."""
             due = int((time.monotonic() - self.t0) * self.control_rate)
             first = True
-            while self.k < due:
+            while self.k < due and not self.finished:
                 if not first:
                     self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
                 elif self.latest_t != self.t_ns(self.k):
@@ -214,7 +218,11 @@ def make_node():
                               f"max {rt[-1] * 1e3:.2f} ms")
                 self.get_logger().info(f"done: {self.duration:g} s simulated in {time.monotonic() - self.started_at:.2f} s wall; "
                                        f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
-                raise SystemExit(0)
+                if not self.keep_alive:
+                    raise SystemExit(0)
+                self.finished = True
+                self.get_logger().info("keep_alive: idle until SIGINT/SIGTERM")
+                return
             self.publish_step()
 
     return PlantNode()
