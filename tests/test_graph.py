@@ -99,9 +99,19 @@ def test_graph_is_deterministic(tmp_path):
     assert len(ca) == 8 * 200 + 1 and ca == cb  # bit-identical command streams
 
 
+def flying(p, tmp, seconds):
+    """Wait until the plant has started the flight, then let it fly `seconds` of wall time."""
+    end = time.monotonic() + 120
+    while "subscribers matched: starting" not in ((tmp / "plant.log").read_text() if (tmp / "plant.log").exists() else ""):
+        assert p.poll() is None and time.monotonic() < end, p.communicate()
+        time.sleep(0.2)
+    time.sleep(seconds)
+
+
 def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
-    started(p, tmp_path, 6.0)
+    started(p, tmp_path, 0.0)
+    flying(p, tmp_path, 2.0)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 130, out + err
