@@ -108,13 +108,14 @@ def flying(p, tmp, seconds):
     time.sleep(seconds)
 
 
-def test_sigint_stops_everything_and_closes_the_bag(tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_sigint_stops_everything_and_closes_the_bag(tmp_path, sig, code):
     p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
     started(p, tmp_path, 0.0)
     flying(p, tmp_path, 2.0)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     out, err = p.communicate(timeout=120)
-    assert p.returncode == 130, out + err
+    assert p.returncode == code, out + err
     assert_no_orphans(tmp_path)
     from rosbags.highlevel import AnyReader
 
@@ -264,3 +265,24 @@ def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
     m = json.loads((tmp_path / "m.json").read_text())
     assert m["topic_counts"]["/controller/command"] == 3 * 200 + 1
     assert_no_orphans(tmp_path)
+
+
+def test_parameters_are_served_by_a_running_node(tmp_path):
+    """`ros2 param get` against a node on the lean executor: its parameter services answer."""
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from ros_helpers import NodeProcess, RosTestContext
+
+    ros = RosTestContext()
+    node = NodeProcess("flatservo_control.controller_node", ros.env, tmp_path, {"mode": "paper", "k11": 12.0})
+    try:
+        client = AsyncParameterClient(ros.node, "controller")
+        assert client.wait_for_services(timeout_sec=30), node.text()
+        fut = client.get_parameters(["mode", "k11", "kx"])
+        assert ros.spin_until(fut.done, 30)
+        values = fut.result().values
+        assert values[0].string_value == "paper" and values[1].double_value == 12.0
+        assert list(values[2].double_array_value) == [4.0, 6.0, 4.0, 1.0]  # Table 1, the paper mode's default
+    finally:
+        node.stop()
+        ros.close()
