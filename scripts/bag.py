@@ -106,7 +106,7 @@ def play(a) -> int:
         wait_for[topic] = int(n)
     if a.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
-    from flatservo_vision.ros_common import apply_transport_defaults, qos
+    from flatservo_vision.ros_common import apply_transport_defaults, deliver, qos
 
     apply_transport_defaults()
     import rclpy
@@ -150,10 +150,7 @@ def play(a) -> int:
                         clock_pub.publish(c)
                     pubs[conn.topic].publish(bytes(raw))
             if not a.loop:
-                from rclpy.duration import Duration
-
-                for pub in pubs.values():  # reliable topics: deliver the last messages before exiting
-                    pub.wait_for_all_acked(Duration(seconds=10))
+                deliver(node)  # reliable topics: the last messages reach the subscribers before we exit
                 return 0
     except KeyboardInterrupt:
         return 0

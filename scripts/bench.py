@@ -125,8 +125,7 @@ def _graph_run(tmp: Path, name: str, *extra):
     if r.returncode != 0:
         raise SystemExit(f"run_graph {' '.join(extra)} failed ({r.returncode}):\n{r.stderr[-3000:]}")
     m = json.loads(out.read_text())
-    done = [ln for ln in (tmp / name / "plant.log").read_text().splitlines() if "done:" in ln]
-    m["plant_done"] = done[-1].split("done: ", 1)[1] if done else ""
+    m["plant_done"] = m.get("plant_summary") or ""
     print(f"  {name}: wall {m['wall_s']:.1f} s, flight {m.get('flight_wall_s')} s; {m['plant_done']}", flush=True)
     return m
 

@@ -47,10 +47,9 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
     with Reader(src) as r:
         w = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        import yaml
+        from flatservo_sim.bag_tools import load_metadata
 
-        info = yaml.safe_load((src / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-        for k, v in (info.get("custom_data") or {}).items():
+        for k, v in (load_metadata(src).get("custom_data") or {}).items():
             w.set_custom_data(k, v)
         w.set_custom_data("golden", json.dumps(golden))
         w.open()

@@ -237,6 +237,7 @@ def main(argv=None) -> int:
         if done and cpu.get("plant") is None:  # the plant has exited: it logs its own CPU time
             cpu["plant"] = float(done[-1].rsplit("cpu ", 1)[1].split()[0])
         sim_wall = float(done[-1].split(" s wall")[0].rsplit(" ", 1)[1]) if done and " s wall" in done[-1] else None
+        plant_summary = done[-1].split("done: ", 1)[1] if done else None
         graph.stop([n for n in graph.procs if n != "recorder"])
         if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
             graph.stop(["recorder"], timeout=90.0)
@@ -272,6 +273,7 @@ def main(argv=None) -> int:
         metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
                                        np.round(frames["t"] * 1e9).astype(np.int64)))
     metrics["cpu_s_per_node"] = cpu
+    metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
     if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall

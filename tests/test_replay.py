@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from flatservo_vision.ros_conv import stamp_to_ns
 from ros_helpers import NodeProcess, RosTestContext
 
 pytestmark = pytest.mark.slow
@@ -39,7 +40,7 @@ def recorded(bag, topic, cls):
 
 
 def stamp(m):
-    return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+    return stamp_to_ns(m.header.stamp)
 
 
 def same(a, b, tol):

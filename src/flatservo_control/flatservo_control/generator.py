@@ -15,6 +15,14 @@ LATENCY_STEPS = 1
 the reference for control step t_k uses the detections of the frames stamped t_f <= t_k - LATENCY_STEPS
 control periods (5 ms at 200 Hz). The same rule in flatservo_sim.simulator and the ibvs node."""
 
+
+
+def step_stamp_ns(k: int, control_rate: int) -> int:
+    """Stamp [ns] of control step k on the lockstep grid (what the plant stamps, the ibvs node
+    schedules on and the in-process simulator samples frames at)."""
+    return k * 1_000_000_000 // control_rate
+
+
 REFERENCE_NAMES = tuple(
     [f"{a}{s}" for a in ("x", "y", "z") for s in ("", "_d1", "_d2", "_d3", "_d4")]
     + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m", "t_meas"]

@@ -38,7 +38,7 @@ from flatservo_vision.ros_common import ParameterError, declare, positive, qos, 
 from flatservo_vision.image_cdr import header_stamp_ns
 from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
 
-from .generator import LATENCY_STEPS, REFERENCE_NAMES, TrajectoryGenerator, pack_reference
+from .generator import LATENCY_STEPS, REFERENCE_NAMES, TrajectoryGenerator, pack_reference, step_stamp_ns
 from .gains import GainError
 from .modes import MODES, mode_config
 
@@ -49,6 +49,7 @@ def make_node():
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     from flatservo_sim.scenario import ScenarioError, load_scenario
@@ -101,11 +102,9 @@ def make_node():
             self._types = (JointTrajectory, JointTrajectoryPoint, Odometry)
 
         def grid(self, k):
-            return k * 1_000_000_000 // self.control_rate
+            return step_stamp_ns(k, self.control_rate)
 
         def on_odom(self, data):
-            from rclpy.serialization import deserialize_message
-
             try:
                 t = header_stamp_ns(data)
                 due = self.schedule.due(t)
@@ -118,7 +117,8 @@ def make_node():
                 self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height)
             if due:
                 self.poses[t] = pose
-                self.frames.append(t)
+                if self.sync == "stamps":
+                    self.frames.append(t)  # due frames, awaited in order
             k = round(t * self.control_rate / 1e9)
             if self.ahead and self.grid(k) != t:
                 self.ahead = False
@@ -154,12 +154,11 @@ def make_node():
 
         def process(self):
             JointTrajectory, JointTrajectoryPoint, _ = self._types
-            lat = self.latency * 1_000_000_000 // self.control_rate
+            lat = step_stamp_ns(self.latency, self.control_rate)
             while self.pending:
                 tk = self.pending[0]
                 if self.sync == "latest":
                     self.use_arrived(tk)
-                    self.frames.clear()
                 while self.frames and self.frames[0] <= tk - lat:
                     tf = self.frames[0]
                     if tf not in self.detections:

@@ -23,6 +23,8 @@ from flatservo_vision.ros_common import ParameterError, declare, nonneg, positiv
 from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
 from flatservo_vision.rotations import quaternion_from_euler
 
+from flatservo_control.generator import step_stamp_ns
+
 from .car import Car
 from .kinematics import state_to_odometry
 from .quadrotor import Quadrotor, QuadrotorParams
@@ -82,7 +84,7 @@ def make_node():
             self.last_progress = time.monotonic()
             self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
             self.published_at, self.command_at = [], {}   # realtime: steady ns per step / per command stamp
-            self.latest_u = (QuadrotorParams().g, 0.0, 0.0, 0.0)  # hover until the first command
+            self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
             self.latest_t = -1
             self.misses = self.overruns = 0
             self.t0 = None
@@ -99,7 +101,7 @@ def make_node():
                                    f"{self.pacing}")
 
         def t_ns(self, k):
-            return k * 1_000_000_000 // self.control_rate
+            return step_stamp_ns(k, self.control_rate)
 
         def publish_step(self):
             """Odometry of the quad first (it is on the critical path: controller), then the car
@@ -199,12 +201,7 @@ def make_node():
             self.k += 1
             if self.k % (10 * self.control_rate) == 0:
                 self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
-            if self.k > self.n_steps:
-                from rclpy.duration import Duration
-
-                for pub in (self.pub_quad, self.pub_car):  # reliable: deliver the last steps before exiting
-                    if not pub.wait_for_all_acked(Duration(seconds=10)):
-                        self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
+            if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
                 if self.pacing == "realtime":
                     timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
                     if self.timing_file:

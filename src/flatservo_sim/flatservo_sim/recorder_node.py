@@ -2,7 +2,8 @@
 rosbag2 directory: metadata.yaml (version 9, storage mcap, topics with types, counts and offered
 QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, zstd-compressed chunks), written
 with `rosbags`. The log time of a message is its sim-time stamp (every recorded type starts with a
-Header or is a Clock, so the stamp is the first 8 bytes after the CDR encapsulation header).
+Header or is a Clock, so the stamp is read from the raw bytes: image_cdr.header_stamp_ns; a message
+without one is rejected, counted and logged).
 SIGINT/SIGTERM close the bag cleanly.
 
 Crash safety (for `bag.py reindex`): a preliminary metadata.yaml (zero counts, the run metadata in
@@ -12,10 +13,11 @@ every time a chunk is closed, so a SIGKILLed recorder loses at most the chunk it
 from __future__ import annotations
 
 import json
-import struct
 from pathlib import Path
 
+from flatservo_vision.image_cdr import CdrError, header_stamp_ns
 from flatservo_vision.ros_common import ParameterError, declare, declare_nice, qos, run_node
+from flatservo_vision.ros_introspect import message_class
 
 from .bag_reindex import metadata_dict, write_metadata
 from .graph_topics import GRAPH_TOPICS
@@ -37,8 +39,6 @@ def make_node():
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    import importlib
-
     class RecorderNode(Node):
         def __init__(self):
             super().__init__("recorder")
@@ -59,17 +59,21 @@ def make_node():
             write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
             self._chunks = 0
             self.counts = {}
+            self.rejected = 0
             for topic, msgtype, kind in GRAPH_TOPICS:
                 conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
-                pkg, _, name = msgtype.split("/")
-                cls = getattr(importlib.import_module(f"{pkg}.msg"), name)
                 self.counts[topic] = 0
-                self.create_subscription(cls, topic, lambda data, c=conn, t=topic: self.write(c, t, data), qos(kind), raw=True)
+                self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data), qos(kind), raw=True)
             self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
 
         def write(self, conn, topic, data: bytes):
-            sec, nsec = struct.unpack_from("<iI", data, 4)
-            self.writer.write(conn, sec * 1_000_000_000 + nsec, data)
+            try:
+                stamp = header_stamp_ns(data)
+            except CdrError:  # not a CDR message with a stamp: not written (the bag stays readable)
+                self.rejected += 1
+                self.get_logger().warn(f"{topic}: message rejected, not CDR with a header stamp", throttle_duration_sec=2.0)
+                return
+            self.writer.write(conn, stamp, data)
             self.counts[topic] += 1
             storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
             if len(storage.chunks) != self._chunks:

@@ -22,7 +22,7 @@ import numpy as np
 
 from collections import deque
 
-from flatservo_control.generator import LATENCY_STEPS, TrajectoryGenerator
+from flatservo_control.generator import LATENCY_STEPS, TrajectoryGenerator, step_stamp_ns
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
@@ -120,7 +120,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     while True:
         t = n * dt
         # ---- camera frame (on the control grid, as the graph's camera) -------------------
-        if n % ctrl_every == 0 and schedule.due((n // ctrl_every) * 1_000_000_000 // cfg.control_rate):
+        if n % ctrl_every == 0 and schedule.due(step_stamp_ns(n // ctrl_every, cfg.control_rate)):
             car.advance_to(t)
             pose = camera_pose()
             u, v, depth = cam.project(car.hood_point(), pose)   # ground truth, for the metrics

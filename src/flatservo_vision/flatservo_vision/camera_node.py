@@ -27,6 +27,7 @@ CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
 def make_node():
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import CameraInfo, Image
 
     class CameraNode(Node):
@@ -89,7 +90,7 @@ def make_node():
             if len(self.car_stamps) > 512:
                 del self.car_stamps[:256], self.car_raw[:256]
             while self.pending and t >= self.pending[0][0]:
-                self.render(self.pending.popleft()[1])
+                self.render(*self.pending.popleft())
 
         def on_quad(self, data):
             # DDS does not order messages of different writers: a frame at t waits for the car
@@ -100,12 +101,9 @@ def make_node():
             if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
                 self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame
                 return
-            self.render(data)
+            self.render(t, data)
 
-        def render(self, raw):
-            from rclpy.serialization import deserialize_message
-
-            t = header_stamp_ns(raw)
+        def render(self, t, raw):
             i = bisect.bisect_right(self.car_stamps, t) - 1
             try:
                 msg = deserialize_message(raw, self._Odometry)

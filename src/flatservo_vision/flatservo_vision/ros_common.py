@@ -155,14 +155,19 @@ def nonneg(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
 
 
-def _deliver(node, timeout_s: float = 2.0) -> None:
+def deliver(node, timeout_s: float = 5.0) -> None:
     """Before a node goes away: let its reliable publishers deliver what they sent (a subscriber
-    that has not acknowledged the last messages would lose them with the writer)."""
+    that has not acknowledged the last messages would lose them with the writer). At most
+    timeout_s in all (a subscriber that died never acknowledges)."""
+    import time
+
     from rclpy.duration import Duration
 
+    end = time.monotonic() + timeout_s
     for pub in list(node.publishers):
         try:
-            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+            if not pub.wait_for_all_acked(Duration(seconds=max(0.0, end - time.monotonic()))):
+                node.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
         except Exception:  # a publisher already destroyed, or a context shut down
             pass
 
@@ -220,7 +225,7 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
         return 0
     finally:
         if node is not None:
-            _deliver(node)
+            deliver(node)
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

@@ -11,7 +11,7 @@ subscriptions, timers, services, QoS-event waitables, the SIGINT guard condition
 each ready subscription is *drained* (all queued messages taken in order), ready timers and
 services are run, ready waitables executed. Callbacks are plain functions (no coroutines, no
 callback groups: everything in our nodes is mutually exclusive anyway). Entities created after
-spin() started are picked up (the lists are re-read when their length changes).
+spin() started are picked up (rclpy's Node calls wake() when it creates or destroys one).
 
 Semantics kept: per-topic message order; context shutdown ends spin(); an exception in a
 callback (e.g. SystemExit from a node deciding to stop) propagates out of spin(), as with rclpy's
@@ -25,8 +25,6 @@ had received), for at most `drain_s`, then returns.
 """
 from __future__ import annotations
 
-MESSAGE_ONLY = None
-
 
 class LeanExecutor:
     def __init__(self, context=None):
@@ -36,10 +34,24 @@ class LeanExecutor:
         self._context = context or rclpy.get_default_context()
         self._sigint_gc = SignalHandlerGuardCondition(self._context)
         self._nodes = []
+        self._dirty = True
 
     def add_node(self, node) -> bool:
+        if node in self._nodes:
+            return False
         self._nodes.append(node)
+        node.executor = self  # so the node calls wake() when it creates or destroys an entity
+        self._dirty = True
         return True
+
+    def remove_node(self, node) -> None:
+        if node in self._nodes:
+            self._nodes.remove(node)
+            self._dirty = True
+
+    def wake(self) -> None:
+        """Called by rclpy's Node when an entity is created or destroyed: rebuild the wait set."""
+        self._dirty = True
 
     def shutdown(self, timeout_sec=None) -> bool:
         if self._sigint_gc is not None:
@@ -56,21 +68,18 @@ class LeanExecutor:
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.subscription import Subscription
 
-        global MESSAGE_ONLY
-        MESSAGE_ONLY = Subscription.CallbackType.MessageOnly
+        message_only = Subscription.CallbackType.MessageOnly
 
         import time
 
         ctx = self._context
-        sizes = None
         ws = None
         deadline = None
         while ctx.ok():
             if deadline is None and stop():
                 deadline = time.monotonic() + drain_s
-            now = tuple(len(list(x)) for node in self._nodes for x in (node.subscriptions, node.timers, node.services, node.waitables))
-            if now != sizes:  # entities added or removed: rebuild the wait set
-                sizes = now
+            if self._dirty:  # entities added or removed (Node calls wake()): rebuild the wait set
+                self._dirty = False
                 subs, timers, srvs, waitables = self._entities()
                 n_ev = sum(w.get_num_entities().num_events for w in waitables)
                 n_gc = 1 + sum(w.get_num_entities().num_guard_conditions for w in waitables)
@@ -97,7 +106,7 @@ class LeanExecutor:
                 for s in subs:
                     if s.handle.pointer in ready:
                         take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
-                        only_msg = s._callback_type is MESSAGE_ONLY
+                        only_msg = s._callback_type is message_only
                         while (got := take(mtype, raw)) is not None:  # drain: every queued message, in order
                             cb(got[0]) if only_msg else cb(*got)
             ready = ws.get_ready_entities("timer")
