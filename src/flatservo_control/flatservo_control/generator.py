@@ -3,12 +3,15 @@ flat-output reference the controller tracks. Shared by the in-process simulator 
 Also the packing of that reference into named values (the /ibvs/reference message). No ROS."""
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from flatservo_vision.camera import PinholeCamera
 
 from .flatness import FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
 from .reference import ReferenceSmoother
+from .target_loss import AltitudeOffset
 
 LATENCY_STEPS = 1
 """Fixed image-pipeline latency [control steps] of the lockstep graph and the in-process simulator:
@@ -25,24 +28,34 @@ def step_stamp_ns(k: int, control_rate: int) -> int:
 
 REFERENCE_NAMES = tuple(
     [f"{a}{s}" for a in ("x", "y", "z") for s in ("", "_d1", "_d2", "_d3", "_d4")]
-    + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m", "t_meas"]
+    + ["psi", "psi_d1", "psi_d2", "gen_x", "gen_y", "gen_psi", "v_r", "omega_r", "x_m", "y_m", "t_meas",
+       "target_state", "target_sigma"]
 )
 """/ibvs/reference values: the flat outputs x, y, z with 4 derivatives and psi with 2 (eq. 28-31), the
 virtual robot (x_r, y_r, psi_r, v_r, omega_r; eq. 6, 16), the image point in the virtual camera
 (eq. 8), and t_meas: the stamp [s] of the newest frame whose detection the reference includes (NaN
-before the first) -- what a latency measurement needs."""
+before the first) -- what a latency measurement needs; target_state (0 tracking, 1 predicting, 2
+searching: target_loss.py) and target_sigma, the estimate's 1-sigma position uncertainty [m] (inf: no
+estimate)."""
 
 
 class TrajectoryGenerator:
     """step(t, dt, z_d derivatives) -> (FlatReference at t, IBVSOutput at t); then advances by dt.
 
-    kinematic=True (Sec. 4.1): the reference is the raw generated pose (no smoothing)."""
+    kinematic=True (Sec. 4.1): the reference is the raw generated pose (no smoothing).
+    latency_s: the image pipeline's fixed latency, which the target-loss timeouts allow for.
+    While the target is searched for, z_d(t) is raised by a smooth offset towards the search ceiling
+    (target_loss.AltitudeOffset; exactly zero otherwise): the altitude reference the controller gets is
+    the FlatReference's z, not z_d(t) alone."""
 
-    def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False):
-        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height), pose0)
+    def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
+                 latency_s: float = 0.0):
+        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height), pose0, latency_s)
         self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)
         self.kinematic = kinematic
+        lp = self.ibvs.p.loss
+        self.climb = AltitudeOffset(lp.climb_rate_mps, lp.descend_rate_mps)
         self.t_meas = float("nan")
 
     def measure(self, t, u, v, quad_pose) -> bool:
@@ -51,6 +64,9 @@ class TrajectoryGenerator:
         return self.ibvs.measure(t, u, v, quad_pose)
 
     def step(self, t: float, dt: float, zd) -> tuple[FlatReference, IBVSOutput]:
+        off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))  # the state of the step before
+        if off[0] or self.climb.active:
+            zd = tuple(a + b for a, b in zip(zd, off))
         out = self.ibvs.step(t, dt, zd[0])
         if self.kinematic:
             rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
@@ -62,12 +78,24 @@ class TrajectoryGenerator:
 def pack_reference(ref: FlatReference, out: IBVSOutput, t_meas: float = float("nan")) -> list[float]:
     """Values in the order of REFERENCE_NAMES."""
     return [float(a) for a in (*ref.x, *ref.y, *ref.z, *ref.psi, out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m,
-                               t_meas)]
+                               t_meas, out.target_state, out.target_sigma)]
 
 
-def unpack_reference(values) -> tuple[FlatReference, tuple, float]:
-    """Inverse of pack_reference: (FlatReference, (gen_x, gen_y, gen_psi, v_r, omega_r, x_m, y_m), t_meas)."""
+class UnpackedReference(NamedTuple):
+    flat: FlatReference
+    gen: tuple           # (gen_x, gen_y, gen_psi, v_r, omega_r, x_m, y_m)
+    t_meas: float
+    target_state: int
+    target_sigma: float
+
+
+def unpack_reference(values) -> UnpackedReference:
+    """Inverse of pack_reference."""
     v = [float(a) for a in values]
     if len(v) != len(REFERENCE_NAMES):
         raise ValueError(f"expected {len(REFERENCE_NAMES)} reference values, got {len(v)}")
-    return FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])), tuple(v[18:25]), v[25]
+    state = v[26]
+    if state not in (0.0, 1.0, 2.0):
+        raise ValueError(f"target_state must be 0, 1 or 2, got {state!r}")
+    return UnpackedReference(FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])),
+                             tuple(v[18:25]), v[25], int(state), v[27])

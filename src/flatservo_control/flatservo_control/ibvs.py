@@ -20,7 +20,7 @@ exactly the one of eq. 12-17: e_dot = -k e with k1 = k2 = 28, independent of the
 Target-motion compensation (beyond the paper). With a moving target eq. 12 gains a term:
     x_m_dot = -v_r/Z + y_m omega_r + (v_P . h)/Z,     y_m_dot = -x_m omega_r + (v_P . r)/Z
 (h: heading, r: right axis, v_P: velocity of P). A proportional law therefore trails by
-about f |v_P| / (Z k) pixels. A constant-velocity Kalman filter on the back-projected points
+about f |v_P| / (Z k) pixels. A constant-acceleration Kalman filter on the back-projected points
 estimates v_P from the images and the quadrotor's measured state only; its contribution is
 subtracted in the auxiliary inputs (eq. 17), which restores e_dot = -k e for a moving target.
 """
@@ -34,6 +34,13 @@ import numpy as np
 from flatservo_vision.camera import PinholeCamera
 
 from .gains import IBVSGains
+from .target_loss import SEARCHING, LossPolicy, TargetTracker
+
+NOMINAL_DEPTH_M = 4.0
+"""Depth [m] at which the measurement noise meas_sigma_px is converted to metres (the paper's
+altitude, 5 m, less the hood height)."""
+MIN_DEPTH_M = 0.1
+"""A detection taken from less than this above the hood plane is refused (back-projection guard)."""
 
 
 @dataclass(frozen=True)
@@ -47,7 +54,15 @@ class IBVSParams:
     (paper mode: the law as a discrete-time controller at the camera rate; with k T = 28/30 the
     image error contracts by |1 - k T| = 0.07 per frame). Otherwise the law runs at every step on
     the virtual feature predicted by the target estimator (improved mode).
-    xm_min: eq. 14 guard on |x_m|."""
+    xm_min: eq. 14 guard on |x_m|.
+    loss: the target-loss policy (target_loss.py; improved mode enables it, paper holds the last
+    detection forever as published).
+    omega_max, v_r_max: bounds on the virtual robot's rates (improved mode). eq. 16 is singular at
+    x_m = 0: a point far to the side (a jump, a re-acquisition, the search's held point) asks for
+    omega_r = k2 y_m / x_m, hundreds of rad/s, and the yaw reference would spin the quadrotor until
+    its rotors saturate. Beyond the bound the robot turns towards P at omega_max (sign of y_m: the
+    turn that brings P ahead; no chattering as x_m crosses 0) with v_r from eq. 12's first row, so
+    x_m still obeys eq. 17. Within the bounds (not reached while tracking a car) the law is exact."""
 
     gains: IBVSGains = field(default_factory=IBVSGains)
     desired_px: tuple = (428.0, 240.0)
@@ -55,8 +70,11 @@ class IBVSParams:
     compensate: bool = False
     hold_between_frames: bool = False
     xm_min: float = 0.02
-    jerk_psd: float = 2.0        # Kalman filter process noise q [m^2/s^5]
+    jerk_psd: float = 50.0      # Kalman filter process noise q [m^2/s^5]
     meas_sigma_px: float = 0.5   # Kalman filter measurement noise [px]
+    loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))  # target_loss.py
+    omega_max: float = math.inf  # bound on |omega_r| [rad/s] (improved mode)
+    v_r_max: float = math.inf    # bound on |v_r| [m/s] (improved mode)
 
 
 class TargetEstimator:
@@ -104,6 +122,14 @@ class TargetEstimator:
             self.x[i] = [float(a + k * innov) for a, k in zip(self.x[i], K)]
             self.P[i] = P - np.outer(K, P[0, :])
 
+    def position_var(self, t: float) -> tuple:
+        """Predicted variance [m^2] of P's x and y at time t (no state change): grows as the filter
+        coasts (target_loss uses it for the gate and reports its square root)."""
+        dt = max(0.0, t - self.t)
+        f = np.array([1.0, dt, dt * dt / 2])
+        q = self.q * dt ** 5 / 20
+        return tuple(float(f @ self.P[i] @ f) + q for i in range(2))
+
     def at(self, t: float):
         """Predicted position, velocity and acceleration of P at time t (no state change)."""
         dt = t - self.t
@@ -129,36 +155,57 @@ class IBVSOutput:
     y_m: float
     has_target: bool
     acc_ff: tuple = (0.0, 0.0)  # estimated target acceleration (improved mode), smoother feed-forward
+    target_state: int = SEARCHING  # target_loss.TRACKING / PREDICTING / SEARCHING
+    target_sigma: float = math.inf  # 1-sigma position uncertainty of the estimate [m]
 
 
 class DynamicIBVS:
     """The trajectory generator of Sec. 3.2 with the loop closure described above."""
 
-    def __init__(self, camera: PinholeCamera, params: IBVSParams, pose0):
+    def __init__(self, camera: PinholeCamera, params: IBVSParams, pose0, latency_s: float = 0.0):
         self.camera, self.p = camera, params
         self.x, self.y, self.psi = (float(a) for a in pose0)
         self.x_star, self.y_star = camera.pixel_to_metric(*params.desired_px)  # eq. 8
         if abs(self.x_star) < params.xm_min:
             raise ValueError("the desired image point must not lie on the vertical axis through the "
                              "principal point (eq. 14 needs x* != 0)")
-        sigma_m = params.meas_sigma_px / camera.fx * 4.0  # at a nominal 4 m depth
-        self.estimator = TargetEstimator(params.jerk_psd, sigma_m, params.compensate)
+        sigma_m = params.meas_sigma_px / camera.fx * NOMINAL_DEPTH_M
+        self.tracker = TargetTracker(params.loss, lambda: TargetEstimator(params.jerk_psd, sigma_m, params.compensate),
+                                     latency_s)
         self.measurements = 0
         self.rejected = 0
+        self.rejections = {"not_visible": 0, "off_image": 0, "geometry": 0, "gated": 0}
         self.guard_hits = 0
+        self.rate_limited = 0
         self._fresh = False
         self._held = (0.0, 0.0, math.nan, math.nan)
 
     def measure(self, t: float, u: float, v: float, quad_pose) -> bool:
         """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi).
 
-        A NaN point (target not visible) or an impossible geometry is rejected and counted.
+        Rejected and counted (by reason in `rejections`): a NaN point (target not visible), a point
+        off the sensor (improved mode), an impossible geometry (camera less than MIN_DEPTH_M above
+        the hood plane), and a detection outside the tracker's gate. Returns True when accepted
+        (a candidate of a tentative track counts as accepted input, not as a rejection).
         """
-        if not (math.isfinite(u) and math.isfinite(v)) or quad_pose[2] - self.p.hood_height <= 0.1:
+        why = None
+        if not (math.isfinite(u) and math.isfinite(v)):
+            why = "not_visible"
+        elif self.p.loss.enabled and not self.camera.in_image(u, v):
+            why = "off_image"
+        elif not math.isfinite(quad_pose[2]) or quad_pose[2] - self.p.hood_height <= MIN_DEPTH_M:
+            why = "geometry"
+        if why is None:
+            xy = self.camera.backproject_to_height(u, v, quad_pose, self.p.hood_height)
+            if self.tracker.measure(t, xy) == "gated":
+                why = "gated"
+            else:
+                cam = self.camera
+                self.tracker.image_position(t, (u - cam.cx) / (cam.width / 2), (v - cam.cy) / (cam.height / 2))
+        if why is not None:
             self.rejected += 1
+            self.rejections[why] += 1
             return False
-        xy = self.camera.backproject_to_height(u, v, quad_pose, self.p.hood_height)
-        self.estimator.update(t, xy)
         self.measurements += 1
         self._fresh = True
         return True
@@ -170,11 +217,12 @@ class DynamicIBVS:
         v_r = omega_r = 0.0
         x_m = y_m = math.nan
         acc_ff = (0.0, 0.0)
-        has = self.estimator.ready
+        state, pva, sigma = self.tracker.step(t)
+        has = pva is not None
         if has and self.p.hold_between_frames and not self._fresh:
             v_r, omega_r, x_m, y_m = self._held
         elif has:
-            P, vP, aP = self.estimator.at(t)
+            P, vP, aP = pva
             c, s = math.cos(self.psi), math.sin(self.psi)
             dx, dy = P[0] - self.x, P[1] - self.y
             x_m, y_m = (dx * c + dy * s) / depth, (dx * s - dy * c) / depth   # eq. 8 in the virtual camera
@@ -191,10 +239,19 @@ class DynamicIBVS:
                 self.guard_hits += 1
             v_r = -depth * th_x - depth * y_m / xm * th_y                      # eq. 16
             omega_r = -th_y / xm
+            if abs(omega_r) > self.p.omega_max:   # improved: bounded robot (see IBVSParams)
+                # turn towards P at the bound (the sign that moves P ahead: x_m_dot = y_m omega_r),
+                # and keep the first row of eq. 12 exact: x_m_dot = -v_r/Z + y_m omega_r = th_x
+                omega_r = math.copysign(self.p.omega_max, y_m)
+                v_r = -depth * (th_x - y_m * omega_r)
+                self.rate_limited += 1
+            if abs(v_r) > self.p.v_r_max:
+                v_r = math.copysign(self.p.v_r_max, v_r)
+                self.rate_limited += 1
             self._held, self._fresh = (v_r, omega_r, x_m, y_m), False
         psi_dot = -omega_r                      # omega_r turns about the downward optical axis
         out = IBVSOutput(t, self.x, self.y, self.psi, v_r * math.cos(self.psi), v_r * math.sin(self.psi),
-                         psi_dot, v_r, omega_r, x_m, y_m, has, acc_ff)
+                         psi_dot, v_r, omega_r, x_m, y_m, has, acc_ff, state, sigma)
         # eq. 6, integrated exactly for constant (v_r, psi_dot) over dt
         dpsi = psi_dot * dt
         if abs(dpsi) < 1e-9:

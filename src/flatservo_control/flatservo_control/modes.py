@@ -3,7 +3,9 @@
 paper    — faithful: eq. 16-17 without target-motion compensation, reference smoothing without
            limits, the `paper` flatness controller (eq. 31 + eq. 35 with Table 1's gains).
 improved — exact feedback linearisation of the x/y chain, target-motion compensation,
-           feasibility limits on the reference (tilt <= 25 deg), a disturbance observer, and
+           feasibility limits on the reference (tilt <= TILT_LIMIT_DEG, speed <= V_MAX_MPS), target loss as a
+           designed mode (target_loss.py: gating, bounded prediction, search climb,
+           confirmed re-acquisition), a disturbance observer, and
            faster tracking poles: Table 1 puts every x/y error pole at -1 rad/s, so any
            unmodelled acceleration d leaves a steady error k22/k24 * d = 6 d (3 m for a 5 m/s
            wind); improved places them at -5 (x, y) and -4 (yaw), with a disturbance observer
@@ -18,8 +20,21 @@ from .flatness import DisturbanceObserver, FlatnessController, G0
 from .gains import AltitudeGains, FlatnessGains, IBVSGains, TABLE1
 from .ibvs import IBVSParams
 from .reference import SmootherParams
+from .target_loss import LossPolicy
 
 MODES = ("paper", "improved")
+TILT_LIMIT_DEG = 30.0
+"""improved: feasibility limit of the reference, tilt <= atan(a_max / g) (reference.py). 30 deg gives
+a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) can be followed."""
+PSI_DD_MAX = 3.0
+"""improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
+reference.py); a car entering a sharp turn changes its yaw rate at up to 3-4 rad/s^2."""
+OMEGA_R_MAX = 2.0
+"""improved: bound on the virtual robot's |omega_r| [rad/s] (ibvs.IBVSParams.omega_max); cars turn at
+<= 1.2 rad/s in the scenario library."""
+V_MAX_MPS = 12.0
+"""improved: bound on the reference's horizontal speed [m/s] (the fastest car assumed, as
+target_loss.LossPolicy.target_speed_max_mps): part of the safety envelope (docs/conventions.md)."""
 DEFAULT_MODE = "improved"
 
 
@@ -32,15 +47,20 @@ class ModeConfig:
     a_max: float
     observer: bool
     psi_dd_max: float = math.inf
+    v_max: float = math.inf
+    loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))
     altitude_gains: AltitudeGains = field(default_factory=AltitudeGains)
     ibvs_gains: IBVSGains = field(default_factory=IBVSGains)
 
     def ibvs_params(self, **overrides) -> IBVSParams:
+        bounded = self.loss.enabled
         return IBVSParams(gains=self.ibvs_gains, compensate=self.compensate,
-                          hold_between_frames=not self.compensate, **overrides)
+                          hold_between_frames=not self.compensate, loss=self.loss,
+                          omega_max=OMEGA_R_MAX if bounded else math.inf, v_r_max=2 * self.v_max if bounded else math.inf,
+                          **overrides)
 
     def smoother_params(self) -> SmootherParams:
-        return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max)
+        return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max)
 
     def controller(self, u1_max: float = math.inf, g: float = G0) -> FlatnessController:
         return FlatnessController(
@@ -54,5 +74,6 @@ def mode_config(name: str) -> ModeConfig:
         return ModeConfig("paper", "paper", TABLE1, compensate=False, a_max=math.inf, observer=False)
     if name == "improved":
         return ModeConfig("improved", "exact", FlatnessGains.poles(5.0, 4.0), compensate=True,
-                          a_max=G0 * math.tan(math.radians(25.0)), observer=True, psi_dd_max=2.0)
+                          a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
+                          v_max=V_MAX_MPS, loss=LossPolicy())
     raise ValueError(f"unknown controller mode {name!r}; choose one of {', '.join(MODES)}")

@@ -11,7 +11,8 @@ integrators with piecewise-constant snap is driven towards the generator's state
 Linear part: s^4 + 2w s^3 + w^2 s^2 + w^2 k_v s + w^2 k_v k_p (checked Hurwitz). Ramps are
 followed with zero error; a constant acceleration A with error (A - a_ff)/(k_p k_v), where a_ff
 is the generator's acceleration feed-forward (the estimated target acceleration in improved
-mode, 0 in paper mode). Because the
+mode, 0 in paper mode). The velocity command in parentheses is bounded by v_max (improved mode;
+the feed-forward is dropped while it is), so the reference's speed stays near v_max. Because the
 critically damped stage has a non-negative impulse response, |x_dd_d| <= a_max whenever the
 target is bounded by a_max: the saturation is the feasibility limit (tilt <= atan(a_max/g)).
 Within a step the snap is constant and the chain is integrated exactly (a quartic), so each
@@ -36,6 +37,7 @@ class SmootherParams:
     k_v: float = 4.0
     k_p: float = 2.0
     a_max: float = math.inf  # m/s^2, horizontal acceleration bound (inf = no limit)
+    v_max: float = math.inf  # m/s, horizontal speed bound of the velocity command (inf = no limit)
     omega_psi: float = 8.0
     psi_dd_max: float = math.inf  # rad/s^2
 
@@ -44,7 +46,7 @@ class SmootherParams:
             v = getattr(self, n)
             if not (math.isfinite(v) and v > 0):
                 raise GainError(f"reference smoother {n} = {v!r} must be a positive number")
-        for n in ("a_max", "psi_dd_max"):
+        for n in ("a_max", "psi_dd_max", "v_max"):
             if not getattr(self, n) > 0:
                 raise GainError(f"reference smoother {n} = {getattr(self, n)!r} must be > 0")
         w = self.omega
@@ -72,8 +74,13 @@ class ReferenceSmoother:
         """
         p = self.params
         w = p.omega
-        tgt = [acc_ff[i] + p.k_v * (vel_r[i] + p.k_p * (pos_r[i] - self.chain[i][0]) - self.chain[i][1])
-               for i in range(2)]
+        vc = [vel_r[i] + p.k_p * (pos_r[i] - self.chain[i][0]) for i in range(2)]
+        vn = math.hypot(vc[0], vc[1])
+        if vn > p.v_max:  # speed bound: the command is scaled, the feed-forward dropped
+            vc = [c * p.v_max / vn for c in vc]
+            acc_ff = (0.0, 0.0)
+            self.limited_steps += 1
+        tgt = [acc_ff[i] + p.k_v * (vc[i] - self.chain[i][1]) for i in range(2)]
         n = math.hypot(tgt[0], tgt[1])
         if n > p.a_max:
             tgt = [t * p.a_max / n for t in tgt]

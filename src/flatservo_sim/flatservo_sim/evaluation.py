@@ -10,6 +10,62 @@ import numpy as np
 
 METRIC_KEYS = ("scenario", "controller", "duration_s", "frames", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+LOSS_KEYS = ("visible_fraction", "time_lost_s", "losses", "reacquire_s_max", "reacquired_all", "time_searching_s",
+             "min_altitude_m", "max_altitude_m", "max_speed_mps")
+TRACKING = 0  # flatservo_control.target_loss.TRACKING (kept numeric: the evaluation reads bags without the control package)
+
+
+def loss_metrics(frames: dict, ticks: dict) -> dict:
+    """Target-loss figures (flatservo_control.target_loss) from the per-step target_state and the
+    frames' ground-truth visibility.
+
+    A loss is a step out of TRACKING after the first acquisition; time_lost_s adds up the steps
+    out of TRACKING after it. reacquire_s_max: per loss, time from the first delivered frame in which
+    P is visible again (in the image, not occluded) to TRACKING again (a loss still open at the
+    end counts up to the end, and reacquired_all is false). min/max altitude and the horizontal
+    speed are over the whole run."""
+    out = {k: None for k in LOSS_KEYS}
+    st = ticks["state"]
+    tt = ticks["t"]
+    vis_f = frames.get("visible", frames["in_view"]) > 0.5
+    out["visible_fraction"] = float(np.mean(vis_f)) if vis_f.size else math.nan
+    out["min_altitude_m"] = float(np.min(st[:, 2])) if tt.size else math.nan
+    out["max_altitude_m"] = float(np.max(st[:, 2])) if tt.size else math.nan
+    out["max_speed_mps"] = float(np.max(np.hypot(st[:, 6], st[:, 7]))) if tt.size else math.nan
+    ts = ticks.get("target_state")
+    if ts is None or not len(ts):
+        return out
+    ts = np.asarray(ts)
+    trk = ts == TRACKING
+    if not np.any(trk):
+        out.update(time_lost_s=float(tt[-1] - tt[0]), losses=0, reacquire_s_max=None, reacquired_all=False,
+                   time_searching_s=float(np.count_nonzero(ts == 2) * (tt[1] - tt[0]) if tt.size > 1 else 0.0))
+        return out
+    first = int(np.argmax(trk))
+    dt = float(np.median(np.diff(tt))) if tt.size > 1 else 0.0
+    after = ts[first:]
+    out["time_lost_s"] = float(np.count_nonzero(after != TRACKING) * dt)
+    out["time_searching_s"] = float(np.count_nonzero(after == 2) * dt)
+    # episodes [start, end) out of tracking
+    t_after = tt[first:]
+    d = np.diff((after != TRACKING).astype(int))
+    starts = list(t_after[1:][d == 1])
+    ends = list(t_after[1:][d == -1])
+    out["losses"] = len(starts)
+    reacq, closed = [], True
+    ft = frames["t"]
+    for i, a in enumerate(starts):
+        b = ends[i] if i < len(ends) else None
+        if b is None:
+            closed = False
+            b = float(tt[-1])
+        seen = ft[(ft >= a) & (ft <= b) & vis_f]
+        if seen.size:
+            reacq.append(b - float(seen[0]))
+    out["reacquire_s_max"] = float(max(reacq)) if reacq else 0.0 if starts else None
+    out["reacquired_all"] = closed
+    return out
+
 
 
 def _rms(a) -> float:
@@ -36,16 +92,18 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     """Summary metrics (the JSON keys of METRIC_KEYS plus extras).
 
     Window for pixel/position errors: t >= meta['eval_start_s'] (20 s after the car starts).
-    pixel error: Euclidean distance of P's image to the desired point, over frames in view.
+    pixel error: Euclidean distance of P's image to the desired point, over the frames in which P is
+    visible (in the image and not hidden by an occluder; dropped frames are not frames).
     position error: quadrotor (x, y) vs the reference it tracks (x_d, y_d).
     max tilt: over the whole run, acos(cos(theta) cos(phi)).
     """
     ft = frames["t"]
     in_view = frames["in_view"] > 0.5
+    visible = frames.get("visible", frames["in_view"]) > 0.5
     u_star, v_star = meta["desired_px"]
     t0 = meta["eval_start_s"]
     win_f = ft >= t0
-    sel = win_f & in_view
+    sel = win_f & visible
     err = np.hypot(frames["u"][sel] - u_star, frames["v"][sel] - v_star)
     tt = ticks["t"]
     st = ticks["state"]
@@ -81,7 +139,9 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
         de = de[np.isfinite(de)]
         out["measurement_error_rms_px"] = _rms(de)
         out["frames_without_measurement"] = int(np.count_nonzero(~np.isfinite(frames["u_meas"])))
-    for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "eq14_guard_hits", "reference_limited_steps"):
+    out.update(loss_metrics(frames, ticks))
+    for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "rejections", "eq14_guard_hits",
+              "reference_limited_steps"):
         if k in meta:
             out[k] = meta[k]
     return out

@@ -8,8 +8,17 @@ scenarios/paper-4.2.yaml for a commented example):
     altitude:   {offset: m, slope: m/s, terms: [{amp, w | w_pi, phase}]}   # z_d(t)
     quad_initial: {x, y, z, psi}    car_initial: {x, y, theta}
     wheels: {windows: [{t_start, t_end, omega1: SUM, omega2: SUM}]} | {table: [[t, w1, w2], ...]}
+    motion: {windows: [{t_start, t_end, v: SUM, omega: SUM}]} | {table: [[t, v, omega], ...]}
+                                   # instead of wheels: car speed [m/s] and yaw rate [rad/s], turned
+                                   # into wheel speeds by eq. 36 with the default CarGeometry (exact)
     wind: {speed, direction_deg, gusts, sigma_h, sigma_w, tau}           # optional
+    occluders: [{kind: bridge|gantry|trees, x, y, length, width, height, yaw_deg}]   # optional
+    camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed}}    # optional
     evaluation: {settle_s}                                                # optional
+
+SUM is a number or {offset, slope, terms: [{amp, w | w_pi, phase}]} (profiles.SinusoidSum).
+camera.latency_s is the image pipeline latency (rounded to control steps; simulate.py and
+run_graph.py --latency-steps override it).
 """
 from __future__ import annotations
 
@@ -18,6 +27,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
+
+from flatservo_vision.car_model import CarGeometry
+from flatservo_vision.occlusion import OCCLUDER_KINDS, CameraFaults, Occluder
 
 from .profiles import SineTerm, SinusoidSum, WheelProfile, Window
 from .wind import WindParams
@@ -42,6 +54,13 @@ class Scenario:
     settle_s: float = 20.0
     description: str = ""
     source: str = ""
+    occluders: tuple = ()                                       # occlusion.Occluder
+    camera_faults: CameraFaults = field(default_factory=CameraFaults)
+    latency_s: float | None = None                              # None: the default pipeline latency
+
+    def latency_steps(self, control_rate: int, default: int) -> int:
+        """The scenario's image latency in control steps (default when it sets none)."""
+        return default if self.latency_s is None else int(round(self.latency_s * control_rate))
 
     @property
     def motion_start(self) -> float:
@@ -143,13 +162,100 @@ class _Reader:
         return WheelProfile(windows=tuple(out))
 
 
+    def motion(self, data, key) -> WheelProfile:
+        """Car speed v [m/s] and yaw rate omega [rad/s] -> wheel speeds, eq. 36 inverted with r a
+        diameter: omega1 = 2 v / r - R omega / r, omega2 = 2 v / r + R omega / r (linear, so sums
+        of sinusoids and interpolated tables map exactly)."""
+        g = CarGeometry()
+        a, b = 2.0 / g.r, g.R / g.r
+        self.mapping(data, key, {"windows", "table"})
+        if ("windows" in data) == ("table" in data):
+            self.fail(key, "give exactly one of 'windows' or 'table'")
+        if "table" in data:
+            rows = data["table"]
+            if not isinstance(rows, list) or len(rows) < 2:
+                self.fail(f"{key}.table", "expected a list of at least two [t, v, omega] rows")
+            table = []
+            for i, row in enumerate(rows):
+                if (not isinstance(row, list) or len(row) != 3
+                        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in row)):
+                    self.fail(f"{key}.table[{i}]", f"expected [t, v, omega] finite numbers, got {row!r}")
+                if table and row[0] <= table[-1][0]:
+                    self.fail(f"{key}.table[{i}]", "times must increase strictly")
+                t, v, w = (float(x) for x in row)
+                table.append((t, a * v - b * w, a * v + b * w))
+            return WheelProfile(table=tuple(table))
+        wins = data["windows"]
+        if not isinstance(wins, list):
+            self.fail(f"{key}.windows", "expected a list")
+        out = []
+
+        def lin(p: SinusoidSum, q: SinusoidSum, ca: float, cb: float) -> SinusoidSum:
+            return SinusoidSum(ca * p.offset + cb * q.offset,
+                               tuple(SineTerm(ca * k.amp, k.w, k.phase) for k in p.terms)
+                               + tuple(SineTerm(cb * k.amp, k.w, k.phase) for k in q.terms),
+                               ca * p.slope + cb * q.slope)
+        for i, w in enumerate(wins):
+            wk = f"{key}.windows[{i}]"
+            self.mapping(w, wk, {"t_start", "t_end", "v", "omega"}, ("t_start", "t_end", "v"))
+            t0, t1 = self.number(w, wk, "t_start"), self.number(w, wk, "t_end")
+            if t1 <= t0:
+                self.fail(f"{wk}.t_end", f"must be > t_start ({t0:g}), got {t1:g}")
+            v, om = self.sinsum(w["v"], f"{wk}.v"), self.sinsum(w.get("omega", 0.0), f"{wk}.omega")
+            out.append(Window(t0, t1, lin(v, om, a, -b), lin(v, om, a, b)))
+        return WheelProfile(windows=tuple(out))
+
+    def occluders(self, data, key) -> tuple:
+        if not isinstance(data, list):
+            self.fail(key, "expected a list of {kind, x, y, length, width, height, yaw_deg}")
+        out = []
+        for i, o in enumerate(data):
+            ok = f"{key}[{i}]"
+            self.mapping(o, ok, {"kind", "x", "y", "length", "width", "height", "yaw_deg"},
+                         ("x", "y", "length", "width", "height"))
+            kind = o.get("kind", "bridge")
+            if kind not in OCCLUDER_KINDS:
+                self.fail(f"{ok}.kind", f"expected one of {', '.join(OCCLUDER_KINDS)}, got {kind!r}")
+            out.append(Occluder(self.number(o, ok, "x"), self.number(o, ok, "y"),
+                                self.number(o, ok, "length", positive=True), self.number(o, ok, "width", positive=True),
+                                self.number(o, ok, "height", positive=True),
+                                math.radians(self.number(o, ok, "yaw_deg", 0.0)), kind))
+        return tuple(out)
+
+    def camera(self, data, key):
+        self.mapping(data, key, {"latency_s", "faults"})
+        latency = self.number(data, key, "latency_s", nonneg=True) if "latency_s" in data else None
+        faults = CameraFaults()
+        if data.get("faults") is not None:
+            fk = f"{key}.faults"
+            f = self.mapping(data["faults"], fk, {"drop_rate", "drop_bursts", "seed"})
+            rate = self.number(f, fk, "drop_rate", 0.0, nonneg=True)
+            if rate >= 1.0:
+                self.fail(f"{fk}.drop_rate", f"must be < 1, got {rate:g}")
+            bursts = f.get("drop_bursts", [])
+            if not isinstance(bursts, list):
+                self.fail(f"{fk}.drop_bursts", "expected a list of [t_start, t_end]")
+            bl = []
+            for i, b in enumerate(bursts):
+                if (not isinstance(b, list) or len(b) != 2
+                        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in b)
+                        or b[1] <= b[0]):
+                    self.fail(f"{fk}.drop_bursts[{i}]", f"expected [t_start, t_end] with t_end > t_start, got {b!r}")
+                bl.append((float(b[0]), float(b[1])))
+            seed = f.get("seed", 0)
+            if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+                self.fail(f"{fk}.seed", f"expected an integer >= 0, got {seed!r}")
+            faults = CameraFaults(rate, tuple(bl), seed)
+        return latency, faults
+
+
 TOP_KEYS = {"name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
-            "wheels", "wind", "evaluation"}
+            "wheels", "motion", "wind", "occluders", "camera", "evaluation"}
 
 
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
     r = _Reader(source)
-    r.mapping(data, "", TOP_KEYS, ("name", "model", "duration", "altitude", "quad_initial", "car_initial", "wheels"))
+    r.mapping(data, "", TOP_KEYS, ("name", "model", "duration", "altitude", "quad_initial", "car_initial"))
     name = data["name"]
     if not isinstance(name, str) or not name:
         r.fail("name", "expected a non-empty string")
@@ -163,7 +269,11 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
              r.number(q, "quad_initial", "z", nonneg=True), r.number(q, "quad_initial", "psi", 0.0))
     c = r.mapping(data["car_initial"], "car_initial", {"x", "y", "theta"}, ("x", "y"))
     car0 = (r.number(c, "car_initial", "x"), r.number(c, "car_initial", "y"), r.number(c, "car_initial", "theta", 0.0))
-    wheels = r.wheels(data["wheels"], "wheels")
+    if ("wheels" in data) == ("motion" in data):
+        r.fail("wheels", "give exactly one of 'wheels' (wheel speeds) or 'motion' (speed and yaw rate)")
+    wheels = r.wheels(data["wheels"], "wheels") if "wheels" in data else r.motion(data["motion"], "motion")
+    occluders = r.occluders(data["occluders"], "occluders") if data.get("occluders") is not None else ()
+    latency, faults = r.camera(data["camera"], "camera") if data.get("camera") is not None else (None, CameraFaults())
     wind = WindParams()
     if "wind" in data and data["wind"] is not None:
         w = r.mapping(data["wind"], "wind", {"speed", "direction_deg", "gusts", "sigma_h", "sigma_w", "tau"})
@@ -180,7 +290,8 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         e = r.mapping(data["evaluation"], "evaluation", {"settle_s"})
         settle = r.number(e, "evaluation", "settle_s", 20.0, nonneg=True)
     desc = data.get("description", "")
-    return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source)
+    return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
+                    occluders, faults, latency)
 
 
 def list_scenarios() -> list[str]:

@@ -26,6 +26,8 @@ from flatservo_control.generator import LATENCY_STEPS, TrajectoryGenerator, step
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
+from flatservo_vision.occlusion import hidden
+
 from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
 from .scenario import Scenario
@@ -39,7 +41,8 @@ class SimConfig:
     control_rate: int = 200
     camera_rate: float = 30.0
     seed: int = 0
-    latency_steps: int = LATENCY_STEPS  # image-pipeline latency [control steps], as in the graph
+    latency_steps: int | None = None  # image-pipeline latency [control steps]; None: the scenario's
+    #                                   camera.latency_s, else generator.LATENCY_STEPS (as the graph)
     duration: float | None = None  # None: the scenario's
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)
@@ -50,7 +53,7 @@ class SimConfig:
     def __post_init__(self):
         if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
             raise ValueError("rates must be positive")
-        if self.latency_steps < 0:
+        if self.latency_steps is not None and self.latency_steps < 0:
             raise ValueError(f"latency_steps must be >= 0, got {self.latency_steps}")
         if self.control_rate < 200:
             raise ValueError(f"control_rate must be >= 200 Hz, got {self.control_rate}")
@@ -67,12 +70,24 @@ class SimLog:
     meta: dict
 
 
+def frame_visibility(camera: PinholeCamera, geom: CarGeometry, occluders, quad_pose, car_pose):
+    """Ground truth of one frame: (u, v, depth, in_image, visible) of P; visible = in the image and
+    not hidden by an occluder (occlusion.hidden). u, v are NaN off the image. Shared with bag_eval."""
+    point = geom.hood_point(car_pose)
+    u, v, depth = camera.project(point, quad_pose)
+    seen = camera.in_image(u, v)
+    if not seen:
+        u = v = math.nan
+    vis = seen and not (occluders and hidden(quad_pose[:3], point, occluders))
+    return u, v, depth, seen, vis
+
+
 class _Recorder:
     def __init__(self):
-        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "u_meas", "v_meas", "car_x", "car_y",
-                                       "car_theta")}
+        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "car_x",
+                                       "car_y", "car_theta")}
         self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
-                                      "u_applied", "car")}
+                                      "u_applied", "car", "target_state", "target_sigma")}
 
     def arrays(self):
         return ({k: np.asarray(v, dtype=float) for k, v in self.frames.items()},
@@ -95,7 +110,9 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
 
     x0, y0, z0, psi0 = scenario.quad_initial
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
-    loop2 = TrajectoryGenerator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic)
+    latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
+    loop2 = TrajectoryGenerator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic,
+                                latency_s=latency_steps / cfg.control_rate)
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -107,12 +124,13 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     alt = scenario.altitude
     u_cmd = (cfg.quad.g, 0.0, 0.0, 0.0)
     schedule = FrameSchedule(cfg.camera_rate)
+    faults = scenario.camera_faults
     measurements = deque()  # (tick at which it may be used, t_f, u, v, pose at t_f)
     wall0 = time.perf_counter()
 
     def camera_pose():
         if kinematic:
-            return gen.x, gen.y, alt.value(t), gen.psi
+            return gen.x, gen.y, alt.value(t) + loop2.climb.s[0], gen.psi
         s = quad.state
         return s[0], s[1], s[2], s[5]
 
@@ -120,19 +138,20 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     while True:
         t = n * dt
         # ---- camera frame (on the control grid, as the graph's camera) -------------------
-        if n % ctrl_every == 0 and schedule.due(step_stamp_ns(n // ctrl_every, cfg.control_rate)):
+        if (n % ctrl_every == 0 and schedule.due(t_ns := step_stamp_ns(n // ctrl_every, cfg.control_rate))
+                and not faults.dropped(t_ns)):  # a dropped frame is never seen (as the camera node)
             car.advance_to(t)
             pose = camera_pose()
-            u, v, depth = cam.project(car.hood_point(), pose)   # ground truth, for the metrics
-            seen = cam.in_image(u, v)
-            if not seen:
-                u = v = math.nan
-            um, vm = (u, v) if cfg.measure_fn is None else cfg.measure_fn(t, pose, car.pose)
+            u, v, depth, seen, vis = frame_visibility(cam, geom, scenario.occluders, pose, car.pose)  # ground truth
+            if cfg.measure_fn is None:
+                um, vm = (u, v) if vis else (math.nan, math.nan)
+            else:
+                um, vm = cfg.measure_fn(t, pose, car.pose)
             fr["t"].append(t); fr["u"].append(u); fr["v"].append(v)
-            fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
+            fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
             fr["u_meas"].append(um); fr["v_meas"].append(vm)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
-            measurements.append((n + cfg.latency_steps * ctrl_every, t, um, vm, pose))
+            measurements.append((n + latency_steps * ctrl_every, t, um, vm, pose))
         if n >= n_ticks:
             break
         # ---- generator + controller ---------------------------------------------------
@@ -143,7 +162,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             ref, out = loop2.step(t, dt_c, zd)
             rx, ry, rpsi = ref.x, ref.y, ref.psi
             if kinematic:
-                state = [out.x, out.y, zd[0], 0.0, 0.0, out.psi, out.x_dot, out.y_dot, zd[1], 0.0, 0.0, out.psi_dot]
+                state = [out.x, out.y, ref.z[0], 0.0, 0.0, out.psi, out.x_dot, out.y_dot, ref.z[1], 0.0, 0.0, out.psi_dot]
                 u_applied = u_cmd = (0.0, 0.0, 0.0, 0.0)
             else:
                 state = quad.state
@@ -151,7 +170,8 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
                 u_applied = quad.realisable(u_cmd)[0]  # what the rotors will produce (logged)
             car.advance_to(t)
             tk["t"].append(t); tk["state"].append(list(state)); tk["ref_x"].append(rx); tk["ref_y"].append(ry)
-            tk["ref_z"].append(zd); tk["ref_psi"].append(rpsi)
+            tk["ref_z"].append(ref.z); tk["ref_psi"].append(rpsi)
+            tk["target_state"].append(out.target_state); tk["target_sigma"].append(out.target_sigma)
             tk["gen"].append((out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m))
             tk["u_cmd"].append(u_cmd); tk["u_applied"].append(u_applied); tk["car"].append(car.pose)
             if progress is not None and n % (ctrl_every * 200) == 0:
@@ -172,12 +192,16 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     frames, ticks = rec.arrays()
     meta = {
         "scenario": scenario.name, "controller": mode.name, "duration_s": duration, "model": scenario.model,
-        "latency_steps": cfg.latency_steps,
+        "latency_steps": latency_steps,
         "wall_s": wall, "desired_px": list(gen.p.desired_px), "eval_start_s": scenario.eval_start,
         "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
         "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
         "rotor_saturation_fraction": quad.sat.fraction if not kinematic else 0.0,
-        "frames_rejected_by_generator": gen.rejected, "eq14_guard_hits": gen.guard_hits,
+        "frames_rejected_by_generator": gen.rejected, "rejections": dict(gen.rejections),
+        "tracker_counts": dict(gen.tracker.counts), "eq14_guard_hits": gen.guard_hits,
+        "target_transitions": [[round(a, 6), b, c] for a, b, c in gen.tracker.transitions],
+        "occluders": [o.as_list() + [o.kind] for o in scenario.occluders],
+        "camera_faults": {"drop_rate": faults.drop_rate, "drop_bursts": faults.bursts_flat(), "seed": faults.seed},
         "reference_limited_steps": loop2.smoother.limited_steps,
         "rates_hz": {"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate,
                      "camera": cfg.camera_rate},

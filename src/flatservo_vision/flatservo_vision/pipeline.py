@@ -17,8 +17,8 @@ class RenderedMeasurement:
     """
 
     def __init__(self, camera: PinholeCamera, car: CarGeometry, params: RenderParams | None = None,
-                 detector: HoodDetector | None = None):
-        self.renderer = SceneRenderer(camera, car, params or RenderParams())
+                 detector: HoodDetector | None = None, occluders=()):
+        self.renderer = SceneRenderer(camera, car, params or RenderParams(), occluders)
         self.detector = detector or HoodDetector()
         self.status_counts = {}
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from .camera import PinholeCamera
 from .car_model import CarGeometry
+from .occlusion import OCCLUDER_KINDS
 
 HOOD_RGB = (235, 95, 15)       # orange: not used by anything else in the scene
 BODY_RGB = (35, 70, 150)
@@ -95,8 +96,9 @@ class SceneRenderer:
     """render(quad_pose (x, y, z, psi), car_pose (x_v, y_v, theta_v)) -> HxWxC uint8 image."""
 
     def __init__(self, camera: PinholeCamera | None = None, car: CarGeometry | None = None,
-                 params: RenderParams | None = None):
+                 params: RenderParams | None = None, occluders=()):
         self.camera = camera or PinholeCamera()
+        self.occluders = tuple(occluders)  # occlusion.Occluder: drawn over the car
         self.car = car or CarGeometry()
         self.p = params or RenderParams()
         self.texture = ground_texture(self.p.tile_px, self.p.texture_m_per_px, self.p.seed)
@@ -196,6 +198,12 @@ class SceneRenderer:
                 fixed = np.round(uv * 16).astype(np.int32)
                 for colour, (i0, i1) in zip(self._colours, self._spans):
                     cv2.fillPoly(out, [fixed[i0:i1]], colour, lineType=cv2.LINE_AA, shift=4)
+        for o in self.occluders:  # horizontal rectangles above the car, below the camera
+            if o.height < z - 0.05:
+                uv = self.camera.project_many(o.corners(), quad_pose)[:, :2]
+                if np.all(np.isfinite(uv)) and np.max(np.abs(uv)) < 2 ** 22:
+                    cv2.fillPoly(out, [np.round(uv * 16).astype(np.int32)], OCCLUDER_KINDS[o.kind],
+                                 lineType=cv2.LINE_AA, shift=4)
         img = out
         if self.p.motion_blur_px >= 1.0:
             k = int(round(self.p.motion_blur_px))

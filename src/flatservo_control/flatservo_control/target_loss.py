@@ -1,0 +1,283 @@
+"""Target loss as a designed mode of loop 2 (beyond the paper). No ROS imports.
+
+The paper assumes P is always in the image. A real car leaves it: sharp turns, bridges, trees,
+dropped frames, a slow detector. `TargetTracker` owns the target estimator of the improved mode
+(ibvs.TargetEstimator) and decides, at every control step, what the Dynamic IBVS law (eq. 16-17)
+is fed with:
+
+* TRACKING   -- accepted detections are recent: P and its velocity/acceleration are the filter's
+               prediction at t (what the improved mode always did).
+* PREDICTING -- no accepted detection for more than `track_timeout_s` (measured on the frames'
+               stamps, pipeline latency allowed for): the filter coasts on its motion model for at
+               most `predict_horizon_s`, its covariance growing; a detection inside the gate of
+               that prediction resumes TRACKING.
+* SEARCHING  -- past the horizon: a safe reference. The point P is frozen where the prediction
+               ended, with the last velocity decaying exponentially (time constant `drift_tau_s`:
+               the total drift is bounded by |v| tau, never an unbounded extrapolation) and zero
+               acceleration; the altitude loop climbs towards `search_ceiling_m` to widen the
+               field of view (paper Sec. 4.1: the altitude can be controlled independently). A
+               detection within the search radius (grows with the time lost at the car's maximum
+               speed) starts a tentative track; `confirm_frames` mutually consistent detections in
+               a row re-acquire it (M-of-M confirmation: random pixels are never followed) and the
+               quadrotor descends back to z_d(t) along the same smooth chain.
+
+The run starts in SEARCHING with no track (nothing seen yet). A detection far outside the gate
+(a jump of hundreds of pixels, a NaN, a pixel off the sensor) is rejected and counted, never
+blindly followed; if such detections persist the track times out and the consistent new point is
+confirmed through SEARCHING like any re-acquisition.
+
+Gate: per axis, innovation^2 / (predicted position variance + measurement variance + floor^2),
+summed, <= chi2 (2 dof; 13.8 = 99.9 %). The floor (default 0.5 m, ~50 px at the nominal 4.1 m
+depth) covers what the filter does not model (a partly occluded hood biases the centroid by up to
+half its length). With it, 300 px (about 3 m) is far outside the gate.
+
+paper mode (`enabled=False`) is the paper as published: every detection is taken, the last one is
+held forever, no climb; the state is still classified (TRACKING/PREDICTING by the same timeout) so
+the same metrics can be reported for both modes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+TRACKING, PREDICTING, SEARCHING = 0, 1, 2
+STATE_NAMES = {TRACKING: "tracking", PREDICTING: "predicting", SEARCHING: "searching"}
+
+
+class LossPolicyError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class LossPolicy:
+    """Parameters of the target-loss mode (see the module docstring); all validated.
+
+    track_timeout_s: age of the newest accepted detection (beyond the pipeline latency) after which
+        the track is PREDICTING; 0.15 s is 4.5 frames at 30 Hz, so a single dropped or
+        undetected frame does not count as a loss.
+    predict_horizon_s: how long the motion model may coast without a measurement.
+    search_ceiling_m: altitude the search climbs to (z_d(t) is never lowered by the search).
+    climb_rate_mps / descend_rate_mps: limits of the altitude offset's rate.
+    drift_tau_s: time constant of the decaying velocity while SEARCHING.
+    gate_floor_m, gate_chi2: the gate described above.
+    confirm_frames: consistent detections in a row that (re-)acquire a track.
+    target_speed_max_mps: the fastest the car is assumed to move (search radius growth, tentative
+        track consistency, clamp of the drifting velocity).
+    fov_guard_on / fov_guard_off / fov_guard_hold_s / fov_guard_lookahead_s: the field-of-view guard.
+        While TRACKING, when the newest detection, extrapolated fov_guard_lookahead_s ahead with its
+        image velocity, is more than fov_guard_on of the way from the principal point to the image
+        border (r = max(|u - c_u| / (W/2), |v - c_v| / (H/2))), the altitude loop climbs towards the
+        search ceiling too -- the paper's own remedy (Sec. 1, 4.1: the altitude is controlled
+        independently, and a higher camera sees more) -- and descends again once the detections
+        have stayed within fov_guard_off for fov_guard_hold_s. The desired point is at 0.34.
+    """
+
+    enabled: bool = True
+    track_timeout_s: float = 0.15
+    predict_horizon_s: float = 1.0
+    search_ceiling_m: float = 10.0
+    climb_rate_mps: float = 3.0
+    descend_rate_mps: float = 1.0
+    drift_tau_s: float = 6.0
+    gate_floor_m: float = 0.5
+    gate_chi2: float = 13.8
+    confirm_frames: int = 4
+    target_speed_max_mps: float = 12.0
+    fov_guard_on: float = 0.75
+    fov_guard_off: float = 0.5
+    fov_guard_hold_s: float = 2.0
+    fov_guard_lookahead_s: float = 0.3
+
+    def __post_init__(self):
+        for name in ("track_timeout_s", "predict_horizon_s", "search_ceiling_m", "climb_rate_mps",
+                     "descend_rate_mps", "drift_tau_s", "gate_floor_m", "gate_chi2", "target_speed_max_mps",
+                     "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise LossPolicyError(f"target-loss parameter {name} must be a positive finite number, got {v!r}")
+        if not self.fov_guard_off < self.fov_guard_on:
+            raise LossPolicyError(f"target-loss parameters: fov_guard_off ({self.fov_guard_off}) must be < fov_guard_on ({self.fov_guard_on})")
+        if isinstance(self.confirm_frames, bool) or not isinstance(self.confirm_frames, int) or self.confirm_frames < 1:
+            raise LossPolicyError(f"target-loss parameter confirm_frames must be an integer >= 1, got {self.confirm_frames!r}")
+
+
+class AltitudeOffset:
+    """The search climb: an offset dz >= 0 added to z_d(t), with 4 consistent derivatives (the
+    flatness controller uses z_d up to the 4th, eq. 28-31). A critically damped chain like
+    reference.ReferenceSmoother: rate command sat(k_p (target - dz), -descend, climb), acceleration
+    sat(k_v (rate - dz_dot), -a_down, a_up), snap = w^2 (a_tgt - dz_dd) - 2 w dz_ddd; integrated exactly
+    per step (piecewise-constant snap).
+
+    The acceleration limits are asymmetric on purpose: a vertical deceleration lowers
+    G = Nu_z + g (eq. 28), so the same horizontal acceleration needs more tilt; with a_down =
+    1.2 m/s^2 the reference's 30-degree feasibility limit costs at most atan(5.66 / 8.6) = 33 degrees.
+    k_p = a_down / climb keeps the braking of a climb within a_down (no overshoot of the ceiling).
+    Linear part Hurwitz for the defaults (checked in the tests)."""
+
+    def __init__(self, climb_rate: float, descend_rate: float, omega: float = 10.0, k_v: float = 3.0,
+                 a_up: float = 4.0, a_down: float = 1.2):
+        self.climb, self.descend = climb_rate, descend_rate
+        self.w, self.k_v, self.a_up, self.a_down = omega, k_v, a_up, a_down
+        self.k_p = a_down / max(climb_rate, descend_rate)
+        self.s = [0.0, 0.0, 0.0, 0.0]
+
+    @property
+    def active(self) -> bool:
+        return any(abs(a) > 0.0 for a in self.s)
+
+    def step(self, dt: float, target: float) -> tuple:
+        """Offset and its 4 derivatives at the current instant, then advance by dt."""
+        o, v, a, j = self.s
+        if target == 0.0 and not self.active:
+            return (0.0, 0.0, 0.0, 0.0, 0.0)
+        rate = min(max(self.k_p * (target - o), -self.descend), self.climb)
+        a_t = min(max(self.k_v * (rate - v), -self.a_down), self.a_up)
+        w = self.w
+        s = w * w * (a_t - a) - 2 * w * j
+        out = (o, v, a, j, s)
+        self.s = [o + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
+                  v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
+                  a + j * dt + s * dt ** 2 / 2,
+                  j + s * dt]
+        if target == 0.0 and abs(self.s[0]) < 1e-6 and abs(self.s[1]) < 1e-6 and abs(self.s[2]) < 1e-5:
+            self.s = [0.0, 0.0, 0.0, 0.0]  # landed back on z_d(t): exactly the nominal reference again
+        return out
+
+
+class TargetTracker:
+    """Estimator + state machine (module docstring). `estimator_factory()` makes a fresh
+    ibvs.TargetEstimator (used for the main track and for re-acquisition).
+
+    measure(t, xy) with the back-projected detection of the frame stamped t -> 'accepted',
+    'gated' or 'candidate'; step(t) -> (state, (P, v_P, a_P) or None, sigma_m) at control time t.
+    """
+
+    def __init__(self, policy: LossPolicy, estimator_factory, latency_s: float = 0.0):
+        self.p = policy
+        self.factory = estimator_factory
+        self.latency = float(latency_s)
+        self.est = None             # main track (None: nothing acquired yet)
+        self.t_last = None          # stamp of the newest accepted detection
+        self.state = SEARCHING
+        self.tentative = []         # [(t, xy)] consistent candidates in a row
+        self.hold = None            # SEARCHING: (t_s, P_s, v_s) where the coasting ended
+        self.transitions = []       # (t, from, to)
+        self.guard = False          # field-of-view guard climbing
+        self.guard_since = None     # stamp since which the detections are back within fov_guard_off
+        self.guard_events = 0
+        self._last_uv = None        # (t, u_n, v_n) of the previous accepted detection, normalised
+        self.counts = {"accepted": 0, "gated": 0, "candidates": 0, "acquisitions": 0}
+
+    # ---- measurements ---------------------------------------------------------------------------
+    def _gate(self, t: float, xy) -> bool:
+        p, _, _ = self.est.at(t)
+        var = self.est.position_var(t)
+        f2 = self.p.gate_floor_m ** 2
+        d2 = sum((xy[i] - p[i]) ** 2 / (var[i] + self.est.r2 + f2) for i in range(2))
+        return d2 <= self.p.gate_chi2
+
+    def measure(self, t: float, xy) -> str:
+        if not self.p.enabled:  # paper: every detection is taken
+            if self.est is None:
+                self.est = self.factory()
+            self.est.update(t, xy)
+            self.t_last = t
+            self.counts["accepted"] += 1
+            return "accepted"
+        if self.est is not None and self.state != SEARCHING:
+            if self._gate(t, xy):
+                self.est.update(t, xy)
+                self.t_last = max(self.t_last, t)
+                self.counts["accepted"] += 1
+                return "accepted"
+            self.counts["gated"] += 1
+            return "gated"
+        # SEARCHING (or nothing acquired yet): a candidate for a new track
+        if self.hold is not None:
+            t_s, p_s, _ = self.hold
+            radius = self.p.gate_floor_m * math.sqrt(self.p.gate_chi2) + self.p.target_speed_max_mps * max(0.0, t - self.t_last)
+            if math.hypot(xy[0] - p_s[0], xy[1] - p_s[1]) > radius:
+                self.counts["gated"] += 1
+                return "gated"
+        if self.tentative:
+            t0, xy0 = self.tentative[-1]
+            step = self.p.gate_floor_m + self.p.target_speed_max_mps * abs(t - t0)
+            if math.hypot(xy[0] - xy0[0], xy[1] - xy0[1]) > step:
+                self.tentative = []
+        self.tentative.append((t, (float(xy[0]), float(xy[1]))))
+        self.counts["candidates"] += 1
+        if len(self.tentative) < self.p.confirm_frames:
+            return "candidate"
+        est = self.factory()
+        for tc, xyc in self.tentative:
+            est.update(tc, xyc)
+        self.est, self.t_last, self.tentative, self.hold = est, t, [], None
+        self.counts["acquisitions"] += 1
+        self.counts["accepted"] += 1
+        return "accepted"
+
+    # ---- per control step ---------------------------------------------------------------------
+    def _set(self, t: float, state: int) -> None:
+        if state != self.state:
+            self.transitions.append((t, self.state, state))
+            self.state = state
+
+    def step(self, t: float):
+        """(state, (P, v_P, a_P) or None, sigma [m]) for the law at control time t."""
+        if self.est is None:
+            self._set(t, SEARCHING)
+            return SEARCHING, None, math.inf
+        age = t - self.latency - self.t_last
+        if not self.p.enabled:  # paper: the estimate (last detection, held) forever
+            self._set(t, TRACKING if age <= self.p.track_timeout_s else PREDICTING)
+            return self.state, self.est.at(t), 0.0
+        horizon = self.p.track_timeout_s + self.p.predict_horizon_s
+        if age <= horizon:
+            self._set(t, TRACKING if age <= self.p.track_timeout_s else PREDICTING)
+            pva = self.est.at(t)
+            return self.state, pva, math.sqrt(max(self.est.position_var(t)))
+        if self.state != SEARCHING or self.hold is None:
+            t_s = self.t_last + self.latency + horizon
+            p_s, v_s, _ = self.est.at(t_s)
+            n = math.hypot(*v_s)
+            vmax = self.p.target_speed_max_mps
+            if n > vmax:
+                v_s = (v_s[0] * vmax / n, v_s[1] * vmax / n)
+            self.hold = (t_s, p_s, v_s)
+            self._set(t, SEARCHING)
+        t_s, p_s, v_s = self.hold
+        tau = self.p.drift_tau_s
+        e = math.exp(-max(0.0, t - t_s) / tau)
+        p = (p_s[0] + v_s[0] * tau * (1 - e), p_s[1] + v_s[1] * tau * (1 - e))
+        v = (v_s[0] * e, v_s[1] * e)
+        sigma = self.p.gate_floor_m + self.p.target_speed_max_mps * (t - self.latency - self.t_last)
+        return SEARCHING, (p, v, (0.0, 0.0)), sigma
+
+    def image_position(self, t: float, un: float, vn: float) -> None:
+        """The field-of-view guard's input: an accepted detection of the frame stamped t, normalised
+        (un, vn) = ((u - c_u) / (W/2), (v - c_v) / (H/2)) (+-1 = on the image border)."""
+        if not self.p.enabled:
+            return
+        r = max(abs(un), abs(vn))
+        prev, self._last_uv = self._last_uv, (t, un, vn)
+        if prev is not None and 0.0 < t - prev[0] <= 0.2:
+            k = self.p.fov_guard_lookahead_s / (t - prev[0])
+            r = max(r, abs(un + k * (un - prev[1])), abs(vn + k * (vn - prev[2])))
+        if r > self.p.fov_guard_on:
+            if not self.guard:
+                self.guard_events += 1
+            self.guard, self.guard_since = True, None
+        elif self.guard and r < self.p.fov_guard_off:
+            if self.guard_since is None:
+                self.guard_since = t
+            elif t - self.guard_since >= self.p.fov_guard_hold_s:
+                self.guard, self.guard_since = False, None
+        else:
+            self.guard_since = None
+
+    def climb_target(self, z_nominal: float) -> float:
+        """Altitude offset asked for at this step: towards the ceiling while SEARCHING or while the
+        field-of-view guard is on, else 0 (back to z_d(t))."""
+        if not self.p.enabled or not (self.state == SEARCHING or self.guard):
+            return 0.0
+        return max(0.0, self.p.search_ceiling_m - z_nominal)
