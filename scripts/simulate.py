@@ -61,7 +61,8 @@ def main(argv=None) -> int:
         from flatservo_vision.pipeline import RenderedMeasurement
         from flatservo_vision.scene import RenderParams
 
-        measure = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=args.pixel_noise, seed=args.seed))
+        measure = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=args.pixel_noise, seed=args.seed),
+                                      occluders=scenario.occluders)
         cfg.measure_fn = measure
     elif args.pixel_noise:
         print("simulate.py: error: --pixel-noise needs --render", file=sys.stderr)

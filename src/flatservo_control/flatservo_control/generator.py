@@ -49,8 +49,8 @@ class TrajectoryGenerator:
     the FlatReference's z, not z_d(t) alone."""
 
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
-                 latency_s: float = 0.0):
-        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height), pose0, latency_s)
+                 latency_s: float = 0.0, hood_area: float = 1.4):
+        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area), pose0, latency_s)
         self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)
         self.kinematic = kinematic
@@ -58,10 +58,11 @@ class TrajectoryGenerator:
         self.climb = AltitudeOffset(lp.climb_rate_mps, lp.descend_rate_mps)
         self.t_meas = float("nan")
 
-    def measure(self, t, u, v, quad_pose) -> bool:
-        """The detection (u, v) of the frame stamped t (NaN: not seen), taken at quad_pose."""
+    def measure(self, t, u, v, quad_pose, area=float("nan")) -> bool:
+        """The detection (u, v) [px] of the frame stamped t (NaN: not seen), taken at quad_pose; area:
+        its blob area [px] (NaN: unknown)."""
         self.t_meas = t
-        return self.ibvs.measure(t, u, v, quad_pose)
+        return self.ibvs.measure(t, u, v, quad_pose, area)
 
     def step(self, t: float, dt: float, zd) -> tuple[FlatReference, IBVSOutput]:
         off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))  # the state of the step before

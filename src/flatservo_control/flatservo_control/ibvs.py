@@ -70,9 +70,15 @@ class IBVSParams:
     compensate: bool = False
     hold_between_frames: bool = False
     xm_min: float = 0.02
-    jerk_psd: float = 50.0      # Kalman filter process noise q [m^2/s^5]
+    jerk_psd: float = 30.0      # Kalman filter process noise q [m^2/s^5]
     meas_sigma_px: float = 0.5   # Kalman filter measurement noise [px]
     loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))  # target_loss.py
+    target_model: str = "ca"     # "ca": TargetEstimator; "ct": target_models.TurnRateEstimator (compared, not used)
+    accel_psd: float = 4.0       # ct: white acceleration [m^2/s^3]
+    turn_psd: float = 2.0        # ct: white turn-rate acceleration [rad^2/s^3]
+    hood_area: float = 1.4       # hood area [m^2] (CarGeometry.hood_area)
+    min_area_ratio: float = 0.0  # improved: detections whose blob is smaller than this share of the hood's
+    #                              expected image area are refused ('partial': occluded or clipped, biased)
     omega_max: float = math.inf  # bound on |omega_r| [rad/s] (improved mode)
     v_r_max: float = math.inf    # bound on |v_r| [m/s] (improved mode)
 
@@ -170,31 +176,45 @@ class DynamicIBVS:
             raise ValueError("the desired image point must not lie on the vertical axis through the "
                              "principal point (eq. 14 needs x* != 0)")
         sigma_m = params.meas_sigma_px / camera.fx * NOMINAL_DEPTH_M
-        self.tracker = TargetTracker(params.loss, lambda: TargetEstimator(params.jerk_psd, sigma_m, params.compensate),
-                                     latency_s)
+        if params.target_model == "ct" and params.compensate:
+            from .target_models import TurnRateEstimator
+
+            def factory():
+                return TurnRateEstimator(params.accel_psd, params.turn_psd, sigma_m)
+        else:
+            def factory():
+                return TargetEstimator(params.jerk_psd, sigma_m, params.compensate)
+        self.tracker = TargetTracker(params.loss, factory, latency_s)
         self.measurements = 0
         self.rejected = 0
-        self.rejections = {"not_visible": 0, "off_image": 0, "geometry": 0, "gated": 0}
+        self.rejections = {"not_visible": 0, "off_image": 0, "geometry": 0, "partial": 0, "gated": 0}
         self.guard_hits = 0
         self.rate_limited = 0
         self._fresh = False
         self._held = (0.0, 0.0, math.nan, math.nan)
 
-    def measure(self, t: float, u: float, v: float, quad_pose) -> bool:
-        """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi).
+    def measure(self, t: float, u: float, v: float, quad_pose, area: float = math.nan) -> bool:
+        """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi);
+        area: the detector's blob area [px] (NaN: unknown, not checked).
 
         Rejected and counted (by reason in `rejections`): a NaN point (target not visible), a point
         off the sensor (improved mode), an impossible geometry (camera less than MIN_DEPTH_M above
-        the hood plane), and a detection outside the tracker's gate. Returns True when accepted
-        (a candidate of a tentative track counts as accepted input, not as a rejection).
+        the hood plane), a blob smaller than min_area_ratio of the hood's expected image area
+        (fx fy A / Z^2 at the known depth: partly occluded or clipped by the border, so its centroid is
+        biased; improved mode), and a detection outside the tracker's gate. Returns True when
+        accepted (a candidate of a tentative track counts as accepted input, not as a rejection).
         """
         why = None
+        depth = quad_pose[2] - self.p.hood_height if math.isfinite(quad_pose[2]) else math.nan
         if not (math.isfinite(u) and math.isfinite(v)):
             why = "not_visible"
         elif self.p.loss.enabled and not self.camera.in_image(u, v):
             why = "off_image"
-        elif not math.isfinite(quad_pose[2]) or quad_pose[2] - self.p.hood_height <= MIN_DEPTH_M:
+        elif not depth > MIN_DEPTH_M:
             why = "geometry"
+        elif (self.p.min_area_ratio > 0 and math.isfinite(area)
+              and area < self.p.min_area_ratio * self.camera.fx * self.camera.fy * self.p.hood_area / depth ** 2):
+            why = "partial"
         if why is None:
             xy = self.camera.backproject_to_height(u, v, quad_pose, self.p.hood_height)
             if self.tracker.measure(t, xy) == "gated":

@@ -29,6 +29,9 @@ a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) ca
 PSI_DD_MAX = 3.0
 """improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
 reference.py); a car entering a sharp turn changes its yaw rate at up to 3-4 rad/s^2."""
+MIN_AREA_RATIO = 0.9
+"""improved: a detection whose blob has less than this share of the hood's expected image area is
+refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
 OMEGA_R_MAX = 2.0
 """improved: bound on the virtual robot's |omega_r| [rad/s] (ibvs.IBVSParams.omega_max); cars turn at
 <= 1.2 rad/s in the scenario library."""
@@ -57,6 +60,7 @@ class ModeConfig:
         return IBVSParams(gains=self.ibvs_gains, compensate=self.compensate,
                           hold_between_frames=not self.compensate, loss=self.loss,
                           omega_max=OMEGA_R_MAX if bounded else math.inf, v_r_max=2 * self.v_max if bounded else math.inf,
+                          min_area_ratio=MIN_AREA_RATIO if bounded else 0.0,
                           **overrides)
 
     def smoother_params(self) -> SmootherParams:

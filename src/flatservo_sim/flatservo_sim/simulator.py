@@ -47,7 +47,7 @@ class SimConfig:
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)
     car: CarGeometry = field(default_factory=CarGeometry)
-    measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v), NaN if not found;
+    measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v) or (u, v, area), NaN if not found;
     #                            default: the exact projection of P (projection only)
 
     def __post_init__(self):
@@ -84,7 +84,7 @@ def frame_visibility(camera: PinholeCamera, geom: CarGeometry, occluders, quad_p
 
 class _Recorder:
     def __init__(self):
-        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "car_x",
+        self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x",
                                        "car_y", "car_theta")}
         self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
                                       "u_applied", "car", "target_state", "target_sigma")}
@@ -112,7 +112,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
     latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
     loop2 = TrajectoryGenerator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic,
-                                latency_s=latency_steps / cfg.control_rate)
+                                latency_s=latency_steps / cfg.control_rate, hood_area=geom.hood_area)
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -143,15 +143,18 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             car.advance_to(t)
             pose = camera_pose()
             u, v, depth, seen, vis = frame_visibility(cam, geom, scenario.occluders, pose, car.pose)  # ground truth
+            area = math.nan
             if cfg.measure_fn is None:
                 um, vm = (u, v) if vis else (math.nan, math.nan)
             else:
-                um, vm = cfg.measure_fn(t, pose, car.pose)
+                um, vm, *rest = cfg.measure_fn(t, pose, car.pose)
+                area = rest[0] if rest else math.nan
             fr["t"].append(t); fr["u"].append(u); fr["v"].append(v)
             fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
             fr["u_meas"].append(um); fr["v_meas"].append(vm)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
-            measurements.append((n + latency_steps * ctrl_every, t, um, vm, pose))
+            fr["area"].append(area)
+            measurements.append((n + latency_steps * ctrl_every, t, um, vm, pose, area))
         if n >= n_ticks:
             break
         # ---- generator + controller ---------------------------------------------------

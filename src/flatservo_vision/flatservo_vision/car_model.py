@@ -39,6 +39,11 @@ class CarGeometry:
         """Distance of P (hood centre) ahead of (x_v, y_v)."""
         return 0.5 * (self.hood_start + self.hood_end)
 
+    @property
+    def hood_area(self) -> float:
+        """Area of the hood rectangle [m^2] (what the detector's blob area is checked against)."""
+        return (self.hood_end - self.hood_start) * self.hood_width
+
     def hood_point(self, pose) -> tuple[float, float, float]:
         """World coordinates of P, the hood centre, for the car pose (x_v, y_v, theta_v)."""
         x, y, th = pose

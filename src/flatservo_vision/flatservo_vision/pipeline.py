@@ -11,7 +11,7 @@ from .scene import RenderParams, SceneRenderer
 
 
 class RenderedMeasurement:
-    """Callable (t, quad_pose, car_pose) -> detected (u, v) of P, NaN when not visible.
+    """Callable (t, quad_pose, car_pose) -> detected (u, v, blob area [px]) of P, NaN when not visible.
 
     Counts frames by detector status in `.status_counts`.
     """
@@ -27,5 +27,5 @@ class RenderedMeasurement:
         det = self.detector.detect(img, self.renderer.p.encoding)
         self.status_counts[det.status] = self.status_counts.get(det.status, 0) + 1
         if not det.visible:
-            return math.nan, math.nan
-        return det.u, det.v
+            return math.nan, math.nan, math.nan
+        return det.u, det.v, det.area_px
