@@ -59,11 +59,27 @@ def build_parser():
     p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
                    help="wall seconds a node may take to answer one step before the run stops (default 20)")
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
-                   help="fixed image-pipeline latency in control steps (default: flatservo_control.generator.LATENCY_STEPS)")
+                   help="fixed image-pipeline latency in control steps (default: the scenario's camera.latency_s, "
+                        "else flatservo_control.generator.LATENCY_STEPS)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--quiet", action="store_true")
     return p
+
+
+def camera_scenario_params(sc) -> dict:
+    """What the camera node needs of the scenario: occluders and camera faults (its parameters)."""
+    out = {}
+    if sc.occluders:
+        out["occluders"] = "[" + ", ".join(repr(float(v)) for o in sc.occluders for v in o.as_list()) + "]"
+        out["occluder_kinds"] = ",".join(o.kind for o in sc.occluders)
+    f = sc.camera_faults
+    if f.active:
+        out["drop_rate"] = float(f.drop_rate)
+        out["fault_seed"] = int(f.seed)
+        if f.bursts:
+            out["drop_bursts"] = "[" + ", ".join(repr(v) for v in f.bursts_flat()) + "]"
+    return out
 
 
 class Graph:
@@ -95,7 +111,7 @@ class Graph:
         for line in reversed(self.tail("ibvs", 4).splitlines()):
             if "progress: t = " in line:
                 try:
-                    t, e, vis = line.split("progress: t = ")[1].split(", ")
+                    t, e, vis = line.split("progress: t = ")[1].split(", ")[:3]
                     return float(t.split()[0]), float(e.split()[2]), vis.endswith(" visible")
                 except (ValueError, IndexError):
                     return None
@@ -161,14 +177,17 @@ def main(argv=None) -> int:
             "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
             "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
             "seed": args.seed, "wind_mps": args.wind, "pacing": pacing,
-            "latency_steps": LATENCY_STEPS if args.latency_steps is None else args.latency_steps}
+            "latency_steps": sc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps,
+            "occluders": [o.as_list() + [o.kind] for o in sc.occluders],
+            "camera_faults": {"drop_rate": sc.camera_faults.drop_rate, "drop_bursts": sc.camera_faults.bursts_flat(),
+                              "seed": sc.camera_faults.seed}}
     common = {"use_sim_time": "true"}
     params = {
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(), timing_file=str(run_dir / "timing.json")),
-        "camera": dict(common, seed=args.seed),
+        "camera": dict(common, seed=args.seed, **camera_scenario_params(sc)),
         "detector": dict(common),
         "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
                      duration=float(duration), latency_steps=meta["latency_steps"],

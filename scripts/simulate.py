@@ -39,7 +39,8 @@ def build_parser():
     p.add_argument("--pixel-noise", type=_nonneg(float), default=0.0, metavar="SIGMA",
                    help="with --render: Gaussian pixel noise std [grey levels]")
     p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
-                   help="image-pipeline latency in control steps (default: flatservo_control.generator.LATENCY_STEPS, as the graph)")
+                   help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
+                        "flatservo_control.generator.LATENCY_STEPS, as the graph)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 

@@ -23,8 +23,15 @@ the step before arrives, or its own off the grid) includes every detection that 
 (in stamp order; one older than a detection already used is dropped and counted). The reference's t_meas says which frame it
 includes, so the end-to-end latency can be measured.
 
-Once per second of sim time it logs `progress: t = ... s, e = ... px, target visible|not visible`
-(e: distance of the newest detection from the desired image point), which run_graph shows.
+Once per second of sim time it logs `progress: t = ... s, e = ... px, target visible|not visible, STATE`
+(e: distance of the newest detection from the desired image point), which run_graph shows, and each
+change of the target state (tracking / predicting / searching, flatservo_control.target_loss) as
+`target A -> B at t = ... s`; the state is also in every reference (joint target_state).
+
+Detections carry the blob area (point.z) for the partial-hood check. The pipeline latency
+(latency_steps) is passed to the target-loss timeouts. In lockstep the frames the scenario's camera
+faults drop (occlusion.CameraFaults, a function of the stamp) are not waited for: the camera node
+drops the same ones.
 """
 from __future__ import annotations
 
@@ -36,11 +43,13 @@ from flatservo_vision.camera import FrameSchedule, PinholeCamera
 from flatservo_vision.car_model import CarGeometry
 from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_vision.image_cdr import header_stamp_ns
+from flatservo_vision.occlusion import CameraFaults
 from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
 
 from .generator import LATENCY_STEPS, REFERENCE_NAMES, TrajectoryGenerator, pack_reference, step_stamp_ns
 from .gains import GainError
 from .modes import MODES, mode_config
+from .target_loss import STATE_NAMES
 
 EXIT_STALL = 3
 
@@ -68,6 +77,7 @@ def make_node():
             self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
             self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
                           lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
+            use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
             k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
             k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
             try:
@@ -75,7 +85,9 @@ def make_node():
 
                 from .gains import IBVSGains
                 self.mode = dataclasses.replace(mode_config(mode), ibvs_gains=IBVSGains(k1, k2))
-                self.alt = load_scenario(name).altitude
+                sc = load_scenario(name)
+                self.alt = sc.altitude
+                self.faults = sc.camera_faults if use_faults else CameraFaults()
             except (ScenarioError, GainError) as exc:
                 raise ParameterError(str(exc)) from None
             self.camera, self.car = PinholeCamera(), CarGeometry()
@@ -114,7 +126,11 @@ def make_node():
                 self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
                 return
             if self.gen is None:
-                self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height)
+                self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
+                                               latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
+                self.state = self.gen.ibvs.tracker.state
+            if due and self.faults.dropped(t):  # the camera never publishes this frame
+                due = False
             if due:
                 self.poses[t] = pose
                 if self.sync == "stamps":
@@ -135,19 +151,19 @@ def make_node():
             self.process()
 
         def on_target(self, msg):
-            self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y)
+            self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
             if self.sync == "stamps":
                 self.process()  # sync=latest: detections are used at the next odometry
 
         def use_arrived(self, tk):
             """sync=latest: apply every detection that has arrived with a stamp <= tk, oldest first."""
             for tf in sorted(s for s in self.detections if s <= tk):
-                u, v = self.detections.pop(tf)
+                u, v, area = self.detections.pop(tf)
                 pose = self.poses.pop(tf, None)
                 if pose is None or tf / 1e9 <= self.gen.t_meas:
                     self.dropped += 1
                     continue
-                self.gen.measure(tf / 1e9, u, v, pose)
+                self.gen.measure(tf / 1e9, u, v, pose, area)
                 self.last_uv = (u, v)
             for old in [s for s in self.poses if s < tk - 2_000_000_000]:
                 del self.poses[old]
@@ -164,8 +180,8 @@ def make_node():
                     if tf not in self.detections:
                         self.wait_since = self.wait_since or time.monotonic()
                         return  # wait for the detection of frame tf
-                    u, v = self.detections.pop(tf)
-                    self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf))
+                    u, v, area = self.detections.pop(tf)
+                    self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf), area)
                     self.last_uv = (u, v)
                     self.frames.popleft()
                 self.pending.popleft()
@@ -180,12 +196,16 @@ def make_node():
                 pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out, self.gen.t_meas)]
                 msg.points = [pt]
                 self.pub.publish(msg)
+                if out.target_state != self.state:
+                    self.get_logger().info(f"target {STATE_NAMES[self.state]} -> {STATE_NAMES[out.target_state]} at t = {t:.3f} s "
+                                           f"(z_d {ref.z[0]:.2f} m, rejections {self.gen.ibvs.rejections})")
+                    self.state = out.target_state
                 if tk % 1_000_000_000 == 0:
                     u, v = self.last_uv
                     us, vs = self.gen.ibvs.p.desired_px
                     seen = math.isfinite(u)
                     self.get_logger().info(f"progress: t = {t:.1f} s, e = {math.hypot(u - us, v - vs) if seen else math.nan:.2f} px, "
-                                           f"target {'visible' if seen else 'not visible'}")
+                                           f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
 
         def watchdog(self):
             if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:

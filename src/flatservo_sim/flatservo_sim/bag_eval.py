@@ -2,8 +2,9 @@
 metrics and figures come from flatservo_sim.evaluation / plots. Reads with `rosbags` (no rclpy).
 
 Ticks: the control steps that have odometry, reference and command with the same stamp.
-Frames: one per /vision/target; the ground-truth image point is recomputed from the recorded
-/quad/odom and /car/odom at the frame's stamp with the same camera model.
+Frames: one per /vision/target; the ground-truth image point and its visibility (the scenario's
+occluders, from the run metadata) are recomputed from the recorded /quad/odom and /car/odom at the
+frame's stamp with the same camera model. Ticks carry the target state (target_loss) of each reference.
 """
 from __future__ import annotations
 
@@ -17,9 +18,11 @@ from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
 from flatservo_vision.camera import PinholeCamera
 from flatservo_vision.car_model import CarGeometry
 
+from flatservo_vision.occlusion import Occluder
 from flatservo_vision.rotations import euler_from_quaternion
 
 from .kinematics import odometry_to_state
+from .simulator import frame_visibility
 
 
 class BagError(ValueError):
@@ -53,7 +56,7 @@ def _collect(reader, bag):
             a = m.accel
             cmd[stamp] = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
         else:
-            target[stamp] = (m.point.x, m.point.y)
+            target[stamp] = (m.point.x, m.point.y, m.point.z)
     return quad, car, ref, cmd, target, counts
 
 
@@ -95,25 +98,28 @@ def read_run(bag: Path):
     ticks = {
         "t": np.array(stamps, float) / 1e9,
         "state": np.array([quad[s] for s in stamps]),
-        "ref_x": np.array([ref[s][0].x for s in stamps]), "ref_y": np.array([ref[s][0].y for s in stamps]),
-        "ref_z": np.array([ref[s][0].z for s in stamps]), "ref_psi": np.array([ref[s][0].psi for s in stamps]),
-        "gen": np.array([ref[s][1] for s in stamps]),
-        "t_meas": np.array([ref[s][2] for s in stamps]),
+        "ref_x": np.array([ref[s].flat.x for s in stamps]), "ref_y": np.array([ref[s].flat.y for s in stamps]),
+        "ref_z": np.array([ref[s].flat.z for s in stamps]), "ref_psi": np.array([ref[s].flat.psi for s in stamps]),
+        "gen": np.array([ref[s].gen for s in stamps]),
+        "t_meas": np.array([ref[s].t_meas for s in stamps]),
+        "target_state": np.array([ref[s].target_state for s in stamps], float),
+        "target_sigma": np.array([ref[s].target_sigma for s in stamps]),
         "u_cmd": np.array([cmd[s] for s in stamps]), "u_applied": np.array([cmd[s] for s in stamps]),
         "car": np.column_stack([[car[s][0] for s in stamps], [car[s][1] for s in stamps], car_th]),
     }
     cam = PinholeCamera()
     geom = CarGeometry()
-    fr = {k: [] for k in ("t", "u", "v", "depth", "in_view", "u_meas", "v_meas", "car_x", "car_y", "car_theta")}
+    occluders = tuple(Occluder(*o[:6], kind=o[6]) for o in meta.get("occluders", []))
+    fr = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x", "car_y",
+                          "car_theta")}
     for s in sorted(target):
         if s not in quad or s not in car:
             continue
         q, c = quad[s], car[s]
-        u, v, depth = cam.project(geom.hood_point(c), (q[0], q[1], q[2], q[5]))
-        seen = cam.in_image(u, v)
-        fr["t"].append(s / 1e9); fr["u"].append(u if seen else math.nan); fr["v"].append(v if seen else math.nan)
-        fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0)
-        fr["u_meas"].append(target[s][0]); fr["v_meas"].append(target[s][1])
+        u, v, depth, seen, vis = frame_visibility(cam, geom, occluders, (q[0], q[1], q[2], q[5]), c)
+        fr["t"].append(s / 1e9); fr["u"].append(u); fr["v"].append(v)
+        fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
+        fr["u_meas"].append(target[s][0]); fr["v_meas"].append(target[s][1]); fr["area"].append(target[s][2])
         fr["car_x"].append(c[0]); fr["car_y"].append(c[1]); fr["car_theta"].append(c[2])
     frames = {k: np.asarray(v, float) for k, v in fr.items()}
     meta["topic_counts"] = counts

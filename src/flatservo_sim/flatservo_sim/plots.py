@@ -91,4 +91,21 @@ def write_figures(frames: dict, ticks: dict, meta: dict, out_dir) -> list[Path]:
             a.set_xlabel("t [s]")
         fig.suptitle(f"Loop 1: altitude ({tag})"); fig.tight_layout()
         files.append(out / "altitude.png"); fig.savefig(files[-1], dpi=90); plt.close(fig)
+    if "target_state" in ticks and len(ticks["target_state"]):
+        # --- target loss: state, visibility, pixel error, altitude (beyond the paper) ------------
+        fig, ax = plt.subplots(3, 1, figsize=(11, 7.5), sharex=True)
+        ts = np.asarray(ticks["target_state"])
+        ax[0].step(t, ts, "b", where="post", lw=0.9, label="tracker state")
+        vis = frames.get("visible", frames["in_view"])
+        ax[0].plot(ft, 2.4 - 0.2 * (vis > 0.5), "g.", ms=1.5, label="P visible (upper) / hidden (lower)")
+        ax[0].set_yticks([0, 1, 2], ["tracking", "predicting", "searching"]); ax[0].set_ylim(-0.3, 2.6)
+        ax[0].legend(loc="upper right", fontsize=8)
+        err = np.hypot(du, dv)
+        ax[1].semilogy(ft, np.where(vis > 0.5, err, np.nan), "b", lw=0.8)
+        ax[1].set_ylabel("|p - p*| [px] (P visible)")
+        ax[2].plot(t, ticks["ref_z"][:, 0], "r", lw=0.9, label="z_d + search/guard climb")
+        ax[2].plot(t, st[:, 2], "b", lw=0.8, label="z")
+        ax[2].set_ylabel("altitude [m]"); ax[2].set_xlabel("t [s]"); ax[2].legend(fontsize=8)
+        fig.suptitle(f"Target loss ({tag})"); fig.tight_layout()
+        files.append(out / "target_loss.png"); fig.savefig(files[-1], dpi=90); plt.close(fig)
     return files

@@ -9,6 +9,11 @@ stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.ca
 Odometry arrives at the control rate (200 Hz) but only ~1 in 7 messages starts a frame, so both
 subscriptions are raw: the stamp is read from the CDR bytes (image_cdr.header_stamp_ns) and a
 message is deserialised only when it is rendered.
+
+Scenario content the camera needs comes as parameters (run_graph fills them from the scenario):
+`occluders` (drawn over the car, occlusion.Occluder) and the camera faults `drop_rate`,
+`drop_bursts`, `fault_seed` (occlusion.CameraFaults: a dropped frame is never published; which
+frames drop depends only on the stamp, so the ibvs node knows not to wait for them).
 """
 from __future__ import annotations
 
@@ -16,7 +21,8 @@ import bisect
 from collections import deque
 
 from .camera import FrameSchedule, PinholeCamera
-from .ros_common import ParameterError, declare, declare_nice, nonneg, positive, qos, run_node
+from .occlusion import CameraFaults, occluders_from_flat
+from .ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
 from .image_cdr import CdrError, encode_image, header_stamp_ns
 from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
 from .scene import ENCODINGS, RenderParams, SceneRenderer
@@ -53,12 +59,20 @@ def make_node():
             declare_nice(self, 5)
             self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
                               lambda v: len(v) > 0, "non-empty")
+            occ = declare_double_array(self, "occluders", "occluders, 6 numbers each: x, y, length, width, height [m], yaw [rad]")
+            kinds = d("occluder_kinds", "", "comma-separated kinds of the occluders (bridge, gantry, trees; default bridge)")
+            drop_rate = d("drop_rate", 0.0, "fraction of frames dropped at random", lambda v: 0.0 <= v < 1.0, "in [0, 1)")
+            bursts = declare_double_array(self, "drop_bursts", "[t_start, t_end, ...] [s]: every frame in these intervals is dropped")
+            fseed = d("fault_seed", 0, "seed of the random frame drops", lambda v: v >= 0, "must be >= 0")
             try:
                 self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
+                self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
                 self.renderer = SceneRenderer(self.cam, params=RenderParams(
-                    encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed))
+                    encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed),
+                    occluders=occluders_from_flat(occ, kinds))
             except ValueError as exc:
                 raise ParameterError(str(exc)) from None
+            self.frames_dropped = 0
             self.schedule = FrameSchedule(self.rate)
             self.car_stamps, self.car_raw = [], []
             self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
@@ -97,6 +111,9 @@ def make_node():
             # pose stamped t (deterministic pairing), rendered from on_car if it comes later
             t = self.stamp(data)
             if t is None or not self.schedule.due(t):
+                return
+            if self.faults.dropped(t):  # a camera fault: this frame never exists
+                self.frames_dropped += 1
                 return
             if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
                 self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame

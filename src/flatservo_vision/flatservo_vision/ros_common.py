@@ -137,6 +137,21 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
     return value
 
 
+def declare_double_array(node, name: str, description: str = "") -> list:
+    """A double-array parameter that may be left unset (-> []). rclpy cannot type an empty default
+    (it becomes a byte array and refuses `-p name:=[1.0, 2.0]`), so it is declared by type."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.exceptions import ParameterUninitializedException
+    from rclpy.parameter import Parameter
+
+    node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(description=description))
+    try:
+        value = node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return []
+    return [float(v) for v in (value or [])]
+
+
 def declare_nice(node, default: int) -> int:
     """A `nice` parameter (0..19) added to the process's CPU niceness. The image pipeline and the
     recorder run nicer than the control loop (plant, ibvs, controller: 0) so that on a machine
