@@ -22,7 +22,7 @@ def test_summary_json_and_plots(tmp_path):
         assert k in m
     assert m["scenario"] == "paper-4.2" and m["controller"] == "improved" and m["frames"] == 241
     pngs = sorted(p.name for p in (tmp_path / "fig").glob("*.png"))
-    assert pngs == ["altitude.png", "attitude.png", "image_error.png", "robot_inputs.png", "trajectories.png"]
+    assert pngs == ["altitude.png", "attitude.png", "image_error.png", "robot_inputs.png", "target_loss.png", "trajectories.png"]
     assert all((tmp_path / "fig" / p).stat().st_size > 10_000 for p in pngs)
     assert "fov_fraction" in r.stdout
 

@@ -100,7 +100,7 @@ def test_estimator_tracks_accelerating_target():
     assert v[1] == pytest.approx(-0.5, abs=0.02) and p[1] == pytest.approx(-5.0, abs=0.01)
 
 
-def test_reference_packing_round_trips_with_the_measurement_stamp():
+def test_reference_packing_round_trips_with_the_measurement_stamp_and_target_state():
     from flatservo_control.flatness import FlatReference
     from flatservo_control.generator import REFERENCE_NAMES, pack_reference, unpack_reference
     from flatservo_control.ibvs import IBVSOutput
@@ -109,10 +109,14 @@ def test_reference_packing_round_trips_with_the_measurement_stamp():
     ref = FlatReference(tuple(range(5)), tuple(range(5, 10)), tuple(range(10, 15)), (15.0, 16.0, 17.0))
     fields = [f.name for f in dataclasses.fields(IBVSOutput)]
     out = IBVSOutput(**{f: float(20 + i) for i, f in enumerate(fields)})
+    out = dataclasses.replace(out, target_state=1, target_sigma=0.25)
     values = pack_reference(ref, out, 3.5)
-    assert len(values) == len(REFERENCE_NAMES) and REFERENCE_NAMES[-1] == "t_meas" and values[-1] == 3.5
-    r2, gen, t_meas = unpack_reference(values)
-    assert r2 == FlatReference(*(tuple(float(a) for a in x) for x in (ref.x, ref.y, ref.z, ref.psi)))
-    assert gen == (out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m) and t_meas == 3.5
+    assert len(values) == len(REFERENCE_NAMES) and REFERENCE_NAMES[-3:] == ("t_meas", "target_state", "target_sigma")
+    r = unpack_reference(values)
+    assert r.flat == FlatReference(*(tuple(float(a) for a in x) for x in (ref.x, ref.y, ref.z, ref.psi)))
+    assert r.gen == (out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m) and r.t_meas == 3.5
+    assert r.target_state == 1 and r.target_sigma == 0.25
     with pytest.raises(ValueError):
         unpack_reference(values[:-1])
+    with pytest.raises(ValueError, match="target_state"):
+        unpack_reference(values[:-2] + [7.0, 0.0])

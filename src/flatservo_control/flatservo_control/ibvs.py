@@ -89,10 +89,19 @@ class TargetEstimator:
     improved mode: constant-acceleration model, state (p, v, a), white-jerk process noise of
     spectral density q [m^2/s^5]; paper mode (estimate_velocity=False): the last measurement is
     held (v = a = 0), which is exactly what the paper's law sees between images.
+    The measurement noise adapts to the innovations (improved): while their normalised square,
+    smoothed, stays below NIS_ABOVE (about 3x its expected value) r is the nominal one; above, r
+    grows in proportion, so a detector far noisier than assumed is averaged rather than followed.
     """
 
+    NIS_ALPHA = 0.1     # smoothing of the normalised innovation squared
+    NIS_ABOVE = 3.0     # measurement noise inflated only when the mean NIS exceeds this (expected: 1 per axis)
+    R_SCALE_MAX = 1e4   # at most 100x the nominal measurement std
+
     def __init__(self, jerk_psd: float, meas_sigma_m: float, estimate_velocity: bool):
-        self.q, self.r2 = jerk_psd, meas_sigma_m ** 2
+        self.q, self.r2_nominal = jerk_psd, meas_sigma_m ** 2
+        self.r2 = self.r2_nominal
+        self.nis = 1.0
         self.estimate_velocity = estimate_velocity
         self.t = None
         self.x = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
@@ -121,12 +130,19 @@ class TargetEstimator:
         if t > self.t:
             self._predict(t - self.t)
             self.t = t
+        nis = 0.0
         for i in range(2):
             P = self.P[i]
-            K = P[:, 0] / (P[0, 0] + self.r2)
+            S = P[0, 0] + self.r2
+            K = P[:, 0] / S
             innov = xy[i] - self.x[i][0]
+            nis += innov * innov / S / 2
             self.x[i] = [float(a + k * innov) for a, k in zip(self.x[i], K)]
             self.P[i] = P - np.outer(K, P[0, :])
+        # innovation-based adaptation: detections much noisier than assumed (a poor detector, heavy
+        # image noise) inflate the measurement noise instead of being followed into the reference
+        self.nis += self.NIS_ALPHA * (nis - self.nis)
+        self.r2 = self.r2_nominal * min(max(1.0, self.nis / self.NIS_ABOVE), self.R_SCALE_MAX)
 
     def position_var(self, t: float) -> tuple:
         """Predicted variance [m^2] of P's x and y at time t (no state change): grows as the filter

@@ -26,9 +26,13 @@ MODES = ("paper", "improved")
 TILT_LIMIT_DEG = 30.0
 """improved: feasibility limit of the reference, tilt <= atan(a_max / g) (reference.py). 30 deg gives
 a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) can be followed."""
-PSI_DD_MAX = 3.0
+PSI_DD_MAX = 2.0
 """improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
-reference.py); a car entering a sharp turn changes its yaw rate at up to 3-4 rad/s^2."""
+reference.py: the rest is left to the attitude loop; 3 rad/s^2 saturated the rotors under noisy detections)."""
+J_MAX, S_MAX = 30.0, 150.0
+"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~4 rad/s
+and attitude acceleration <= ~40 rad/s^2 (x^(4) ~ g theta_dd), within the rotors' ~57 rad/s^2 pitch
+authority at hover (eq. 2 with the default airframe; docs/conventions.md)."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
@@ -51,6 +55,8 @@ class ModeConfig:
     observer: bool
     psi_dd_max: float = math.inf
     v_max: float = math.inf
+    j_max: float = math.inf
+    s_max: float = math.inf
     loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))
     altitude_gains: AltitudeGains = field(default_factory=AltitudeGains)
     ibvs_gains: IBVSGains = field(default_factory=IBVSGains)
@@ -64,7 +70,8 @@ class ModeConfig:
                           **overrides)
 
     def smoother_params(self) -> SmootherParams:
-        return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max)
+        return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max, j_max=self.j_max,
+                              s_max=self.s_max, psi_d_max=OMEGA_R_MAX if self.loss.enabled else math.inf)
 
     def controller(self, u1_max: float = math.inf, g: float = G0) -> FlatnessController:
         return FlatnessController(
@@ -79,5 +86,5 @@ def mode_config(name: str) -> ModeConfig:
     if name == "improved":
         return ModeConfig("improved", "exact", FlatnessGains.poles(5.0, 4.0), compensate=True,
                           a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
-                          v_max=V_MAX_MPS, loss=LossPolicy())
+                          v_max=V_MAX_MPS, j_max=J_MAX, s_max=S_MAX, loss=LossPolicy())
     raise ValueError(f"unknown controller mode {name!r}; choose one of {', '.join(MODES)}")

@@ -12,7 +12,10 @@ Linear part: s^4 + 2w s^3 + w^2 s^2 + w^2 k_v s + w^2 k_v k_p (checked Hurwitz).
 followed with zero error; a constant acceleration A with error (A - a_ff)/(k_p k_v), where a_ff
 is the generator's acceleration feed-forward (the estimated target acceleration in improved
 mode, 0 in paper mode). The velocity command in parentheses is bounded by v_max (improved mode;
-the feed-forward is dropped while it is), so the reference's speed stays near v_max. Because the
+the feed-forward is dropped while it is), so the reference's speed stays near v_max; jerk and snap
+are bounded by j_max, s_max (improved): by the flat map the jerk sets the attitude rate
+(theta_dot ~ x_ddd / g) and the snap the attitude acceleration (theta_dd ~ x^(4) / g, which the rotors
+must produce, eq. 2), so a noisy or jumping target cannot ask for more than they can give. Because the
 critically damped stage has a non-negative impulse response, |x_dd_d| <= a_max whenever the
 target is bounded by a_max: the saturation is the feasibility limit (tilt <= atan(a_max/g)).
 Within a step the snap is constant and the chain is integrated exactly (a quartic), so each
@@ -38,15 +41,18 @@ class SmootherParams:
     k_p: float = 2.0
     a_max: float = math.inf  # m/s^2, horizontal acceleration bound (inf = no limit)
     v_max: float = math.inf  # m/s, horizontal speed bound of the velocity command (inf = no limit)
+    j_max: float = math.inf  # m/s^3, bound on |x_ddd_d| per axis (inf = no limit)
+    s_max: float = math.inf  # m/s^4, bound on |x_d^(4)| per axis (inf = no limit)
     omega_psi: float = 8.0
     psi_dd_max: float = math.inf  # rad/s^2
+    psi_d_max: float = math.inf   # rad/s, bound on |psi_dot_d| (inf = no limit)
 
     def __post_init__(self):
         for n in ("omega", "k_v", "k_p", "omega_psi"):
             v = getattr(self, n)
             if not (math.isfinite(v) and v > 0):
                 raise GainError(f"reference smoother {n} = {v!r} must be a positive number")
-        for n in ("a_max", "psi_dd_max", "v_max"):
+        for n in ("a_max", "psi_dd_max", "psi_d_max", "v_max", "j_max", "s_max"):
             if not getattr(self, n) > 0:
                 raise GainError(f"reference smoother {n} = {getattr(self, n)!r} must be > 0")
         w = self.omega
@@ -89,6 +95,14 @@ class ReferenceSmoother:
         for i in range(2):
             x, v, a, j = self.chain[i]
             s = w * w * (tgt[i] - a) - 2 * w * j
+            if p.s_max < math.inf or p.j_max < math.inf:  # attitude-rate feasibility (improved mode)
+                lo, hi = -p.s_max, p.s_max
+                if p.j_max < math.inf:  # the jerk at the end of the step stays within +-j_max
+                    lo, hi = max(lo, (-p.j_max - j) / dt), min(hi, (p.j_max - j) / dt)
+                s_c = min(max(s, lo), hi) if lo <= hi else (lo if s < lo else hi)
+                if s_c != s:
+                    s = s_c
+                    self.limited_steps += 1
             out.append((x, v, a, j, s))
             self.chain[i] = [
                 x + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
@@ -102,5 +116,10 @@ class ReferenceSmoother:
         if abs(psdd) > p.psi_dd_max:
             psdd = math.copysign(p.psi_dd_max, psdd)
             self.limited_steps += 1
+        if p.psi_d_max < math.inf:  # the yaw rate at the end of the step stays within +-psi_d_max
+            lo, hi = (-p.psi_d_max - psd) / dt, (p.psi_d_max - psd) / dt
+            if not lo <= psdd <= hi:
+                psdd = min(max(psdd, lo), hi)
+                self.limited_steps += 1
         self.psi = [ps + psd * dt + psdd * dt * dt / 2, psd + psdd * dt]
         return out[0], out[1], (ps, psd, psdd)

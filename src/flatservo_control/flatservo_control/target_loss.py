@@ -9,8 +9,10 @@ is fed with:
                prediction at t (what the improved mode always did).
 * PREDICTING -- no accepted detection for more than `track_timeout_s` (measured on the frames'
                stamps, pipeline latency allowed for): the filter coasts on its motion model for at
-               most `predict_horizon_s`, its covariance growing; a detection inside the gate of
-               that prediction resumes TRACKING.
+               most `predict_horizon_s`, its covariance growing; `confirm_frames` consistent
+               detections inside the gate of that prediction resume TRACKING (the track is updated
+               with them; a single one is not trusted: at low altitude a random pixel falls inside
+               a 2 m gate often).
 * SEARCHING  -- past the horizon: a safe reference. The point P is frozen where the prediction
                ended, with the last velocity decaying exponentially (time constant `drift_tau_s`:
                the total drift is bounded by |v| tau, never an unbounded extrapolation) and zero
@@ -59,6 +61,8 @@ class LossPolicy:
     search_ceiling_m: altitude the search climbs to (z_d(t) is never lowered by the search).
     climb_rate_mps / descend_rate_mps: limits of the altitude offset's rate.
     drift_tau_s: time constant of the decaying velocity while SEARCHING.
+    drift_min_track_s: a track confirmed less than this before it was lost does not drift (its
+        velocity, from a few points, is not trusted): the search holds its last position.
     gate_floor_m, gate_chi2: the gate described above.
     confirm_frames: consistent detections in a row that (re-)acquire a track.
     target_speed_max_mps: the fastest the car is assumed to move (search radius growth, tentative
@@ -79,7 +83,8 @@ class LossPolicy:
     climb_rate_mps: float = 3.0
     descend_rate_mps: float = 1.0
     drift_tau_s: float = 6.0
-    gate_floor_m: float = 0.5
+    drift_min_track_s: float = 1.0
+    gate_floor_m: float = 0.3
     gate_chi2: float = 13.8
     confirm_frames: int = 4
     target_speed_max_mps: float = 12.0
@@ -91,7 +96,7 @@ class LossPolicy:
     def __post_init__(self):
         for name in ("track_timeout_s", "predict_horizon_s", "search_ceiling_m", "climb_rate_mps",
                      "descend_rate_mps", "drift_tau_s", "gate_floor_m", "gate_chi2", "target_speed_max_mps",
-                     "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s"):
+                     "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s", "drift_min_track_s"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise LossPolicyError(f"target-loss parameter {name} must be a positive finite number, got {v!r}")
@@ -161,6 +166,7 @@ class TargetTracker:
         self.state = SEARCHING
         self.tentative = []         # [(t, xy)] consistent candidates in a row
         self.hold = None            # SEARCHING: (t_s, P_s, v_s) where the coasting ended
+        self.t_acquired = None      # when the current track was confirmed
         self.transitions = []       # (t, from, to)
         self.guard = False          # field-of-view guard climbing
         self.guard_since = None     # stamp since which the detections are back within fov_guard_off
@@ -179,12 +185,12 @@ class TargetTracker:
     def measure(self, t: float, xy) -> str:
         if not self.p.enabled:  # paper: every detection is taken
             if self.est is None:
-                self.est = self.factory()
+                self.est, self.t_acquired = self.factory(), t
             self.est.update(t, xy)
             self.t_last = t
             self.counts["accepted"] += 1
             return "accepted"
-        if self.est is not None and self.state != SEARCHING:
+        if self.est is not None and self.state == TRACKING:
             if self._gate(t, xy):
                 self.est.update(t, xy)
                 self.t_last = max(self.t_last, t)
@@ -192,29 +198,50 @@ class TargetTracker:
                 return "accepted"
             self.counts["gated"] += 1
             return "gated"
-        # SEARCHING (or nothing acquired yet): a candidate for a new track
-        if self.hold is not None:
+        # PREDICTING: inside the gate of the coasting prediction; SEARCHING: inside the search radius
+        # (nothing acquired yet: anywhere). Either way only a confirmed run of candidates is taken.
+        if self.est is not None and self.state == PREDICTING:
+            admitted = self._gate(t, xy)
+        elif self.hold is not None:
             t_s, p_s, _ = self.hold
             radius = self.p.gate_floor_m * math.sqrt(self.p.gate_chi2) + self.p.target_speed_max_mps * max(0.0, t - self.t_last)
-            if math.hypot(xy[0] - p_s[0], xy[1] - p_s[1]) > radius:
-                self.counts["gated"] += 1
-                return "gated"
-        if self.tentative:
-            t0, xy0 = self.tentative[-1]
-            step = self.p.gate_floor_m + self.p.target_speed_max_mps * abs(t - t0)
-            if math.hypot(xy[0] - xy0[0], xy[1] - xy0[1]) > step:
-                self.tentative = []
+            admitted = math.hypot(xy[0] - p_s[0], xy[1] - p_s[1]) <= radius
+        else:
+            admitted = True
+        if not admitted:
+            self.counts["gated"] += 1
+            return "gated"
+        if self.tentative and not self._consistent(t, xy):
+            self.tentative = []
         self.tentative.append((t, (float(xy[0]), float(xy[1]))))
         self.counts["candidates"] += 1
         if len(self.tentative) < self.p.confirm_frames:
             return "candidate"
-        est = self.factory()
-        for tc, xyc in self.tentative:
-            est.update(tc, xyc)
-        self.est, self.t_last, self.tentative, self.hold = est, t, [], None
+        if self.est is not None and self.state == PREDICTING:  # the coasting track resumes with them
+            for tc, xyc in self.tentative:
+                self.est.update(tc, xyc)
+        else:  # a new track
+            self.est = self.factory()
+            for tc, xyc in self.tentative:
+                self.est.update(tc, xyc)
+            self.t_acquired = t
+        self.t_last, self.tentative, self.hold = t, [], None
         self.counts["acquisitions"] += 1
         self.counts["accepted"] += 1
         return "accepted"
+
+    def _consistent(self, t: float, xy) -> bool:
+        """Does the candidate continue the tentative track? The second point must lie within
+        gate_floor + target_speed_max * dt of the first; later ones within gate_floor of the
+        constant-velocity extrapolation of the last two (random pixels almost never do: at 10 m
+        the footprint is ~165 m^2, so each step passes with probability ~0.5 %)."""
+        t1, p1 = self.tentative[-1]
+        if len(self.tentative) == 1 or t1 - self.tentative[-2][0] <= 0:
+            return math.hypot(xy[0] - p1[0], xy[1] - p1[1]) <= self.p.gate_floor_m + self.p.target_speed_max_mps * abs(t - t1)
+        t0, p0 = self.tentative[-2]
+        k = (t - t1) / (t1 - t0)
+        pred = (p1[0] + k * (p1[0] - p0[0]), p1[1] + k * (p1[1] - p0[1]))
+        return math.hypot(xy[0] - pred[0], xy[1] - pred[1]) <= self.p.gate_floor_m
 
     # ---- per control step ---------------------------------------------------------------------
     def _set(self, t: float, state: int) -> None:
@@ -234,15 +261,15 @@ class TargetTracker:
         horizon = self.p.track_timeout_s + self.p.predict_horizon_s
         if age <= horizon:
             self._set(t, TRACKING if age <= self.p.track_timeout_s else PREDICTING)
-            pva = self.est.at(t)
+            pva = self.est.at(t) if self.state == TRACKING else self._clamped(self.est.at(t))
             return self.state, pva, math.sqrt(max(self.est.position_var(t)))
         if self.state != SEARCHING or self.hold is None:
             t_s = self.t_last + self.latency + horizon
-            p_s, v_s, _ = self.est.at(t_s)
-            n = math.hypot(*v_s)
-            vmax = self.p.target_speed_max_mps
-            if n > vmax:
-                v_s = (v_s[0] * vmax / n, v_s[1] * vmax / n)
+            p_s = self._clamped(self.est.at(t_s))[0]
+            # the velocity seen last (not extrapolated), and only from a track old enough to trust it
+            v_s = self._clamped(self.est.at(self.t_last))[1]
+            if self.t_last - self.t_acquired < self.p.drift_min_track_s:
+                v_s = (0.0, 0.0)
             self.hold = (t_s, p_s, v_s)
             self._set(t, SEARCHING)
         t_s, p_s, v_s = self.hold
@@ -274,6 +301,14 @@ class TargetTracker:
                 self.guard, self.guard_since = False, None
         else:
             self.guard_since = None
+
+    def _clamped(self, pva):
+        """A prediction with its speed bounded by target_speed_max_mps (coasting on a noisy
+        velocity estimate must not fly the quadrotor away faster than any car)."""
+        p, v, a = pva
+        n = math.hypot(*v)
+        vmax = self.p.target_speed_max_mps
+        return (p, (v[0] * vmax / n, v[1] * vmax / n), a) if n > vmax else pva
 
     def climb_target(self, z_nominal: float) -> float:
         """Altitude offset asked for at this step: towards the ceiling while SEARCHING or while the
