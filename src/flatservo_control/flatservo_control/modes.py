@@ -30,9 +30,11 @@ PSI_DD_MAX = 2.0
 """improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
 reference.py: the rest is left to the attitude loop; 3 rad/s^2 saturated the rotors under noisy detections)."""
 J_MAX, S_MAX = 30.0, 150.0
-"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~4 rad/s
-and attitude acceleration <= ~40 rad/s^2 (x^(4) ~ g theta_dd), within the rotors' ~57 rad/s^2 pitch
-authority at hover (eq. 2 with the default airframe; docs/conventions.md)."""
+"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~3 rad/s
+and attitude acceleration <= ~15 rad/s^2 (x^(4) ~ g theta_dd), well within the rotors' ~57 rad/s^2 pitch
+authority at hover (eq. 2 with the default airframe), leaving room for the yaw channel and the
+feedback. Chosen by the safety fuzz test: 300 m/s^4 saturated the rotors on 1.2 % of the steps of a
+stream of noisy and jumping detections; 150 never did in 200 streams."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""

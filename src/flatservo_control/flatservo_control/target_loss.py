@@ -82,7 +82,7 @@ class LossPolicy:
     search_ceiling_m: float = 10.0
     climb_rate_mps: float = 3.0
     descend_rate_mps: float = 1.0
-    drift_tau_s: float = 6.0
+    drift_tau_s: float = 10.0
     drift_min_track_s: float = 1.0
     gate_floor_m: float = 0.3
     gate_chi2: float = 13.8
