@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
+from flatservo_control.target_loss import LossPolicy
 from flatservo_sim.scenario import parse_scenario
 from flatservo_sim.simulator import SimConfig, run
 
@@ -124,6 +125,10 @@ def test_a_minute_without_a_usable_detection_is_safe(kind):
     late = log.ticks["t"] > 10.0
     assert np.mean(ts[late] == 2) > 0.9  # searching (not following noise)
     assert log.ticks["state"][late, 2].max() > 9.0  # climbed towards the 10 m ceiling
-    # the search holds: the drift after the loss is bounded by |v| tau (4 m/s * 6 s) plus the coasting
+    # the search holds: after the loss the quadrotor moves at most the coasting (the car's 4 m/s for
+    # the timeout + horizon) plus the decaying drift |v| tau, plus 5 m for the quadrotor's own lag
+    lp = LossPolicy()
+    bound = 4.0 * (lp.track_timeout_s + lp.predict_horizon_s + lp.drift_tau_s) + 5.0
     xy = log.ticks["state"][:, :2]
-    assert np.hypot(*(xy[-1] - xy[int(np.searchsorted(log.ticks["t"], 3.0))])) < 40.0
+    moved = float(np.hypot(*(xy[-1] - xy[int(np.searchsorted(log.ticks["t"], 3.0))])))
+    assert moved < bound, f"moved {moved:.1f} m after the loss (bound {bound:.1f} m)"

@@ -144,8 +144,8 @@ class AltitudeOffset:
                   v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
                   a + j * dt + s * dt ** 2 / 2,
                   j + s * dt]
-        if target == 0.0 and abs(self.s[0]) < 1e-6 and abs(self.s[1]) < 1e-6 and abs(self.s[2]) < 1e-5:
-            self.s = [0.0, 0.0, 0.0, 0.0]  # landed back on z_d(t): exactly the nominal reference again
+        if target == 0.0 and abs(self.s[0]) < 1e-3 and abs(self.s[1]) < 1e-3 and abs(self.s[2]) < 1e-2:
+            self.s = [0.0, 0.0, 0.0, 0.0]  # within 1 mm of z_d(t): exactly the nominal reference again
         return out
 
 
@@ -167,6 +167,7 @@ class TargetTracker:
         self.tentative = []         # [(t, xy)] consistent candidates in a row
         self.hold = None            # SEARCHING: (t_s, P_s, v_s) where the coasting ended
         self.t_acquired = None      # when the current track was confirmed
+        self.t_start = self.t_now = None  # first and latest control step
         self.transitions = []       # (t, from, to)
         self.guard = False          # field-of-view guard climbing
         self.guard_since = None     # stamp since which the detections are back within fov_guard_off
@@ -226,6 +227,7 @@ class TargetTracker:
                 self.est.update(tc, xyc)
             self.t_acquired = t
         self.t_last, self.tentative, self.hold = t, [], None
+        self._set(t, TRACKING)  # at once: the next detection of the same batch is gated as tracking
         self.counts["acquisitions"] += 1
         self.counts["accepted"] += 1
         return "accepted"
@@ -251,6 +253,9 @@ class TargetTracker:
 
     def step(self, t: float):
         """(state, (P, v_P, a_P) or None, sigma [m]) for the law at control time t."""
+        if self.t_start is None:
+            self.t_start = t
+        self.t_now = t
         if self.est is None:
             self._set(t, SEARCHING)
             return SEARCHING, None, math.inf
@@ -315,4 +320,7 @@ class TargetTracker:
         field-of-view guard is on, else 0 (back to z_d(t))."""
         if not self.p.enabled or not (self.state == SEARCHING or self.guard):
             return 0.0
+        if self.est is None and (self.t_now is None
+                                 or self.t_now - self.t_start <= self.p.track_timeout_s + self.p.predict_horizon_s):
+            return 0.0  # nothing seen yet: the first detections are expected within the same delay as a loss
         return max(0.0, self.p.search_ceiling_m - z_nominal)
