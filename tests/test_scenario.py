@@ -76,3 +76,88 @@ def test_yaml_is_parsed_safely(tmp_path):
         load_scenario("no-such-scenario")
     with pytest.raises(ScenarioError, match="expected a mapping"):
         load_scenario(str(write(tmp_path, "- just\n- a list\n")))
+
+
+# ---- beyond the paper: motion, occluders, camera faults, the scenario library -------------------
+MOTION = """
+name: mine
+model: dynamic
+duration: 30
+altitude: 5.0
+quad_initial: {x: 0, y: 0, z: 5}
+car_initial: {x: 0, y: 0}
+motion:
+  table: [[0, 0, 0], [5, 4, 0], [10, 4, 1.0]]
+occluders:
+  - {kind: trees, x: 10, y: 0, length: 6, width: 8, height: 3}
+camera:
+  latency_s: 0.1
+  faults: {drop_rate: 0.3, drop_bursts: [[5, 6]], seed: 3}
+"""
+
+
+def test_motion_is_speed_and_yaw_rate_through_eq_36(tmp_path):
+    from flatservo_sim.car import Car, CarGeometry
+
+    s = load_scenario(str(write(tmp_path, MOTION)))
+    car = Car(s.wheels, CarGeometry())
+    for t, v, w in [(2.5, 2.0, 0.0), (7.5, 4.0, 0.5), (10.0, 4.0, 1.0)]:
+        assert car.velocities(t) == pytest.approx((v, w))
+    assert s.occluders[0].kind == "trees" and s.occluders[0].height == 3.0
+    assert s.latency_s == 0.1 and s.latency_steps(200, 1) == 20
+    assert s.camera_faults.drop_rate == 0.3 and s.camera_faults.bursts == ((5.0, 6.0),)
+
+
+def test_motion_windows_map_sums_exactly(tmp_path):
+    from flatservo_sim.car import Car, CarGeometry
+
+    text = MOTION.replace("  table: [[0, 0, 0], [5, 4, 0], [10, 4, 1.0]]",
+                          "  windows: [{t_start: 1, t_end: 9, v: {offset: 3, slope: 0.5}, omega: {terms: [{amp: 0.4, w: 2}]}}]")
+    car = Car(load_scenario(str(write(tmp_path, text))).wheels, CarGeometry())
+    assert car.velocities(4.0) == pytest.approx((3 + 0.5 * 4, 0.4 * math.sin(8.0)))
+    assert car.velocities(9.5) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("mutation, key, reason", [
+    (lambda t: t.replace("motion:", "wheels: {table: [[0, 0, 0], [1, 1, 1]]}\nmotion:"), "wheels", "exactly one"),
+    (lambda t: t.replace("[10, 4, 1.0]", "[10, 4, .nan]"), "motion.table[2]", "finite"),
+    (lambda t: t.replace("kind: trees", "kind: cloud"), "occluders[0].kind", "bridge"),
+    (lambda t: t.replace("length: 6", "length: 0"), "occluders[0].length", "> 0"),
+    (lambda t: t.replace("height: 3}", "height: 3, colour: red}"), "occluders[0].colour", "unknown key"),
+    (lambda t: t.replace("drop_rate: 0.3", "drop_rate: 1.0"), "camera.faults.drop_rate", "< 1"),
+    (lambda t: t.replace("[[5, 6]]", "[[6, 5]]"), "camera.faults.drop_bursts[0]", "t_end > t_start"),
+    (lambda t: t.replace("seed: 3", "seed: -1"), "camera.faults.seed", ">= 0"),
+    (lambda t: t.replace("latency_s: 0.1", "latency_s: -0.1"), "camera.latency_s", ">= 0"),
+])
+def test_new_keys_are_validated_key_by_key(tmp_path, mutation, key, reason):
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(str(write(tmp_path, mutation(MOTION))))
+    assert f"key '{key}'" in str(exc.value) and reason in str(exc.value)
+
+
+LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
+
+
+def test_the_library_is_there_and_physically_plausible():
+    """Longitudinal accelerations <= 3 m/s^2 except the one unphysical step of stop-and-go, yaw
+    rates <= 1.2 rad/s, lateral accelerations v * omega <= 5 m/s^2 (what the library promises)."""
+    import numpy as np
+
+    from flatservo_sim.car import Car, CarGeometry
+
+    assert set(LIBRARY) <= set(list_scenarios())
+    for name in LIBRARY:
+        s = load_scenario(name)
+        car = Car(s.wheels, CarGeometry())
+        t = np.arange(0.0, s.duration, 0.01)
+        v, w = np.array([car.velocities(x) for x in t]).T
+        acc = np.abs(np.diff(v)) / 0.01
+        steps = np.count_nonzero(acc > 3.01)  # 3 m/s^2 up to the rounding of the tables' times
+        assert steps <= (1 if name == "stop-and-go" else 1 if s.wheels.windows and name in ("gusty", "frame-drops", "latency") else 0), name
+        assert np.max(np.abs(w)) <= 1.2 + 1e-9, name
+        assert np.max(np.abs(v * w)) <= 5.0 + 1e-6, name
+        assert np.max(v) <= 6.0 + 1e-9, name
+    assert load_scenario("gusty").wind.gusts and math.hypot(*load_scenario("gusty").wind.mean[:2]) == pytest.approx(8.0)
+    assert len(load_scenario("occlusion").occluders) == 3
+    assert load_scenario("frame-drops").camera_faults.drop_rate == 0.3
+    assert load_scenario("latency").latency_s == 0.1

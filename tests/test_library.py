@@ -1,0 +1,84 @@
+"""The scenario library against its targets (slow tier), in-process on the exact projection and,
+for the scenarios where the rendered detector matters (occlusion: partly covered hoods), with the
+renderer + detector in the loop. Targets (issue: target loss as a designed mode):
+
+* stop-and-go, u-turns, slalom, gusty, latency: fov_fraction 1.0 and px RMS <= 10 (stop-and-go's
+  unphysical step is measured on its own: the rest of the run is held to 10 px);
+* occlusion, frame-drops: tracking again <= 1.0 s after P is visible again, px RMS <= 10 over the
+  frames where P is visible;
+* every scenario: max tilt <= 40 deg, altitude >= 2 m, rotor saturation < 1 %.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from flatservo_sim.evaluation import evaluate
+from flatservo_sim.scenario import load_scenario
+from flatservo_sim.simulator import SimConfig, run
+
+pytestmark = pytest.mark.slow
+
+
+def simulate(name, render=False):
+    sc = load_scenario(name)
+    cfg = SimConfig(mode="improved")
+    if render:
+        from flatservo_vision.pipeline import RenderedMeasurement
+
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, occluders=sc.occluders)
+    log = run(sc, cfg)
+    return evaluate(log.frames, log.ticks, log.meta), log
+
+
+def envelope(m):
+    assert m["max_tilt_deg"] <= 40.0 and m["min_altitude_m"] >= 2.0 and m["rotor_saturation_fraction"] < 0.01, m
+
+
+@pytest.mark.parametrize("name", ["u-turns", "slalom", "gusty", "latency"])
+def test_tracked_without_loss(name):
+    m, _ = simulate(name)
+    envelope(m)
+    assert m["fov_fraction"] == 1.0 and m["losses"] == 0 and m["pixel_rms_px"] <= 10.0, m
+
+
+def test_stop_and_go_tracked_and_the_unphysical_step_recovered():
+    m, log = simulate("stop-and-go")
+    envelope(m)
+    assert m["fov_fraction"] == 1.0 and m["losses"] == 0, m
+    f = log.frames
+    e = np.hypot(f["u"] - 428.0, f["v"] - 240.0)
+    t = f["t"]
+    after_step = (t >= 55.0) & (t < 58.0)
+    rest = (t >= log.meta["eval_start_s"]) & ~after_step
+    assert math.sqrt(np.mean(e[rest] ** 2)) <= 10.0
+    assert np.max(e[t >= 58.0]) <= 40.0  # back within 40 px 3 s after the step
+
+
+@pytest.mark.parametrize("name, render", [("occlusion", False), ("occlusion", True), ("frame-drops", False)])
+def test_losses_are_recovered_within_a_second(name, render):
+    m, _ = simulate(name, render)
+    envelope(m)
+    assert m["losses"] >= 1 and m["reacquired_all"] and m["reacquire_s_max"] <= 1.0, m
+    assert m["pixel_rms_px"] <= 10.0 and m["fov_fraction"] == 1.0, m
+
+
+def test_a_step_to_6_mps_is_lost_and_recovered_safely(tmp_path):
+    """Twice eq. 38's step (the case that used to fly the quadrotor away): beyond what a 30-degree
+    tilt can follow at 5 m, so P leaves the image -- and is found again, inside the envelope."""
+    (tmp_path / "step6.yaml").write_text(
+        "name: step6\nmodel: dynamic\nduration: 30\naltitude: 5.0\n"
+        "quad_initial: {x: 0.4, y: 0.3, z: 4.6}\ncar_initial: {x: 0.0, y: 0.0}\n"
+        "motion: {table: [[0, 0, 0], [5, 0, 0], [5.001, 6, 0], [30, 6, 0]]}\nevaluation: {settle_s: 0}\n")
+    m, _ = simulate(str(tmp_path / "step6.yaml"))
+    envelope(m)
+    assert m["reacquired_all"] and (m["losses"] == 0 or m["reacquire_s_max"] <= 1.0), m
+    assert m["max_speed_mps"] <= 13.5
+
+
+def test_paper_mode_on_the_library_is_reported_not_required():
+    """paper mode is the paper as published: it loses such cars (reported in docs/results.md)."""
+    sc = load_scenario("u-turns")
+    log = run(sc, SimConfig(mode="paper"))
+    m = evaluate(log.frames, log.ticks, log.meta)
+    assert m["fov_fraction"] < 1.0 and math.isfinite(m["max_tilt_deg"])
