@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Regenerate the measured tables of docs/results.md.
 
-    python3 scripts/make_results.py            # in-process tables, about 2 minutes on 2 cores
+    python3 scripts/make_results.py            # in-process tables, about 4 minutes on 2 cores
     python3 scripts/make_results.py --graph    # also the 200 s node-graph run vs in-process (+3 min)
+                                               # and u-turns + occlusion through the graph (+2 min)
 """
 import dataclasses
 import re
@@ -46,7 +47,7 @@ def _run(sc, mode, seed, render=None):
     if render is not None:  # RenderParams: close the loop through the renderer and the detector
         from flatservo_vision.pipeline import RenderedMeasurement
 
-        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render)
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render, occluders=sc.occluders)
     log = run(sc, cfg)
     return log.frames, log.ticks, log.meta
 
@@ -97,6 +98,38 @@ def graph_section() -> str:
             f"The bag is {size / 2**30:.2f} GiB (zstd chunks; the images dominate).\n")
 
 
+LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
+LCOLS = ("fov_fraction", "visible_fraction", "pixel_rms_px", "pixel_max_px", "time_lost_s", "losses", "reacquire_s_max",
+         "max_tilt_deg", "min_altitude_m", "max_altitude_m", "rotor_saturation_fraction")
+
+
+def library_section(with_graph: bool) -> str:
+    """Every library scenario: improved with --render and on the projection, paper on the projection;
+    u-turns and occlusion through the graph with --graph."""
+    import json
+    import subprocess
+    import tempfile
+
+    from flatservo_vision.scene import RenderParams
+
+    rows = []
+    for name in LIBRARY:
+        rows.append(row(f"{name}, improved, --render", name, "improved", render=RenderParams(seed=0), cols=LCOLS))
+        rows.append(row(f"{name}, improved, projection", name, "improved", cols=LCOLS))
+        rows.append(row(f"{name}, paper, projection", name, "paper", cols=LCOLS))
+    if with_graph:
+        for name in ("u-turns", "occlusion"):
+            with tempfile.TemporaryDirectory() as tmp:
+                r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", name, "--quiet",
+                                    "--record", f"{tmp}/bag", "--summary-json", f"{tmp}/g.json"], capture_output=True, text=True)
+                if r.returncode != 0:
+                    raise SystemExit(f"run_graph {name} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+                g = json.loads(Path(f"{tmp}/g.json").read_text())
+            print(f"  {name} graph: fov={g['fov_fraction']:.3f} pix_rms={g['pixel_rms_px']:.3g}", flush=True)
+            rows.append("| " + " | ".join([f"{name}, improved, graph (lockstep, bag)"] + [fmt(g.get(c)) for c in LCOLS]) + " |")
+    return table(rows, LCOLS)
+
+
 def main():
     paper = mode_config("paper")
     main_rows = [
@@ -129,6 +162,7 @@ def main():
     text = DOC.read_text()
     if "--graph" in sys.argv[1:]:
         text = replace(text, "graph", graph_section())
+    text = replace(text, "library", library_section("--graph" in sys.argv[1:]))
     text = replace(text, "vision", table(vision_rows, vcols))
     text = replace(text, "main", table(main_rows))
     text = replace(text, "ablation", table(abl))

@@ -196,6 +196,8 @@ def main(argv=None) -> int:
     }
     if bag is not None:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+    for p in params.values():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
+        p["graph_nodes"] = ",".join(params)
     graph = Graph(env, run_dir, params)
     (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
     interrupted = []

@@ -286,3 +286,42 @@ def test_parameters_are_served_by_a_running_node(tmp_path):
     finally:
         node.stop()
         ros.close()
+
+
+def test_five_starts_in_a_row_all_connect_and_lose_nothing(tmp_path):
+    """The start-up check (graph_table.GRAPH_TOPICS): step 0 only when every pair, the recorder's
+    included, is matched -- so every start records every message from t = 0."""
+    for i in range(5):
+        d = tmp_path / str(i)
+        d.mkdir()
+        rc, out, err = run_graph(d, "--scenario", SHORT, "--duration", "2", "--summary-json", str(d / "m.json"))
+        assert rc == 0, f"start {i}: " + out + err
+        counts = json.loads((d / "m.json").read_text())["topic_counts"]
+        assert counts["/quad/odom"] == counts["/controller/command"] == counts["/ibvs/reference"] == 2 * 200 + 1, (i, counts)
+        assert counts["/camera/image_raw"] == counts["/vision/target"] == 2 * 30 + 1, (i, counts)
+
+
+def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
+    """The detector is listed in the graph but never started: the plant does not start step 0 and,
+    after start_timeout_s, exits 3 naming the missing node and the unmatched pairs."""
+    from flatservo_vision.ros_common import DomainLease, ros_env
+    from ros_helpers import NodeProcess
+
+    nodes = "plant,camera,detector,ibvs,controller"
+    lease = DomainLease()
+    env = ros_env(lease.domain_id)
+    common = {"use_sim_time": "true", "graph_nodes": nodes, "scenario": SHORT}
+    procs = [NodeProcess("flatservo_sim.plant_node", env, tmp_path, dict(common, start_timeout_s=8.0, duration=2.0)),
+             NodeProcess("flatservo_vision.camera_node", env, tmp_path, {"use_sim_time": "true", "graph_nodes": nodes}),
+             NodeProcess("flatservo_control.ibvs_node", env, tmp_path, dict(common, duration=2.0)),
+             NodeProcess("flatservo_control.controller_node", env, tmp_path, {"use_sim_time": "true", "graph_nodes": nodes})]
+    try:
+        rc = procs[0].proc.wait(timeout=60)
+        log = procs[0].text()
+    finally:
+        for p in procs:
+            p.stop()
+        lease.release()
+    assert rc == 3, log
+    assert "did not connect within 8 s" in log and "detector: no status" in log, log
+    assert "subscribers matched: starting" not in log

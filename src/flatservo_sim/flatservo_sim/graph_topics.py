@@ -1,12 +1,5 @@
-"""The graph's topics (docs/topics.md) as data: (topic, type, QoS kind). No ROS imports."""
-GRAPH_TOPICS = (
-    ("/clock", "rosgraph_msgs/msg/Clock", "clock"),
-    ("/quad/odom", "nav_msgs/msg/Odometry", "state"),
-    ("/car/odom", "nav_msgs/msg/Odometry", "state"),
-    ("/camera/image_raw", "sensor_msgs/msg/Image", "image"),
-    ("/camera/camera_info", "sensor_msgs/msg/CameraInfo", "image"),
-    ("/vision/target", "geometry_msgs/msg/PointStamped", "state"),
-    ("/vision/status", "diagnostic_msgs/msg/DiagnosticArray", "state"),
-    ("/ibvs/reference", "trajectory_msgs/msg/JointTrajectory", "state"),
-    ("/controller/command", "geometry_msgs/msg/AccelStamped", "state"),
-)
+"""The graph's topics (docs/topics.md) as (topic, type, QoS kind): a view of the one table in
+flatservo_vision.graph_table (which also says who publishes and subscribes). No ROS imports."""
+from flatservo_vision.graph_table import GRAPH_TOPICS as _TABLE
+
+GRAPH_TOPICS = tuple((topic, msgtype, kind) for topic, msgtype, kind, _, _ in _TABLE)

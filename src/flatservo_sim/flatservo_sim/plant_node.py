@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import time
 
-from flatservo_vision.ros_common import ParameterError, declare, nonneg, positive, qos, run_node
+from flatservo_vision.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
 from flatservo_vision.rotations import quaternion_from_euler
 
@@ -54,7 +54,8 @@ def make_node():
                                   ">= 200 and a divisor of plant_rate")
             self.expected = d("expected_subscribers", 3, "subscribers of /quad/odom to wait for", lambda v: v >= 0, ">= 0")
             self.expected_car = d("expected_car_subscribers", 1, "subscribers of /car/odom to wait for", lambda v: v >= 0, ">= 0")
-            self.grace = d("start_grace_s", 1.0, "wall seconds to wait after matching, for the other pairs", nonneg, ">= 0")
+            self.grace = d("start_grace_s", 1.0, "standalone (no graph_nodes): wall seconds to wait after matching", nonneg, ">= 0")
+            self.start_timeout = d("start_timeout_s", 60.0, "wall seconds for the whole graph to connect", positive, "> 0")
             self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
             self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
                             lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
@@ -97,8 +98,34 @@ def make_node():
             from rclpy.clock import Clock as RosClock, ClockType
             self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
             self._types = (Clock, Odometry)
+            from std_msgs.msg import String
+
+            from flatservo_vision.graph_table import READY_TOPIC
+            self.readiness = GraphReadiness(self)
+            self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
+            self.created_at = time.monotonic()
+            if self.readiness.nodes:
+                self.create_subscription(String, READY_TOPIC, self.on_ready, qos("latched"))
             self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
                                    f"{self.pacing}")
+
+        def on_ready(self, msg):
+            name = msg.data.split(" ", 1)[0]
+            self.statuses[name] = msg.data
+
+        def graph_connected(self) -> bool:
+            """Every pair of the graph matched: this node's (checked here) and every other node's
+            (their READY_TOPIC status). After start_timeout_s: exit 3 naming what is missing."""
+            own = self.readiness.missing()
+            others = [n for n in self.readiness.nodes if n != self.get_name()]
+            waiting = [n for n in others if self.statuses.get(n, "") != f"{n} ready"]
+            if not own and not waiting:
+                return True
+            if time.monotonic() - self.created_at > self.start_timeout:
+                why = own + [self.statuses.get(n, f"{n}: no status (not started, or not discovered)") for n in waiting]
+                self.get_logger().error(f"the graph did not connect within {self.start_timeout:g} s: " + " | ".join(why))
+                raise SystemExit(EXIT_STALL)
+            return False
 
         def t_ns(self, k):
             return step_stamp_ns(k, self.control_rate)
@@ -137,14 +164,18 @@ def make_node():
 
         def watchdog(self):
             if not self.started:
-                matched = (self.pub_quad.get_subscription_count() >= self.expected
-                           and self.pub_car.get_subscription_count() >= self.expected_car
-                           and self.sub_cmd.get_publisher_count() >= 1)
+                if self.readiness.nodes:  # the graph's start-up check (graph_table.py): no grace sleep
+                    matched = go = self.graph_connected()
+                else:  # standalone plant (tests, a real vehicle's graph): its own pairs, then a grace
+                    matched = (self.pub_quad.get_subscription_count() >= self.expected
+                               and self.pub_car.get_subscription_count() >= self.expected_car
+                               and self.sub_cmd.get_publisher_count() >= 1)
+                    go = self.matched_at is not None and time.monotonic() - self.matched_at >= self.grace
                 if not matched:
                     self.matched_at = None
-                elif self.matched_at is None:
+                elif self.matched_at is None and not go:
                     self.matched_at = time.monotonic()
-                elif time.monotonic() - self.matched_at >= self.grace:
+                elif go:
                     self.started = True
                     self.started_at = time.monotonic()
                     self.get_logger().info("subscribers matched: starting")

@@ -137,6 +137,61 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
     return value
 
 
+class GraphReadiness:
+    """Start-up check of one node of the graph (graph_table.py): every pair of the topic table this
+    node is part of must be matched -- its publishers by all their subscribers in the graph, its
+    subscriptions by their publisher. The node publishes its status on READY_TOPIC (reliable,
+    transient local, so a late plant still gets it) whenever it changes, until it is ready; the plant
+    starts step 0 when it and every other node of the graph are ready. Parameter `graph_nodes`
+    (comma-separated node names, set by run_graph): empty = standalone node, no check."""
+
+    def __init__(self, node):
+        from std_msgs.msg import String
+
+        from .graph_table import READY_TOPIC, node_expectations
+
+        raw = declare(node, "graph_nodes", "", "comma-separated nodes of this graph (start-up check; '' = none)")
+        self.node, self.name = node, node.get_name()
+        self.nodes = [n.strip() for n in raw.split(",") if n.strip()]
+        self.pubs, self.subs = node_expectations(self.name, self.nodes)
+        self.ready = not self.nodes
+        self.last = None
+        self._String = String
+        if self.nodes:
+            from rclpy.clock import Clock, ClockType
+
+            self.pub = node.create_publisher(String, READY_TOPIC, qos("latched"))
+            self.timer = node.create_timer(0.05, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def missing(self) -> list[str]:
+        """The pairs of this node not matched yet, as 'topic publisher -> subscriber (have/need)'."""
+        out = []
+        for topic, need in self.pubs.items():
+            have = max((p.get_subscription_count() for p in self.node.publishers if p.topic_name == topic), default=0)
+            if have < need:
+                out.append(f"{topic}: {self.name} -> subscribers matched {have}/{need}")
+        for topic, need in self.subs.items():
+            have = max((s.get_publisher_count() for s in self.node.subscriptions if s.topic_name == topic), default=0)
+            if have < need:
+                out.append(f"{topic}: publisher -> {self.name} not matched")
+        return out
+
+    def check(self) -> bool:
+        if self.ready:
+            return True
+        miss = self.missing()
+        text = f"{self.name} ready" if not miss else f"{self.name} waiting: " + "; ".join(miss)
+        if text != self.last:
+            m = self._String()
+            m.data = text
+            self.pub.publish(m)
+            self.last = text
+        if not miss:
+            self.ready = True
+            self.timer.cancel()
+        return self.ready
+
+
 def declare_double_array(node, name: str, description: str = "") -> list:
     """A double-array parameter that may be left unset (-> []). rclpy cannot type an empty default
     (it becomes a byte array and refuses `-p name:=[1.0, 2.0]`), so it is declared by type."""
@@ -216,6 +271,8 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     try:
         try:
             node = make_node()
+            if not hasattr(node, "readiness"):  # the plant makes its own (it waits on the others)
+                node.readiness = GraphReadiness(node)
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2

@@ -9,21 +9,22 @@ rosbag2_bagfile_information:
       0.0, 0.0, 1.0], "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], "p": [400.0,
       0.0, 320.0, 0.0, 0.0, 400.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]}, "hood_offset_m":
       1.107, "hood_height_m": 0.9, "seed": 0, "wind_mps": 3.0, "pacing": "lockstep",
-      "latency_steps": 1}'
+      "latency_steps": 1, "occluders": [], "camera_faults": {"drop_rate": 0.0, "drop_bursts":
+      [], "seed": 0}}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpzgt7n2l9/bag
-      --quiet", "commit": "c4770ad94a3d6819e00f88cdb6801fe44faf7a46", "image_window_s":
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpelu8zcn5/bag
+      --quiet", "commit": "4a0e265cf0a6f1b1bd4e5c953b0867e8bafa808b", "image_window_s":
       null}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 5986
+    message_count: 5883
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 5986
+  message_count: 5883
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -31,7 +32,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 820
+  - message_count: 717
     topic_metadata:
       name: /clock
       offered_qos_profiles:

@@ -1,0 +1,55 @@
+"""The node graph's topics as data (docs/topics.md): type, QoS kind, publishing node and
+subscribing nodes. No ROS imports. Used by the recorder (what to record), bag.py (QoS of a topic)
+and the start-up check: nothing runs until every publisher-subscription pair of the graph that is
+in this table is matched (ros_common.GraphReadiness), so a new topic or node cannot be forgotten
+-- add it here and the start waits for it.
+
+The recorder subscribes every topic; /clock is best effort (losing a clock sample before the match
+is harmless) and is left out of the start-up check.
+"""
+from __future__ import annotations
+
+RECORDER = "recorder"
+
+GRAPH_TOPICS = (
+    # topic, type, QoS kind, publisher, subscribers (besides the recorder)
+    ("/clock", "rosgraph_msgs/msg/Clock", "clock", "plant", ()),
+    ("/quad/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
+    ("/car/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
+    ("/camera/image_raw", "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
+    ("/camera/camera_info", "sensor_msgs/msg/CameraInfo", "image", "camera", ()),
+    ("/vision/target", "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
+    ("/vision/status", "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
+    ("/ibvs/reference", "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),
+    ("/controller/command", "geometry_msgs/msg/AccelStamped", "state", "controller", ("plant",)),
+)
+
+READY_TOPIC = "/flatservo/ready"
+"""std_msgs/String, reliable + transient local: each node's start-up status ("NAME ready" or
+"NAME waiting: pair, pair ..."), which the plant waits on."""
+
+
+def expected_pairs(graph_nodes) -> list[tuple[str, str, str]]:
+    """(topic, publisher node, subscriber node) of every pair that must be matched before the start,
+    for the nodes of this graph (a node not in graph_nodes has no pairs)."""
+    nodes = set(graph_nodes)
+    out = []
+    for topic, _, kind, pub, subs in GRAPH_TOPICS:
+        if kind == "clock" or pub not in nodes:
+            continue
+        for s in subs + (RECORDER,):
+            if s in nodes:
+                out.append((topic, pub, s))
+    return out
+
+
+def node_expectations(name: str, graph_nodes) -> tuple[dict, dict]:
+    """For node `name`: ({topic: subscribers its publisher must have matched}, {topic: publishers its
+    subscription must have matched})."""
+    pubs, subs = {}, {}
+    for topic, pub, sub in expected_pairs(graph_nodes):
+        if pub == name:
+            pubs[topic] = pubs.get(topic, 0) + 1
+        if sub == name:
+            subs[topic] = subs.get(topic, 0) + 1
+    return pubs, subs
