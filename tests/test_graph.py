@@ -169,7 +169,7 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
         assert f"Topic: {t['topic_metadata']['name']} | Type: {t['topic_metadata']['type']} | Count: {t['message_count']} |" in r.stdout
     assert "zstd (mcap chunks)" in r.stdout and "Storage id:        mcap" in r.stdout
     r = subprocess.run(bagpy + ["plot", str(tmp_path / "bag"), "--out", str(tmp_path / "fig")], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and len(list((tmp_path / "fig").glob("*.png"))) == 5, r.stderr
+    assert r.returncode == 0 and len(list((tmp_path / "fig").glob("*.png"))) == 6, r.stderr
     # damaged bags: a clear error and exit 2 from every tool, never a traceback
     bad = tmp_path / "bad"
     shutil.copytree(tmp_path / "bag", bad)

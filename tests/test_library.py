@@ -76,9 +76,11 @@ def test_a_step_to_6_mps_is_lost_and_recovered_safely(tmp_path):
     assert m["max_speed_mps"] <= 13.5
 
 
-def test_paper_mode_on_the_library_is_reported_not_required():
-    """paper mode is the paper as published: it loses such cars (reported in docs/results.md)."""
-    sc = load_scenario("u-turns")
-    log = run(sc, SimConfig(mode="paper"))
+def test_paper_mode_stays_the_paper_as_published():
+    """paper mode has none of the target-loss machinery (reported in docs/results.md, not
+    required): under the occluders it holds the last detection, never searches, never climbs."""
+    log = run(load_scenario("occlusion"), SimConfig(mode="paper"))
     m = evaluate(log.frames, log.ticks, log.meta)
-    assert m["fov_fraction"] < 1.0 and math.isfinite(m["max_tilt_deg"])
+    assert m["time_searching_s"] == 0.0 and m["max_altitude_m"] <= 5.2, m
+    assert log.meta["tracker_counts"]["gated"] == 0 and log.meta["rejections"]["partial"] == 0
+    assert m["time_lost_s"] > 3.0  # the occluded stretches are counted all the same
