@@ -5,6 +5,10 @@ computed from the recorded bag.
 
     python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
     python3 scripts/run_graph.py --duration 60 --wind 5 --summary-json out/graph.json
+
+Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments;
+4 the bag is incomplete (a topic recorded fewer messages than its publisher reports having sent,
+named with the shortfall); 128 + N stopped by signal N.
 """
 import argparse
 import datetime
@@ -65,6 +69,29 @@ def build_parser():
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--quiet", action="store_true")
     return p
+
+
+EXIT_INCOMPLETE_BAG = 4
+
+
+def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> list[str]:
+    """Every topic's count in the bag against what its publisher says it published (the nodes'
+    counts files, graph_table.GRAPH_TOPICS); /clock is best effort and not checked. [] = complete."""
+    from flatservo_vision.graph_table import GRAPH_TOPICS
+
+    out = []
+    for topic, _, kind, pub, _ in GRAPH_TOPICS:
+        if kind == "clock" or pub not in nodes:
+            continue
+        try:
+            sent = json.loads((run_dir / f"counts-{pub}.json").read_text())["published"].get(topic, 0)
+        except (OSError, ValueError, KeyError) as exc:
+            out.append(f"{topic}: {pub} reported no publish count ({exc.__class__.__name__})")
+            continue
+        got = recorded.get(topic, 0)
+        if got < sent:
+            out.append(f"{topic}: {got} of {sent} published messages recorded (short by {sent - got})")
+    return out
 
 
 def camera_scenario_params(sc) -> dict:
@@ -196,8 +223,9 @@ def main(argv=None) -> int:
     }
     if bag is not None:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
-    for p in params.values():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
+    for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
+        p["counts_file"] = str(run_dir / f"counts-{name}.json")  # what it published, written at exit
     graph = Graph(env, run_dir, params)
     (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
     interrupted = []
@@ -299,9 +327,13 @@ def main(argv=None) -> int:
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
+    shortfall = bag_shortfall(run_dir, list(params), bmeta["topic_counts"])
+    metrics["bag_complete"] = not shortfall
     print(f"{sc.name} / {args.controller}  (graph, {pacing}, domain {lease.domain_id})")
     print(format_table(metrics))
     print(f"bag: {bag}")
+    if shortfall:
+        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
     if args.summary_json:
         args.summary_json.parent.mkdir(parents=True, exist_ok=True)
         args.summary_json.write_text(json.dumps(metrics, indent=2) + "\n")
@@ -310,7 +342,7 @@ def main(argv=None) -> int:
 
         for f in write_figures(frames, ticks, bmeta, args.plots):
             print(f"figure: {f}")
-    return 0
+    return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 
 if __name__ == "__main__":

@@ -53,3 +53,26 @@ def test_core_modules_never_import_rclpy():
                 names = [a.name for a in n.names] if isinstance(n, ast.Import) else [n.module or ""] if isinstance(n, ast.ImportFrom) else []
                 assert not any(x.split(".")[0] == "rclpy" for x in names), f
     assert checked >= 15
+
+
+def test_bag_completeness_compares_the_publishers_counts(tmp_path):
+    """run_graph's check (exit 4): each topic's count in the bag against its publisher's report."""
+    import importlib.util
+    import json as _json
+
+    spec = importlib.util.spec_from_file_location("run_graph", Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py")
+    rg = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rg)
+    nodes = ["plant", "camera", "detector", "ibvs", "controller", "recorder"]
+    sent = {"plant": {"/clock": 500, "/quad/odom": 401, "/car/odom": 401}, "camera": {"/camera/image_raw": 61, "/camera/camera_info": 61},
+            "detector": {"/vision/target": 61, "/vision/status": 61}, "ibvs": {"/ibvs/reference": 401},
+            "controller": {"/controller/command": 401}}
+    for n, c in sent.items():
+        (tmp_path / f"counts-{n}.json").write_text(_json.dumps({"node": n, "published": c}))
+    complete = {t: c for d in sent.values() for t, c in d.items()}
+    complete["/clock"] = 120  # best effort: not checked
+    assert rg.bag_shortfall(tmp_path, nodes, complete) == []
+    short = dict(complete, **{"/camera/image_raw": 19})
+    assert rg.bag_shortfall(tmp_path, nodes, short) == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
+    (tmp_path / "counts-ibvs.json").unlink()
+    assert rg.bag_shortfall(tmp_path, nodes, complete) == ["/ibvs/reference: ibvs reported no publish count (FileNotFoundError)"]

@@ -131,22 +131,26 @@ class _Reader:
             out.append(SineTerm(self.number(tm, tk, "amp"), w, self.number(tm, tk, "phase", 0.0)))
         return SinusoidSum(self.number(data, key, "offset", 0.0), tuple(out), self.number(data, key, "slope", 0.0))
 
+    def table(self, rows, key, shape: str) -> list:
+        """At least two rows of three finite numbers, the first (t) strictly increasing."""
+        if not isinstance(rows, list) or len(rows) < 2:
+            self.fail(key, f"expected a list of at least two {shape} rows")
+        out = []
+        for i, row in enumerate(rows):
+            if (not isinstance(row, list) or len(row) != 3
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in row)):
+                self.fail(f"{key}[{i}]", f"expected {shape} finite numbers, got {row!r}")
+            if out and row[0] <= out[-1][0]:
+                self.fail(f"{key}[{i}]", "times must increase strictly")
+            out.append(tuple(float(x) for x in row))
+        return out
+
     def wheels(self, data, key) -> WheelProfile:
         self.mapping(data, key, {"windows", "table"})
         if ("windows" in data) == ("table" in data):
             self.fail(key, "give exactly one of 'windows' or 'table'")
         if "table" in data:
-            rows = data["table"]
-            if not isinstance(rows, list) or len(rows) < 2:
-                self.fail(f"{key}.table", "expected a list of at least two [t, omega1, omega2] rows")
-            table = []
-            for i, row in enumerate(rows):
-                if (not isinstance(row, list) or len(row) != 3
-                        or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in row)):
-                    self.fail(f"{key}.table[{i}]", f"expected [t, omega1, omega2] numbers, got {row!r}")
-                if table and row[0] <= table[-1][0]:
-                    self.fail(f"{key}.table[{i}]", "times must increase strictly")
-                table.append(tuple(float(a) for a in row))
+            table = self.table(data["table"], f"{key}.table", "[t, omega1, omega2]")
             return WheelProfile(table=tuple(table))
         wins = data["windows"]
         if not isinstance(wins, list):
@@ -172,18 +176,7 @@ class _Reader:
         if ("windows" in data) == ("table" in data):
             self.fail(key, "give exactly one of 'windows' or 'table'")
         if "table" in data:
-            rows = data["table"]
-            if not isinstance(rows, list) or len(rows) < 2:
-                self.fail(f"{key}.table", "expected a list of at least two [t, v, omega] rows")
-            table = []
-            for i, row in enumerate(rows):
-                if (not isinstance(row, list) or len(row) != 3
-                        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in row)):
-                    self.fail(f"{key}.table[{i}]", f"expected [t, v, omega] finite numbers, got {row!r}")
-                if table and row[0] <= table[-1][0]:
-                    self.fail(f"{key}.table[{i}]", "times must increase strictly")
-                t, v, w = (float(x) for x in row)
-                table.append((t, a * v - b * w, a * v + b * w))
+            table = [(t, a * v - b * w, a * v + b * w) for t, v, w in self.table(data["table"], f"{key}.table", "[t, v, omega]")]
             return WheelProfile(table=tuple(table))
         wins = data["windows"]
         if not isinstance(wins, list):

@@ -151,6 +151,8 @@ class GraphReadiness:
         from .graph_table import READY_TOPIC, node_expectations
 
         raw = declare(node, "graph_nodes", "", "comma-separated nodes of this graph (start-up check; '' = none)")
+        self.counts_file = declare(node, "counts_file", "", "JSON file: messages published per topic, written at exit ('' = none)")
+        self.published = count_publishes(node)
         self.node, self.name = node, node.get_name()
         self.nodes = [n.strip() for n in raw.split(",") if n.strip()]
         self.pubs, self.subs = node_expectations(self.name, self.nodes)
@@ -190,6 +192,35 @@ class GraphReadiness:
             self.ready = True
             self.timer.cancel()
         return self.ready
+
+
+def count_publishes(node) -> dict:
+    """{topic: messages published} of every publisher the node has now, counted as they are
+    published (each publisher's publish is wrapped). What run_graph compares with the bag."""
+    counts = {}
+    for pub in list(node.publishers):
+        topic, inner = pub.topic_name, pub.publish
+        counts.setdefault(topic, 0)
+
+        def publish(msg, _inner=inner, _topic=topic):
+            _inner(msg)
+            counts[_topic] += 1  # after: a publish that raised was not sent
+        pub.publish = publish
+    return counts
+
+
+def write_counts(node) -> None:
+    """At exit: the node's publish counts to its counts_file (atomically), if it has one."""
+    r = getattr(node, "readiness", None)
+    if r is None or not r.counts_file:
+        return
+    import json
+
+    path = r.counts_file
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        json.dump({"node": node.get_name(), "published": r.published}, f)
+    os.replace(tmp, path)
 
 
 def declare_double_array(node, name: str, description: str = "") -> list:
@@ -298,6 +329,10 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     finally:
         if node is not None:
             deliver(node)
+            try:
+                write_counts(node)
+            except OSError as exc:
+                print(f"[ERROR] cannot write the publish counts: {exc}", file=sys.stderr, flush=True)
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()
