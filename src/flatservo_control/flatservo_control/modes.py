@@ -38,9 +38,12 @@ stream of noisy and jumping detections; 150 never did in 200 streams."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
-OMEGA_R_MAX = 2.0
-"""improved: bound on the virtual robot's |omega_r| [rad/s] (ibvs.IBVSParams.omega_max); cars turn at
-<= 1.2 rad/s in the scenario library."""
+OMEGA_R_MAX = 5.0
+"""improved: bound on the virtual robot's |omega_r| [rad/s] (ibvs.IBVSParams.omega_max): above any car
+(eq. 37's spins at up to 4 rad/s; the library's cars <= 1.2 rad/s), far below what eq. 16's singularity asks."""
+PSI_D_MAX = 2.0
+"""improved: bound on the heading reference's rate [rad/s] (the quadrotor follows the car's heading
+with it; the virtual robot may turn faster, the reference does not)."""
 V_MAX_MPS = 12.0
 """improved: bound on the reference's horizontal speed [m/s] (the fastest car assumed, as
 target_loss.LossPolicy.target_speed_max_mps): part of the safety envelope (docs/conventions.md)."""
@@ -73,7 +76,7 @@ class ModeConfig:
 
     def smoother_params(self) -> SmootherParams:
         return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max, j_max=self.j_max,
-                              s_max=self.s_max, psi_d_max=OMEGA_R_MAX if self.loss.enabled else math.inf)
+                              s_max=self.s_max, psi_d_max=PSI_D_MAX if self.loss.enabled else math.inf)
 
     def controller(self, u1_max: float = math.inf, g: float = G0) -> FlatnessController:
         return FlatnessController(

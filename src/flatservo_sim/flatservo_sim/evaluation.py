@@ -62,7 +62,7 @@ def loss_metrics(frames: dict, ticks: dict) -> dict:
         seen = ft[(ft >= a) & (ft <= b) & vis_f]
         if seen.size:
             reacq.append(b - float(seen[0]))
-    out["reacquire_s_max"] = float(max(reacq)) if reacq else 0.0 if starts else None
+    out["reacquire_s_max"] = float(max(reacq)) if reacq else None  # None: no loss, or P never visible again
     out["reacquired_all"] = closed
     return out
 
