@@ -32,6 +32,7 @@ HORIZONS = (0.1, 0.5, 1.0)
 MODELS = {
     "CA q=2": lambda r: TargetEstimator(2.0, r, True),
     "CA q=10": lambda r: TargetEstimator(10.0, r, True),
+    "CA q=30 (improved)": lambda r: TargetEstimator(30.0, r, True),
     "CA q=50": lambda r: TargetEstimator(50.0, r, True),
     "CT qa=1 qw=1": lambda r: TurnRateEstimator(1.0, 1.0, r),
     "CT qa=4 qw=2": lambda r: TurnRateEstimator(4.0, 2.0, r),
