@@ -13,18 +13,18 @@ rosbag2_bagfile_information:
       [], "seed": 0}}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
       tests/data/golden-4.2.yaml --controller improved --wind 3 --seed 0 --record
-      /tmp/tmpvpgxznhv/bag --quiet", "commit": "4a0e265cf0a6f1b1bd4e5c953b0867e8bafa808b",
+      /tmp/tmpwemlrrss/bag --quiet", "commit": "6e2bfdfb7f0512a14efd2cb9db6eb30e70e33ff4",
       "image_window_s": [2.0, 3.0]}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 5769
+    message_count: 5660
     path: golden-4.2-improved.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 5769
+  message_count: 5660
   relative_file_paths:
   - golden-4.2-improved.mcap
   ros_distro: rosbags
@@ -32,7 +32,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 543
+  - message_count: 434
     topic_metadata:
       name: /clock
       offered_qos_profiles:

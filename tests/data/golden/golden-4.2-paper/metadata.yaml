@@ -12,19 +12,19 @@ rosbag2_bagfile_information:
       "latency_steps": 1, "occluders": [], "camera_faults": {"drop_rate": 0.0, "drop_bursts":
       [], "seed": 0}}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpelu8zcn5/bag
-      --quiet", "commit": "4a0e265cf0a6f1b1bd4e5c953b0867e8bafa808b", "image_window_s":
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmp1g9kdtfh/bag
+      --quiet", "commit": "6e2bfdfb7f0512a14efd2cb9db6eb30e70e33ff4", "image_window_s":
       null}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 5883
+    message_count: 5990
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 5883
+  message_count: 5990
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -32,7 +32,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 717
+  - message_count: 824
     topic_metadata:
       name: /clock
       offered_qos_profiles:
