@@ -3,6 +3,10 @@
      Fast DDS's default shared-memory segment (512 KiB) is smaller than one 640x480 rgb8 image
      (900 KiB), so images fell back to UDP on loopback (~13 ms). A 64 MiB segment carries them over
      shared memory; UDPv4 stays for discovery and for peers on other hosts.
+     maxInitialPeersRange 32 (default 4): with localhost-only discovery the initial peers are the
+     well-known ports of participant ids 0..range on 127.0.0.1; a graph has 6+ processes (plus bag
+     play, topic tools), so the default left late participants to be found only through others.
+     Seen before: a pair of the graph (ibvs -> recorder on /ibvs/reference) never matched in 60 s.
      Used by every flatservo node unless FASTRTPS_DEFAULT_PROFILES_FILE is already set. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -11,10 +15,12 @@
       <type>SHM</type>
       <segment_size>67108864</segment_size>
       <port_queue_capacity>512</port_queue_capacity>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
     </transport_descriptor>
     <transport_descriptor>
       <transport_id>flatservo_udp</transport_id>
       <type>UDPv4</type>
+      <maxInitialPeersRange>32</maxInitialPeersRange>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="flatservo_participant" is_default_profile="true">
