@@ -72,6 +72,47 @@ def build_parser():
 
 
 EXIT_INCOMPLETE_BAG = 4
+START_ATTEMPTS = 3
+START_TIMEOUT_S = 20.0
+"""A start whose graph does not connect within START_TIMEOUT_S (the plant exits 3 naming the unmatched
+pairs) is retried on a fresh domain, at most START_ATTEMPTS times in all. Seen on this platform: a
+publisher-subscription pair between two processes (ibvs -> recorder on /ibvs/reference) that Fast DDS
+never matched within 60 s although both processes matched every other peer; the next start connects."""
+
+
+def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
+    """Start the graph and wait for the plant to start step 0 (or to fail otherwise, which the main
+    loop reports); retry a start that did not connect. -> (lease, graph) of the attempt that stands."""
+    for attempt in range(1, START_ATTEMPTS + 1):
+        lease, env = env_for()
+        graph = Graph(env, run_dir, params)
+        (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
+        while True:
+            if interrupted:
+                return lease, graph
+            if "subscribers matched: starting" in graph.tail("plant", 40):
+                return lease, graph
+            status = graph.poll()["plant"]
+            if status is not None:
+                log = graph.tail("plant", 6)
+                if status != 3 or "did not connect within" not in log or attempt == START_ATTEMPTS:
+                    return lease, graph  # the main loop reports it
+                why = [ln for ln in log.splitlines() if "did not connect" in ln][-1].split("]: ", 1)[-1]
+                print(f"\nstart attempt {attempt} in domain {lease.domain_id}: {why}; retrying in a fresh domain",
+                      file=sys.stderr, flush=True)
+                graph.stop()
+                lease.release()
+                for name in graph.procs:  # keep the failed attempt's logs
+                    f = run_dir / f"{name}.log"
+                    if f.exists():
+                        f.rename(run_dir / f"{name}.attempt{attempt}.log")
+                if bag is not None and Path(bag).exists():  # the recorder of that attempt recorded nothing
+                    import shutil
+
+                    shutil.rmtree(bag)
+                break
+            time.sleep(0.1)
+    raise AssertionError("unreachable")
 
 
 def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> list[str]:
@@ -190,15 +231,13 @@ def main(argv=None) -> int:
     run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
     run_dir.mkdir(parents=True, exist_ok=True)
     bag = None if args.no_record else (args.record or run_dir / "bag")
-    try:
+    def env_for():
         lease = DomainLease(args.domain_id)
-    except RuntimeError as exc:
-        print(f"run_graph.py: error: {exc}", file=sys.stderr)
-        return 2
-    env = ros_env(lease.domain_id)
-    print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
-          f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-          f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo /vision/target", flush=True)
+        print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
+              f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+              f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo /vision/target", flush=True)
+        return lease, ros_env(lease.domain_id)
+
     cam, geom = PinholeCamera(), CarGeometry()
     meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
             "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
@@ -226,8 +265,7 @@ def main(argv=None) -> int:
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["counts_file"] = str(run_dir / f"counts-{name}.json")  # what it published, written at exit
-    graph = Graph(env, run_dir, params)
-    (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
+    params["plant"]["start_timeout_s"] = START_TIMEOUT_S
     interrupted = []
 
     def on_signal(signum, _frame):
@@ -236,6 +274,11 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     wall0 = time.monotonic()
+    try:
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted)
+    except RuntimeError as exc:  # DomainLease: no free domain
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
     sim_start = None
     kept_alive = False
     rc = 0

@@ -76,3 +76,49 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
     assert rg.bag_shortfall(tmp_path, nodes, short) == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
     (tmp_path / "counts-ibvs.json").unlink()
     assert rg.bag_shortfall(tmp_path, nodes, complete) == ["/ibvs/reference: ibvs reported no publish count (FileNotFoundError)"]
+
+
+def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, monkeypatch):
+    """run_graph.connect: the plant exits 3 "did not connect" on the first attempt -> the graph is
+    stopped, the lease released, the attempt's logs kept, and a new domain tried; a second failure
+    on the last attempt is left to the main loop (which reports it and exits 1)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("run_graph", Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py")
+    rg = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rg)
+    attempts, released = [], []
+
+    class FakeGraph:
+        def __init__(self, env, log_dir, params):
+            proc = type("Proc", (), {"pid": 1000 + len(attempts)})()
+            self.log_dir, self.procs, self.n = log_dir, {"plant": (proc, None)}, len(attempts)
+            attempts.append(env)
+            text = ("[ERROR] [1] [plant]: the graph did not connect within 20 s: ibvs waiting: x\n" if self.n == 0
+                    else "[INFO] [1] [plant]: subscribers matched: starting\n")
+            (log_dir / "plant.log").write_text(text)
+
+        def tail(self, name, n=12):
+            return (self.log_dir / f"{name}.log").read_text()
+
+        def poll(self):
+            return {"plant": 3 if self.n == 0 else None}
+
+        def stop(self, names=None, timeout=15.0):
+            pass
+
+    class FakeLease:
+        def __init__(self, i):
+            self.domain_id = i
+
+        def release(self):
+            released.append(self.domain_id)
+
+    monkeypatch.setattr(rg, "Graph", FakeGraph)
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    lease, graph = rg.connect(lambda: (FakeLease(len(attempts) + 10), {"ROS_DOMAIN_ID": str(len(attempts) + 10)}),
+                              {"plant": {}}, tmp_path, bag, [])
+    assert len(attempts) == 2 and released == [10] and lease.domain_id == 11 and graph.n == 1
+    assert (tmp_path / "plant.attempt1.log").exists() and "did not connect" in (tmp_path / "plant.attempt1.log").read_text()
+    assert not bag.exists()  # the failed attempt's (empty) bag is removed before the next recorder starts
