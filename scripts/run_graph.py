@@ -73,7 +73,7 @@ def build_parser():
 
 EXIT_INCOMPLETE_BAG = 4
 START_ATTEMPTS = 3
-START_TIMEOUT_S = 20.0
+START_TIMEOUT_S = 30.0
 """A start whose graph does not connect within START_TIMEOUT_S (the plant exits 3 naming the unmatched
 pairs) is retried on a fresh domain, at most START_ATTEMPTS times in all. Seen on this platform: a
 publisher-subscription pair between two processes (ibvs -> recorder on /ibvs/reference) that Fast DDS

@@ -133,7 +133,9 @@ def test_sigint_stops_everything_and_closes_the_bag(tmp_path, sig, code):
 
 def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
-    os.kill(started(p, tmp_path)["detector"], signal.SIGKILL)
+    started(p, tmp_path, 0.0)
+    flying(p, tmp_path, 0.5)  # after the start-up check: the flight has begun
+    os.kill(json.loads((tmp_path / "pids.json").read_text())["detector"], signal.SIGKILL)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 1 and "detector" in err, out + err
     assert_no_orphans(tmp_path)
@@ -141,7 +143,9 @@ def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
 
 def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", wait=False)
-    pid = started(p, tmp_path)["detector"]
+    started(p, tmp_path, 0.0)
+    flying(p, tmp_path, 0.5)  # after the start-up check: the flight has begun
+    pid = json.loads((tmp_path / "pids.json").read_text())["detector"]
     os.kill(pid, signal.SIGSTOP)
     try:
         out, err = p.communicate(timeout=120)
@@ -252,12 +256,13 @@ def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
 
 def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "3", "--keep-alive", "--summary-json", str(tmp_path / "m.json"), wait=False)
-    pids = started(p, tmp_path, 0.0)
+    started(p, tmp_path, 0.0)
     end = time.monotonic() + 120
     while "keep_alive: idle" not in (tmp_path / "plant.log").read_text() and time.monotonic() < end:
         assert p.poll() is None, p.communicate()
         time.sleep(0.2)
     time.sleep(3.0)  # well after the scenario's end: everything still up
+    pids = json.loads((tmp_path / "pids.json").read_text())  # of the start that connected
     assert p.poll() is None and all(alive(pid) for pid in pids.values())
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=120)
