@@ -6,7 +6,8 @@
      maxInitialPeersRange 32 (default 4): with localhost-only discovery the initial peers are the
      well-known ports of participant ids 0..range on 127.0.0.1; a graph has 6+ processes (plus bag
      play, topic tools), so the default left late participants to be found only through others.
-     Seen before: a pair of the graph (ibvs -> recorder on /ibvs/reference) never matched in 60 s.
+     It did not remove every start-up failure: a pair (ibvs -> recorder) still went unmatched once
+     in a fresh-clone run; run_graph retries such a start (scripts/run_graph.py, START_ATTEMPTS).
      Used by every flatservo node unless FASTRTPS_DEFAULT_PROFILES_FILE is already set. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
