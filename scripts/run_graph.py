@@ -80,6 +80,10 @@ publisher-subscription pair between two processes (ibvs -> recorder on /ibvs/ref
 never matched within 60 s although both processes matched every other peer; the next start connects."""
 
 
+class StartError(RuntimeError):
+    """The graph's start hung (run_graph exits 1)."""
+
+
 def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
     """Start the graph and wait for the plant to start step 0 (or to fail otherwise, which the main
     loop reports); retry a start that did not connect. -> (lease, graph) of the attempt that stands."""
@@ -87,12 +91,22 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
         lease, env = env_for()
         graph = Graph(env, run_dir, params)
         (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
+        plant = graph.procs["plant"][0]
+        deadline = time.monotonic() + START_TIMEOUT_S + 60.0  # the plant gives up after START_TIMEOUT_S itself
         while True:
             if interrupted:
                 return lease, graph
             if "subscribers matched: starting" in graph.tail("plant", 40):
                 return lease, graph
-            status = graph.poll()["plant"]
+            try:  # block on the plant's exit; between exits, look at its start line
+                status = plant.wait(timeout=0.1)
+            except subprocess.TimeoutExpired:
+                status = None
+                if time.monotonic() > deadline:
+                    graph.stop()
+                    lease.release()
+                    raise StartError(f"the plant neither started step 0 nor gave up within "
+                                     f"{START_TIMEOUT_S + 60.0:g} s (domain {lease.domain_id}):\n{graph.tail('plant')}") from None
             if status is not None:
                 log = graph.tail("plant", 6)
                 if status != 3 or "did not connect within" not in log or attempt == START_ATTEMPTS:
@@ -111,7 +125,6 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
 
                     shutil.rmtree(bag)
                 break
-            time.sleep(0.1)
     raise AssertionError("unreachable")
 
 
@@ -276,6 +289,9 @@ def main(argv=None) -> int:
     wall0 = time.monotonic()
     try:
         lease, graph = connect(env_for, params, run_dir, bag, interrupted)
+    except StartError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 1
     except RuntimeError as exc:  # DomainLease: no free domain
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 2

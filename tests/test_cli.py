@@ -91,7 +91,16 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
 
     class FakeGraph:
         def __init__(self, env, log_dir, params):
-            proc = type("Proc", (), {"pid": 1000 + len(attempts)})()
+            n = len(attempts)
+
+            class Proc:
+                pid = 1000 + n
+
+                def wait(self, timeout=None):
+                    if n == 0:
+                        return 3
+                    raise subprocess.TimeoutExpired("plant", timeout)
+            proc = Proc()
             self.log_dir, self.procs, self.n = log_dir, {"plant": (proc, None)}, len(attempts)
             attempts.append(env)
             text = ("[ERROR] [1] [plant]: the graph did not connect within 20 s: ibvs waiting: x\n" if self.n == 0

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from flatservo_vision.camera import PinholeCamera
+from flatservo_vision.car_model import CarGeometry
 
 from .flatness import FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
@@ -49,7 +50,7 @@ class TrajectoryGenerator:
     the FlatReference's z, not z_d(t) alone."""
 
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
-                 latency_s: float = 0.0, hood_area: float = 1.4):
+                 latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
         self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area), pose0, latency_s)
         self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flatservo_vision.camera import PinholeCamera
+from flatservo_vision.car_model import CarGeometry
 
 from .gains import IBVSGains
 from .target_loss import SEARCHING, LossPolicy, TargetTracker
@@ -76,7 +77,7 @@ class IBVSParams:
     target_model: str = "ca"     # "ca": TargetEstimator; "ct": target_models.TurnRateEstimator (compared, not used)
     accel_psd: float = 4.0       # ct: white acceleration [m^2/s^3]
     turn_psd: float = 2.0        # ct: white turn-rate acceleration [rad^2/s^3]
-    hood_area: float = 1.4       # hood area [m^2] (CarGeometry.hood_area)
+    hood_area: float = CarGeometry().hood_area  # hood area [m^2]
     min_area_ratio: float = 0.0  # improved: detections whose blob is smaller than this share of the hood's
     #                              expected image area are refused ('partial': occluded or clipped, biased)
     omega_max: float = math.inf  # bound on |omega_r| [rad/s] (improved mode)

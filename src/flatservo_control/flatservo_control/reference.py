@@ -34,6 +34,15 @@ from dataclasses import dataclass, field
 from .gains import GainError, check_hurwitz
 
 
+def chain_step(x: float, v: float, a: float, j: float, s: float, dt: float) -> list:
+    """(x, v, a, j) after dt with a constant snap s: the exact quartic, so each derivative stays
+    the time derivative of the one before (the reference smoother and target_loss.AltitudeOffset)."""
+    return [x + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
+            v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
+            a + j * dt + s * dt ** 2 / 2,
+            j + s * dt]
+
+
 @dataclass
 class SmootherParams:
     omega: float = 12.0
@@ -104,12 +113,7 @@ class ReferenceSmoother:
                     s = s_c
                     self.limited_steps += 1
             out.append((x, v, a, j, s))
-            self.chain[i] = [
-                x + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
-                v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
-                a + j * dt + s * dt ** 2 / 2,
-                j + s * dt,
-            ]
+            self.chain[i] = chain_step(x, v, a, j, s, dt)
         wp = p.omega_psi
         ps, psd = self.psi
         psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd)

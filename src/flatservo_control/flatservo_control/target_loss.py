@@ -42,6 +42,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .reference import chain_step
+
 TRACKING, PREDICTING, SEARCHING = 0, 1, 2
 STATE_NAMES = {TRACKING: "tracking", PREDICTING: "predicting", SEARCHING: "searching"}
 
@@ -140,10 +142,7 @@ class AltitudeOffset:
         w = self.w
         s = w * w * (a_t - a) - 2 * w * j
         out = (o, v, a, j, s)
-        self.s = [o + v * dt + a * dt ** 2 / 2 + j * dt ** 3 / 6 + s * dt ** 4 / 24,
-                  v + a * dt + j * dt ** 2 / 2 + s * dt ** 3 / 6,
-                  a + j * dt + s * dt ** 2 / 2,
-                  j + s * dt]
+        self.s = chain_step(o, v, a, j, s, dt)
         if target == 0.0 and abs(self.s[0]) < 1e-3 and abs(self.s[1]) < 1e-3 and abs(self.s[2]) < 1e-2:
             self.s = [0.0, 0.0, 0.0, 0.0]  # within 1 mm of z_d(t): exactly the nominal reference again
         return out

@@ -8,11 +8,12 @@ import math
 
 import numpy as np
 
+from flatservo_control.target_loss import SEARCHING, TRACKING
+
 METRIC_KEYS = ("scenario", "controller", "duration_s", "frames", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
 LOSS_KEYS = ("visible_fraction", "time_lost_s", "losses", "reacquire_s_max", "reacquired_all", "time_searching_s",
              "min_altitude_m", "max_altitude_m", "max_speed_mps")
-TRACKING = 0  # flatservo_control.target_loss.TRACKING (kept numeric: the evaluation reads bags without the control package)
 
 
 def loss_metrics(frames: dict, ticks: dict) -> dict:
@@ -39,13 +40,13 @@ def loss_metrics(frames: dict, ticks: dict) -> dict:
     trk = ts == TRACKING
     if not np.any(trk):
         out.update(time_lost_s=float(tt[-1] - tt[0]), losses=0, reacquire_s_max=None, reacquired_all=False,
-                   time_searching_s=float(np.count_nonzero(ts == 2) * (tt[1] - tt[0]) if tt.size > 1 else 0.0))
+                   time_searching_s=float(np.count_nonzero(ts == SEARCHING) * (tt[1] - tt[0]) if tt.size > 1 else 0.0))
         return out
     first = int(np.argmax(trk))
     dt = float(np.median(np.diff(tt))) if tt.size > 1 else 0.0
     after = ts[first:]
     out["time_lost_s"] = float(np.count_nonzero(after != TRACKING) * dt)
-    out["time_searching_s"] = float(np.count_nonzero(after == 2) * dt)
+    out["time_searching_s"] = float(np.count_nonzero(after == SEARCHING) * dt)
     # episodes [start, end) out of tracking
     t_after = tt[first:]
     d = np.diff((after != TRACKING).astype(int))

@@ -98,7 +98,9 @@ def write_figures(frames: dict, ticks: dict, meta: dict, out_dir) -> list[Path]:
         ax[0].step(t, ts, "b", where="post", lw=0.9, label="tracker state")
         vis = frames.get("visible", frames["in_view"])
         ax[0].plot(ft, 2.4 - 0.2 * (vis > 0.5), "g.", ms=1.5, label="P visible (upper) / hidden (lower)")
-        ax[0].set_yticks([0, 1, 2], ["tracking", "predicting", "searching"]); ax[0].set_ylim(-0.3, 2.6)
+        from flatservo_control.target_loss import STATE_NAMES
+
+        ax[0].set_yticks(list(STATE_NAMES), list(STATE_NAMES.values())); ax[0].set_ylim(-0.3, 2.6)
         ax[0].legend(loc="upper right", fontsize=8)
         err = np.hypot(du, dv)
         ax[1].semilogy(ft, np.where(vis > 0.5, err, np.nan), "b", lw=0.8)
