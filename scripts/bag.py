@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Bag tools for the pip-only install (on a full ROS 2 Jazzy install `ros2 bag` works too).
 
-    python3 scripts/bag.py info BAG              # like `ros2 bag info`
+    python3 scripts/bag.py info BAG              # like `ros2 bag info`, plus the completeness check (exit 4:
+                                                 # a topic holds fewer messages than its publisher sent)
     python3 scripts/bag.py plot BAG --out DIR    # paper-style figures + metrics from the bag alone
     python3 scripts/bag.py play BAG [--topics T ...] [--rate R] [--clock] [--start S] [--loop] [--domain-id N]
                                     [--wait-for-subscribers TOPIC=N ...]
@@ -18,7 +19,7 @@ from bootstrap import ensure_venv  # noqa: E402
 ensure_venv()
 
 from flatservo_sim.bag_eval import BagError, read_run  # noqa: E402
-from flatservo_sim.bag_tools import info_text  # noqa: E402
+from flatservo_sim.bag_tools import completeness, info_text, load_metadata  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -59,6 +60,10 @@ def main(argv=None) -> int:
             return play(a)
         if a.cmd == "info":
             print(info_text(a.bag))
+            short = completeness(load_metadata(a.bag))
+            if short:
+                print("bag.py: error: the bag is incomplete: " + "; ".join(short), file=sys.stderr)
+                return 4
             return 0
         from flatservo_sim.evaluation import evaluate, format_table
         from flatservo_sim.plots import write_figures

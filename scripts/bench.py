@@ -210,7 +210,57 @@ def suite_graph(args):
     return figures, body
 
 
-SUITES = {"core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
+def met(ok: bool) -> str:
+    """The target column's verdict, from the measured figure."""
+    return "met" if ok else "**not met**"
+
+
+def suite_startup(args):
+    """The full graph (plant, camera, detector, ibvs, controller, recorder) started `--starts` times
+    back to back, 2 s flights, recording: how many starts failed (non-zero exit or a bag that is not
+    complete from t = 0), and how many needed run_graph's retry in a fresh domain."""
+    import subprocess
+    import tempfile
+    import time
+
+    n, results = args.starts, []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(n):
+            d = Path(tmp) / str(i)
+            t0 = time.monotonic()
+            r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario",
+                                str(ROOT / "tests" / "data" / "graph-short.yaml"), "--duration", "2", "--quiet",
+                                "--record", str(d / "bag"), "--summary-json", str(d / "m.json")], capture_output=True, text=True)
+            wall = time.monotonic() - t0
+            attempt = json.loads((d / "graph.json").read_text()).get("attempt") if (d / "graph.json").exists() else None
+            ok = r.returncode == 0
+            why = ""
+            if ok:
+                c = json.loads((d / "m.json").read_text())["topic_counts"]
+                ok = c.get("/quad/odom") == c.get("/controller/command") == 401 and c.get("/camera/image_raw") == 61
+                why = "" if ok else f"counts {c}"
+            else:
+                why = f"exit {r.returncode}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ''}"
+            results.append({"start": i, "ok": ok, "attempts": attempt, "wall_s": round(wall, 2), "why": why})
+            print(f"  start {i + 1:2d}/{n}: {'ok' if ok else 'FAILED'}, attempts {attempt}, {wall:.1f} s {why}", flush=True)
+    import numpy as np
+
+    walls = np.array([r["wall_s"] for r in results])
+    failures = [r for r in results if not r["ok"]]
+    retried = [r for r in results if (r["attempts"] or 1) > 1]
+    figures = {"starts": n, "failures": len(failures), "retried": len(retried), "wall_s_median": round(float(np.median(walls)), 2),
+               "wall_s_max": round(float(walls.max()), 2), "failed": failures, "retried_starts": retried}
+    body = ("| figure | value | target |\n|---|---|---|\n"
+            f"| starts of the full graph (6 processes, 2 s flight, recording), back to back | {n} | 30 |\n"
+            f"| failed starts (non-zero exit, or a bag without every message from t = 0) | {len(failures)} | 0 ({met(not failures and n >= 30)}) |\n"
+            f"| starts that needed run_graph's retry in a fresh domain (a pair Fast DDS never matched) | {len(retried)} | report |\n"
+            f"| wall per run (start-up + 2 s flight + bag closing), median / max | {figures['wall_s_median']} s / {figures['wall_s_max']} s | - |\n")
+    if failures:
+        body += "\nFailures: " + "; ".join(f"start {r['start']}: {r['why']}" for r in failures) + "\n"
+    return figures, body
+
+
+SUITES = {"startup": suite_startup, "core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
 
 
 def machine() -> str:
@@ -233,6 +283,7 @@ def main(argv=None) -> int:
     p.add_argument("suite", choices=sorted(SUITES), help="benchmark suite")
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--no-write", action="store_true", help="do not update docs/benchmarks.md")
+    p.add_argument("--starts", type=int, default=30, metavar="N", help="startup: how many graph starts (default %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")
     figures, body = SUITES[args.suite](args)

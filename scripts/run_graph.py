@@ -31,7 +31,7 @@ from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_sim.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_vision.car_model import CarGeometry  # noqa: E402
-from flatservo_vision.ros_common import DomainLease, ros_env  # noqa: E402
+from flatservo_vision.ros_common import DomainLease, read_status, ros_env  # noqa: E402
 
 NODES = (  # (name, module)
     ("plant", "flatservo_sim.plant_node"),
@@ -80,6 +80,14 @@ publisher-subscription pair between two processes (ibvs -> recorder on /ibvs/ref
 never matched within 60 s although both processes matched every other peer; the next start connects."""
 
 
+PUBLISH_TIMEOUT_S = 90.0
+"""Lockstep: how long a publish may keep failing (a reader not acknowledging: paused, stuck) before the
+node stops naming the topic (ros_common.count_publishes), and how long a stopped node waits for its
+readers to acknowledge everything it published. Longer than the DDS participant lease (60 s,
+fastdds_shm.xml), after which a reader that died no longer holds a writer back."""
+PROGRESS_PERIOD_S = 0.5
+
+
 class StartError(RuntimeError):
     """The graph's start hung (run_graph exits 1)."""
 
@@ -91,14 +99,16 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
         lease, env = env_for()
         graph = Graph(env, run_dir, params)
         (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
+        (run_dir / "graph.json").write_text(json.dumps({"domain_id": lease.domain_id, "attempt": attempt,
+                                                        "pids": {n: p.pid for n, (p, _) in graph.procs.items()}}))
         plant = graph.procs["plant"][0]
         deadline = time.monotonic() + START_TIMEOUT_S + 60.0  # the plant gives up after START_TIMEOUT_S itself
         while True:
             if interrupted:
                 return lease, graph
-            if "subscribers matched: starting" in graph.tail("plant", 40):
+            if graph.status("plant").get("phase") in ("running", "done", "idle"):
                 return lease, graph
-            try:  # block on the plant's exit; between exits, look at its start line
+            try:  # block on the plant's exit; between exits, look at its status file
                 status = plant.wait(timeout=0.1)
             except subprocess.TimeoutExpired:
                 status = None
@@ -108,18 +118,18 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
                     raise StartError(f"the plant neither started step 0 nor gave up within "
                                      f"{START_TIMEOUT_S + 60.0:g} s (domain {lease.domain_id}):\n{graph.tail('plant')}") from None
             if status is not None:
-                log = graph.tail("plant", 6)
-                if status != 3 or "did not connect within" not in log or attempt == START_ATTEMPTS:
+                st = graph.status("plant")
+                if status != 3 or st.get("reason") != "not_connected" or attempt == START_ATTEMPTS:
                     return lease, graph  # the main loop reports it
-                why = [ln for ln in log.splitlines() if "did not connect" in ln][-1].split("]: ", 1)[-1]
-                print(f"\nstart attempt {attempt} in domain {lease.domain_id}: {why}; retrying in a fresh domain",
-                      file=sys.stderr, flush=True)
+                why = " | ".join(st.get("missing", []))
+                print(f"\nstart attempt {attempt} in domain {lease.domain_id}: the graph did not connect: {why}; "
+                      "retrying in a fresh domain", file=sys.stderr, flush=True)
                 graph.stop()
                 lease.release()
-                for name in graph.procs:  # keep the failed attempt's logs
-                    f = run_dir / f"{name}.log"
-                    if f.exists():
-                        f.rename(run_dir / f"{name}.attempt{attempt}.log")
+                for name in graph.procs:  # keep the failed attempt's logs and status files
+                    for f in (run_dir / f"{name}.log", run_dir / f"status-{name}.json"):
+                        if f.exists():
+                            f.rename(f.with_name(f"{f.stem}.attempt{attempt}{f.suffix}"))
                 if bag is not None and Path(bag).exists():  # the recorder of that attempt recorded nothing
                     import shutil
 
@@ -128,24 +138,30 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
     raise AssertionError("unreachable")
 
 
-def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> list[str]:
-    """Every topic's count in the bag against what its publisher says it published (the nodes'
-    counts files, graph_table.GRAPH_TOPICS); /clock is best effort and not checked. [] = complete."""
+def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
+    """{topic: messages sent} from the `published` counts of the nodes' final status files, for the
+    topics of graph_table.GRAPH_TOPICS whose publisher is in the graph (/clock is best effort: not
+    checked), and the topics whose publisher left no final status."""
     from flatservo_vision.graph_table import GRAPH_TOPICS
 
-    out = []
+    published, missing = {}, []
     for topic, _, kind, pub, _ in GRAPH_TOPICS:
         if kind == "clock" or pub not in nodes:
             continue
-        try:
-            sent = json.loads((run_dir / f"counts-{pub}.json").read_text())["published"].get(topic, 0)
-        except (OSError, ValueError, KeyError) as exc:
-            out.append(f"{topic}: {pub} reported no publish count ({exc.__class__.__name__})")
-            continue
-        got = recorded.get(topic, 0)
-        if got < sent:
-            out.append(f"{topic}: {got} of {sent} published messages recorded (short by {sent - got})")
-    return out
+        counts = read_status(run_dir / f"status-{pub}.json").get("published")
+        if not isinstance(counts, dict):
+            missing.append(f"{topic}: {pub} reported no publish count (no final status file)")
+        else:
+            published[topic] = counts.get(topic, 0)
+    return published, missing
+
+
+def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> list[str]:
+    """Every topic's count in the bag against what its publisher says it published. [] = complete."""
+    from flatservo_sim.bag_tools import shortfall
+
+    published, missing = published_counts(run_dir, nodes)
+    return missing + shortfall(published, recorded)
 
 
 def camera_scenario_params(sc) -> dict:
@@ -174,29 +190,30 @@ class Graph:
                 args += ["-p", f"{k}:={v}"]
             log = open(log_dir / f"{name}.log", "w")
             self.procs[name] = (subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log)
-
-    def cpu_seconds(self) -> dict:
-        """user + system CPU time of each live child (from /proc), before it is stopped."""
-        tick = os.sysconf("SC_CLK_TCK")
-        out = {}
-        for n, (p, _) in self.procs.items():
+        self.pidfds = {}
+        for name, (proc, _) in self.procs.items():  # readable when the process exits (Linux >= 5.3)
             try:
-                fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
-                out[n] = round((int(fields[11]) + int(fields[12])) / tick, 2)
-            except (OSError, IndexError, ValueError):
-                out[n] = None
-        return out
+                self.pidfds[name] = os.pidfd_open(proc.pid)
+            except (AttributeError, OSError):
+                self.pidfds[name] = None
+
+    def status(self, name) -> dict:
+        """The node's status file (ros_common.StatusFile): phase, progress, at exit its publish counts."""
+        return read_status(self.log_dir / f"status-{name}.json")
 
     def progress(self):
-        """(sim t, pixel error, target visible) from the ibvs node's last progress line, or None."""
-        for line in reversed(self.tail("ibvs", 4).splitlines()):
-            if "progress: t = " in line:
-                try:
-                    t, e, vis = line.split("progress: t = ")[1].split(", ")[:3]
-                    return float(t.split()[0]), float(e.split()[2]), vis.endswith(" visible")
-                except (ValueError, IndexError):
-                    return None
-        return None
+        """(sim t, pixel error or None, target visible) from the ibvs node's status, or None."""
+        st = self.status("ibvs")
+        return (st["t"], st.get("pixel_error_px"), bool(st.get("visible"))) if "t" in st else None
+
+    def wait_any(self, timeout: float, wake_fd: int) -> None:
+        """Block until a node exits, a signal arrives (wake_fd: signal.set_wakeup_fd) or timeout."""
+        import select
+
+        fds = [wake_fd] + [fd for fd in self.pidfds.values() if fd is not None]
+        r, _, _ = select.select(fds, [], [], timeout)
+        if wake_fd in r:
+            os.read(wake_fd, 512)
 
     def poll(self):
         return {n: p.poll() for n, (p, _) in self.procs.items()}
@@ -226,6 +243,9 @@ class Graph:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
             log.close()
+            fd = self.pidfds.pop(n, None) if hasattr(self, "pidfds") else None
+            if fd is not None:
+                os.close(fd)
 
 
 def main(argv=None) -> int:
@@ -277,7 +297,10 @@ def main(argv=None) -> int:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
-        p["counts_file"] = str(run_dir / f"counts-{name}.json")  # what it published, written at exit
+        p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published
+        # lockstep: a reader that falls behind slows the graph down, nothing is dropped; realtime: never block
+        p["publish_policy"] = "drop" if args.realtime else "block"
+        p["publish_timeout_s"] = PUBLISH_TIMEOUT_S
     params["plant"]["start_timeout_s"] = START_TIMEOUT_S
     interrupted = []
 
@@ -286,6 +309,9 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    wake_r, wake_w = os.pipe()  # a signal wakes the main loop's wait at once
+    os.set_blocking(wake_w, False)
+    signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
         lease, graph = connect(env_for, params, run_dir, bag, interrupted)
@@ -300,7 +326,7 @@ def main(argv=None) -> int:
     rc = 0
     try:
         while True:
-            time.sleep(0.2)
+            graph.wait_any(PROGRESS_PERIOD_S, wake_r)  # a node's exit, a signal, or time for a progress line
             states = graph.poll()
             if interrupted:
                 if kept_alive:  # the scenario had finished: a normal end
@@ -309,7 +335,7 @@ def main(argv=None) -> int:
                 print(f"\ninterrupted ({signal.Signals(interrupted[0]).name}): stopping the graph", file=sys.stderr)
                 rc = 128 + interrupted[0]
                 break
-            if args.keep_alive and not kept_alive and "keep_alive: idle" in graph.tail("plant", 3):
+            if args.keep_alive and not kept_alive and graph.status("plant").get("phase") == "idle":
                 kept_alive = True
                 print(f"\nscenario done; the graph stays up in domain {lease.domain_id} for inspection "
                       "(ros2 topic/node/param, scripts/topic.py). Ctrl-C to stop and evaluate.", flush=True)
@@ -319,9 +345,7 @@ def main(argv=None) -> int:
                 if states["plant"] != 0:
                     print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
                     rc = 1
-                else:
-                    time.sleep(2.0)  # let the last messages reach the recorder before stopping it
-                break
+                break  # (the others deliver what they published, acknowledged, when they are stopped)
             dead = [n for n, s in states.items() if s is not None]
             if dead:
                 n = dead[0]
@@ -336,20 +360,24 @@ def main(argv=None) -> int:
                     sim_start = sim_start or (time.monotonic(), pr[0])
                     el = time.monotonic() - sim_start[0]
                     rtf = f"{(pr[0] - sim_start[1]) / el:5.2f}x" if el > 1 else "  -  "
-                    line = (f"sim {pr[0]:6.1f} / {duration:g} s  {rtf} real time  pixel error {pr[1]:6.2f} px  "
+                    err = f"{pr[1]:6.2f} px" if pr[1] is not None else "   -   "
+                    line = (f"sim {pr[0]:6.1f} / {duration:g} s  {rtf} real time  pixel error {err}  "
                             f"target {'visible' if pr[2] else 'NOT VISIBLE'}")
                 print(f"\r  {line:<90s}", end="", flush=True)
     finally:
-        cpu = graph.cpu_seconds()
-        done = [ln for ln in graph.tail("plant", 3).splitlines() if "done:" in ln and "cpu " in ln]
-        if done and cpu.get("plant") is None:  # the plant has exited: it logs its own CPU time
-            cpu["plant"] = float(done[-1].rsplit("cpu ", 1)[1].split()[0])
-        sim_wall = float(done[-1].split(" s wall")[0].rsplit(" ", 1)[1]) if done and " s wall" in done[-1] else None
-        plant_summary = done[-1].split("done: ", 1)[1] if done else None
-        graph.stop([n for n in graph.procs if n != "recorder"])
+        signal.set_wakeup_fd(-1)
+        for fd in (wake_r, wake_w):
+            os.close(fd)
+        # nodes deliver what they published (up to PUBLISH_TIMEOUT_S for a reader that is behind) when stopped;
+        # after a failure (a node died: its readers' acks never come) the run is lost anyway: 15 s
+        graph.stop([n for n in graph.procs if n != "recorder"], timeout=PUBLISH_TIMEOUT_S + 15.0 if rc == 0 or interrupted else 15.0)
         if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
             graph.stop(["recorder"], timeout=90.0)
         lease.release()
+    statuses = {n: graph.status(n) for n in graph.procs}
+    cpu = {n: st.get("cpu_s") for n, st in statuses.items()}  # each node's own process time, at its exit
+    plant_summary = statuses.get("plant", {}).get("summary")
+    sim_wall = plant_summary.get("flight_wall_s") if plant_summary else None
     wall = time.monotonic() - wall0
     if not args.quiet and sys.stdout.isatty():
         print()
@@ -387,6 +415,9 @@ def main(argv=None) -> int:
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
     shortfall = bag_shortfall(run_dir, list(params), bmeta["topic_counts"])
+    from flatservo_sim.bag_tools import record_published
+
+    record_published(bag, published_counts(run_dir, list(params))[0])  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(f"{sc.name} / {args.controller}  (graph, {pacing}, domain {lease.domain_id})")
     print(format_table(metrics))

@@ -68,14 +68,14 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
             "detector": {"/vision/target": 61, "/vision/status": 61}, "ibvs": {"/ibvs/reference": 401},
             "controller": {"/controller/command": 401}}
     for n, c in sent.items():
-        (tmp_path / f"counts-{n}.json").write_text(_json.dumps({"node": n, "published": c}))
+        (tmp_path / f"status-{n}.json").write_text(_json.dumps({"node": n, "phase": "exited", "published": c}))
     complete = {t: c for d in sent.values() for t, c in d.items()}
     complete["/clock"] = 120  # best effort: not checked
     assert rg.bag_shortfall(tmp_path, nodes, complete) == []
     short = dict(complete, **{"/camera/image_raw": 19})
     assert rg.bag_shortfall(tmp_path, nodes, short) == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
-    (tmp_path / "counts-ibvs.json").unlink()
-    assert rg.bag_shortfall(tmp_path, nodes, complete) == ["/ibvs/reference: ibvs reported no publish count (FileNotFoundError)"]
+    (tmp_path / "status-ibvs.json").write_text(_json.dumps({"node": "ibvs", "phase": "running"}))  # died: no final status
+    assert rg.bag_shortfall(tmp_path, nodes, complete) == ["/ibvs/reference: ibvs reported no publish count (no final status file)"]
 
 
 def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, monkeypatch):
@@ -83,6 +83,7 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
     stopped, the lease released, the attempt's logs kept, and a new domain tried; a second failure
     on the last attempt is left to the main loop (which reports it and exits 1)."""
     import importlib.util
+    import json as _json
 
     spec = importlib.util.spec_from_file_location("run_graph", Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py")
     rg = importlib.util.module_from_spec(spec)
@@ -103,12 +104,13 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
             proc = Proc()
             self.log_dir, self.procs, self.n = log_dir, {"plant": (proc, None)}, len(attempts)
             attempts.append(env)
-            text = ("[ERROR] [1] [plant]: the graph did not connect within 20 s: ibvs waiting: x\n" if self.n == 0
-                    else "[INFO] [1] [plant]: subscribers matched: starting\n")
-            (log_dir / "plant.log").write_text(text)
+            (log_dir / "plant.log").write_text(f"attempt {self.n}\n")
+            st = ({"phase": "failed", "reason": "not_connected", "missing": ["ibvs waiting: x"]} if self.n == 0
+                  else {"phase": "running", "t": 0.0})
+            (log_dir / "status-plant.json").write_text(_json.dumps(dict(st, node="plant")))
 
-        def tail(self, name, n=12):
-            return (self.log_dir / f"{name}.log").read_text()
+        def status(self, name):
+            return _json.loads((self.log_dir / f"status-{name}.json").read_text())
 
         def poll(self):
             return {"plant": 3 if self.n == 0 else None}
@@ -129,5 +131,6 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
     lease, graph = rg.connect(lambda: (FakeLease(len(attempts) + 10), {"ROS_DOMAIN_ID": str(len(attempts) + 10)}),
                               {"plant": {}}, tmp_path, bag, [])
     assert len(attempts) == 2 and released == [10] and lease.domain_id == 11 and graph.n == 1
-    assert (tmp_path / "plant.attempt1.log").exists() and "did not connect" in (tmp_path / "plant.attempt1.log").read_text()
+    assert (tmp_path / "plant.attempt1.log").read_text() == "attempt 0\n"
+    assert _json.loads((tmp_path / "status-plant.attempt1.json").read_text())["reason"] == "not_connected"
     assert not bag.exists()  # the failed attempt's (empty) bag is removed before the next recorder starts

@@ -99,13 +99,19 @@ def test_graph_is_deterministic(tmp_path):
     assert len(ca) == 8 * 200 + 1 and ca == cb  # bit-identical command streams
 
 
-def flying(p, tmp, seconds):
-    """Wait until the plant has started the flight, then let it fly `seconds` of wall time."""
-    end = time.monotonic() + 120
-    while "subscribers matched: starting" not in ((tmp / "plant.log").read_text() if (tmp / "plant.log").exists() else ""):
-        assert p.poll() is None and time.monotonic() < end, p.communicate()
-        time.sleep(0.2)
-    time.sleep(seconds)
+def plant_phase(tmp):
+    from flatservo_vision.ros_common import read_status
+
+    return read_status(tmp / "status-plant.json")
+
+
+def flying(p, tmp, sim_s):
+    """Wait (on the plant's status file) until the flight has reached sim time `sim_s`."""
+    end = time.monotonic() + 180
+    while not (plant_phase(tmp).get("phase") in ("running", "done", "idle") and plant_phase(tmp).get("t", 0.0) >= sim_s):
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < end, f"the flight did not reach t = {sim_s} s within 180 s: {plant_phase(tmp)}"
+        time.sleep(0.1)
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -258,9 +264,9 @@ def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "3", "--keep-alive", "--summary-json", str(tmp_path / "m.json"), wait=False)
     started(p, tmp_path, 0.0)
     end = time.monotonic() + 120
-    while "keep_alive: idle" not in (tmp_path / "plant.log").read_text() and time.monotonic() < end:
-        assert p.poll() is None, p.communicate()
-        time.sleep(0.2)
+    while plant_phase(tmp_path).get("phase") != "idle":
+        assert p.poll() is None and time.monotonic() < end, p.communicate()
+        time.sleep(0.1)
     time.sleep(3.0)  # well after the scenario's end: everything still up
     pids = json.loads((tmp_path / "pids.json").read_text())  # of the start that connected
     assert p.poll() is None and all(alive(pid) for pid in pids.values())
@@ -330,3 +336,69 @@ def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
     assert rc == 3, log
     assert "did not connect within 8 s" in log and "detector: no status" in log, log
     assert "subscribers matched: starting" not in log
+
+
+def published_counts(tmp):
+    """{topic: n} from the nodes' final status files (what each publisher reports having sent)."""
+    from flatservo_vision.ros_common import read_status
+
+    out = {}
+    for f in tmp.glob("status-*.json"):
+        if ".attempt" not in f.name:
+            out.update(read_status(f).get("published", {}))
+    return out
+
+
+def test_a_paused_recorder_slows_the_graph_and_loses_nothing(tmp_path):
+    """SIGSTOP the recorder for 20 s in a lockstep flight, then SIGCONT: the writers' histories fill,
+    the publishers wait for it (block policy) instead of failing or dropping, the run finishes with
+    exit 0 and the bag holds every message each publisher reports having sent."""
+    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "30", "--summary-json", str(tmp_path / "m.json"), wait=False)
+    started(p, tmp_path, 0.0)
+    flying(p, tmp_path, 2.0)
+    rec = json.loads((tmp_path / "graph.json").read_text())["pids"]["recorder"]
+    os.kill(rec, signal.SIGSTOP)
+    try:
+        time.sleep(20.0)  # the fault itself: 20 s of a recorder that takes nothing
+        assert p.poll() is None, p.communicate()
+    finally:
+        os.kill(rec, signal.SIGCONT)
+    out, err = p.communicate(timeout=600)
+    assert p.returncode == 0, out + err
+    counts = json.loads((tmp_path / "m.json").read_text())["topic_counts"]
+    sent = published_counts(tmp_path)
+    assert sent["/quad/odom"] == 30 * 200 + 1
+    for topic in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/camera/image_raw",
+                  "/camera/camera_info", "/vision/target", "/vision/status"):
+        assert counts[topic] == sent[topic], (topic, counts[topic], sent[topic])
+    assert_no_orphans(tmp_path)
+
+
+def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
+    """A user's subscriber that takes 50 ms per message (a slow `ros2 topic echo`) on the images and
+    the odometry: no node dies, the run ends 0 with a complete bag, and the extra subscriber got data."""
+    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6", "--summary-json", str(tmp_path / "m.json"), wait=False)
+    started(p, tmp_path, 0.0)
+    end = time.monotonic() + 120
+    while not (tmp_path / "graph.json").exists():
+        assert p.poll() is None and time.monotonic() < end, p.communicate()
+        time.sleep(0.1)
+    from flatservo_vision.ros_common import ros_env
+
+    domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
+    got = tmp_path / "extra.json"
+    extra = subprocess.Popen([sys.executable, str(ROOT / "tests" / "slow_subscriber.py"), str(got), "0.05",
+                              "/camera/image_raw:sensor_msgs/msg/Image", "/quad/odom:nav_msgs/msg/Odometry"],
+                             env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=600)
+    finally:
+        os.killpg(extra.pid, signal.SIGINT)
+        extra_out = extra.communicate(timeout=60)[0]
+    assert p.returncode == 0, out + err
+    counts = json.loads((tmp_path / "m.json").read_text())["topic_counts"]
+    assert counts["/quad/odom"] == counts["/controller/command"] == 6 * 200 + 1
+    assert counts["/camera/image_raw"] == 6 * 30 + 1
+    received = json.loads(got.read_text())
+    assert received["/camera/image_raw"] > 0 and received["/quad/odom"] > 0, (received, extra_out)
+    assert_no_orphans(tmp_path)

@@ -204,8 +204,13 @@ def make_node():
                     u, v = self.last_uv
                     us, vs = self.gen.ibvs.p.desired_px
                     seen = math.isfinite(u)
-                    self.get_logger().info(f"progress: t = {t:.1f} s, e = {math.hypot(u - us, v - vs) if seen else math.nan:.2f} px, "
+                    err = math.hypot(u - us, v - vs) if seen else None
+                    self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
                                            f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
+                    r = getattr(self, "readiness", None)
+                    if r is not None:  # the same, as data (ros_common.StatusFile): run_graph's progress line
+                        r.status.update("running", t=t, pixel_error_px=err, visible=seen,
+                                        target_state=STATE_NAMES[out.target_state])
 
         def watchdog(self):
             if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:

@@ -72,6 +72,7 @@ def info_text(bag: Path) -> str:
         "Compression:       " + (
             f"{mcap_chunk_compression(bag / files[0])} (mcap chunks)" if info.get("storage_identifier") == "mcap" and files
             else f"{info.get('compression_format') or 'none'} ({info.get('compression_mode') or 'none'})"),
+        completeness_line(info),
         "Topic information:",
     ]
     for t in info["topics_with_message_count"]:
@@ -80,3 +81,56 @@ def info_text(bag: Path) -> str:
         lines.append(f"  Topic: {m['name']} | Type: {m['type']} | Count: {n} | Frequency: {hz} | "
                      f"Serialization Format: {m.get('serialization_format', 'cdr')}")
     return "\n".join(lines)
+
+
+PUBLISHED_KEY = "flatservo_published"
+"""custom_data key of metadata.yaml: JSON {topic: messages its publisher reports having sent},
+written by run_graph after the recorder closed the bag (record_published); `bag.py info` checks it."""
+
+
+def shortfall(published: dict, recorded: dict) -> list[str]:
+    """Each topic's count in the bag against its publisher's report. [] = complete."""
+    out = []
+    for topic, sent in published.items():
+        got = recorded.get(topic, 0)
+        if got < sent:
+            out.append(f"{topic}: {got} of {sent} published messages recorded (short by {sent - got})")
+    return out
+
+
+def record_published(bag: Path, published: dict) -> None:
+    """Store the publishers' counts in the bag's metadata.yaml (custom_data[PUBLISHED_KEY])."""
+    import json
+
+    from .bag_reindex import write_metadata
+
+    bag = Path(bag)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    info["custom_data"] = dict(info.get("custom_data") or {}, **{PUBLISHED_KEY: json.dumps(published, sort_keys=True)})
+    write_metadata(bag, meta)
+
+
+def completeness(info: dict) -> list[str] | None:
+    """The completeness check of a bag's metadata: None when it carries no publisher counts (a bag
+    not recorded by run_graph), else shortfall() of its topics' counts."""
+    import json
+
+    raw = (info.get("custom_data") or {}).get(PUBLISHED_KEY)
+    if raw is None:
+        return None
+    try:
+        published = json.loads(raw)
+    except ValueError:
+        return [f"custom_data {PUBLISHED_KEY} is not JSON"]
+    recorded = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    return shortfall(published, recorded)
+
+
+def completeness_line(info: dict) -> str:
+    short = completeness(info)
+    if short is None:
+        return "Complete:          not checked (no publisher counts in the metadata)"
+    if not short:
+        return "Complete:          yes (every topic holds what its publisher reports having sent)"
+    return "Complete:          NO -- " + "; ".join(short)

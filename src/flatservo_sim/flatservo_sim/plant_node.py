@@ -102,6 +102,7 @@ def make_node():
 
             from flatservo_vision.graph_table import READY_TOPIC
             self.readiness = GraphReadiness(self)
+            self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
             self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
             self.created_at = time.monotonic()
             if self.readiness.nodes:
@@ -124,6 +125,7 @@ def make_node():
             if time.monotonic() - self.created_at > self.start_timeout:
                 why = own + [self.statuses.get(n, f"{n}: no status (not started, or not discovered)") for n in waiting]
                 self.get_logger().error(f"the graph did not connect within {self.start_timeout:g} s: " + " | ".join(why))
+                self.status.update("failed", reason="not_connected", missing=why)
                 raise SystemExit(EXIT_STALL)
             return False
 
@@ -179,6 +181,7 @@ def make_node():
                     self.started = True
                     self.started_at = time.monotonic()
                     self.get_logger().info("subscribers matched: starting")
+                    self.status.update("running", t=0.0, steps=self.n_steps)
                     if self.pacing == "realtime":
                         from rclpy.clock import Clock as RosClock, ClockType
 
@@ -187,8 +190,10 @@ def make_node():
                     self.publish_step()
                 return
             if not self.finished and time.monotonic() - self.last_progress > self.step_timeout:
-                self.get_logger().error(f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
-                                        f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
+                why = (f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
+                       f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
+                self.get_logger().error(why)
+                self.status.update("failed", reason="stalled", detail=why)
                 raise SystemExit(EXIT_STALL)
 
         def on_command(self, msg):
@@ -230,10 +235,16 @@ def make_node():
             else:
                 self.quad.step(u, dt, steps=self.sub_steps)
             self.k += 1
-            if self.k % (10 * self.control_rate) == 0:
-                self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
+            if self.k % 20 == 0:
+                self.status.update(t=self.k / self.control_rate)  # (written at most every 0.5 s)
+                if self.k % (10 * self.control_rate) == 0:
+                    self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
             if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
+                wall = time.monotonic() - self.started_at
+                summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
+                           "rotor_saturation": self.quad.sat.fraction, "steps": self.n_steps}
                 if self.pacing == "realtime":
+                    summary.update(deadline_misses=self.misses, overruns=self.overruns)
                     timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
                     if self.timing_file:
                         with open(self.timing_file, "w") as f:
@@ -244,8 +255,11 @@ def make_node():
                     rt = sorted(self.round_trips)
                     timing = (f"step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, "
                               f"max {rt[-1] * 1e3:.2f} ms")
-                self.get_logger().info(f"done: {self.duration:g} s simulated in {time.monotonic() - self.started_at:.2f} s wall; "
+                    summary.update(round_trip_ms={"median": rt[len(rt) // 2] * 1e3, "p90": rt[int(0.9 * len(rt))] * 1e3,
+                                                  "max": rt[-1] * 1e3})
+                self.get_logger().info(f"done: {self.duration:g} s simulated in {wall:.2f} s wall; "
                                        f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
+                self.status.update("done" if not self.keep_alive else "idle", t=self.duration, summary=summary)
                 if not self.keep_alive:
                     raise SystemExit(0)
                 self.finished = True

@@ -151,8 +151,14 @@ class GraphReadiness:
         from .graph_table import READY_TOPIC, node_expectations
 
         raw = declare(node, "graph_nodes", "", "comma-separated nodes of this graph (start-up check; '' = none)")
-        self.counts_file = declare(node, "counts_file", "", "JSON file: messages published per topic, written at exit ('' = none)")
-        self.published = count_publishes(node)
+        path = declare(node, "status_file", "", "JSON status file for run_graph: phase, progress, publish counts at exit ('' = none)")
+        policy = declare(node, "publish_policy", "block", "a publish that fails: block (retry; lockstep) or drop (count; realtime)",
+                         lambda v: v in PUBLISH_POLICIES, " or ".join(PUBLISH_POLICIES))
+        timeout = declare(node, "publish_timeout_s", 90.0, "block policy: wall seconds a publish may keep failing before the node stops",
+                          positive, "> 0")
+        self.policy, self.publish_timeout = policy, timeout
+        self.status = StatusFile(path, node.get_name())
+        self.published, self.publish_failures = count_publishes(node, policy, timeout, self.status)
         self.node, self.name = node, node.get_name()
         self.nodes = [n.strip() for n in raw.split(",") if n.strip()]
         self.pubs, self.subs = node_expectations(self.name, self.nodes)
@@ -188,39 +194,131 @@ class GraphReadiness:
             m.data = text
             self.pub.publish(m)
             self.last = text
+            if self.status.fields["phase"] in ("starting", "waiting"):  # not over a later phase (the plant's running)
+                self.status.update("ready" if not miss else "waiting", missing=miss)
         if not miss:
             self.ready = True
             self.timer.cancel()
         return self.ready
 
 
-def count_publishes(node) -> dict:
-    """{topic: messages published} of every publisher the node has now, counted as they are
-    published (each publisher's publish is wrapped). What run_graph compares with the bag."""
-    counts = {}
+EXIT_PUBLISH_FAILED = 5
+PUBLISH_POLICIES = ("block", "drop")
+
+
+class PublishFailed(SystemExit):
+    """A publish that could not be completed (block policy, after publish_timeout_s): the node exits
+    with EXIT_PUBLISH_FAILED after logging node and topic."""
+
+    def __init__(self):
+        super().__init__(EXIT_PUBLISH_FAILED)
+
+
+def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status=None) -> tuple[dict, dict]:
+    """Wrap every publisher the node has now: count what it publishes ({topic: n}, what run_graph
+    compares with the bag) and handle a publish that fails ({topic: n failed attempts}).
+
+    A reliable keep-all writer whose history is full of samples a reader has not acknowledged (a
+    paused or slow recorder) blocks in publish for Fast DDS's max_blocking_time and then fails with
+    RCLError "cannot publish data" (seen: the controller died of it behind the niced recorder).
+    policy "block" (lockstep): the publish is attempted again -- each attempt itself waits inside the
+    DDS writer for room in its history -- so the graph slows to the slowest reader's pace and loses
+    nothing; after timeout_s of failing it logs node and topic and raises PublishFailed.
+    policy "drop" (realtime): the message is dropped, counted and logged (throttled); the control
+    loop goes on.
+    """
+    import time
+
+    from rclpy._rclpy_pybind11 import RCLError
+
+    counts, failures = {}, {}
+    log = node.get_logger()
     for pub in list(node.publishers):
         topic, inner = pub.topic_name, pub.publish
         counts.setdefault(topic, 0)
+        failures.setdefault(topic, 0)
 
         def publish(msg, _inner=inner, _topic=topic):
-            _inner(msg)
-            counts[_topic] += 1  # after: a publish that raised was not sent
+            first = None
+            while True:
+                try:
+                    _inner(msg)
+                    break
+                except RCLError as exc:
+                    failures[_topic] += 1
+                    now = time.monotonic()
+                    first = first or now
+                    if policy == "drop":
+                        log.warn(f"{_topic}: publish failed ({exc}); dropped ({failures[_topic]} so far)",
+                                 throttle_duration_sec=2.0)
+                        return
+                    if now - first > timeout_s:
+                        log.error(f"{node.get_name()}: cannot publish on {_topic} for {timeout_s:g} s ({exc}): "
+                                  "a subscriber stopped acknowledging; stopping")
+                        if status is not None:
+                            status.update("failed", reason="publish_failed", topic=_topic, force=True)
+                        raise PublishFailed() from None
+                    if failures[_topic] % 50 == 1:
+                        log.warn(f"{_topic}: a subscriber is not keeping up (publish blocked); waiting for it")
+            counts[_topic] += 1  # after: a publish that failed was not sent
         pub.publish = publish
-    return counts
+    return counts, failures
 
 
-def write_counts(node) -> None:
-    """At exit: the node's publish counts to its counts_file (atomically), if it has one."""
-    r = getattr(node, "readiness", None)
-    if r is None or not r.counts_file:
-        return
+class StatusFile:
+    """The node's account for run_graph and the tests -- the control plane as data, not log text: a
+    JSON object at `path`, replaced atomically (write + rename), at every phase change and at most
+    every `period_s` otherwise. Fields: node, phase, wall (steady clock s), plus what the node
+    adds (plant: t, summary; ibvs: t, pixel_error_px, visible, target_state); at exit (write_status)
+    also published and publish_failures per topic. '' = no file."""
+
+    def __init__(self, path: str, name: str, period_s: float = 0.5):
+        self.path, self.name, self.period = path, name, period_s
+        self.fields = {"node": name, "phase": "starting"}
+        self.last = -1e9
+
+    def update(self, phase: str | None = None, force: bool = False, **fields) -> None:
+        import time
+
+        changed = phase is not None and phase != self.fields["phase"]
+        if phase is not None:
+            self.fields["phase"] = phase
+        self.fields.update(fields)
+        now = time.monotonic()
+        if self.path and (changed or force or now - self.last >= self.period):
+            self.last = now
+            self.fields["wall"] = now
+            write_json_atomic(self.path, self.fields)
+
+
+def write_json_atomic(path: str, obj) -> None:
     import json
 
-    path = r.counts_file
     tmp = f"{path}.tmp"
     with open(tmp, "w") as f:
-        json.dump({"node": node.get_name(), "published": r.published}, f)
+        json.dump(obj, f)
     os.replace(tmp, path)
+
+
+def read_status(path) -> dict:
+    """A node's StatusFile, {} while it has none (not written yet, or no such node)."""
+    import json
+
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def write_status(node, phase: str = "exited") -> None:
+    """At exit: the node's final status with its publish counts (what run_graph checks the bag against)."""
+    r = getattr(node, "readiness", None)
+    if r is None or not r.status.path:
+        return
+    if r.status.fields["phase"] in ("failed",):  # keep the reason; add the counts
+        phase = "failed"
+    r.status.update(phase, force=True, published=r.published, publish_failures=r.publish_failures,
+                    cpu_s=round(__import__("time").process_time(), 3))
 
 
 def declare_double_array(node, name: str, description: str = "") -> list:
@@ -256,21 +354,27 @@ def nonneg(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v) and v >= 0
 
 
-def deliver(node, timeout_s: float = 5.0) -> None:
+def deliver(node, timeout_s: float = 5.0) -> list[str]:
     """Before a node goes away: let its reliable publishers deliver what they sent (a subscriber
-    that has not acknowledged the last messages would lose them with the writer). At most
-    timeout_s in all (a subscriber that died never acknowledges)."""
+    that has not acknowledged the last messages would lose them with the writer: seen when the
+    recorder was paused (SIGSTOP) for 20 s and the publishers exited after 5 s of waiting, 3201 of
+    4001 odometry messages lost). At most timeout_s in all (a subscriber that died never
+    acknowledges). -> the topics not acknowledged in time (logged)."""
     import time
 
     from rclpy.duration import Duration
 
     end = time.monotonic() + timeout_s
+    late = []
     for pub in list(node.publishers):
         try:
             if not pub.wait_for_all_acked(Duration(seconds=max(0.0, end - time.monotonic()))):
-                node.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages")
+                late.append(pub.topic_name)
+                node.get_logger().error(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
+                                        f"within {timeout_s:g} s; what they did not take is lost")
         except Exception:  # a publisher already destroyed, or a context shut down
             pass
+    return late
 
 
 def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
@@ -328,11 +432,15 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
         return 0
     finally:
         if node is not None:
-            deliver(node)
+            r = getattr(node, "readiness", None)
+            # lockstep (block): the run is not over until every reader has every message
+            late = deliver(node, r.publish_timeout if r is not None and r.policy == "block" else 5.0)
+            if late and r is not None:
+                r.status.update(unacknowledged=late)
             try:
-                write_counts(node)
+                write_status(node)
             except OSError as exc:
-                print(f"[ERROR] cannot write the publish counts: {exc}", file=sys.stderr, flush=True)
+                print(f"[ERROR] cannot write the status file: {exc}", file=sys.stderr, flush=True)
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

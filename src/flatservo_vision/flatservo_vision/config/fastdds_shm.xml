@@ -8,6 +8,10 @@
      play, topic tools), so the default left late participants to be found only through others.
      It did not remove every start-up failure: a pair (ibvs -> recorder) still went unmatched once
      in a fresh-clone run; run_graph retries such a start (scripts/run_graph.py, START_ATTEMPTS).
+     leaseDuration 60 s (default 20 s): a participant that is paused (SIGSTOP, a debugger, a swapped-out
+     process) for 20 s was dropped by its peers, which then freed the samples it had not acknowledged:
+     a recorder paused for 20 s lost 3159 of 4001 odometry messages. With 60 s a pause of up to ~55 s
+     costs nothing; a process that died is noticed after 60 s (run_graph notices a dead node at once).
      Used by every flatservo node unless FASTRTPS_DEFAULT_PROFILES_FILE is already set. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -26,6 +30,12 @@
   </transport_descriptors>
   <participant profile_name="flatservo_participant" is_default_profile="true">
     <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>60</sec></leaseDuration>
+          <leaseAnnouncement><sec>3</sec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
       <userTransports>
         <transport_id>flatservo_shm</transport_id>
         <transport_id>flatservo_udp</transport_id>
