@@ -23,3 +23,8 @@ wind:                     # none by default; --wind MEAN_MPS sets the mean speed
   tau: 2.0
 evaluation:
   settle_s: 20
+  targets:                # the summary's verdict (docs/results.md: the core issue's targets, no wind)
+    fov_fraction: ">= 1.0"
+    pixel_rms_px: "<= 2"
+    position_rms_m: "<= 0.05"
+    max_tilt_deg: "<= 35"

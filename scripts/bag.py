@@ -26,25 +26,26 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
     i = sub.add_parser("info", help="summary of a bag: duration, topics, types, counts, frequency")
-    i.add_argument("bag", type=Path)
+    i.add_argument("bag", type=Path, help="rosbag2 directory (metadata.yaml + .mcap)")
     pl = sub.add_parser("plot", help="figures and metrics from a bag recorded by run_graph.py")
-    pl.add_argument("bag", type=Path)
-    pl.add_argument("--out", type=Path, required=True, metavar="DIR")
-    pl.add_argument("--summary-json", type=Path, default=None, metavar="FILE")
+    pl.add_argument("bag", type=Path, help="rosbag2 directory recorded by run_graph.py")
+    pl.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the PNG figures")
+    pl.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="also write the metrics as JSON")
     py = sub.add_parser("play", help="republish the recorded messages with their original timing")
-    py.add_argument("bag", type=Path)
-    py.add_argument("--topics", nargs="+", default=None)
-    py.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
+    py.add_argument("bag", type=Path, help="rosbag2 directory to play")
+    py.add_argument("--topics", nargs="+", default=None, help="play only these topics (default: all)")
+    py.add_argument("--rate", type=float, default=1.0, help="time scale, 2 = twice as fast (default: %(default)s)")
     py.add_argument("--clock", action="store_true", help="also publish /clock from the bag's time")
     py.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
-    py.add_argument("--loop", action="store_true")
-    py.add_argument("--domain-id", type=int, default=None)
+    py.add_argument("--loop", action="store_true", help="start again at the end, until Ctrl-C")
+    py.add_argument("--domain-id", type=int, default=None, help="ROS domain to publish in (default: a free one, printed)")
     py.add_argument("--wait-for-subscribers", nargs="+", default=(), metavar="TOPIC=N",
-                    help="before playing, wait until TOPIC has N matched subscribers (instead of a 1 s discovery pause)")
-    py.add_argument("--wait-timeout", type=float, default=30.0, metavar="S")
+                    help="before playing, wait until TOPIC has N matched subscribers (default: none)")
+    py.add_argument("--wait-timeout", type=float, default=30.0, metavar="S",
+                    help="seconds to wait for --wait-for-subscribers (default: %(default)s)")
     rx = sub.add_parser("reindex", help="make a bag whose recorder was killed readable again (rewrites the "
                                          ".mcap summary and metadata.yaml; loses at most the last unfinished chunk)")
-    rx.add_argument("bag", type=Path)
+    rx.add_argument("bag", type=Path, help="rosbag2 directory whose recorder was killed")
     a = p.parse_args(argv)
     try:
         if a.cmd == "reindex":
@@ -65,13 +66,14 @@ def main(argv=None) -> int:
                 print("bag.py: error: the bag is incomplete: " + "; ".join(short), file=sys.stderr)
                 return 4
             return 0
-        from flatservo_sim.evaluation import evaluate, format_table
+        from flatservo_sim.evaluation import evaluate
+        from flatservo_sim.summary import format_summary
         from flatservo_sim.plots import write_figures
 
         frames, ticks, meta = read_run(a.bag)
         meta.setdefault("wall_s", float("nan"))
         m = evaluate(frames, ticks, meta)
-        print(format_table(m))
+        print(format_summary(m, [tuple(t) for t in meta.get("targets") or ()]))
         if a.summary_json:
             a.summary_json.parent.mkdir(parents=True, exist_ok=True)
             a.summary_json.write_text(json.dumps(m, indent=2) + "\n")

@@ -66,7 +66,7 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--only", choices=sorted(BAGS), default=None)
+    p.add_argument("--only", choices=sorted(BAGS), default=None, help="regenerate only this bag (default: all)")
     a = p.parse_args(argv)
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     GOLDEN_DIR.mkdir(parents=True, exist_ok=True)

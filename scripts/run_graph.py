@@ -45,11 +45,12 @@ NODES = (  # (name, module)
 
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path (dynamic scenarios)")
-    p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE)
-    p.add_argument("--duration", type=_positive, default=None, metavar="S")
-    p.add_argument("--wind", type=nonneg(float), default=None, metavar="MPS")
-    p.add_argument("--seed", type=nonneg(int), default=0)
+    p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path, dynamic scenarios (default: %(default)s)")
+    p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE, help="controller mode (default: %(default)s)")
+    p.add_argument("--duration", type=_positive, default=None, metavar="S", help="simulated seconds (default: the scenario's)")
+    p.add_argument("--wind", type=nonneg(float), default=None, metavar="MPS",
+                   help="mean wind speed [m/s] with gusts (default: the scenario's)")
+    p.add_argument("--seed", type=nonneg(int), default=0, help="seed of the gusts and the camera noise (default: %(default)s)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", default=True, help="deterministic lockstep (default)")
     mode.add_argument("--realtime", action="store_true",
@@ -57,17 +58,20 @@ def build_parser():
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
     rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
-    p.add_argument("--summary-json", type=Path, default=None, metavar="FILE")
-    p.add_argument("--plots", type=Path, default=None, metavar="DIR")
-    p.add_argument("--domain-id", type=int, default=None, metavar="N")
+    p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write every metric as JSON")
+    p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures from the bag")
+    p.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS domain (default: a free one, leased and printed)")
     p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
-                   help="wall seconds a node may take to answer one step before the run stops (default 20)")
+                   help="wall seconds a node may take to answer one step before the run stops (default: %(default)s)")
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
                    help="fixed image-pipeline latency in control steps (default: the scenario's camera.latency_s, "
                         "else flatservo_control.generator.LATENCY_STEPS)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
+                   help="when stdout is not a terminal (CI logs, | tee): one progress line every S simulated "
+                        "seconds (default: %(default)s)")
     return p
 
 
@@ -277,7 +281,7 @@ def main(argv=None) -> int:
             "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
             "seed": args.seed, "wind_mps": args.wind, "pacing": pacing,
             "latency_steps": sc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps,
-            "occluders": [o.as_list() + [o.kind] for o in sc.occluders],
+            "occluders": [o.as_list() + [o.kind] for o in sc.occluders], "targets": [list(t) for t in sc.targets],
             "camera_faults": {"drop_rate": sc.camera_faults.drop_rate, "drop_bursts": sc.camera_faults.bursts_flat(),
                               "seed": sc.camera_faults.seed}}
     common = {"use_sim_time": "true"}
@@ -322,6 +326,7 @@ def main(argv=None) -> int:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 2
     sim_start = None
+    next_line = args.progress_every
     kept_alive = False
     rc = 0
     try:
@@ -352,6 +357,13 @@ def main(argv=None) -> int:
                 print(f"\nnode '{n}' died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)
                 rc = 1
                 break
+            if not args.quiet and not sys.stdout.isatty():  # a log: a whole line every --progress-every sim s
+                pr = graph.progress()
+                if pr is not None and pr[0] >= next_line:
+                    next_line = (pr[0] // args.progress_every + 1) * args.progress_every
+                    err = f"{pr[1]:.2f} px" if pr[1] is not None else "-"
+                    print(f"  sim t = {pr[0]:.1f} / {duration:g} s, {time.monotonic() - wall0:.0f} s wall, pixel error {err}, "
+                          f"target {'visible' if pr[2] else 'NOT VISIBLE'}", flush=True)
             if not args.quiet and sys.stdout.isatty():
                 pr = graph.progress()
                 if pr is None:
@@ -386,7 +398,8 @@ def main(argv=None) -> int:
             print(f"bag: {bag}")
         return rc
     from flatservo_sim.bag_eval import BagError, read_run
-    from flatservo_sim.evaluation import evaluate, format_table
+    from flatservo_sim.evaluation import evaluate
+    from flatservo_sim.summary import format_summary
 
     try:
         frames, ticks, bmeta = read_run(bag)
@@ -419,8 +432,7 @@ def main(argv=None) -> int:
 
     record_published(bag, published_counts(run_dir, list(params))[0])  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
-    print(f"{sc.name} / {args.controller}  (graph, {pacing}, domain {lease.domain_id})")
-    print(format_table(metrics))
+    print(format_summary(metrics, sc.targets))
     print(f"bag: {bag}")
     if shortfall:
         print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)

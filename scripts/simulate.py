@@ -17,7 +17,8 @@ from bootstrap import ensure_venv  # noqa: E402
 ensure_venv()
 
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
-from flatservo_sim.evaluation import evaluate, format_table  # noqa: E402
+from flatservo_sim.evaluation import evaluate  # noqa: E402
+from flatservo_sim.summary import format_summary  # noqa: E402
 from flatservo_sim.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
 from flatservo_sim.simulator import SimConfig, run  # noqa: E402
 
@@ -25,7 +26,7 @@ from flatservo_sim.simulator import SimConfig, run  # noqa: E402
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="paper-4.2",
-                   help=f"a scenario name ({', '.join(list_scenarios())}) or a path to a YAML file")
+                   help=f"a scenario name ({', '.join(list_scenarios())}) or a path to a YAML file (default: %(default)s)")
     p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE, help="controller mode (default: %(default)s)")
     p.add_argument("--wind", type=_nonneg(float), default=None, metavar="MEAN_MPS",
                    help="mean wind speed [m/s] with gusts (direction from the scenario)")
@@ -42,6 +43,9 @@ def build_parser():
                    help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
                         "flatservo_control.generator.LATENCY_STEPS, as the graph)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
+                   help="when stderr is not a terminal (CI logs, | tee): one progress line every S simulated "
+                        "seconds (default: %(default)s)")
     return p
 
 
@@ -69,9 +73,16 @@ def main(argv=None) -> int:
         print("simulate.py: error: --pixel-noise needs --render", file=sys.stderr)
         return 2
 
+    tty, next_line = sys.stderr.isatty(), [args.progress_every]
+
     def progress(t, total):
-        if not args.quiet and sys.stderr.isatty():
+        if args.quiet:
+            return
+        if tty:
             print(f"\r  sim t = {t:7.1f} / {total:.0f} s", end="", file=sys.stderr, flush=True)
+        elif t >= next_line[0] - 1e-9:  # a log: whole lines, no carriage returns
+            next_line[0] += args.progress_every
+            print(f"  sim t = {t:.1f} / {total:.0f} s", file=sys.stderr, flush=True)
 
     log = run(scenario, cfg, progress=progress)
     if not args.quiet and sys.stderr.isatty():
@@ -80,8 +91,8 @@ def main(argv=None) -> int:
     metrics["measurement"] = "render+detect" if args.render else "projection"
     if measure is not None:
         metrics["detector_status_counts"] = measure.status_counts
-    print(f"{scenario.name} / {args.controller}  ({scenario.source})")
-    print(format_table(metrics))
+    print(format_summary(metrics, scenario.targets))
+    print(f"scenario file: {scenario.source}")
     if args.summary_json:
         args.summary_json.parent.mkdir(parents=True, exist_ok=True)
         args.summary_json.write_text(json.dumps(metrics, indent=2, allow_nan=True) + "\n")

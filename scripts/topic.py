@@ -22,20 +22,21 @@ ensure_venv()
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--domain-id", type=int, default=None)
+    p.add_argument("--domain-id", type=int, default=None, help="ROS domain of the graph (default: $ROS_DOMAIN_ID)")
     sub = p.add_subparsers(dest="cmd", required=True)
     ls = sub.add_parser("list")
-    ls.add_argument("-t", "--show-types", action="store_true")
+    ls.add_argument("-t", "--show-types", action="store_true", help="also print each topic's message type")
     ec = sub.add_parser("echo")
-    ec.add_argument("topic")
-    ec.add_argument("--once", action="store_true")
-    ec.add_argument("--field", default=None)
+    ec.add_argument("topic", help="topic name, e.g. /vision/target")
+    ec.add_argument("--once", action="store_true", help="print one message and exit")
+    ec.add_argument("--field", default=None, help="print only this field (dotted path, e.g. pose.pose.position)")
     hz = sub.add_parser("hz")
-    hz.add_argument("topic")
-    hz.add_argument("--window", type=int, default=10000)
+    hz.add_argument("topic", help="topic name, e.g. /quad/odom")
+    hz.add_argument("--window", type=int, default=10000, help="messages in the rate window (default: %(default)s)")
     hz.add_argument("--duration", type=float, default=None, help="stop after S seconds (default: Ctrl-C)")
     for sp in (ls, ec, hz):
-        sp.add_argument("--domain-id", type=int, default=None, dest="domain_id_sub")
+        sp.add_argument("--domain-id", type=int, default=None, dest="domain_id_sub",
+                        help="ROS domain of the graph (default: $ROS_DOMAIN_ID)")
     a = p.parse_args(argv)
     domain = a.domain_id_sub if a.domain_id_sub is not None else a.domain_id
     if domain is not None:

@@ -24,7 +24,7 @@ def test_summary_json_and_plots(tmp_path):
     pngs = sorted(p.name for p in (tmp_path / "fig").glob("*.png"))
     assert pngs == ["altitude.png", "attitude.png", "image_error.png", "robot_inputs.png", "target_loss.png", "trajectories.png"]
     assert all((tmp_path / "fig" / p).stat().st_size > 10_000 for p in pngs)
-    assert "fov_fraction" in r.stdout
+    assert "P in the image" in r.stdout and "tracking:" in r.stdout and "safety:" in r.stdout
 
 
 def test_bad_arguments_exit_2_with_a_message(tmp_path):

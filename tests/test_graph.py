@@ -402,3 +402,22 @@ def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
     received = json.loads(got.read_text())
     assert received["/camera/image_raw"] > 0 and received["/quad/odom"] > 0, (received, extra_out)
     assert_no_orphans(tmp_path)
+
+
+def test_a_30_s_graph_run_prints_finite_figures_and_progress_lines(tmp_path):
+    """paper-4.2 for 30 s (the car starts at 20 s, the scenario's window at 40 s): finite tracking
+    figures evaluated from the car's start, said in one line; progress as whole lines in a log."""
+    cmd = [sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "30", "--record", str(tmp_path / "bag"),
+           "--summary-json", str(tmp_path / "m.json"), "--progress-every", "10"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads((tmp_path / "m.json").read_text())
+    import math
+
+    for k in ("pixel_rms_px", "pixel_max_px", "position_rms_m", "fov_fraction"):
+        assert math.isfinite(m[k]), (k, m[k])
+    assert m["eval_window_s"][0] == 20.0 and m["frames_in_window"] > 250
+    assert "evaluated from the car's start" in r.stdout and "\r" not in r.stdout
+    progress = [ln for ln in r.stdout.splitlines() if ln.strip().startswith("sim t = ")]
+    ts = [float(ln.split("sim t = ")[1].split(" /")[0]) for ln in progress]  # (the ibvs node reports each 1 s of sim time)
+    assert 2 <= len(ts) <= 3 and ts == sorted(ts) and ts[0] >= 10.0 and all(b - a >= 9.0 for a, b in zip(ts, ts[1:])), progress

@@ -89,10 +89,27 @@ def car_camera_pose(ticks: dict, meta: dict):
     return car[:, 0] + lead * np.cos(car[:, 2]), car[:, 1] + lead * np.sin(car[:, 2]), car[:, 2]
 
 
+def evaluation_start(meta: dict, last_frame_t: float) -> tuple[float, str | None]:
+    """Start of the metrics window, and a one-line note when it had to be moved: the scenario's
+    window (eval_start_s: settle_s after the car starts) holds no frame in a short run -> from the car's
+    start (motion_start_s); no frame after the car started either -> the whole run (hover only)."""
+    t0 = float(meta["eval_start_s"])
+    if last_frame_t >= t0:
+        return t0, None
+    dur = float(meta["duration_s"])
+    m0 = meta.get("motion_start_s")
+    if m0 is not None and last_frame_t >= float(m0):
+        return float(m0), (f"the run ({dur:g} s) ends before the scenario's evaluation window (from t = {t0:g} s, "
+                           f"after the car has settled): evaluated from the car's start, t = {float(m0):g} s")
+    start = f" (the car starts at t = {float(m0):g} s)" if m0 is not None else ""
+    return 0.0, f"no frames after the car started{start}: evaluated over the whole {dur:g} s run (hover only)"
+
+
 def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     """Summary metrics (the JSON keys of METRIC_KEYS plus extras).
 
-    Window for pixel/position errors: t >= meta['eval_start_s'] (20 s after the car starts).
+    Window for pixel/position errors: t >= meta['eval_start_s'] (20 s after the car starts), or what
+    a shorter run has (evaluation_start; the reason in eval_window_note).
     pixel error: Euclidean distance of P's image to the desired point, over the frames in which P is
     visible (in the image and not hidden by an occluder; dropped frames are not frames).
     position error: quadrotor (x, y) vs the reference it tracks (x_d, y_d).
@@ -102,7 +119,7 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     in_view = frames["in_view"] > 0.5
     visible = frames.get("visible", frames["in_view"]) > 0.5
     u_star, v_star = meta["desired_px"]
-    t0 = meta["eval_start_s"]
+    t0, window_note = evaluation_start(meta, float(ft[-1]) if ft.size else 0.0)
     win_f = ft >= t0
     sel = win_f & visible
     err = np.hypot(frames["u"][sel] - u_star, frames["v"][sel] - v_star)
@@ -126,6 +143,7 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
     out["realtime_factor"] = out["duration_s"] / out["wall_s"] if out["wall_s"] > 0 else math.nan
     # ---- extras ----------------------------------------------------------------------------
     out["eval_window_s"] = [float(t0), float(meta["duration_s"])]
+    out["eval_window_note"] = window_note
     out["frames_in_window"] = int(np.count_nonzero(win_f))
     out["first_frame_out_of_view_s"] = float(ft[~in_view][0]) if np.any(~in_view) else None
     # generated trajectory and quadrotor vs the car
@@ -146,14 +164,3 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
         if k in meta:
             out[k] = meta[k]
     return out
-
-
-def format_table(m: dict) -> str:
-    rows = [(k, m[k]) for k in METRIC_KEYS] + [(k, v) for k, v in m.items() if k not in METRIC_KEYS]
-    w = max(len(k) for k, _ in rows)
-    lines = []
-    for k, v in rows:
-        if isinstance(v, float):
-            v = f"{v:.4g}"
-        lines.append(f"  {k:<{w}}  {v}")
-    return "\n".join(lines)

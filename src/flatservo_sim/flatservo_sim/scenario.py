@@ -14,7 +14,7 @@ scenarios/paper-4.2.yaml for a commented example):
     wind: {speed, direction_deg, gusts, sigma_h, sigma_w, tau}           # optional
     occluders: [{kind: bridge|gantry|trees, x, y, length, width, height, yaw_deg}]   # optional
     camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed}}    # optional
-    evaluation: {settle_s}                                                # optional
+    evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
 
 SUM is a number or {offset, slope, terms: [{amp, w | w_pi, phase}]} (profiles.SinusoidSum).
 camera.latency_s is the image pipeline latency (rounded to control steps; simulate.py and
@@ -37,6 +37,12 @@ from .wind import WindParams
 SCENARIO_DIR = Path(__file__).resolve().parents[3] / "scenarios"
 
 
+TARGET_METRICS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "altitude_rms_m", "max_tilt_deg",
+                  "visible_fraction", "time_lost_s", "reacquire_s_max", "min_altitude_m", "max_altitude_m",
+                  "rotor_saturation_fraction")
+"""Metrics (flatservo_sim.evaluation) a scenario's evaluation.targets may bound."""
+
+
 class ScenarioError(ValueError):
     pass
 
@@ -57,6 +63,7 @@ class Scenario:
     occluders: tuple = ()                                       # occlusion.Occluder
     camera_faults: CameraFaults = field(default_factory=CameraFaults)
     latency_s: float | None = None                              # None: the default pipeline latency
+    targets: tuple = ()                                         # ((metric, "<=" | ">=", bound), ...): summary verdict
 
     def latency_steps(self, control_rate: int, default: int) -> int:
         """The scenario's image latency in control steps (default when it sets none)."""
@@ -278,13 +285,22 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         wind = replace(base, tau=r.number(w, "wind", "tau", 2.0, positive=True),
                        sigma_h=r.number(w, "wind", "sigma_h", nonneg=True) if "sigma_h" in w else None,
                        sigma_w=r.number(w, "wind", "sigma_w", nonneg=True) if "sigma_w" in w else None)
-    settle = 20.0
+    settle, targets = 20.0, []
     if "evaluation" in data and data["evaluation"] is not None:
-        e = r.mapping(data["evaluation"], "evaluation", {"settle_s"})
+        e = r.mapping(data["evaluation"], "evaluation", {"settle_s", "targets"})
         settle = r.number(e, "evaluation", "settle_s", 20.0, nonneg=True)
+        for metric, text in r.mapping(e.get("targets") or {}, "evaluation.targets", TARGET_METRICS).items():
+            parts = str(text).split()
+            try:
+                op, bound = parts
+                bound = float(bound)
+                assert op in ("<=", ">=") and math.isfinite(bound)
+            except (ValueError, AssertionError):
+                r.fail(f"evaluation.targets.{metric}", f'expected "<= NUMBER" or ">= NUMBER", got {text!r}')
+            targets.append((str(metric), op, bound))
     desc = data.get("description", "")
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
-                    occluders, faults, latency)
+                    occluders, faults, latency, tuple(targets))
 
 
 def list_scenarios() -> list[str]:
