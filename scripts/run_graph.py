@@ -68,6 +68,9 @@ def build_parser():
                         "else flatservo_control.generator.LATENCY_STEPS)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
+    p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
+                   help="set a node's ROS parameter, e.g. recorder.compression=lz4 or plant.clock_every_steps=4 "
+                        "(repeatable; docs/topics.md lists them)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
                    help="when stdout is not a terminal (CI logs, | tee): one progress line every S simulated "
@@ -299,6 +302,14 @@ def main(argv=None) -> int:
     }
     if bag is not None:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+    for spec in args.param:
+        node, _, rest = spec.partition(".")
+        key, eq, value = rest.partition("=")
+        if node not in params or not key or not eq:
+            print(f"run_graph.py: error: --param {spec!r}: expected NODE.NAME=VALUE with NODE one of {', '.join(params)}",
+                  file=sys.stderr)
+            return 2
+        params[node][key] = value
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published

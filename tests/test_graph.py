@@ -71,6 +71,7 @@ def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
     steps = 30 * 200 + 1
     assert counts["/quad/odom"] == counts["/car/odom"] == counts["/ibvs/reference"] == counts["/controller/command"] == steps
     assert counts["/camera/image_raw"] == counts["/camera/camera_info"] == counts["/vision/target"] == 30 * 30 + 1
+    assert 0 < counts["/clock"] <= steps // 4 + 2  # every plant.clock_every_steps = 4 steps (best effort)
     # the bag is a rosbag2 directory readable by rosbags and by the mcap reader
     from mcap.reader import make_reader
 

@@ -32,6 +32,12 @@ from .scenario import ScenarioError, load_scenario
 from .wind import Wind
 
 EXIT_STALL = 3
+CLOCK_EVERY_STEPS = 4
+"""/clock every N control steps. Every node with use_sim_time subscribes /clock (rclpy's TimeSource),
+so each /clock is six deliveries and six callbacks; nothing of ours runs on ROS time (timers are on the
+steady clock, logic on message stamps), so a coarser /clock only coarsens ROS time in logs and tools.
+Measured (60 s paper-4.2 lockstep graph): every 20 steps instead of every step saved 7.2 of 58.9 CPU-s
+and 10 % of the flight's wall time; 4 (a 50 Hz /clock, 20 ms of ROS-time resolution) keeps most of it."""
 
 
 def make_node():
@@ -60,6 +66,8 @@ def make_node():
             self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
                             lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
             self.keep_alive = d("keep_alive", False, "stay up (idle) after the scenario ends, for inspection")
+            self.clock_every = d("clock_every_steps", CLOCK_EVERY_STEPS, "publish /clock every N control steps (1: every step)",
+                                 lambda v: v >= 1, ">= 1")
             self.finished = False
             self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
             try:
@@ -157,9 +165,10 @@ def make_node():
             o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
             cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
             self.pub_car.publish(cm)
-            c = Clock()
-            c.clock = stamp
-            self.pub_clock.publish(c)
+            if self.k % self.clock_every == 0 or self.k >= self.n_steps:
+                c = Clock()
+                c.clock = stamp
+                self.pub_clock.publish(c)
             self.last_progress = time.monotonic()
             if self.pacing == "realtime":
                 self.published_at.append(time.monotonic_ns())

@@ -34,6 +34,29 @@ def _rosbags_qos(kind: str):
                avoid_ros_namespace_conventions=False)
 
 
+COMPRESSION = "zstd"
+ZSTD_LEVEL = 3
+
+
+def set_chunk_compressor(storage, kind: str, level: int) -> None:
+    """The chunk compressor of rosbags' McapWriter (which only knows zstd at its default level 3):
+    zstd at `level`, or lz4 frames (both are standard MCAP chunk compressions, read by rosbags,
+    the mcap library and rosbag2)."""
+    if kind == "none":
+        return
+    if kind == "lz4":
+        import lz4.frame
+
+        storage.compression, storage.compressor = "lz4", lz4.frame.compress
+        return
+    try:
+        from compression import zstd
+    except ImportError:
+        from backports import zstd
+    if level != 3:
+        storage.compressor = lambda data: zstd.compress(data, level=level)
+
+
 def make_node():
     from rclpy.node import Node
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
@@ -45,6 +68,10 @@ def make_node():
             bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
             meta = declare(self, "run_metadata", "{}", "JSON stored in the bag's custom_data['flatservo']")
             declare_nice(self, 10)
+            comp = declare(self, "compression", COMPRESSION, "MCAP chunk compression: zstd, lz4 or none",
+                           lambda v: v in ("zstd", "lz4", "none"), "zstd, lz4 or none")
+            level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
+                            lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
             if Path(bag).exists():
                 raise ParameterError(f"parameter 'bag': {bag} already exists")
             try:
@@ -53,9 +80,11 @@ def make_node():
                 raise ParameterError(f"parameter 'run_metadata': not JSON: {exc}") from None
             ts = get_typestore(Stores.ROS2_JAZZY)
             self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
-            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            if comp != "none":
+                self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             self.writer.set_custom_data("flatservo", meta)
             self.writer.open()
+            set_chunk_compressor(self.writer.storage, comp, level)
             write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
             self._chunks = 0
             self.counts = {}
