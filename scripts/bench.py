@@ -150,19 +150,28 @@ def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
 
 def graph_notes(f) -> str:
     """Why the targets are missed, from the measured figures."""
-    cpu = sum(v for v in f["cpu_s_per_node"].values() if v)
+    cpu = f.get("cpu_s_total") or sum(v for v in f["cpu_s_per_node"].values() if v)
     cores = os.cpu_count() or 1
     j = f["platform_jitter"]
-    return (f"\nWhy 5x is out of reach here: the lockstep run used {cpu:.0f} CPU-s for 200 s of flight, so on {cores} cores "
-            f"that run could not have gone faster than {cores * 200 / cpu:.2f}x; 5x would need {cpu / 40:.1f} cores at this cost (the image path "
-            "alone -- render, 0.9 MB image transport to two readers, detection, zstd in the recorder -- is about half of it). "
-            "The lockstep flight is also latency-bound: a step without a frame takes "
-            "a median 0.9 ms round trip (plant -> controller -> plant), a step that waits for a frame several ms; "
-            "`--latency-steps 8` overlaps the image pipeline with 8 control steps and gains ~30 %.\n"
-            f"\nWhy the realtime targets are missed: the machine itself wakes a bare 200 Hz Python loop more than 5 ms late on "
-            f"{100 * j['late_over_5ms'] / j['ticks']:.1f} % of its ticks (p99 {j['lateness_ms_p99']} ms) -- every such stall of the "
-            "plant or the controller is a deadline miss or an overrun; the measured latency is render (2-4 ms under load) + image "
-            "transport (~3 ms) + detection + one control step of look-ahead (5 ms) + the wait for the next step.\n")
+    late = 100 * j["late_over_5ms"] / j["ticks"]
+    miss = 100 * f["deadline_misses"] / f["steps"]
+    gain = 100 * (f["latency8_realtime_factor"] / f["realtime_factor"] - 1)
+    out = (f"\nWhy 4x is out of reach here: the lockstep run used {cpu:.0f} CPU-s for 200 s of flight, so on {cores} cores "
+           f"that run could not have gone faster than {cores * 200 / cpu:.2f}x; 4x would need {cpu / 50:.1f} cores at this cost. "
+           "Where it goes (py-spy: `bench.py profile`, section 'profile'): Fast DDS publish and wait calls (every message is a "
+           "reliable write to 2-6 readers and a wake-up of each), the renderer's ground warp, zstd in the recorder. "
+           f"The lockstep flight is also latency-bound: `--latency-steps 8` overlaps the image pipeline with 8 control steps "
+           f"and gains {gain:.0f} %.\n")
+    if late > 0.5:
+        out += (f"\nWhy the realtime targets are missed: the machine itself wakes a bare 200 Hz Python loop more than 5 ms "
+                f"late on {late:.1f} % of its ticks (p99 {j['lateness_ms_p99']} ms) -- every such stall of the plant or the "
+                "controller is a deadline miss or an overrun.\n")
+    else:
+        out += (f"\nWhy the realtime targets are missed: not the platform (a bare 200 Hz loop was late on {late:.1f} % of its "
+                f"ticks) but the graph's own load: {miss:.1f} % of the steps missed with six processes sharing {cores} cores "
+                "at the CPU cost above; the latency is render + image transport + detection + one control step of "
+                "look-ahead (5 ms) + the wait for the next step.\n")
+    return out
 
 
 def suite_graph(args):
@@ -264,7 +273,59 @@ def suite_startup(args):
     return figures, body
 
 
-SUITES = {"startup": suite_startup, "core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
+def suite_profile(args):
+    """py-spy on every node of a running lockstep graph (paper-4.2, 640x480 / 30 Hz, recording): for
+    `--profile-s` wall seconds once the flight has begun, 50 samples/s each (non-blocking); the
+    functions with the most samples per node, by own time and inclusive."""
+    import collections
+    import shutil
+    import subprocess
+    import tempfile
+    import time
+
+    spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
+    secs = args.profile_s
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", str(int(secs * 2 + 40)),
+                                "--quiet", "--record", str(tmp / "bag")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        end = time.monotonic() + 180
+        status = tmp / "status-plant.json"
+        while not (status.exists() and json.loads(status.read_text() or "{}").get("t", 0) >= 5.0):
+            if run.poll() is not None or time.monotonic() > end:
+                raise SystemExit(f"the graph did not start flying: {run.stderr.read() if run.stderr else ''}")
+            time.sleep(0.2)
+        pids = json.loads((tmp / "graph.json").read_text())["pids"]
+        spies = {n: subprocess.Popen([spy, "record", "--nonblocking", "-r", "50", "-d", str(int(secs)), "-f", "raw",
+                                      "-o", str(tmp / f"{n}.txt"), "-p", str(pid)], stdout=open(tmp / f"{n}.spy.log", "w"), stderr=subprocess.STDOUT)
+                 for n, pid in pids.items()}
+        for sp in spies.values():
+            sp.wait()
+        run.wait()
+        figures, rows = {}, []
+        for n in pids:
+            if not (tmp / f"{n}.txt").exists():
+                raise SystemExit(f"py-spy on {n} wrote nothing:\n{(tmp / f'{n}.spy.log').read_text()}")
+            own, incl, total = collections.Counter(), collections.Counter(), 0
+            for line in (tmp / f"{n}.txt").read_text().splitlines():
+                stack, _, cnt = line.rpartition(" ")
+                frames, cnt = stack.split(";"), int(cnt)
+                total += cnt
+                own[frames[-1]] += cnt
+                for fr in set(frames):
+                    incl[fr] += cnt
+            short = lambda fr: fr.split(" (")[0] + " (" + fr.split(" (")[1].split("/")[-1] if " (" in fr else fr  # noqa: E731
+            top = [(short(fr), round(100 * c / total, 1)) for fr, c in own.most_common(4)]
+            figures[n] = {"samples": total, "cpu_fraction": round(total / (50 * secs), 2), "own": top}
+            rows.append(f"| {n} | {total / (50 * secs):.0%} | " + "; ".join(f"{fr} {pc} %" for fr, pc in top) + " |")
+    body = (f"py-spy 0.4, {secs:g} s of a lockstep flight, 50 samples/s per node (non-blocking); a sample is a moment "
+            "the process was running. `publisher.py:70` / `ros_executor.py:99` are rclpy's C calls into rcl / Fast DDS "
+            "(publish: conversion + a reliable write to every reader; wait: the wait set), so that is transport, not Python.\n\n"
+            "| node | busy | most samples, own time |\n|---|---|---|\n" + "\n".join(rows) + "\n")
+    return figures, body
+
+
+SUITES = {"startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
 
 
 def machine() -> str:
@@ -288,6 +349,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--no-write", action="store_true", help="do not update docs/benchmarks.md")
     p.add_argument("--starts", type=int, default=30, metavar="N", help="startup: how many graph starts (default %(default)s)")
+    p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")
     figures, body = SUITES[args.suite](args)
