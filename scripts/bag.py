@@ -91,7 +91,7 @@ def play(a) -> int:
     import time
 
     from flatservo_sim.bag_tools import load_metadata
-    from flatservo_sim.graph_topics import GRAPH_TOPICS
+    from flatservo_common.graph_topics import GRAPH_TOPICS
 
     if not (math.isfinite(a.rate) and a.rate > 0) or a.start < 0:
         print("bag.py: error: --rate must be > 0 and --start >= 0", file=sys.stderr)
@@ -113,14 +113,14 @@ def play(a) -> int:
         wait_for[topic] = int(n)
     if a.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
-    from flatservo_vision.ros_common import apply_transport_defaults, deliver, qos
+    from flatservo_common.ros_common import apply_transport_defaults, deliver, qos
 
     apply_transport_defaults()
     import rclpy
     from rosbags.highlevel import AnyReader
     from rosgraph_msgs.msg import Clock
 
-    from flatservo_vision.ros_introspect import message_class
+    from flatservo_common.ros_introspect import message_class
 
     kinds = {t: k for t, _, k in GRAPH_TOPICS}
     rclpy.init()

@@ -27,7 +27,7 @@ BENCH_DOC = ROOT / "docs" / "benchmarks.md"
 def suite_core(args):
     """Real-time factor of the full in-process paper-4.2 run (improved, no wind, 200 s)."""
     from flatservo_sim.evaluation import evaluate
-    from flatservo_sim.scenario import load_scenario
+    from flatservo_common.scenario import load_scenario
     from flatservo_sim.simulator import SimConfig, run
 
     results = {}
@@ -79,7 +79,7 @@ def suite_transport(args):
     import subprocess
     import tempfile
 
-    from flatservo_vision.ros_common import DomainLease, ros_env
+    from flatservo_common.ros_common import DomainLease, ros_env
 
     results = {}
     tuned = ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")
@@ -106,8 +106,8 @@ def suite_transport(args):
             + "".join(f"| {k} | {v['latency_ms_median']} ms | {v['latency_ms_p99']} ms | {v['latency_ms_max']} ms | "
                       f"{v['frames_sent']} | {v['frames_lost']} |\n" for k, v in results.items())
             + "\nTarget: median <= 3 ms and no frame lost with flatservo's defaults, which every node applies "
-              "(`flatservo_vision.ros_common`): the Fast DDS profile with a 64 MiB shared-memory segment "
-              "(`src/flatservo_vision/flatservo_vision/config/fastdds_shm.xml`), synchronous publication, glibc "
+              "(`flatservo_common.ros_common`): the Fast DDS profile with a 64 MiB shared-memory segment "
+              "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc "
               "malloc thresholds that keep image buffers on the heap, and pre-serialised images "
               "(`image_cdr.py`). `fastdds_default`: none of the first three.\n"
               "\nMeasured along the way (this machine, medians): default Fast DDS 15 ms; + SHM profile 3.7-4.3 ms; "

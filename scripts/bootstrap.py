@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / ".venv"
 STAMP = VENV / ".flatservo-stamp"
-PACKAGES = ("flatservo_vision", "flatservo_control", "flatservo_sim")
+PACKAGES = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")  # dependency order
 
 
 def _python() -> Path:

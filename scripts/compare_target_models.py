@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from flatservo_control.ibvs import TargetEstimator  # noqa: E402
 from flatservo_control.target_models import TurnRateEstimator  # noqa: E402
 from flatservo_sim.car import Car, CarGeometry  # noqa: E402
-from flatservo_sim.scenario import load_scenario  # noqa: E402
+from flatservo_common.scenario import load_scenario  # noqa: E402
 
 LIBRARY = ("paper-4.2", "stop-and-go", "u-turns", "slalom", "occlusion")
 HORIZONS = (0.1, 0.5, 1.0)

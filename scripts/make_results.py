@@ -17,7 +17,7 @@ ensure_venv()
 
 from flatservo_control.modes import mode_config  # noqa: E402
 from flatservo_sim.evaluation import evaluate  # noqa: E402
-from flatservo_sim.scenario import load_scenario  # noqa: E402
+from flatservo_common.scenario import load_scenario  # noqa: E402
 from flatservo_sim.simulator import SimConfig, run  # noqa: E402
 
 DOC = ROOT / "docs" / "results.md"

@@ -26,12 +26,12 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
-from flatservo_control.generator import LATENCY_STEPS  # noqa: E402
+from flatservo_common.timegrid import LATENCY_STEPS  # noqa: E402
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
-from flatservo_sim.scenario import ScenarioError, load_scenario  # noqa: E402
+from flatservo_common.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
-from flatservo_vision.car_model import CarGeometry  # noqa: E402
-from flatservo_vision.ros_common import DomainLease, read_status, ros_env  # noqa: E402
+from flatservo_common.car_model import CarGeometry  # noqa: E402
+from flatservo_common.ros_common import DomainLease, read_status, ros_env  # noqa: E402
 
 NODES = (  # (name, module)
     ("plant", "flatservo_sim.plant_node"),
@@ -65,7 +65,7 @@ def build_parser():
                    help="wall seconds a node may take to answer one step before the run stops (default: %(default)s)")
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
                    help="fixed image-pipeline latency in control steps (default: the scenario's camera.latency_s, "
-                        "else flatservo_control.generator.LATENCY_STEPS)")
+                        "else flatservo_common.timegrid.LATENCY_STEPS)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
@@ -149,7 +149,7 @@ def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
     """{topic: messages sent} from the `published` counts of the nodes' final status files, for the
     topics of graph_table.GRAPH_TOPICS whose publisher is in the graph (/clock is best effort: not
     checked), and the topics whose publisher left no final status."""
-    from flatservo_vision.graph_table import GRAPH_TOPICS
+    from flatservo_common.graph_table import GRAPH_TOPICS
 
     published, missing = {}, []
     for topic, _, kind, pub, _ in GRAPH_TOPICS:

@@ -19,7 +19,7 @@ ensure_venv()
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_sim.evaluation import evaluate  # noqa: E402
 from flatservo_sim.summary import format_summary  # noqa: E402
-from flatservo_sim.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
+from flatservo_common.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
 from flatservo_sim.simulator import SimConfig, run  # noqa: E402
 
 
@@ -41,7 +41,7 @@ def build_parser():
                    help="with --render: Gaussian pixel noise std [grey levels]")
     p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
                    help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
-                        "flatservo_control.generator.LATENCY_STEPS, as the graph)")
+                        "flatservo_common.timegrid.LATENCY_STEPS, as the graph)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
                    help="when stderr is not a terminal (CI logs, | tee): one progress line every S simulated "

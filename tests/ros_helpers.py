@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from flatservo_vision.ros_common import DomainLease, ros_env
+from flatservo_common.ros_common import DomainLease, ros_env
 
 
 class NodeProcess:

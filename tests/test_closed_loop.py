@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flatservo_sim.evaluation import METRIC_KEYS, evaluate
-from flatservo_sim.scenario import load_scenario
+from flatservo_common.scenario import load_scenario
 from flatservo_sim.simulator import SimConfig, run
 
 

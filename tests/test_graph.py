@@ -101,7 +101,7 @@ def test_graph_is_deterministic(tmp_path):
 
 
 def plant_phase(tmp):
-    from flatservo_vision.ros_common import read_status
+    from flatservo_common.ros_common import read_status
 
     return read_status(tmp / "status-plant.json")
 
@@ -212,7 +212,7 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
 
 
 def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
-    from flatservo_vision.ros_common import DomainLease
+    from flatservo_common.ros_common import DomainLease
 
     rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6")
     assert rc == 0, out + err
@@ -252,7 +252,7 @@ def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
                                            ("flatservo_control.controller_node", "ky:=[1.0,-2.0,3.0,4.0]"),
                                            ("flatservo_control.controller_node", "k12:=-1.0")])
 def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
-    from flatservo_vision.ros_common import DomainLease, ros_env
+    from flatservo_common.ros_common import DomainLease, ros_env
 
     with DomainLease() as lease:
         args = ["--ros-args", "-p", param] + (["-p", f"bag:={tmp_path / 'b'}"] if "recorder" in module else [])
@@ -316,7 +316,7 @@ def test_five_starts_in_a_row_all_connect_and_lose_nothing(tmp_path):
 def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
     """The detector is listed in the graph but never started: the plant does not start step 0 and,
     after start_timeout_s, exits 3 naming the missing node and the unmatched pairs."""
-    from flatservo_vision.ros_common import DomainLease, ros_env
+    from flatservo_common.ros_common import DomainLease, ros_env
     from ros_helpers import NodeProcess
 
     nodes = "plant,camera,detector,ibvs,controller"
@@ -341,7 +341,7 @@ def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
 
 def published_counts(tmp):
     """{topic: n} from the nodes' final status files (what each publisher reports having sent)."""
-    from flatservo_vision.ros_common import read_status
+    from flatservo_common.ros_common import read_status
 
     out = {}
     for f in tmp.glob("status-*.json"):
@@ -384,7 +384,7 @@ def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
     while not (tmp_path / "graph.json").exists():
         assert p.poll() is None and time.monotonic() < end, p.communicate()
         time.sleep(0.1)
-    from flatservo_vision.ros_common import ros_env
+    from flatservo_common.ros_common import ros_env
 
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
     got = tmp_path / "extra.json"

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from flatservo_vision.image_cdr import CdrError, decode_image, encode_image
+from flatservo_common.image_cdr import CdrError, decode_image, encode_image
 
 
 @pytest.mark.parametrize("frame_id, enc, w, h, ch", [("camera_optical", "rgb8", 640, 480, 3), ("c", "mono8", 33, 7, 1),
@@ -11,7 +11,7 @@ def test_codec_matches_rclpy(frame_id, enc, w, h, ch):
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import Image
 
-    from flatservo_vision.ros_conv import fill_image, new_image_buffer
+    from flatservo_vision.ros_image import fill_image, new_image_buffer
 
     buf, view = new_image_buffer(h, w, ch)
     view[...] = np.random.default_rng(w).integers(0, 255, view.shape)
@@ -41,7 +41,7 @@ def test_header_stamp_from_raw_bytes_of_several_types():
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
 
-    from flatservo_vision.image_cdr import header_stamp_ns
+    from flatservo_common.image_cdr import header_stamp_ns
 
     for m, stamp in ((Odometry(), lambda m: m.header.stamp), (AccelStamped(), lambda m: m.header.stamp), (Clock(), lambda m: m.clock)):
         s = stamp(m)

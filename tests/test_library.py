@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from flatservo_sim.evaluation import evaluate
-from flatservo_sim.scenario import load_scenario
+from flatservo_common.scenario import load_scenario
 from flatservo_sim.simulator import SimConfig, run
 
 pytestmark = pytest.mark.slow

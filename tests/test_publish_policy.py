@@ -4,7 +4,7 @@ import pytest
 pytest.importorskip("rclpy")
 from rclpy._rclpy_pybind11 import RCLError  # noqa: E402
 
-from flatservo_vision.ros_common import EXIT_PUBLISH_FAILED, PublishFailed, StatusFile, count_publishes  # noqa: E402
+from flatservo_common.ros_common import EXIT_PUBLISH_FAILED, PublishFailed, StatusFile, count_publishes  # noqa: E402
 
 
 class Logger:

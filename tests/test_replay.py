@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_vision.ros_conv import stamp_to_ns
+from flatservo_common.ros_conv import stamp_to_ns
 from ros_helpers import NodeProcess, RosTestContext
 
 pytestmark = pytest.mark.slow
@@ -54,7 +54,7 @@ def play(bag, ros, topics, waits, rate=1.0):
 
 
 def collect(ros, cls, topic, store):
-    from flatservo_vision.ros_common import qos
+    from flatservo_common.ros_common import qos
 
     return ros.node.create_subscription(cls, topic, lambda m: store.append(m), qos("state"))
 

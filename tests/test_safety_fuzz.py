@@ -22,7 +22,7 @@ import pytest
 
 from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
 from flatservo_control.target_loss import LossPolicy
-from flatservo_sim.scenario import parse_scenario
+from flatservo_common.scenario import parse_scenario
 from flatservo_sim.simulator import SimConfig, run
 
 TILT_MARGIN_DEG = 8.0

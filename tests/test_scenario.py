@@ -4,7 +4,7 @@ import textwrap
 
 import pytest
 
-from flatservo_sim.scenario import ScenarioError, list_scenarios, load_scenario
+from flatservo_common.scenario import ScenarioError, list_scenarios, load_scenario
 
 GOOD = """
 name: mine

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from flatservo_sim.evaluation import evaluation_start
-from flatservo_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from flatservo_common.scenario import ScenarioError, load_scenario, parse_scenario
 from flatservo_sim.summary import format_summary, verdict
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,9 +10,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/config", ["flatservo_vision/config/fastdds_shm.xml"]),
     ],
-    package_data={PACKAGE: ["config/*.xml"]},
     entry_points={"console_scripts": [
         "camera_node = flatservo_vision.camera_node:main",
         "detector_node = flatservo_vision.detector_node:main",

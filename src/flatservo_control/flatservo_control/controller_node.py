@@ -4,13 +4,13 @@ paper or improved. For every step it pairs /quad/odom and /ibvs/reference by sta
 """
 from __future__ import annotations
 
-from flatservo_sim.kinematics import odometry_to_state
-from flatservo_sim.quadrotor import QuadrotorParams
+from flatservo_common.kinematics import odometry_to_state
+from flatservo_common.vehicle import QuadrotorParams
 import dataclasses
 import math
 
-from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
-from flatservo_vision.ros_conv import stamp_to_ns
+from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_common.ros_conv import stamp_to_ns
 
 from .gains import AltitudeGains, FlatnessGains, GainError
 from .generator import REFERENCE_NAMES, unpack_reference

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flatservo_vision.camera import PinholeCamera
-from flatservo_vision.car_model import CarGeometry
+from flatservo_common.car_model import CarGeometry
 
 from .gains import IBVSGains
 from .target_loss import SEARCHING, LossPolicy, TargetTracker

@@ -3,7 +3,7 @@ reference smoothing) over flatservo_control.generator. Publishes /ibvs/reference
 step (trajectory_msgs/JointTrajectory, names in generator.REFERENCE_NAMES).
 
 Synchronisation by stamps, with a fixed latency: the reference for step t_k uses every detection
-of a frame stamped t_f <= t_k - latency_steps / control_rate (generator.LATENCY_STEPS by default). The
+of a frame stamped t_f <= t_k - latency_steps / control_rate (flatservo_common.timegrid.LATENCY_STEPS by default). The
 node replays the camera's frame schedule (camera.FrameSchedule) on the odometry stamps, so it
 knows which detections must exist and waits for them: the result does not depend on how long
 rendering and detection took. A detection that does not come within detection_timeout_s of wall
@@ -40,13 +40,15 @@ import time
 from collections import deque
 
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
-from flatservo_vision.car_model import CarGeometry
-from flatservo_vision.ros_common import ParameterError, declare, positive, qos, run_node
-from flatservo_vision.image_cdr import header_stamp_ns
-from flatservo_vision.occlusion import CameraFaults
-from flatservo_vision.ros_conv import odom_pose, stamp_to_ns
+from flatservo_common.car_model import CarGeometry
+from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_common.image_cdr import header_stamp_ns
+from flatservo_common.occlusion import CameraFaults
+from flatservo_common.ros_conv import odom_pose, stamp_to_ns
 
-from .generator import LATENCY_STEPS, REFERENCE_NAMES, TrajectoryGenerator, pack_reference, step_stamp_ns
+from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
+
+from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
 from .gains import GainError
 from .modes import MODES, mode_config
 from .target_loss import STATE_NAMES
@@ -61,7 +63,7 @@ def make_node():
     from rclpy.serialization import deserialize_message
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from flatservo_sim.scenario import ScenarioError, load_scenario
+    from flatservo_common.scenario import ScenarioError, load_scenario
 
     class IBVSNode(Node):
         def __init__(self):

@@ -16,12 +16,12 @@ import numpy as np
 
 from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
 from flatservo_vision.camera import PinholeCamera
-from flatservo_vision.car_model import CarGeometry
+from flatservo_common.car_model import CarGeometry
 
-from flatservo_vision.occlusion import Occluder
-from flatservo_vision.rotations import euler_from_quaternion
+from flatservo_common.occlusion import Occluder
+from flatservo_common.rotations import euler_from_quaternion
 
-from .kinematics import odometry_to_state
+from flatservo_common.kinematics import odometry_to_state
 from .simulator import frame_visibility
 
 

@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass, field
 
 
-from flatservo_vision.car_model import CarGeometry
+from flatservo_common.car_model import CarGeometry
 
-from .profiles import WheelProfile
+from flatservo_common.profiles import WheelProfile
 
 __all__ = ["Car", "CarGeometry"]
 

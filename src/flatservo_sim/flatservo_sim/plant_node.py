@@ -19,17 +19,17 @@ from __future__ import annotations
 import json
 import time
 
-from flatservo_vision.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
-from flatservo_vision.ros_conv import ns_to_stamp, stamp_to_ns
-from flatservo_vision.rotations import quaternion_from_euler
+from flatservo_common.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
+from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
+from flatservo_common.rotations import quaternion_from_euler
 
-from flatservo_control.generator import step_stamp_ns
+from flatservo_common.timegrid import step_stamp_ns
 
 from .car import Car
-from .kinematics import state_to_odometry
+from flatservo_common.kinematics import state_to_odometry
 from .quadrotor import Quadrotor, QuadrotorParams
-from .scenario import ScenarioError, load_scenario
-from .wind import Wind
+from flatservo_common.scenario import ScenarioError, load_scenario
+from flatservo_common.wind import Wind
 
 EXIT_STALL = 3
 CLOCK_EVERY_STEPS = 4
@@ -108,7 +108,7 @@ def make_node():
             self._types = (Clock, Odometry)
             from std_msgs.msg import String
 
-            from flatservo_vision.graph_table import READY_TOPIC
+            from flatservo_common.graph_table import READY_TOPIC
             self.readiness = GraphReadiness(self)
             self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
             self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)

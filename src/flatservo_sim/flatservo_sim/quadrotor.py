@@ -15,57 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-G = 9.81
+from flatservo_common.vehicle import G, QuadrotorParams  # noqa: F401  (the plant's parameters)
 
-
-@dataclass(frozen=True)
-class QuadrotorParams:
-    """Airframe parameters (symbols of eq. 1-2).
-
-    Defaults: a 1.5 kg, 450 mm-class quadrotor (F450-type frame, 10" props), values of the
-    order reported for such frames (e.g. the F450 identifications in the literature and the
-    X4 data of Bouabdallah's thesis scaled to mass). They are documented in docs/conventions.md.
-
-    mass m [kg], arm l [m] (effective moment arm of eq. 2), inertia (I1, I2, I3) [kg m^2],
-    C [m] force-to-moment factor of eq. 2, per-rotor thrust limits [N] (thrust-to-weight 2.2),
-    drag (K1..K6) of eq. 1 (default 0 as in the paper).
-    """
-
-    mass: float = 1.5
-    arm: float = 0.225
-    inertia: tuple = (0.029, 0.029, 0.055)
-    moment_factor: float = 0.016
-    thrust_min: float = 0.0
-    thrust_max: float = 8.1
-    drag: tuple = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    g: float = G
-
-    def __post_init__(self) -> None:
-        if not (self.mass > 0 and self.arm > 0 and self.moment_factor > 0):
-            raise ValueError("mass, arm and moment_factor must be > 0")
-        if len(self.inertia) != 3 or min(self.inertia) <= 0:
-            raise ValueError(f"inertia must be three positive numbers, got {self.inertia}")
-        if len(self.drag) != 6 or min(self.drag) < 0:
-            raise ValueError(f"drag must be six non-negative numbers (K1..K6), got {self.drag}")
-        if not (0 <= self.thrust_min < self.thrust_max):
-            raise ValueError("need 0 <= thrust_min < thrust_max")
-        if 4 * self.thrust_max <= self.mass * self.g:
-            raise ValueError("4*thrust_max must exceed the weight, or the quadrotor cannot hover")
-
-    @property
-    def u1_max(self) -> float:
-        return 4.0 * self.thrust_max / self.mass
-
-    def mixer(self) -> np.ndarray:
-        """eq. 2 as a matrix: u = M @ T."""
-        m, l, C = self.mass, self.arm, self.moment_factor
-        I1, I2, I3 = self.inertia
-        return np.array([
-            [1 / m, 1 / m, 1 / m, 1 / m],
-            [-l / I1, -l / I1, l / I1, l / I1],
-            [-l / I2, l / I2, l / I2, -l / I2],
-            [C / I3, -C / I3, C / I3, -C / I3],
-        ])
 
 
 @dataclass

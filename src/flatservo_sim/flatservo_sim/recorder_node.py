@@ -15,12 +15,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from flatservo_vision.image_cdr import CdrError, header_stamp_ns
-from flatservo_vision.ros_common import ParameterError, declare, declare_nice, qos, run_node
-from flatservo_vision.ros_introspect import message_class
+from flatservo_common.image_cdr import CdrError, header_stamp_ns
+from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
+from flatservo_common.ros_introspect import message_class
 
 from .bag_reindex import metadata_dict, write_metadata
-from .graph_topics import GRAPH_TOPICS
+from flatservo_common.graph_topics import GRAPH_TOPICS
 
 
 def _rosbags_qos(kind: str):

@@ -22,16 +22,17 @@ import numpy as np
 
 from collections import deque
 
-from flatservo_control.generator import LATENCY_STEPS, TrajectoryGenerator, step_stamp_ns
+from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
+from flatservo_control.generator import TrajectoryGenerator
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
-from flatservo_vision.occlusion import hidden
+from flatservo_common.occlusion import hidden
 
 from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
-from .scenario import Scenario
-from .wind import Wind
+from flatservo_common.scenario import Scenario
+from flatservo_common.wind import Wind
 
 
 @dataclass
@@ -42,7 +43,7 @@ class SimConfig:
     camera_rate: float = 30.0
     seed: int = 0
     latency_steps: int | None = None  # image-pipeline latency [control steps]; None: the scenario's
-    #                                   camera.latency_s, else generator.LATENCY_STEPS (as the graph)
+    #                                   camera.latency_s, else timegrid.LATENCY_STEPS (as the graph)
     duration: float | None = None  # None: the scenario's
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)

@@ -21,10 +21,11 @@ import bisect
 from collections import deque
 
 from .camera import FrameSchedule, PinholeCamera
-from .occlusion import CameraFaults, occluders_from_flat
-from .ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
-from .image_cdr import CdrError, encode_image, header_stamp_ns
-from .ros_conv import camera_info_msg, odom_pose, stamp_to_ns
+from flatservo_common.occlusion import CameraFaults, occluders_from_flat
+from flatservo_common.ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
+from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
+from flatservo_common.ros_conv import odom_pose, stamp_to_ns
+from .ros_image import camera_info_msg
 from .scene import ENCODINGS, RenderParams, SceneRenderer
 
 CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}

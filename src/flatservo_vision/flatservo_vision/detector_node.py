@@ -14,9 +14,11 @@ import math
 from collections import Counter
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
-from .ros_common import declare, declare_nice, positive, qos, run_node
-from .image_cdr import CdrError, decode_image, image_view
-from .ros_conv import camera_from_info, ns_to_stamp
+from flatservo_common.ros_common import declare, declare_nice, positive, qos, run_node
+from flatservo_common.image_cdr import CdrError, decode_image
+from .ros_image import image_view
+from flatservo_common.ros_conv import ns_to_stamp
+from .ros_image import camera_from_info
 
 
 def make_node():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .camera import PinholeCamera
-from .car_model import CarGeometry
+from flatservo_common.car_model import CarGeometry
 from .detector import HoodDetector
 from .scene import RenderParams, SceneRenderer
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from flatservo_vision.rotations import euler_from_quaternion, quaternion_from_euler
+from .rotations import euler_from_quaternion, quaternion_from_euler
 
 __all__ = ["rotation", "euler_rates_to_body", "body_to_euler_rates", "euler_from_quaternion",
            "state_to_odometry", "odometry_to_state"]

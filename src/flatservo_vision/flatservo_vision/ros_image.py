@@ -1,32 +1,11 @@
-"""Message <-> core conversions (numpy <-> sensor_msgs/Image by hand: cv_bridge is not available)."""
+"""Camera message <-> core conversions (numpy <-> sensor_msgs/Image by hand: cv_bridge is not
+available; CameraInfo <-> PinholeCamera)."""
 from __future__ import annotations
 
 import array
 
 import numpy as np
 
-from .rotations import euler_from_quaternion
-
-
-def yaw_from_quaternion(q) -> float:
-    """ZYX yaw of a geometry_msgs/Quaternion."""
-    return euler_from_quaternion(q.x, q.y, q.z, q.w)[2]
-
-
-def odom_pose(msg) -> tuple[float, float, float, float]:
-    """nav_msgs/Odometry -> (x, y, z, yaw)."""
-    p = msg.pose.pose.position
-    return p.x, p.y, p.z, yaw_from_quaternion(msg.pose.pose.orientation)
-
-
-def stamp_to_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-def ns_to_stamp(ns: int, stamp_type):
-    s = stamp_type()
-    s.sec, s.nanosec = divmod(int(ns), 1_000_000_000)
-    return s
 
 
 def new_image_buffer(height: int, width: int, channels: int):
@@ -60,3 +39,10 @@ def camera_from_info(msg):
     k = list(msg.k)
     return PinholeCamera(width=int(msg.width), height=int(msg.height), fx=float(k[0]), fy=float(k[4]),
                          cx=float(k[2]), cy=float(k[5]))
+
+
+def image_view(raw) -> np.ndarray:
+    """Validated numpy view of a decoded image (detector.ImageError if malformed)."""
+    from .detector import image_from_fields
+
+    return image_from_fields(raw.height, raw.width, raw.encoding, raw.step, raw.data)

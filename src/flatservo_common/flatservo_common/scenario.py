@@ -28,8 +28,8 @@ from pathlib import Path
 
 import yaml
 
-from flatservo_vision.car_model import CarGeometry
-from flatservo_vision.occlusion import OCCLUDER_KINDS, CameraFaults, Occluder
+from .car_model import CarGeometry
+from .occlusion import OCCLUDER_KINDS, CameraFaults, Occluder
 
 from .profiles import SineTerm, SinusoidSum, WheelProfile, Window
 from .wind import WindParams

@@ -106,13 +106,6 @@ def decode_image(buf) -> RawImage:
     return RawImage(sec, nanosec, frame_id, height, width, encoding, is_be, step, body[off:off + n])
 
 
-def image_view(raw: RawImage) -> np.ndarray:
-    """Validated numpy view of a decoded image (detector.ImageError if malformed)."""
-    from .detector import image_from_fields
-
-    return image_from_fields(raw.height, raw.width, raw.encoding, raw.step, raw.data)
-
-
 def header_stamp_ns(buf) -> int:
     """Stamp [ns] of CDR bytes of any message that starts with a std_msgs/Header (or is a
     rosgraph_msgs/Clock): the first 8 bytes after the encapsulation header. Lets raw

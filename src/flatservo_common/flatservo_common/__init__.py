@@ -1,0 +1,1 @@
+"""flatservo_common: what vision, control and sim share (see the package description)."""

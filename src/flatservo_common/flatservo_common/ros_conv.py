@@ -1,0 +1,26 @@
+"""Message <-> core conversions shared by every package: stamps, odometry poses. No rclpy import
+(the functions take message objects or their types)."""
+from __future__ import annotations
+
+from .rotations import euler_from_quaternion
+
+
+def yaw_from_quaternion(q) -> float:
+    """ZYX yaw of a geometry_msgs/Quaternion."""
+    return euler_from_quaternion(q.x, q.y, q.z, q.w)[2]
+
+
+def odom_pose(msg) -> tuple[float, float, float, float]:
+    """nav_msgs/Odometry -> (x, y, z, yaw)."""
+    p = msg.pose.pose.position
+    return p.x, p.y, p.z, yaw_from_quaternion(msg.pose.pose.orientation)
+
+
+def stamp_to_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int, stamp_type):
+    s = stamp_type()
+    s.sec, s.nanosec = divmod(int(ns), 1_000_000_000)
+    return s

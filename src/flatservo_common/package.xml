@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>flatservo_common</name>
+  <version>0.1.0</version>
+  <description>Shared base of flatservo: time grid, rotations and odometry conversions, the vehicle parameters, the topic table, scenarios (car, wind, occluders), and the ROS edge (executor, domain lease, transport profile, QoS, parameters, status files, CDR codecs).</description>
+  <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

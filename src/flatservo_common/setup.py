@@ -1,0 +1,23 @@
+"""ament_python package flatservo_common; also installs with plain pip (pip install src/flatservo_common)."""
+from setuptools import find_packages, setup
+
+PACKAGE = "flatservo_common"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", ["flatservo_common/config/fastdds_shm.xml"]),
+    ],
+    package_data={PACKAGE: ["config/*.xml"]},
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="flatservo maintainers",
+    maintainer_email="maintainers@flatservo.invalid",
+    description="Shared base of flatservo: time grid, rotations, odometry conversions, vehicle parameters, topic table, scenarios, ROS edge.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+)

@@ -1,0 +1,61 @@
+"""Each ament_python package declares exactly what its code imports (package.xml <exec_depend>), and
+the flatservo packages depend on each other one way only: common <- vision <- control <- sim (fast)."""
+import ast
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")
+ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags",
+          "mcap": "python3-mcap", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4",
+          "backports": "python3-zstd", "compression": "python3-zstd"}  # (compression.zstd: Python >= 3.14)
+NOT_DEPS = {"setuptools"}  # setup.py's own
+
+
+def imports(package: str) -> set[str]:
+    """Top-level names of every module the package's code imports, lazily inside functions included."""
+    out = set()
+    for f in (ROOT / "src" / package / package).rglob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.Import):
+                out |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                out.add(node.module.split(".")[0])
+    stdlib = set(sys.stdlib_module_names) - {"compression"}
+    return {m for m in out if m not in stdlib and m != package and m not in NOT_DEPS}
+
+
+def declared(package: str) -> set[str]:
+    xml = (ROOT / "src" / package / "package.xml").read_text()
+    return set(re.findall(r"<(?:exec_)?depend>([\w-]+)</(?:exec_)?depend>", xml))
+
+
+def needed(package: str) -> set[str]:
+    out = {ROSDEP.get(m, m) for m in imports(package)}
+    if package == "flatservo_sim":  # the recorder imports every type of the topic table by name (ros_introspect)
+        from flatservo_common.graph_table import GRAPH_TOPICS
+
+        out |= {msgtype.split("/")[0] for _, msgtype, _, _, _ in GRAPH_TOPICS}
+    return out
+
+
+@pytest.mark.parametrize("package", ORDER)
+def test_package_xml_declares_exactly_what_the_code_imports(package):
+    assert declared(package) == needed(package), {"undeclared": needed(package) - declared(package),
+                                                  "declared, not imported": declared(package) - needed(package)}
+
+
+def test_flatservo_packages_depend_one_way_only():
+    for i, package in enumerate(ORDER):
+        own = {m for m in imports(package) if m.startswith("flatservo_")}
+        assert own <= set(ORDER[:i]), f"{package} imports {own - set(ORDER[:i])}, which come after it in {ORDER}"
+
+
+def test_bootstrap_installs_every_package_in_order():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bootstrap
+
+    assert tuple(bootstrap.PACKAGES) == ORDER
