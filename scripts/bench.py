@@ -69,7 +69,8 @@ def suite_vision(args):
             f"| detect (median of {m['n']}) | {figures['detect_ms_median']} ms | <= 1 ms |\n"
             f"| centroid vs exact projection of P, median / max ({m['n']} random unoccluded views, noise off) | "
             f"{figures['accuracy_median_px']} / {figures['accuracy_max_px']} px | <= 0.3 / 1.5 px |\n"
-            f"| same, pixel noise sigma = 8 (300 views) | {figures['noise8_accuracy_median_px']} / {figures['noise8_accuracy_max_px']} px | report |\n"
+            f"| same, pixel noise sigma = 8 (300 views) | {figures['noise8_accuracy_median_px']} / "
+            f"{figures['noise8_accuracy_max_px']} px | report |\n"
             f"| render with noise (median) | {figures['noise8_render_ms_median']} ms | - |\n")
     return figures, body
 
@@ -92,7 +93,8 @@ def suite_transport(args):
             mod = [sys.executable, "-m", "flatservo_vision.ros_transport_probe"]
             flag = [] if shm else ["--plain"]
             sub = subprocess.Popen(mod + ["sub", "--expect", "900", "--seconds", "30", "--out", out] + flag, env=env)
-            pub = subprocess.run(mod + ["pub", "--rate", "30", "--seconds", "30"] + flag, env=env, capture_output=True, text=True, timeout=180)
+            pub = subprocess.run(mod + ["pub", "--rate", "30", "--seconds", "30"] + flag, env=env, capture_output=True, text=True,
+                                 timeout=180)
             sub.wait(timeout=180)
             sent = json.loads(pub.stdout.strip().splitlines()[-1])["frames_sent"]
             r = json.loads(Path(out).read_text())
@@ -191,7 +193,8 @@ def suite_graph(args):
                "flight_realtime_factor": r3(lock.get("flight_realtime_factor")), "flight_wall_s": lock.get("flight_wall_s"),
                "cpu_s_per_node": lock["cpu_s_per_node"],
                "cpu_s_total": round(sum(v for v in lock["cpu_s_per_node"].values() if v), 1),
-               "latency8_realtime_factor": r3(lock8["realtime_factor"]), "latency8_flight_realtime_factor": r3(lock8.get("flight_realtime_factor")),
+               "latency8_realtime_factor": r3(lock8["realtime_factor"]),
+               "latency8_flight_realtime_factor": r3(lock8.get("flight_realtime_factor")),
                "latency_ms_median": r3(rt["latency_ms_median"]), "latency_ms_p99": r3(rt["latency_ms_p99"]),
                "deadline_misses": rt["deadline_misses"], "plant_overruns": rt["plant_overruns"], "steps": rt["steps"],
                "realtime_frames_never_used": rt["frames_never_used"], "realtime_cpu_s_per_node": rt["cpu_s_per_node"],
@@ -209,8 +212,10 @@ def suite_graph(args):
             + f"| lockstep, `--latency-steps 8` (40 ms image latency): real-time factor whole / flight | "
             f"{figures['latency8_realtime_factor']}x / {figures['latency8_flight_realtime_factor']}x | - |\n"
             f"| `--realtime` end-to-end latency (pose stamp -> first command using the frame) median / p99 | "
-            f"{figures['latency_ms_median']} ms / {figures['latency_ms_p99']} ms | median <= 10 ms ({met(figures['latency_ms_median'] <= 10)}) |\n"
-            f"| `--realtime` deadline misses (command not back before the next 5 ms step) | {figures['deadline_misses']} of {figures['steps']}"
+            f"{figures['latency_ms_median']} ms / {figures['latency_ms_p99']} ms | "
+            f"median <= 10 ms ({met(figures['latency_ms_median'] <= 10)}) |\n"
+            f"| `--realtime` deadline misses (command not back before the next 5 ms step) | "
+            f"{figures['deadline_misses']} of {figures['steps']}"
             f" (+ {figures['plant_overruns']} plant overruns) | <= platform late ticks + 1 pp "
             f"({met(100 * figures['deadline_misses'] / figures['steps'] <= 100 * jitter['late_over_5ms'] / jitter['ticks'] + 1)}) |\n"
             f"| platform: bare Python 200 Hz sleep loop, ticks > 5 ms late | {jitter['late_over_5ms']} of {jitter['ticks']} "
@@ -265,9 +270,11 @@ def suite_startup(args):
                "wall_s_max": round(float(walls.max()), 2), "failed": failures, "retried_starts": retried}
     body = ("| figure | value | target |\n|---|---|---|\n"
             f"| starts of the full graph (6 processes, 2 s flight, recording), back to back | {n} | 30 |\n"
-            f"| failed starts (non-zero exit, or a bag without every message from t = 0) | {len(failures)} | 0 ({met(not failures and n >= 30)}) |\n"
+            f"| failed starts (non-zero exit, or a bag without every message from t = 0) | {len(failures)} | "
+            f"0 ({met(not failures and n >= 30)}) |\n"
             f"| starts that needed run_graph's retry in a fresh domain (a pair Fast DDS never matched) | {len(retried)} | report |\n"
-            f"| wall per run (start-up + 2 s flight + bag closing), median / max | {figures['wall_s_median']} s / {figures['wall_s_max']} s | - |\n")
+            f"| wall per run (start-up + 2 s flight + bag closing), median / max | {figures['wall_s_median']} s / "
+            f"{figures['wall_s_max']} s | - |\n")
     if failures:
         body += "\nFailures: " + "; ".join(f"start {r['start']}: {r['why']}" for r in failures) + "\n"
     return figures, body
@@ -297,7 +304,8 @@ def suite_profile(args):
             time.sleep(0.2)
         pids = json.loads((tmp / "graph.json").read_text())["pids"]
         spies = {n: subprocess.Popen([spy, "record", "--nonblocking", "-r", "50", "-d", str(int(secs)), "-f", "raw",
-                                      "-o", str(tmp / f"{n}.txt"), "-p", str(pid)], stdout=open(tmp / f"{n}.spy.log", "w"), stderr=subprocess.STDOUT)
+                                      "-o", str(tmp / f"{n}.txt"), "-p", str(pid)],
+                                     stdout=open(tmp / f"{n}.spy.log", "w"), stderr=subprocess.STDOUT)
                  for n, pid in pids.items()}
         for sp in spies.values():
             sp.wait()
@@ -325,7 +333,8 @@ def suite_profile(args):
     return figures, body
 
 
-SUITES = {"startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision, "transport": suite_transport, "graph": suite_graph}
+SUITES = {"startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision,
+          "transport": suite_transport, "graph": suite_graph}
 
 
 def machine() -> str:
@@ -334,7 +343,8 @@ def machine() -> str:
 
 def record(suite: str, command: str, body: str) -> None:
     BENCH_DOC.parent.mkdir(parents=True, exist_ok=True)
-    text = BENCH_DOC.read_text() if BENCH_DOC.exists() else "# Benchmarks\n\nEach section is written by `scripts/bench.py SUITE`; rerun the command shown to reproduce.\n"
+    text = BENCH_DOC.read_text() if BENCH_DOC.exists() else (
+        "# Benchmarks\n\nEach section is written by `scripts/bench.py SUITE`; rerun the command shown to reproduce.\n")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     section = (f"<!-- bench:{suite} -->\n## {suite}\n\nCommand: `{command}`  \nMeasured: {stamp} on {machine()}\n\n"
                f"{body}<!-- /bench:{suite} -->")

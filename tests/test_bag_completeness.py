@@ -40,7 +40,8 @@ def test_complete_and_incomplete_bags(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     topic = "/controller/command"
     record_published(bag, dict(recorded, **{topic: recorded[topic] + 7}))
-    assert completeness(load_metadata(bag)) == [f"{topic}: {recorded[topic]} of {recorded[topic] + 7} published messages recorded (short by 7)"]
+    n = recorded[topic]
+    assert completeness(load_metadata(bag)) == [f"{topic}: {n} of {n + 7} published messages recorded (short by 7)"]
     r = bag_py("info", str(bag))
     assert r.returncode == 4 and "Complete:          NO" in r.stdout and "short by 7" in r.stderr, r.stdout + r.stderr
     from rosbags.highlevel import AnyReader  # the extra custom_data keeps the bag readable

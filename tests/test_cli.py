@@ -50,7 +50,10 @@ def test_core_modules_never_import_rclpy():
                 continue
             checked += 1
             for n in ast.walk(ast.parse(f.read_text())):
-                names = [a.name for a in n.names] if isinstance(n, ast.Import) else [n.module or ""] if isinstance(n, ast.ImportFrom) else []
+                if isinstance(n, ast.Import):
+                    names = [a.name for a in n.names]
+                else:
+                    names = [n.module or ""] if isinstance(n, ast.ImportFrom) else []
                 assert not any(x.split(".")[0] == "rclpy" for x in names), f
     assert checked >= 15
 

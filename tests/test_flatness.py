@@ -116,7 +116,9 @@ def test_paper_correction_is_the_small_angle_limit_of_the_exact_one():
 
 def test_altitude_loop_tracks_zd():
     zt = lambda t: FlatReference((0.0,) * 5, (0.0,) * 5,  # noqa: E731
-                                 tuple([5 + 0.1 * math.sin(0.04 * math.pi * t)] + [0.1 * (0.04 * math.pi) ** n * math.sin(0.04 * math.pi * t + n * math.pi / 2) for n in range(1, 5)]),
+                                 tuple([5 + 0.1 * math.sin(0.04 * math.pi * t)]
+                                       + [0.1 * (0.04 * math.pi) ** n * math.sin(0.04 * math.pi * t + n * math.pi / 2)
+                                          for n in range(1, 5)]),
                                  (0.0, 0.0, 0.0))
     e = _closed_loop("exact", TABLE1, zt, T=20.0, offset=(0, 0, -0.5, 0))
     assert abs(e[0, 3]) == pytest.approx(0.5)

@@ -24,7 +24,8 @@ def test_codec_matches_rclpy(frame_id, enc, w, h, ch):
     assert (back.header.frame_id, back.header.stamp.sec, back.header.stamp.nanosec) == (frame_id, 1234, 567890)
     assert (back.height, back.width, back.encoding, back.step) == (h, w, enc, w * ch) and bytes(back.data) == bytes(buf)
     raw = decode_image(serialize_message(m))           # we read what rclpy writes
-    assert (raw.frame_id, raw.sec, raw.nanosec, raw.height, raw.width, raw.encoding, raw.step) == (frame_id, 1234, 567890, h, w, enc, w * ch)
+    assert (raw.frame_id, raw.sec, raw.nanosec, raw.height, raw.width, raw.encoding, raw.step) == (frame_id, 1234, 567890, h, w,
+                                                                                                   enc, w * ch)
     assert bytes(raw.data) == bytes(buf)
 
 

@@ -99,7 +99,8 @@ def test_detector_replay_matches_the_recorded_detections(tmp_path):
         assert same(m.point.x, u, PIXEL_TOL) and same(m.point.y, v, PIXEL_TOL), (stamp(m), (m.point.x, m.point.y), (u, v))
         visible += not math.isnan(u)
     assert visible == len(images)  # the window shows the hood in every frame: a real comparison
-    print("detector replay: worst |pixel diff|", max(max(abs(m.point.x - rec[stamp(m)][0]), abs(m.point.y - rec[stamp(m)][1])) for m in got))
+    print("detector replay: worst |pixel diff|", max(max(abs(m.point.x - rec[stamp(m)][0]),
+                                                         abs(m.point.y - rec[stamp(m)][1])) for m in got))
 
 
 @pytest.mark.parametrize("mode", ["improved", "paper"])

@@ -52,12 +52,18 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
 
         targets, statuses, img_stamps, info_stamps = {}, {}, [], []
         subs = [
-            n.create_subscription(Image, "/camera/image_raw", lambda m: img_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, m.encoding, m.step)), qos("image")),
-            n.create_subscription(CameraInfo, "/camera/camera_info", lambda m: info_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, tuple(m.k))), qos("image")),
+            n.create_subscription(Image, "/camera/image_raw",
+                                  lambda m: img_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, m.encoding, m.step)),
+                                  qos("image")),
+            n.create_subscription(CameraInfo, "/camera/camera_info",
+                                  lambda m: info_stamps.append((stamp_to_ns(m.header.stamp), m.header.frame_id, tuple(m.k))),
+                                  qos("image")),
         ]
         subs += [
-            n.create_subscription(PointStamped, "/vision/target", lambda m: targets.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")),
-            n.create_subscription(DiagnosticArray, "/vision/status", lambda m: statuses.__setitem__(stamp_to_ns(m.header.stamp), m), qos("state")),
+            n.create_subscription(PointStamped, "/vision/target", lambda m: targets.__setitem__(stamp_to_ns(m.header.stamp), m),
+                                  qos("state")),
+            n.create_subscription(DiagnosticArray, "/vision/status", lambda m: statuses.__setitem__(stamp_to_ns(m.header.stamp), m),
+                                  qos("state")),
         ]
         # every endpoint matched (not just discovered) before the first pose is sent; the image
         # subscription also matches this test's own malformed-image publisher, hence >= 2

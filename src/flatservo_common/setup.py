@@ -17,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Shared base of flatservo: time grid, rotations, odometry conversions, vehicle parameters, topic table, scenarios, ROS edge.",
+    description="Shared base of flatservo: time grid, rotations, odometry conversions, vehicle parameters, "
+                "topic table, scenarios, ROS edge.",
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), reference smoothing, altitude loop (eq. 3-5) and flatness-based tracking (eq. 28-35).",
+    description="Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), reference smoothing, "
+                "altitude loop (eq. 3-5) and flatness-based tracking (eq. 28-35).",
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Plant simulator for flatservo: quadrotor (eq. 1-2), car (eq. 36-38), wind, scenarios, in-process closed loop and evaluation.",
+    description="Plant simulator for flatservo: quadrotor (eq. 1-2), car (eq. 36-38), wind, in-process closed loop "
+                "and evaluation.",
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -17,7 +17,6 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-import numpy as np
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 

@@ -50,11 +50,11 @@ class QuadrotorParams:
 
     def mixer(self) -> np.ndarray:
         """eq. 2 as a matrix: u = M @ T."""
-        m, l, C = self.mass, self.arm, self.moment_factor
+        m, arm, C = self.mass, self.arm, self.moment_factor
         I1, I2, I3 = self.inertia
         return np.array([
             [1 / m, 1 / m, 1 / m, 1 / m],
-            [-l / I1, -l / I1, l / I1, l / I1],
-            [-l / I2, l / I2, l / I2, -l / I2],
+            [-arm / I1, -arm / I1, arm / I1, arm / I1],
+            [-arm / I2, arm / I2, arm / I2, -arm / I2],
             [C / I3, -C / I3, C / I3, -C / I3],
         ])

@@ -103,7 +103,8 @@ class LossPolicy:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise LossPolicyError(f"target-loss parameter {name} must be a positive finite number, got {v!r}")
         if not self.fov_guard_off < self.fov_guard_on:
-            raise LossPolicyError(f"target-loss parameters: fov_guard_off ({self.fov_guard_off}) must be < fov_guard_on ({self.fov_guard_on})")
+            raise LossPolicyError(f"target-loss parameters: fov_guard_off ({self.fov_guard_off}) must be < "
+                                  f"fov_guard_on ({self.fov_guard_on})")
         if isinstance(self.confirm_frames, bool) or not isinstance(self.confirm_frames, int) or self.confirm_frames < 1:
             raise LossPolicyError(f"target-loss parameter confirm_frames must be an integer >= 1, got {self.confirm_frames!r}")
 

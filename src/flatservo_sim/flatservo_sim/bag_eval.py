@@ -9,7 +9,6 @@ frame's stamp with the same camera model. Ticks carry the target state (target_l
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np

@@ -29,7 +29,8 @@ def _rosbags_qos(kind: str):
     depth = 1 if kind == "clock" else 0
     rel = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
     inf = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
-    return Qos(history=QosHistory.KEEP_LAST if kind == "clock" else QosHistory.KEEP_ALL, depth=depth, reliability=rel, durability=QosDurability.VOLATILE,
+    return Qos(history=QosHistory.KEEP_LAST if kind == "clock" else QosHistory.KEEP_ALL, depth=depth, reliability=rel,
+               durability=QosDurability.VOLATILE,
                deadline=inf, lifespan=inf, liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=inf,
                avoid_ros_namespace_conventions=False)
 
@@ -92,7 +93,8 @@ def make_node():
             for topic, msgtype, kind in GRAPH_TOPICS:
                 conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
                 self.counts[topic] = 0
-                self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data), qos(kind), raw=True)
+                self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
+                                         qos(kind), raw=True)
             self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
 
         def write(self, conn, topic, data: bytes):

@@ -24,7 +24,7 @@ from .camera import FrameSchedule, PinholeCamera
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
 from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
-from flatservo_common.ros_conv import odom_pose, stamp_to_ns
+from flatservo_common.ros_conv import odom_pose
 from .ros_image import camera_info_msg
 from .scene import ENCODINGS, RenderParams, SceneRenderer
 
