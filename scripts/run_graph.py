@@ -51,10 +51,9 @@ def build_parser():
     p.add_argument("--wind", type=nonneg(float), default=None, metavar="MPS",
                    help="mean wind speed [m/s] with gusts (default: the scenario's)")
     p.add_argument("--seed", type=nonneg(int), default=0, help="seed of the gusts and the camera noise (default: %(default)s)")
-    mode = p.add_mutually_exclusive_group()
-    mode.add_argument("--lockstep", action="store_true", default=True, help="deterministic lockstep (default)")
-    mode.add_argument("--realtime", action="store_true",
-                      help="plant paced to the wall clock, nodes as fast as they can; reports deadline misses and latency")
+    p.add_argument("--realtime", action="store_true",
+                   help="plant paced to the wall clock, nodes as fast as they can; reports deadline misses and latency "
+                        "(default: deterministic lockstep)")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
     rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")

@@ -377,20 +377,26 @@ def deliver(node, timeout_s: float = 5.0) -> list[str]:
     return late
 
 
+EXECUTORS = ("lean", "single")
+
+
 def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     """rclpy.init -> make_node() -> spin until SIGINT/SIGTERM -> clean shutdown (exit 0).
 
     A ParameterError at start-up is printed and the process exits with status 2.
     Executor: ros_executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's
-    SingleThreadedExecutor (=single), or rclpy 7.1.6's experimental EventsExecutor (=events: in our
-    nodes its callbacks never ran, it spun one core at 100 % and ignored SIGINT/SIGTERM; seen on this
-    platform, Dec 2026).
+    SingleThreadedExecutor (=single, for comparison). (rclpy 7.1.6's experimental EventsExecutor is not
+    offered: in our nodes its callbacks never ran, it spun one core at 100 % and ignored SIGINT/SIGTERM;
+    seen on this platform, Dec 2026.)
     """
+    kind = os.environ.get("FLATSERVO_EXECUTOR", "lean")
+    if kind not in EXECUTORS:
+        print(f"[ERROR] FLATSERVO_EXECUTOR={kind!r}: expected one of {', '.join(EXECUTORS)}", file=sys.stderr, flush=True)
+        return 2
     apply_transport_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    kind = os.environ.get("FLATSERVO_EXECUTOR", "lean")
     stop = []
     if kind == "lean":  # our handlers: a flag the executor looks at between callbacks
         import signal
@@ -411,10 +417,7 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2
-        if kind == "events":
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor()
-        elif kind == "single":
+        if kind == "single":
             from rclpy.executors import SingleThreadedExecutor
             executor = SingleThreadedExecutor()
         else:
