@@ -7,10 +7,14 @@ play into the detector, ibvs and controller nodes.
 
 Each bag is a real graph run (`scripts/run_graph.py --scenario tests/data/golden-4.2.yaml
 --controller MODE --wind 3 --seed 0`, lockstep, 6 s) rewritten with every topic except the
-camera's, plus the camera's /camera/image_raw and /camera/camera_info only inside a window of
-IMAGE_WINDOW seconds (30 frames), so that a bag stays well under 10 MB (a 640x480 frame of the
-textured ground is ~200 kB after zstd). How a bag was made (command, commit, window) is stored in
-its metadata.yaml custom_data['golden'].
+camera's, plus /camera/camera_info for every frame (the ibvs node takes its intrinsics from it) and
+/camera/image_raw only inside a window of IMAGE_WINDOW seconds (30 frames), so that a bag stays well
+under 10 MB (a 640x480 frame of the textured ground is ~200 kB after zstd).
+
+    python3 scripts/make_golden_bags.py --add-camera-info   # bags made before that: add the camera_info
+                                                             # of every frame, nothing else changes
+
+How a bag was made (command, commit, window) is stored in its metadata.yaml custom_data['golden'].
 
 Regenerate them when a change is *meant* to change what the detector or the controllers do, and
 say so in the change: the replay tests exist to catch changes that were not meant.
@@ -39,7 +43,7 @@ BAGS = {  # name -> (controller mode, keep images)
 
 
 def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
-    """Copy src to dst (rosbag2 v9 / mcap / zstd) keeping camera topics only inside IMAGE_WINDOW."""
+    """Copy src to dst (rosbag2 v9 / mcap / zstd) keeping the images only inside IMAGE_WINDOW."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
     lo, hi = (int(t * 1e9) for t in IMAGE_WINDOW)
@@ -56,7 +60,7 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
         out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
                                       offered_qos_profiles=c.ext.offered_qos_profiles) for c in r.connections}
         for c, t, raw in r.messages():
-            if c.topic.startswith("/camera/") and not (keep_images and lo <= t < hi):
+            if c.topic == "/camera/image_raw" and not (keep_images and lo <= t < hi):
                 continue
             w.write(out[c.id], t, raw)
             counts[c.topic] = counts.get(c.topic, 0) + 1
@@ -64,10 +68,89 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
     return counts
 
 
+def add_camera_info(bag: Path) -> int:
+    """Rewrite a golden bag made when only the image window kept /camera/camera_info: add a
+    camera_info for every frame without one (the frames are the /vision/target stamps), built from
+    the run's camera (metadata) exactly as the camera node builds it (ros_image.camera_info_msg,
+    frame camera_optical). The recorded streams are not touched (same messages, same log times).
+    -> messages added."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from flatservo_sim.bag_eval import camera_of
+    from flatservo_sim.bag_tools import load_metadata
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    info = load_metadata(bag)
+    custom = dict(info.get("custom_data") or {})
+    cam = camera_of(json.loads(custom.get("flatservo", "{}"))).camera_info_fields()
+    Info, Header, Time = ts.types["sensor_msgs/msg/CameraInfo"], ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
+    RoI = ts.types["sensor_msgs/msg/RegionOfInterest"]
+    import numpy as np
+
+    def info_msg(stamp):
+        return ts.serialize_cdr(Info(header=Header(stamp=Time(sec=stamp // 10**9, nanosec=stamp % 10**9), frame_id="camera_optical"),
+                                     height=cam["height"], width=cam["width"], distortion_model=cam["distortion_model"],
+                                     d=np.array(cam["d"], float), k=np.array(cam["k"], float), r=np.array(cam["r"], float),
+                                     p=np.array(cam["p"], float), binning_x=0, binning_y=0,
+                                     roi=RoI(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False)), Info.__msgtype__)
+
+    tmp = bag.with_name(bag.name + ".tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    added = 0
+    with Reader(bag) as r:
+        frames = sorted({t for c, t, _ in r.messages() if c.topic == "/vision/target"})
+        have = {t for c, t, _ in r.messages() if c.topic == "/camera/camera_info"}
+        w = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
+        w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        golden = json.loads(custom.get("golden", "{}"))
+        golden["camera_info_added"] = "every frame's /camera/camera_info added by make_golden_bags.py --add-camera-info"
+        custom["golden"] = json.dumps(golden)
+        for k, v in custom.items():
+            w.set_custom_data(k, v)
+        w.open()
+        out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
+                                      offered_qos_profiles=c.ext.offered_qos_profiles) for c in r.connections}
+        info_conn = next((out[c.id] for c in r.connections if c.topic == "/camera/camera_info"), None)
+        if info_conn is None:
+            img = next(c for c in r.connections if c.topic == "/vision/target")
+            info_conn = w.add_connection("/camera/camera_info", "sensor_msgs/msg/CameraInfo", typestore=ts,
+                                         offered_qos_profiles=img.ext.offered_qos_profiles)
+        pending = [t for t in frames if t not in have]
+        for c, t, raw in r.messages():
+            while pending and pending[0] <= t:  # in log-time order, before the messages of the same stamp
+                w.write(info_conn, pending[0], info_msg(pending.pop(0)))
+                added += 1
+            w.write(out[c.id], t, raw)
+        for t in pending:
+            w.write(info_conn, t, info_msg(t))
+            added += 1
+        w.close()
+    shutil.rmtree(bag)
+    tmp.rename(bag)
+    fix_file_name(bag, f"{tmp.name}.mcap")
+    return added
+
+
+def fix_file_name(bag: Path, written: str) -> None:
+    """rosbags names the .mcap after the directory it wrote: give it the bag's name again."""
+    (bag / written).rename(bag / f"{bag.name}.mcap")
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace(written, f"{bag.name}.mcap"))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--only", choices=sorted(BAGS), default=None, help="regenerate only this bag (default: all)")
+    p.add_argument("--add-camera-info", action="store_true",
+                   help="do not re-run: add every frame's /camera/camera_info to the existing bags (see above)")
     a = p.parse_args(argv)
+    if a.add_camera_info:
+        for name in BAGS:
+            if not a.only or name == a.only:
+                print(f"{name}: {add_camera_info(GOLDEN_DIR / name)} camera_info messages added")
+        return 0
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     GOLDEN_DIR.mkdir(parents=True, exist_ok=True)
     for name, (mode, images) in BAGS.items():

@@ -29,6 +29,7 @@ ensure_venv()
 from flatservo_common.timegrid import LATENCY_STEPS  # noqa: E402
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_common.scenario import ScenarioError, load_scenario  # noqa: E402
+from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
 from flatservo_common.ros_common import DomainLease, read_status, ros_env  # noqa: E402
@@ -277,9 +278,10 @@ def main(argv=None) -> int:
               f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo /vision/target", flush=True)
         return lease, ros_env(lease.domain_id)
 
-    cam, geom = PinholeCamera(), CarGeometry()
+    cam, geom = PinholeCamera.from_params(sc.camera_params()), CarGeometry()  # the scenario's camera: to every node
+    cam_rate = float(sc.camera_params().get("rate", 30.0))
     meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
-            "desired_px": [428.0, 240.0], "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
+            "desired_px": list(desired_px(cam)), "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
             "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
             "seed": args.seed, "wind_mps": args.wind, "pacing": pacing,
             "latency_steps": sc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps,
@@ -293,9 +295,10 @@ def main(argv=None) -> int:
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
                       timing_file=str(run_dir / "timing.json")),
-        "camera": dict(common, seed=args.seed, **camera_scenario_params(sc)),
+        "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
+                       rate=cam_rate, **camera_scenario_params(sc)),
         "detector": dict(common),
-        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout,
+        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
                      duration=float(duration), latency_steps=meta["latency_steps"],
                      sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),

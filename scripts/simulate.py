@@ -58,7 +58,11 @@ def main(argv=None) -> int:
         return 2
     if args.wind is not None:
         scenario = scenario.with_wind(args.wind)
-    cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration)
+    from flatservo_vision.camera import PinholeCamera
+
+    cam_params = scenario.camera_params()  # the scenario's camera block, as run_graph passes it to the nodes
+    cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration, camera=PinholeCamera.from_params(cam_params),
+                    camera_rate=float(cam_params.get("rate", 30.0)))
     if args.latency_steps is not None:
         cfg.latency_steps = args.latency_steps
     measure = None

@@ -423,3 +423,18 @@ def test_a_30_s_graph_run_prints_finite_figures_and_progress_lines(tmp_path):
     progress = [ln for ln in r.stdout.splitlines() if ln.strip().startswith("sim t = ")]
     ts = [float(ln.split("sim t = ")[1].split(" /")[0]) for ln in progress]  # (the ibvs node reports each 1 s of sim time)
     assert 2 <= len(ts) <= 3 and ts == sorted(ts) and ts[0] >= 10.0 and all(b - a >= 9.0 for a, b in zip(ts, ts[1:])), progress
+
+
+def test_a_320x240_camera_from_the_scenario_tracks_through_the_graph(tmp_path):
+    """The scenario's camera block (320x240, fx = 250) reaches the camera node, the ibvs node takes the
+    intrinsics from /camera/camera_info, the evaluation from the bag: paper-4.2 tracked, fov 1.0."""
+    scenario = str(ROOT / "tests" / "data" / "camera-320x240.yaml")
+    rc, out, err = run_graph(tmp_path, "--scenario", scenario, "--summary-json", str(tmp_path / "m.json"))
+    assert rc == 0, out + err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 2.0, m
+    assert "320x240, fx 250" in (tmp_path / "ibvs.log").read_text()
+    from flatservo_sim.bag_eval import read_run
+
+    _, _, meta = read_run(tmp_path / "bag")
+    assert meta["camera"]["width"] == 320 and meta["desired_px"] == [227.5, 120.0]

@@ -116,7 +116,7 @@ def test_ibvs_and_controller_replay_match_the_recorded_streams(mode, tmp_path):
     got = run_replay(tmp_path, bag, [("flatservo_control.ibvs_node", dict(params, scenario=str(SCENARIO), duration=6.0)),
                            ("flatservo_control.controller_node", params)],
                      {"/ibvs/reference": JointTrajectory, "/controller/command": AccelStamped},
-                     ["/quad/odom", "/vision/target"], ["/quad/odom=2", "/vision/target=1"],
+                     ["/quad/odom", "/vision/target", "/camera/camera_info"], ["/quad/odom=2", "/vision/target=1", "/camera/camera_info=1"],
                      {"/ibvs/reference": len(refs), "/controller/command": len(cmds)}, rate=2.0)
     assert [stamp(m) for m in got["/ibvs/reference"]] == [stamp(m) for m in refs]
     assert [stamp(m) for m in got["/controller/command"]] == [stamp(m) for m in cmds]

@@ -17,7 +17,7 @@ GRAPH_TOPICS = (
     ("/quad/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
     ("/car/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
     ("/camera/image_raw", "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
-    ("/camera/camera_info", "sensor_msgs/msg/CameraInfo", "image", "camera", ()),
+    ("/camera/camera_info", "sensor_msgs/msg/CameraInfo", "image", "camera", ("detector", "ibvs")),
     ("/vision/target", "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
     ("/vision/status", "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
     ("/ibvs/reference", "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),

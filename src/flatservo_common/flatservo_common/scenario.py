@@ -13,7 +13,8 @@ scenarios/paper-4.2.yaml for a commented example):
                                    # into wheel speeds by eq. 36 with the default CarGeometry (exact)
     wind: {speed, direction_deg, gusts, sigma_h, sigma_w, tau}           # optional
     occluders: [{kind: bridge|gantry|trees, x, y, length, width, height, yaw_deg}]   # optional
-    camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed}}    # optional
+    camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed},
+             width, height, fx, fy, cx, cy [px], rate [Hz]}                   # optional
     evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
 
 SUM is a number or {offset, slope, terms: [{amp, w | w_pi, phase}]} (profiles.SinusoidSum).
@@ -43,6 +44,10 @@ TARGET_METRICS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_
 """Metrics (flatservo_sim.evaluation) a scenario's evaluation.targets may bound."""
 
 
+CAMERA_KEYS = ("width", "height", "fx", "fy", "cx", "cy", "rate")
+"""camera: keys of a scenario: the camera model [px] and its frame rate [Hz]; cx, cy default to the centre."""
+
+
 class ScenarioError(ValueError):
     pass
 
@@ -64,6 +69,12 @@ class Scenario:
     camera_faults: CameraFaults = field(default_factory=CameraFaults)
     latency_s: float | None = None                              # None: the default pipeline latency
     targets: tuple = ()                                         # ((metric, "<=" | ">=", bound), ...): summary verdict
+    camera_model: tuple = ()                                    # ((key, value), ...) of CAMERA_KEYS: the camera of the run
+
+    def camera_params(self) -> dict:
+        """The scenario's camera (width, height, fx, fy, cx, cy [px], rate [Hz]); {} = the defaults
+        (flatservo_vision.camera.PinholeCamera, 30 Hz). run_graph and simulate.py pass it to every user."""
+        return dict(self.camera_model)
 
     def latency_steps(self, control_rate: int, default: int) -> int:
         """The scenario's image latency in control steps (default when it sets none)."""
@@ -223,8 +234,17 @@ class _Reader:
         return tuple(out)
 
     def camera(self, data, key):
-        self.mapping(data, key, {"latency_s", "faults"})
+        self.mapping(data, key, {"latency_s", "faults"} | set(CAMERA_KEYS))
         latency = self.number(data, key, "latency_s", nonneg=True) if "latency_s" in data else None
+        model = {}
+        for k in CAMERA_KEYS:
+            if k in data:
+                v = self.number(data, key, k, positive=k != "cx" and k != "cy", nonneg=True)
+                if k in ("width", "height"):
+                    if v != int(v):
+                        self.fail(f"{key}.{k}", f"expected a whole number of pixels, got {v!r}")
+                    v = int(v)
+                model[k] = v
         faults = CameraFaults()
         if data.get("faults") is not None:
             fk = f"{key}.faults"
@@ -246,7 +266,7 @@ class _Reader:
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
                 self.fail(f"{fk}.seed", f"expected an integer >= 0, got {seed!r}")
             faults = CameraFaults(rate, tuple(bl), seed)
-        return latency, faults
+        return latency, faults, model
 
 
 TOP_KEYS = {"name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
@@ -273,7 +293,7 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         r.fail("wheels", "give exactly one of 'wheels' (wheel speeds) or 'motion' (speed and yaw rate)")
     wheels = r.wheels(data["wheels"], "wheels") if "wheels" in data else r.motion(data["motion"], "motion")
     occluders = r.occluders(data["occluders"], "occluders") if data.get("occluders") is not None else ()
-    latency, faults = r.camera(data["camera"], "camera") if data.get("camera") is not None else (None, CameraFaults())
+    latency, faults, cam_model = r.camera(data["camera"], "camera") if data.get("camera") is not None else (None, CameraFaults(), {})
     wind = WindParams()
     if "wind" in data and data["wind"] is not None:
         w = r.mapping(data["wind"], "wind", {"speed", "direction_deg", "gusts", "sigma_h", "sigma_w", "tau"})
@@ -300,7 +320,7 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
             targets.append((str(metric), op, bound))
     desc = data.get("description", "")
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
-                    occluders, faults, latency, tuple(targets))
+                    occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())))
 
 
 def list_scenarios() -> list[str]:

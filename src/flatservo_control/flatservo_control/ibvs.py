@@ -40,15 +40,28 @@ from .target_loss import SEARCHING, LossPolicy, TargetTracker
 NOMINAL_DEPTH_M = 4.0
 """Depth [m] at which the measurement noise meas_sigma_px is converted to metres (the paper's
 altitude, 5 m, less the hood height)."""
+DESIRED_XM = 0.27
+"""x* of the desired image point (eq. 8 metric coordinates; y* = 0): on the image's horizontal axis,
+ahead of the principal point, which puts the camera above the car's axle at the nominal altitude.
+With the default 640x480, fx = 400 camera: u* = 320 + 400 * 0.27 = 428 px, v* = 240 px."""
+
+
+def desired_px(camera: PinholeCamera) -> tuple[float, float]:
+    """The desired image point (u*, v*) [px] for `camera` (eq. 8 of (DESIRED_XM, 0)): the one source of
+    it for the nodes, the simulator and the evaluation."""
+    return camera.metric_to_pixel(DESIRED_XM, 0.0)
+
+
 MIN_DEPTH_M = 0.1
 """A detection taken from less than this above the hood plane is refused (back-projection guard)."""
 
 
 @dataclass(frozen=True)
 class IBVSParams:
-    """gains: eq. 17 (paper: k1 = k2 = 28). desired_px: the desired image of P (Fig. 5): on the
-    horizontal axis through the principal point (v* = c_v), ahead of it (u* = c_u + 108 px,
-    x* = 0.27, which puts the camera above the car's axle; see flatservo_sim.car.CarGeometry).
+    """gains: eq. 17 (paper: k1 = k2 = 28). desired_px: the desired image of P (Fig. 5) [px]; None (the
+    default): x* = DESIRED_XM = 0.27, y* = 0, i.e. on the horizontal axis through the principal point
+    (v* = c_v), ahead of it (u* = c_u + 0.27 fx: 428 px for the default camera), which puts the camera
+    above the car's axle (flatservo_common.car_model.CarGeometry).
     hood_height: known height of P above the ground [m]; depth = z - hood_height.
     compensate: target-motion compensation (improved mode).
     hold_between_frames: evaluate eq. 16 once per image and hold (v_r, omega_r) until the next one
@@ -66,7 +79,7 @@ class IBVSParams:
     x_m still obeys eq. 17. Within the bounds (not reached while tracking a car) the law is exact."""
 
     gains: IBVSGains = field(default_factory=IBVSGains)
-    desired_px: tuple = (428.0, 240.0)
+    desired_px: tuple | None = None  # None: (x*, y*) = (DESIRED_XM, 0) in the camera's pixels
     hood_height: float = 0.9
     compensate: bool = False
     hold_between_frames: bool = False
@@ -188,7 +201,12 @@ class DynamicIBVS:
     def __init__(self, camera: PinholeCamera, params: IBVSParams, pose0, latency_s: float = 0.0):
         self.camera, self.p = camera, params
         self.x, self.y, self.psi = (float(a) for a in pose0)
-        self.x_star, self.y_star = camera.pixel_to_metric(*params.desired_px)  # eq. 8
+        if params.desired_px is None:
+            self.desired_px = desired_px(camera)
+            self.x_star, self.y_star = DESIRED_XM, 0.0
+        else:
+            self.desired_px = tuple(params.desired_px)
+            self.x_star, self.y_star = camera.pixel_to_metric(*params.desired_px)  # eq. 8
         if abs(self.x_star) < params.xm_min:
             raise ValueError("the desired image point must not lie on the vertical axis through the "
                              "principal point (eq. 14 needs x* != 0)")

@@ -24,11 +24,15 @@ the step before arrives, or its own off the grid) includes every detection that 
 includes, so the end-to-end latency can be measured.
 
 Once per second of sim time it logs `progress: t = ... s, e = ... px, target visible|not visible, STATE`
-(e: distance of the newest detection from the desired image point), which run_graph shows, and each
+(e: distance of the newest detection from the desired image point; also in its status file, which
+run_graph shows), and each
 change of the target state (tracking / predicting / searching, flatservo_control.target_loss) as
 `target A -> B at t = ... s`; the state is also in every reference (joint target_state).
 
-Detections carry the blob area (point.z) for the partial-hood check. The pipeline latency
+Camera: the intrinsics come from /camera/camera_info, the one source (the node waits for the first
+one before it starts the generator; later ones that differ are refused and counted; none within
+detection_timeout_s of the first odometry stops the node, exit 3); the desired image point follows
+from them (ibvs.desired_px). Detections carry the blob area (point.z) for the partial-hood check. The pipeline latency
 (latency_steps) is passed to the target-loss timeouts. In lockstep the frames the scenario's camera
 faults drop (occlusion.CameraFaults, a function of the stamp) are not waited for: the camera node
 drops the same ones.
@@ -39,7 +43,8 @@ import math
 import time
 from collections import deque
 
-from flatservo_vision.camera import FrameSchedule, PinholeCamera
+from flatservo_vision.camera import FrameSchedule
+from flatservo_vision.ros_image import camera_from_info
 from flatservo_common.car_model import CarGeometry
 from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_common.image_cdr import header_stamp_ns
@@ -50,6 +55,7 @@ from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
 
 from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
 from .gains import GainError
+from .ibvs import desired_px
 from .modes import MODES, mode_config
 from .target_loss import STATE_NAMES
 
@@ -58,6 +64,7 @@ EXIT_STALL = 3
 
 def make_node():
     from geometry_msgs.msg import PointStamped
+    from sensor_msgs.msg import CameraInfo
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rclpy.serialization import deserialize_message
@@ -92,7 +99,9 @@ def make_node():
                 self.faults = sc.camera_faults if use_faults else CameraFaults()
             except (ScenarioError, GainError) as exc:
                 raise ParameterError(str(exc)) from None
-            self.camera, self.car = PinholeCamera(), CarGeometry()
+            self.camera, self.car = None, CarGeometry()  # the intrinsics: from /camera/camera_info (one source)
+            self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
+            self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
             self.schedule = FrameSchedule(cam_rate)
             self.dt = 1.0 / self.control_rate
             self.gen = None
@@ -109,6 +118,7 @@ def make_node():
             self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
             self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
             self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
+            self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
             # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
             # which only advances once the run has started
             from rclpy.clock import Clock as RosClock, ClockType
@@ -127,10 +137,9 @@ def make_node():
                 self.rejected += 1
                 self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
                 return
-            if self.gen is None:
-                self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
-                                               latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
-                self.state = self.gen.ibvs.tracker.state
+            if self.pose0 is None:
+                self.pose0, self.odom_since = pose, time.monotonic()
+                self.start_generator()
             if due and self.faults.dropped(t):  # the camera never publishes this frame
                 due = False
             if due:
@@ -152,6 +161,34 @@ def make_node():
                 self.pending.append(t)
             self.process()
 
+        def start_generator(self):
+            """The generator starts at the first pose, once the camera's intrinsics are known."""
+            if self.gen is not None or self.camera is None or self.pose0 is None:
+                return
+            pose = self.pose0
+            self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
+                                           latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
+            self.state = self.gen.ibvs.tracker.state
+
+        def on_info(self, msg):
+            try:
+                cam = camera_from_info(msg)
+            except ValueError as exc:
+                self.rejected += 1
+                self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
+                return
+            if self.camera is None:
+                self.camera = cam
+                self.get_logger().info(f"camera from /camera/camera_info (stamped {stamp_to_ns(msg.header.stamp) / 1e9:.3f} s): "
+                                       f"{cam.width}x{cam.height}, fx {cam.fx:g}, fy {cam.fy:g}, "
+                                       f"c ({cam.cx:g}, {cam.cy:g}); desired point {desired_px(cam)}")
+                self.start_generator()
+                self.process()
+            elif cam != self.camera:
+                self.rejected += 1
+                self.get_logger().warn("camera_info changed during the run: ignored (the generator keeps the first)",
+                                       throttle_duration_sec=2.0)
+
         def on_target(self, msg):
             self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
             if self.sync == "stamps":
@@ -172,6 +209,8 @@ def make_node():
 
         def process(self):
             JointTrajectory, JointTrajectoryPoint, _ = self._types
+            if self.gen is None:
+                return  # waiting for /camera/camera_info (watchdog)
             lat = step_stamp_ns(self.latency, self.control_rate)
             while self.pending:
                 tk = self.pending[0]
@@ -204,7 +243,7 @@ def make_node():
                     self.state = out.target_state
                 if tk % 1_000_000_000 == 0:
                     u, v = self.last_uv
-                    us, vs = self.gen.ibvs.p.desired_px
+                    us, vs = self.gen.ibvs.desired_px
                     seen = math.isfinite(u)
                     err = math.hypot(u - us, v - vs) if seen else None
                     self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
@@ -215,6 +254,10 @@ def make_node():
                                         target_state=STATE_NAMES[out.target_state])
 
         def watchdog(self):
+            if self.camera is None and self.odom_since is not None and time.monotonic() - self.odom_since > self.timeout:
+                self.get_logger().error(f"stalled: no /camera/camera_info within {self.timeout:g} s of the first odometry "
+                                        "(the camera intrinsics come from it)")
+                raise SystemExit(EXIT_STALL)
             if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:
                 self.get_logger().error(f"stalled: no /vision/target for the frame stamped {self.frames[0] / 1e9:.3f} s "
                                         f"within {self.timeout:g} s (camera or detector not answering)")

@@ -28,6 +28,16 @@ class BagError(ValueError):
     pass
 
 
+def camera_of(meta: dict) -> PinholeCamera:
+    """The run's camera from the bag's metadata (run_graph stores the CameraInfo fields it gave the
+    camera node; the same as every recorded /camera/camera_info); the defaults for older bags."""
+    c = meta.get("camera")
+    if not c:
+        return PinholeCamera()
+    k = c["k"]
+    return PinholeCamera(width=int(c["width"]), height=int(c["height"]), fx=float(k[0]), fy=float(k[4]), cx=float(k[2]), cy=float(k[5]))
+
+
 def _collect(reader, bag):
     """The topics the evaluation needs, by stamp."""
     quad, car, ref, cmd, target = {}, {}, {}, {}, {}
@@ -106,7 +116,7 @@ def read_run(bag: Path):
         "u_cmd": np.array([cmd[s] for s in stamps]), "u_applied": np.array([cmd[s] for s in stamps]),
         "car": np.column_stack([[car[s][0] for s in stamps], [car[s][1] for s in stamps], car_th]),
     }
-    cam = PinholeCamera()
+    cam = camera_of(meta)
     geom = CarGeometry()
     occluders = tuple(Occluder(*o[:6], kind=o[6]) for o in meta.get("occluders", []))
     fr = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x", "car_y",

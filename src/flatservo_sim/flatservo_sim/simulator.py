@@ -197,7 +197,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     meta = {
         "scenario": scenario.name, "controller": mode.name, "duration_s": duration, "model": scenario.model,
         "latency_steps": latency_steps,
-        "wall_s": wall, "desired_px": list(gen.p.desired_px), "eval_start_s": scenario.eval_start,
+        "wall_s": wall, "desired_px": list(gen.desired_px), "eval_start_s": scenario.eval_start,
         "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
         "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
         "rotor_saturation_fraction": quad.sat.fraction if not kinematic else 0.0,

@@ -48,6 +48,15 @@ class PinholeCamera:
         if self.fx <= 0 or self.fy <= 0:
             raise ValueError(f"camera focal lengths must be > 0, got fx={self.fx}, fy={self.fy}")
 
+    @classmethod
+    def from_params(cls, params: dict) -> "PinholeCamera":
+        """From a scenario's camera block (width, height, fx, fy, cx, cy; any subset; the principal
+        point defaults to the image centre). 'rate' and other keys are ignored."""
+        d = cls()
+        w, h = int(params.get("width", d.width)), int(params.get("height", d.height))
+        return cls(width=w, height=h, fx=float(params.get("fx", d.fx)), fy=float(params.get("fy", d.fy)),
+                   cx=float(params.get("cx", w / 2.0)), cy=float(params.get("cy", h / 2.0)))
+
     # ---- eq. 8 ---------------------------------------------------------------------------
     def pixel_to_metric(self, u: float, v: float) -> tuple[float, float]:
         """eq. 8: (u, v) [px] -> (x_m, y_m) = ((u - c_u)/(f alpha_u), (v - c_v)/(f alpha_v))."""

@@ -11,20 +11,21 @@ rosbag2_bagfile_information:
       1.107, "hood_height_m": 0.9, "seed": 0, "wind_mps": 3.0, "pacing": "lockstep",
       "latency_steps": 1, "occluders": [], "camera_faults": {"drop_rate": 0.0, "drop_bursts":
       [], "seed": 0}}'
-    golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller improved --wind 3 --seed 0 --record
-      /tmp/tmpwemlrrss/bag --quiet", "commit": "6e2bfdfb7f0512a14efd2cb9db6eb30e70e33ff4",
-      "image_window_s": [2.0, 3.0]}'
+    golden: "{\"made_by\": \"python3 scripts/make_golden_bags.py\", \"graph_command\"\
+      : \"--scenario tests/data/golden-4.2.yaml --controller improved --wind 3 --seed
+      0 --record /tmp/tmpwemlrrss/bag --quiet\", \"commit\": \"6e2bfdfb7f0512a14efd2cb9db6eb30e70e33ff4\"\
+      , \"image_window_s\": [2.0, 3.0], \"camera_info_added\": \"every frame's /camera/camera_info
+      added by make_golden_bags.py --add-camera-info\"}"
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 5660
+    message_count: 5811
     path: golden-4.2-improved.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 5660
+  message_count: 5811
   relative_file_paths:
   - golden-4.2-improved.mcap
   ros_distro: rosbags
@@ -124,7 +125,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Image
       type_description_hash: 
         RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
-  - message_count: 30
+  - message_count: 181
     topic_metadata:
       name: /camera/camera_info
       offered_qos_profiles:
