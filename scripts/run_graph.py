@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _cli import nonneg, positive as _positive  # noqa: E402
+from _cli import add_progress_options, nonneg, positive as _positive  # noqa: E402
 from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
@@ -71,10 +71,7 @@ def build_parser():
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
                    help="set a node's ROS parameter, e.g. recorder.compression=lz4 or plant.clock_every_steps=4 "
                         "(repeatable; docs/topics.md lists them)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
-                   help="when stdout is not a terminal (CI logs, | tee): one progress line every S simulated "
-                        "seconds (default: %(default)s)")
+    add_progress_options(p, "stdout")
     return p
 
 

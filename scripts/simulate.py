@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _cli import nonneg as _nonneg, positive as _positive  # noqa: E402
+from _cli import add_progress_options, nonneg as _nonneg, positive as _positive  # noqa: E402
 from bootstrap import ensure_venv  # noqa: E402
 
 ensure_venv()
@@ -42,10 +42,7 @@ def build_parser():
     p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
                    help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
                         "flatservo_common.timegrid.LATENCY_STEPS, as the graph)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.add_argument("--progress-every", type=_positive, default=10.0, metavar="S",
-                   help="when stderr is not a terminal (CI logs, | tee): one progress line every S simulated "
-                        "seconds (default: %(default)s)")
+    add_progress_options(p, "stderr")
     return p
 
 

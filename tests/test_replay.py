@@ -126,8 +126,9 @@ def test_ibvs_and_controller_replay_match_the_recorded_streams(mode, tmp_path):
         assert all(same(a, b, REPLAY_TOL) for a, b in zip(g.points[0].positions, r.points[0].positions)), stamp(r)
 
     def fields(m):
-        a = m.accel
-        return (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
+        from flatservo_common.wire import command_from_accel
+
+        return command_from_accel(m.accel)
 
     worst_cmd = max(abs(a - b) for g, r in zip(got["/controller/command"], cmds) for a, b in zip(fields(g), fields(r)))
     print(f"replay {mode}: worst |reference diff| {worst_ref:.3g}, worst |command diff| {worst_cmd:.3g}")

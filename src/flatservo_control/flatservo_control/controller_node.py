@@ -11,6 +11,7 @@ import math
 
 from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_common.ros_conv import stamp_to_ns
+from flatservo_common.wire import command_to_accel
 
 from .gains import AltitudeGains, FlatnessGains, GainError
 from .generator import REFERENCE_NAMES, unpack_reference
@@ -78,7 +79,7 @@ def make_node():
                 m = self._Accel()
                 m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
                 m.header.frame_id = "quad/base_link"
-                m.accel.linear.z, m.accel.angular.y, m.accel.angular.x, m.accel.angular.z = u1, u2, u3, u4
+                command_to_accel((u1, u2, u3, u4), m.accel)
                 self.pub.publish(m)
             for store in (self.odom, self.refs):  # drop unmatched entries older than 2 s
                 if store:

@@ -21,6 +21,8 @@ from flatservo_common.occlusion import Occluder
 from flatservo_common.rotations import euler_from_quaternion
 
 from flatservo_common.kinematics import odometry_to_state
+from flatservo_common.wire import command_from_accel
+from .quadrotor import Quadrotor, QuadrotorParams
 from .simulator import frame_visibility
 
 
@@ -63,7 +65,7 @@ def _collect(reader, bag):
             ref[stamp] = unpack_reference(m.points[0].positions)
         elif conn.topic == "/controller/command":
             a = m.accel
-            cmd[stamp] = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)
+            cmd[stamp] = command_from_accel(a)
         else:
             target[stamp] = (m.point.x, m.point.y, m.point.z)
     return quad, car, ref, cmd, target, counts
@@ -104,6 +106,7 @@ def read_run(bag: Path):
         raise BagError(f"{bag}: no control step with odometry, reference and command")
     # unwrap the car heading for plots and heading errors
     car_th = np.unwrap([car[s][2] for s in stamps])
+    plant = Quadrotor(QuadrotorParams())
     ticks = {
         "t": np.array(stamps, float) / 1e9,
         "state": np.array([quad[s] for s in stamps]),
@@ -113,7 +116,9 @@ def read_run(bag: Path):
         "t_meas": np.array([ref[s].t_meas for s in stamps]),
         "target_state": np.array([ref[s].target_state for s in stamps], float),
         "target_sigma": np.array([ref[s].target_sigma for s in stamps]),
-        "u_cmd": np.array([cmd[s] for s in stamps]), "u_applied": np.array([cmd[s] for s in stamps]),
+        "u_cmd": np.array([cmd[s] for s in stamps]),
+        # what the rotors produced: the command clipped to the thrust limits (eq. 2), as the plant applies it
+        "u_applied": np.array([plant.realisable(cmd[s])[0] for s in stamps]),
         "car": np.column_stack([[car[s][0] for s in stamps], [car[s][1] for s in stamps], car_th]),
     }
     cam = camera_of(meta)

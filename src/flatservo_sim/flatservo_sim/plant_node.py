@@ -21,6 +21,7 @@ import time
 
 from flatservo_common.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
+from flatservo_common.wire import command_from_accel
 from flatservo_common.rotations import quaternion_from_euler
 
 from flatservo_common.timegrid import step_stamp_ns
@@ -210,7 +211,7 @@ def make_node():
                 return
             t = stamp_to_ns(msg.header.stamp)
             a = msg.accel
-            u = (a.linear.z, a.angular.y, a.angular.x, a.angular.z)  # u1, u2 = theta_dd, u3 = phi_dd, u4
+            u = command_from_accel(a)  # (u1, u2 = theta_dd, u3 = phi_dd, u4)
             if self.pacing == "realtime":
                 if self.started and t not in self.command_at:
                     self.command_at[t] = time.monotonic_ns()
