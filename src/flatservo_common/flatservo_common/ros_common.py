@@ -381,7 +381,8 @@ EXECUTORS = ("lean", "single")
 
 
 def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
-    """rclpy.init -> make_node() -> spin until SIGINT/SIGTERM -> clean shutdown (exit 0).
+    """rclpy.init -> make_node() (a node class, e.g. DetectorNode) -> spin until SIGINT/SIGTERM -> clean
+    shutdown (exit 0).
 
     A ParameterError at start-up is printed and the process exits with status 2.
     Executor: ros_executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's

@@ -43,18 +43,24 @@ import math
 import time
 from collections import deque
 
-from flatservo_vision.camera import FrameSchedule
-from flatservo_vision.ros_image import camera_from_info
 from flatservo_common.car_model import CarGeometry
-from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_common.image_cdr import header_stamp_ns
 from flatservo_common.occlusion import CameraFaults
+from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
 from flatservo_common.ros_conv import odom_pose, stamp_to_ns
-
+from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
+from flatservo_vision.camera import FrameSchedule
+from flatservo_vision.ros_image import camera_from_info
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import CameraInfo
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
 from .gains import GainError
+from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
 from .ibvs import desired_px
 from .modes import MODES, mode_config
 from .target_loss import STATE_NAMES
@@ -62,212 +68,201 @@ from .target_loss import STATE_NAMES
 EXIT_STALL = 3
 
 
-def make_node():
-    from geometry_msgs.msg import PointStamped
-    from sensor_msgs.msg import CameraInfo
-    from nav_msgs.msg import Odometry
-    from rclpy.node import Node
-    from rclpy.serialization import deserialize_message
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+class IBVSNode(Node):
+    def __init__(self):
+        super().__init__("ibvs")
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
+        name = d("scenario", "paper-4.2", "scenario (for the altitude profile z_d(t))")
+        self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
+        cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
+        self.latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
+        self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
+        dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
+        self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
+        self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
+                      lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
+        use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
+        k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
+        k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
+        try:
+            import dataclasses
 
-    from flatservo_common.scenario import ScenarioError, load_scenario
+            from .gains import IBVSGains
+            self.mode = dataclasses.replace(mode_config(mode), ibvs_gains=IBVSGains(k1, k2))
+            sc = load_scenario(name)
+            self.alt = sc.altitude
+            self.faults = sc.camera_faults if use_faults else CameraFaults()
+        except (ScenarioError, GainError) as exc:
+            raise ParameterError(str(exc)) from None
+        self.camera, self.car = None, CarGeometry()  # the intrinsics: from /camera/camera_info (one source)
+        self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
+        self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
+        self.schedule = FrameSchedule(cam_rate)
+        self.dt = 1.0 / self.control_rate
+        self.gen = None
+        self.k_max = None if dur == -1.0 else int(round(dur * self.control_rate))
+        self.poses = {}            # frame t_ns -> (x, y, z, psi) measured at that stamp
+        self.pending = deque()     # reference stamps to publish, in order
+        self.k_sched = -1          # grid index of the newest scheduled reference
+        self.rejected = 0
+        self.frames = deque()      # due frame stamps, in order
+        self.detections = {}       # t_ns -> (u, v)
+        self.wait_since = None
+        self.dropped = 0           # sync=latest: detections older than one already used
+        self.last_uv = (math.nan, math.nan)
+        self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
+        self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
+        self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
+        self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
+        # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
+        # which only advances once the run has started
+        from rclpy.clock import Clock as RosClock
+        from rclpy.clock import ClockType
+        self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self._types = (JointTrajectory, JointTrajectoryPoint, Odometry)
 
-    class IBVSNode(Node):
-        def __init__(self):
-            super().__init__("ibvs")
-            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-            mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
-            name = d("scenario", "paper-4.2", "scenario (for the altitude profile z_d(t))")
-            self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
-            cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
-            self.latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
-            self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
-            dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
-            self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
-            self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
-                          lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
-            use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
-            k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
-            k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
-            try:
-                import dataclasses
+    def grid(self, k):
+        return step_stamp_ns(k, self.control_rate)
 
-                from .gains import IBVSGains
-                self.mode = dataclasses.replace(mode_config(mode), ibvs_gains=IBVSGains(k1, k2))
-                sc = load_scenario(name)
-                self.alt = sc.altitude
-                self.faults = sc.camera_faults if use_faults else CameraFaults()
-            except (ScenarioError, GainError) as exc:
-                raise ParameterError(str(exc)) from None
-            self.camera, self.car = None, CarGeometry()  # the intrinsics: from /camera/camera_info (one source)
-            self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
-            self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
-            self.schedule = FrameSchedule(cam_rate)
-            self.dt = 1.0 / self.control_rate
-            self.gen = None
-            self.k_max = None if dur == -1.0 else int(round(dur * self.control_rate))
-            self.poses = {}            # frame t_ns -> (x, y, z, psi) measured at that stamp
-            self.pending = deque()     # reference stamps to publish, in order
-            self.k_sched = -1          # grid index of the newest scheduled reference
-            self.rejected = 0
-            self.frames = deque()      # due frame stamps, in order
-            self.detections = {}       # t_ns -> (u, v)
-            self.wait_since = None
-            self.dropped = 0           # sync=latest: detections older than one already used
-            self.last_uv = (math.nan, math.nan)
-            self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
-            self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
-            self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
-            self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
-            # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
-            # which only advances once the run has started
-            from rclpy.clock import Clock as RosClock, ClockType
-            self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-            self._types = (JointTrajectory, JointTrajectoryPoint, Odometry)
-
-        def grid(self, k):
-            return step_stamp_ns(k, self.control_rate)
-
-        def on_odom(self, data):
-            try:
-                t = header_stamp_ns(data)
-                due = self.schedule.due(t)
-                pose = odom_pose(deserialize_message(data, self._types[2])) if (due or self.gen is None) else None
-            except Exception as exc:  # CdrError, or malformed CDR (rclpy raises several types)
-                self.rejected += 1
-                self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
-                return
-            if self.pose0 is None:
-                self.pose0, self.odom_since = pose, time.monotonic()
-                self.start_generator()
-            if due and self.faults.dropped(t):  # the camera never publishes this frame
-                due = False
-            if due:
-                self.poses[t] = pose
-                if self.sync == "stamps":
-                    self.frames.append(t)  # due frames, awaited in order
-            k = round(t * self.control_rate / 1e9)
-            if self.ahead and self.grid(k) != t:
-                self.ahead = False
-                self.get_logger().warn(f"odometry stamp {t} ns is off the {self.control_rate} Hz grid: "
-                                       "publishing one reference per odometry message")
-            if self.ahead:
-                look = self.latency if self.sync == "stamps" else 1  # latest: the next step, with what has arrived
-                last = k + look if self.k_max is None else min(k + look, self.k_max)
-                while self.k_sched < last:
-                    self.k_sched += 1
-                    self.pending.append(self.grid(self.k_sched))
-            elif self.k_max is None or t <= self.grid(self.k_max):
-                self.pending.append(t)
-            self.process()
-
-        def start_generator(self):
-            """The generator starts at the first pose, once the camera's intrinsics are known."""
-            if self.gen is not None or self.camera is None or self.pose0 is None:
-                return
-            pose = self.pose0
-            self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
-                                           latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
-            self.state = self.gen.ibvs.tracker.state
-
-        def on_info(self, msg):
-            try:
-                cam = camera_from_info(msg)
-            except ValueError as exc:
-                self.rejected += 1
-                self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
-                return
-            if self.camera is None:
-                self.camera = cam
-                self.get_logger().info(f"camera from /camera/camera_info (stamped {stamp_to_ns(msg.header.stamp) / 1e9:.3f} s): "
-                                       f"{cam.width}x{cam.height}, fx {cam.fx:g}, fy {cam.fy:g}, "
-                                       f"c ({cam.cx:g}, {cam.cy:g}); desired point {desired_px(cam)}")
-                self.start_generator()
-                self.process()
-            elif cam != self.camera:
-                self.rejected += 1
-                self.get_logger().warn("camera_info changed during the run: ignored (the generator keeps the first)",
-                                       throttle_duration_sec=2.0)
-
-        def on_target(self, msg):
-            self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
+    def on_odom(self, data):
+        try:
+            t = header_stamp_ns(data)
+            due = self.schedule.due(t)
+            pose = odom_pose(deserialize_message(data, self._types[2])) if (due or self.gen is None) else None
+        except Exception as exc:  # CdrError, or malformed CDR (rclpy raises several types)
+            self.rejected += 1
+            self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        if self.pose0 is None:
+            self.pose0, self.odom_since = pose, time.monotonic()
+            self.start_generator()
+        if due and self.faults.dropped(t):  # the camera never publishes this frame
+            due = False
+        if due:
+            self.poses[t] = pose
             if self.sync == "stamps":
-                self.process()  # sync=latest: detections are used at the next odometry
+                self.frames.append(t)  # due frames, awaited in order
+        k = round(t * self.control_rate / 1e9)
+        if self.ahead and self.grid(k) != t:
+            self.ahead = False
+            self.get_logger().warn(f"odometry stamp {t} ns is off the {self.control_rate} Hz grid: "
+                                   "publishing one reference per odometry message")
+        if self.ahead:
+            look = self.latency if self.sync == "stamps" else 1  # latest: the next step, with what has arrived
+            last = k + look if self.k_max is None else min(k + look, self.k_max)
+            while self.k_sched < last:
+                self.k_sched += 1
+                self.pending.append(self.grid(self.k_sched))
+        elif self.k_max is None or t <= self.grid(self.k_max):
+            self.pending.append(t)
+        self.process()
 
-        def use_arrived(self, tk):
-            """sync=latest: apply every detection that has arrived with a stamp <= tk, oldest first."""
-            for tf in sorted(s for s in self.detections if s <= tk):
+    def start_generator(self):
+        """The generator starts at the first pose, once the camera's intrinsics are known."""
+        if self.gen is not None or self.camera is None or self.pose0 is None:
+            return
+        pose = self.pose0
+        self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
+                                       latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
+        self.state = self.gen.ibvs.tracker.state
+
+    def on_info(self, msg):
+        try:
+            cam = camera_from_info(msg)
+        except ValueError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        if self.camera is None:
+            self.camera = cam
+            self.get_logger().info(f"camera from /camera/camera_info (stamped {stamp_to_ns(msg.header.stamp) / 1e9:.3f} s): "
+                                   f"{cam.width}x{cam.height}, fx {cam.fx:g}, fy {cam.fy:g}, "
+                                   f"c ({cam.cx:g}, {cam.cy:g}); desired point {desired_px(cam)}")
+            self.start_generator()
+            self.process()
+        elif cam != self.camera:
+            self.rejected += 1
+            self.get_logger().warn("camera_info changed during the run: ignored (the generator keeps the first)",
+                                   throttle_duration_sec=2.0)
+
+    def on_target(self, msg):
+        self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
+        if self.sync == "stamps":
+            self.process()  # sync=latest: detections are used at the next odometry
+
+    def use_arrived(self, tk):
+        """sync=latest: apply every detection that has arrived with a stamp <= tk, oldest first."""
+        for tf in sorted(s for s in self.detections if s <= tk):
+            u, v, area = self.detections.pop(tf)
+            pose = self.poses.pop(tf, None)
+            if pose is None or tf / 1e9 <= self.gen.t_meas:
+                self.dropped += 1
+                continue
+            self.gen.measure(tf / 1e9, u, v, pose, area)
+            self.last_uv = (u, v)
+        for old in [s for s in self.poses if s < tk - 2_000_000_000]:
+            del self.poses[old]
+
+    def process(self):
+        JointTrajectory, JointTrajectoryPoint, _ = self._types
+        if self.gen is None:
+            return  # waiting for /camera/camera_info (watchdog)
+        lat = step_stamp_ns(self.latency, self.control_rate)
+        while self.pending:
+            tk = self.pending[0]
+            if self.sync == "latest":
+                self.use_arrived(tk)
+            while self.frames and self.frames[0] <= tk - lat:
+                tf = self.frames[0]
+                if tf not in self.detections:
+                    self.wait_since = self.wait_since or time.monotonic()
+                    return  # wait for the detection of frame tf
                 u, v, area = self.detections.pop(tf)
-                pose = self.poses.pop(tf, None)
-                if pose is None or tf / 1e9 <= self.gen.t_meas:
-                    self.dropped += 1
-                    continue
-                self.gen.measure(tf / 1e9, u, v, pose, area)
+                self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf), area)
                 self.last_uv = (u, v)
-            for old in [s for s in self.poses if s < tk - 2_000_000_000]:
-                del self.poses[old]
+                self.frames.popleft()
+            self.pending.popleft()
+            self.wait_since = None
+            t = tk / 1e9
+            ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
+            msg = JointTrajectory()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tk, 1_000_000_000)
+            msg.header.frame_id = "world"
+            msg.joint_names = list(REFERENCE_NAMES)
+            pt = JointTrajectoryPoint()
+            pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out, self.gen.t_meas)]
+            msg.points = [pt]
+            self.pub.publish(msg)
+            if out.target_state != self.state:
+                self.get_logger().info(f"target {STATE_NAMES[self.state]} -> {STATE_NAMES[out.target_state]} at t = {t:.3f} s "
+                                       f"(z_d {ref.z[0]:.2f} m, rejections {self.gen.ibvs.rejections})")
+                self.state = out.target_state
+            if tk % 1_000_000_000 == 0:
+                u, v = self.last_uv
+                us, vs = self.gen.ibvs.desired_px
+                seen = math.isfinite(u)
+                err = math.hypot(u - us, v - vs) if seen else None
+                self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
+                                       f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
+                r = getattr(self, "readiness", None)
+                if r is not None:  # the same, as data (ros_common.StatusFile): run_graph's progress line
+                    r.status.update("running", t=t, pixel_error_px=err, visible=seen,
+                                    target_state=STATE_NAMES[out.target_state])
 
-        def process(self):
-            JointTrajectory, JointTrajectoryPoint, _ = self._types
-            if self.gen is None:
-                return  # waiting for /camera/camera_info (watchdog)
-            lat = step_stamp_ns(self.latency, self.control_rate)
-            while self.pending:
-                tk = self.pending[0]
-                if self.sync == "latest":
-                    self.use_arrived(tk)
-                while self.frames and self.frames[0] <= tk - lat:
-                    tf = self.frames[0]
-                    if tf not in self.detections:
-                        self.wait_since = self.wait_since or time.monotonic()
-                        return  # wait for the detection of frame tf
-                    u, v, area = self.detections.pop(tf)
-                    self.gen.measure(tf / 1e9, u, v, self.poses.pop(tf), area)
-                    self.last_uv = (u, v)
-                    self.frames.popleft()
-                self.pending.popleft()
-                self.wait_since = None
-                t = tk / 1e9
-                ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
-                msg = JointTrajectory()
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tk, 1_000_000_000)
-                msg.header.frame_id = "world"
-                msg.joint_names = list(REFERENCE_NAMES)
-                pt = JointTrajectoryPoint()
-                pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out, self.gen.t_meas)]
-                msg.points = [pt]
-                self.pub.publish(msg)
-                if out.target_state != self.state:
-                    self.get_logger().info(f"target {STATE_NAMES[self.state]} -> {STATE_NAMES[out.target_state]} at t = {t:.3f} s "
-                                           f"(z_d {ref.z[0]:.2f} m, rejections {self.gen.ibvs.rejections})")
-                    self.state = out.target_state
-                if tk % 1_000_000_000 == 0:
-                    u, v = self.last_uv
-                    us, vs = self.gen.ibvs.desired_px
-                    seen = math.isfinite(u)
-                    err = math.hypot(u - us, v - vs) if seen else None
-                    self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
-                                           f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
-                    r = getattr(self, "readiness", None)
-                    if r is not None:  # the same, as data (ros_common.StatusFile): run_graph's progress line
-                        r.status.update("running", t=t, pixel_error_px=err, visible=seen,
-                                        target_state=STATE_NAMES[out.target_state])
-
-        def watchdog(self):
-            if self.camera is None and self.odom_since is not None and time.monotonic() - self.odom_since > self.timeout:
-                self.get_logger().error(f"stalled: no /camera/camera_info within {self.timeout:g} s of the first odometry "
-                                        "(the camera intrinsics come from it)")
-                raise SystemExit(EXIT_STALL)
-            if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:
-                self.get_logger().error(f"stalled: no /vision/target for the frame stamped {self.frames[0] / 1e9:.3f} s "
-                                        f"within {self.timeout:g} s (camera or detector not answering)")
-                raise SystemExit(EXIT_STALL)
-
-    return IBVSNode()
+    def watchdog(self):
+        if self.camera is None and self.odom_since is not None and time.monotonic() - self.odom_since > self.timeout:
+            self.get_logger().error(f"stalled: no /camera/camera_info within {self.timeout:g} s of the first odometry "
+                                    "(the camera intrinsics come from it)")
+            raise SystemExit(EXIT_STALL)
+        if self.wait_since is not None and time.monotonic() - self.wait_since > self.timeout:
+            self.get_logger().error(f"stalled: no /vision/target for the frame stamped {self.frames[0] / 1e9:.3f} s "
+                                    f"within {self.timeout:g} s (camera or detector not answering)")
+            raise SystemExit(EXIT_STALL)
 
 
 def main(argv=None) -> int:
-    return run_node(make_node, argv)
+    return run_node(IBVSNode, argv)
 
 
 if __name__ == "__main__":

@@ -19,18 +19,21 @@ from __future__ import annotations
 import json
 import time
 
+from flatservo_common.kinematics import state_to_odometry
 from flatservo_common.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
-from flatservo_common.wire import command_from_accel
 from flatservo_common.rotations import quaternion_from_euler
-
+from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
+from flatservo_common.wind import Wind
+from flatservo_common.wire import command_from_accel
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
 from .car import Car
-from flatservo_common.kinematics import state_to_odometry
 from .quadrotor import Quadrotor, QuadrotorParams
-from flatservo_common.scenario import ScenarioError, load_scenario
-from flatservo_common.wind import Wind
 
 EXIT_STALL = 3
 CLOCK_EVERY_STEPS = 4
@@ -41,247 +44,240 @@ Measured (60 s paper-4.2 lockstep graph): every 20 steps instead of every step s
 and 10 % of the flight's wall time; 4 (a 50 Hz /clock, 20 ms of ROS-time resolution) keeps most of it."""
 
 
-def make_node():
-    from geometry_msgs.msg import AccelStamped
-    from nav_msgs.msg import Odometry
-    from rclpy.node import Node
-    from rosgraph_msgs.msg import Clock
+class PlantNode(Node):
+    def __init__(self):
+        super().__init__("plant")
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        name = d("scenario", "paper-4.2", "scenario name or YAML path")
+        self.seed = d("seed", 0, "gust seed", lambda v: v >= 0, ">= 0")
+        wind = d("wind", -1.0, "mean wind [m/s] (-1: the scenario's)", lambda v: v == -1.0 or nonneg(v), ">= 0 or -1")
+        dur = d("duration", -1.0, "simulated seconds (-1: the scenario's)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
+        self.plant_rate = d("plant_rate", 1000, "RK4 rate [Hz]", lambda v: v > 0, "> 0")
+        self.control_rate = d("control_rate", 200, "control/odometry rate [Hz]",
+                              lambda v: 200 <= v <= self.plant_rate and self.plant_rate % v == 0,
+                              ">= 200 and a divisor of plant_rate")
+        self.expected = d("expected_subscribers", 3, "subscribers of /quad/odom to wait for", lambda v: v >= 0, ">= 0")
+        self.expected_car = d("expected_car_subscribers", 1, "subscribers of /car/odom to wait for", lambda v: v >= 0, ">= 0")
+        self.grace = d("start_grace_s", 1.0, "standalone (no graph_nodes): wall seconds to wait after matching", nonneg, ">= 0")
+        self.start_timeout = d("start_timeout_s", 60.0, "wall seconds for the whole graph to connect", positive, "> 0")
+        self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
+        self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
+                        lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
+        self.keep_alive = d("keep_alive", False, "stay up (idle) after the scenario ends, for inspection")
+        self.clock_every = d("clock_every_steps", CLOCK_EVERY_STEPS, "publish /clock every N control steps (1: every step)",
+                             lambda v: v >= 1, ">= 1")
+        self.finished = False
+        self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
+        try:
+            sc = load_scenario(name)
+        except ScenarioError as exc:
+            raise ParameterError(f"parameter 'scenario': {exc}") from None
+        if sc.model != "dynamic":
+            raise ParameterError(f"parameter 'scenario': {sc.name} is kinematic; the graph runs dynamic scenarios")
+        if wind >= 0:
+            sc = sc.with_wind(wind)
+        self.sc = sc
+        self.duration = sc.duration if dur == -1.0 else dur
+        x0, y0, z0, psi0 = sc.quad_initial
+        self.quad = Quadrotor(QuadrotorParams())
+        self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self.car = Car(sc.wheels, pose=sc.car_initial)
+        self.wind = Wind(sc.wind, seed=self.seed)
+        self.k = 0
+        self.n_steps = int(round(self.duration * self.control_rate))
+        self.sub_steps = self.plant_rate // self.control_rate
+        self.started = False
+        self.matched_at = None
+        self.last_progress = time.monotonic()
+        self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
+        self.published_at, self.command_at = [], {}   # realtime: steady ns per step / per command stamp
+        self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
+        self.latest_t = -1
+        self.misses = self.overruns = 0
+        self.t0 = None
+        self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
+        self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
+        self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
+        self.sub_cmd = self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
+        # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
+        # which only advances once the run has started
+        from rclpy.clock import Clock as RosClock
+        from rclpy.clock import ClockType
+        self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self._types = (Clock, Odometry)
+        from flatservo_common.graph_table import READY_TOPIC
+        from std_msgs.msg import String
+        self.readiness = GraphReadiness(self)
+        self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
+        self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
+        self.created_at = time.monotonic()
+        if self.readiness.nodes:
+            self.create_subscription(String, READY_TOPIC, self.on_ready, qos("latched"))
+        self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
+                               f"{self.pacing}")
 
-    class PlantNode(Node):
-        def __init__(self):
-            super().__init__("plant")
-            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-            name = d("scenario", "paper-4.2", "scenario name or YAML path")
-            self.seed = d("seed", 0, "gust seed", lambda v: v >= 0, ">= 0")
-            wind = d("wind", -1.0, "mean wind [m/s] (-1: the scenario's)", lambda v: v == -1.0 or nonneg(v), ">= 0 or -1")
-            dur = d("duration", -1.0, "simulated seconds (-1: the scenario's)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
-            self.plant_rate = d("plant_rate", 1000, "RK4 rate [Hz]", lambda v: v > 0, "> 0")
-            self.control_rate = d("control_rate", 200, "control/odometry rate [Hz]",
-                                  lambda v: 200 <= v <= self.plant_rate and self.plant_rate % v == 0,
-                                  ">= 200 and a divisor of plant_rate")
-            self.expected = d("expected_subscribers", 3, "subscribers of /quad/odom to wait for", lambda v: v >= 0, ">= 0")
-            self.expected_car = d("expected_car_subscribers", 1, "subscribers of /car/odom to wait for", lambda v: v >= 0, ">= 0")
-            self.grace = d("start_grace_s", 1.0, "standalone (no graph_nodes): wall seconds to wait after matching", nonneg, ">= 0")
-            self.start_timeout = d("start_timeout_s", 60.0, "wall seconds for the whole graph to connect", positive, "> 0")
-            self.step_timeout = d("step_timeout_s", 20.0, "wall seconds to wait for a command", positive, "> 0")
-            self.pacing = d("pacing", "lockstep", "lockstep: wait for each command; realtime: paced to the wall clock",
-                            lambda v: v in ("lockstep", "realtime"), "'lockstep' or 'realtime'")
-            self.keep_alive = d("keep_alive", False, "stay up (idle) after the scenario ends, for inspection")
-            self.clock_every = d("clock_every_steps", CLOCK_EVERY_STEPS, "publish /clock every N control steps (1: every step)",
-                                 lambda v: v >= 1, ">= 1")
-            self.finished = False
-            self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
-            try:
-                sc = load_scenario(name)
-            except ScenarioError as exc:
-                raise ParameterError(f"parameter 'scenario': {exc}") from None
-            if sc.model != "dynamic":
-                raise ParameterError(f"parameter 'scenario': {sc.name} is kinematic; the graph runs dynamic scenarios")
-            if wind >= 0:
-                sc = sc.with_wind(wind)
-            self.sc = sc
-            self.duration = sc.duration if dur == -1.0 else dur
-            x0, y0, z0, psi0 = sc.quad_initial
-            self.quad = Quadrotor(QuadrotorParams())
-            self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            self.car = Car(sc.wheels, pose=sc.car_initial)
-            self.wind = Wind(sc.wind, seed=self.seed)
-            self.k = 0
-            self.n_steps = int(round(self.duration * self.control_rate))
-            self.sub_steps = self.plant_rate // self.control_rate
-            self.started = False
-            self.matched_at = None
-            self.last_progress = time.monotonic()
-            self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
-            self.published_at, self.command_at = [], {}   # realtime: steady ns per step / per command stamp
-            self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
-            self.latest_t = -1
-            self.misses = self.overruns = 0
-            self.t0 = None
-            self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
-            self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
-            self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
-            self.sub_cmd = self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
-            # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
-            # which only advances once the run has started
-            from rclpy.clock import Clock as RosClock, ClockType
-            self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-            self._types = (Clock, Odometry)
-            from std_msgs.msg import String
+    def on_ready(self, msg):
+        name = msg.data.split(" ", 1)[0]
+        self.statuses[name] = msg.data
 
-            from flatservo_common.graph_table import READY_TOPIC
-            self.readiness = GraphReadiness(self)
-            self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
-            self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
-            self.created_at = time.monotonic()
-            if self.readiness.nodes:
-                self.create_subscription(String, READY_TOPIC, self.on_ready, qos("latched"))
-            self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
-                                   f"{self.pacing}")
+    def graph_connected(self) -> bool:
+        """Every pair of the graph matched: this node's (checked here) and every other node's
+        (their READY_TOPIC status). After start_timeout_s: exit 3 naming what is missing."""
+        own = self.readiness.missing()
+        others = [n for n in self.readiness.nodes if n != self.get_name()]
+        waiting = [n for n in others if self.statuses.get(n, "") != f"{n} ready"]
+        if not own and not waiting:
+            return True
+        if time.monotonic() - self.created_at > self.start_timeout:
+            why = own + [self.statuses.get(n, f"{n}: no status (not started, or not discovered)") for n in waiting]
+            self.get_logger().error(f"the graph did not connect within {self.start_timeout:g} s: " + " | ".join(why))
+            self.status.update("failed", reason="not_connected", missing=why)
+            raise SystemExit(EXIT_STALL)
+        return False
 
-        def on_ready(self, msg):
-            name = msg.data.split(" ", 1)[0]
-            self.statuses[name] = msg.data
+    def t_ns(self, k):
+        return step_stamp_ns(k, self.control_rate)
 
-        def graph_connected(self) -> bool:
-            """Every pair of the graph matched: this node's (checked here) and every other node's
-            (their READY_TOPIC status). After start_timeout_s: exit 3 naming what is missing."""
-            own = self.readiness.missing()
-            others = [n for n in self.readiness.nodes if n != self.get_name()]
-            waiting = [n for n in others if self.statuses.get(n, "") != f"{n} ready"]
-            if not own and not waiting:
-                return True
-            if time.monotonic() - self.created_at > self.start_timeout:
-                why = own + [self.statuses.get(n, f"{n}: no status (not started, or not discovered)") for n in waiting]
-                self.get_logger().error(f"the graph did not connect within {self.start_timeout:g} s: " + " | ".join(why))
-                self.status.update("failed", reason="not_connected", missing=why)
-                raise SystemExit(EXIT_STALL)
-            return False
+    def publish_step(self):
+        """Odometry of the quad first (it is on the critical path: controller), then the car
+        (camera), then /clock."""
+        Clock, Odometry = self._types
+        stamp = ns_to_stamp(self.t_ns(self.k), type(Clock().clock))
+        pos, q, vb, wb = state_to_odometry(self.quad.state)
+        qm = Odometry()
+        qm.header.stamp, qm.header.frame_id, qm.child_frame_id = stamp, "world", "quad/base_link"
+        p = qm.pose.pose
+        p.position.x, p.position.y, p.position.z = pos
+        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+        tw = qm.twist.twist
+        tw.linear.x, tw.linear.y, tw.linear.z = vb
+        tw.angular.x, tw.angular.y, tw.angular.z = wb
+        self.pub_quad.publish(qm)
+        t = self.t_ns(self.k) / 1e9
+        self.car.advance_to(t)
+        v, w = self.car.velocities(t)
+        cm = Odometry()
+        cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
+        cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
+        o = cm.pose.pose.orientation
+        o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
+        cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
+        self.pub_car.publish(cm)
+        if self.k % self.clock_every == 0 or self.k >= self.n_steps:
+            c = Clock()
+            c.clock = stamp
+            self.pub_clock.publish(c)
+        self.last_progress = time.monotonic()
+        if self.pacing == "realtime":
+            self.published_at.append(time.monotonic_ns())
 
-        def t_ns(self, k):
-            return step_stamp_ns(k, self.control_rate)
-
-        def publish_step(self):
-            """Odometry of the quad first (it is on the critical path: controller), then the car
-            (camera), then /clock."""
-            Clock, Odometry = self._types
-            stamp = ns_to_stamp(self.t_ns(self.k), type(Clock().clock))
-            pos, q, vb, wb = state_to_odometry(self.quad.state)
-            qm = Odometry()
-            qm.header.stamp, qm.header.frame_id, qm.child_frame_id = stamp, "world", "quad/base_link"
-            p = qm.pose.pose
-            p.position.x, p.position.y, p.position.z = pos
-            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
-            tw = qm.twist.twist
-            tw.linear.x, tw.linear.y, tw.linear.z = vb
-            tw.angular.x, tw.angular.y, tw.angular.z = wb
-            self.pub_quad.publish(qm)
-            t = self.t_ns(self.k) / 1e9
-            self.car.advance_to(t)
-            v, w = self.car.velocities(t)
-            cm = Odometry()
-            cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
-            cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
-            o = cm.pose.pose.orientation
-            o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
-            cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
-            self.pub_car.publish(cm)
-            if self.k % self.clock_every == 0 or self.k >= self.n_steps:
-                c = Clock()
-                c.clock = stamp
-                self.pub_clock.publish(c)
-            self.last_progress = time.monotonic()
-            if self.pacing == "realtime":
-                self.published_at.append(time.monotonic_ns())
-
-        def watchdog(self):
-            if not self.started:
-                if self.readiness.nodes:  # the graph's start-up check (graph_table.py): no grace sleep
-                    matched = go = self.graph_connected()
-                else:  # standalone plant (tests, a real vehicle's graph): its own pairs, then a grace
-                    matched = (self.pub_quad.get_subscription_count() >= self.expected
-                               and self.pub_car.get_subscription_count() >= self.expected_car
-                               and self.sub_cmd.get_publisher_count() >= 1)
-                    go = self.matched_at is not None and time.monotonic() - self.matched_at >= self.grace
-                if not matched:
-                    self.matched_at = None
-                elif self.matched_at is None and not go:
-                    self.matched_at = time.monotonic()
-                elif go:
-                    self.started = True
-                    self.started_at = time.monotonic()
-                    self.get_logger().info("subscribers matched: starting")
-                    self.status.update("running", t=0.0, steps=self.n_steps)
-                    if self.pacing == "realtime":
-                        from rclpy.clock import Clock as RosClock, ClockType
-
-                        self.t0 = time.monotonic()
-                        self.create_timer(1.0 / self.control_rate, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-                    self.publish_step()
-                return
-            if not self.finished and time.monotonic() - self.last_progress > self.step_timeout:
-                why = (f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
-                       f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
-                self.get_logger().error(why)
-                self.status.update("failed", reason="stalled", detail=why)
-                raise SystemExit(EXIT_STALL)
-
-        def on_command(self, msg):
-            if self.finished:
-                return
-            t = stamp_to_ns(msg.header.stamp)
-            a = msg.accel
-            u = command_from_accel(a)  # (u1, u2 = theta_dd, u3 = phi_dd, u4)
-            if self.pacing == "realtime":
-                if self.started and t not in self.command_at:
-                    self.command_at[t] = time.monotonic_ns()
-                if t > self.latest_t:
-                    self.latest_t, self.latest_u = t, u
-                return
-            if not self.started or t != self.t_ns(self.k):
-                return  # a stale or foreign command: ignored (counted by the recorder)
-            self.round_trips.append(time.monotonic() - self.last_progress)
-            self.advance(u)
-
-        def tick(self):
-            """realtime: integrate and publish every step that is due by the wall clock."""
-            due = int((time.monotonic() - self.t0) * self.control_rate)
-            first = True
-            while self.k < due and not self.finished:
-                if not first:
-                    self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
-                elif self.latest_t != self.t_ns(self.k):
-                    self.misses += 1  # the command for the step published on time is not in: hold the newest
-                first = False
-                self.advance(self.latest_u)
-
-        def advance(self, u):
-            """Apply u for one control period, move to the next step, publish it (or finish)."""
-            dt = 1.0 / self.plant_rate
-            if self.wind.active:
-                for _ in range(self.sub_steps):
-                    s = self.quad.state
-                    self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
-            else:
-                self.quad.step(u, dt, steps=self.sub_steps)
-            self.k += 1
-            if self.k % 20 == 0:
-                self.status.update(t=self.k / self.control_rate)  # (written at most every 0.5 s)
-                if self.k % (10 * self.control_rate) == 0:
-                    self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
-            if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
-                wall = time.monotonic() - self.started_at
-                summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
-                           "rotor_saturation": self.quad.sat.fraction, "steps": self.n_steps}
+    def watchdog(self):
+        if not self.started:
+            if self.readiness.nodes:  # the graph's start-up check (graph_table.py): no grace sleep
+                matched = go = self.graph_connected()
+            else:  # standalone plant (tests, a real vehicle's graph): its own pairs, then a grace
+                matched = (self.pub_quad.get_subscription_count() >= self.expected
+                           and self.pub_car.get_subscription_count() >= self.expected_car
+                           and self.sub_cmd.get_publisher_count() >= 1)
+                go = self.matched_at is not None and time.monotonic() - self.matched_at >= self.grace
+            if not matched:
+                self.matched_at = None
+            elif self.matched_at is None and not go:
+                self.matched_at = time.monotonic()
+            elif go:
+                self.started = True
+                self.started_at = time.monotonic()
+                self.get_logger().info("subscribers matched: starting")
+                self.status.update("running", t=0.0, steps=self.n_steps)
                 if self.pacing == "realtime":
-                    summary.update(deadline_misses=self.misses, overruns=self.overruns)
-                    timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
-                    if self.timing_file:
-                        with open(self.timing_file, "w") as f:
-                            json.dump({"control_rate": self.control_rate, "published_ns": self.published_at,
-                                       "command_ns": {str(k): v for k, v in self.command_at.items()},
-                                       "deadline_misses": self.misses, "overruns": self.overruns, "steps": self.n_steps}, f)
-                else:
-                    rt = sorted(self.round_trips)
-                    timing = (f"step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, "
-                              f"max {rt[-1] * 1e3:.2f} ms")
-                    summary.update(round_trip_ms={"median": rt[len(rt) // 2] * 1e3, "p90": rt[int(0.9 * len(rt))] * 1e3,
-                                                  "max": rt[-1] * 1e3})
-                self.get_logger().info(f"done: {self.duration:g} s simulated in {wall:.2f} s wall; "
-                                       f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
-                self.status.update("done" if not self.keep_alive else "idle", t=self.duration, summary=summary)
-                if not self.keep_alive:
-                    raise SystemExit(0)
-                self.finished = True
-                self.get_logger().info("keep_alive: idle until SIGINT/SIGTERM")
-                return
-            self.publish_step()
+                    from rclpy.clock import Clock as RosClock
+                    from rclpy.clock import ClockType
 
-    return PlantNode()
+                    self.t0 = time.monotonic()
+                    self.create_timer(1.0 / self.control_rate, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+                self.publish_step()
+            return
+        if not self.finished and time.monotonic() - self.last_progress > self.step_timeout:
+            why = (f"stalled: no /controller/command stamped t = {self.t_ns(self.k) / 1e9:.3f} s "
+                   f"within {self.step_timeout:g} s (controller, ibvs, camera or detector not answering)")
+            self.get_logger().error(why)
+            self.status.update("failed", reason="stalled", detail=why)
+            raise SystemExit(EXIT_STALL)
+
+    def on_command(self, msg):
+        if self.finished:
+            return
+        t = stamp_to_ns(msg.header.stamp)
+        a = msg.accel
+        u = command_from_accel(a)  # (u1, u2 = theta_dd, u3 = phi_dd, u4)
+        if self.pacing == "realtime":
+            if self.started and t not in self.command_at:
+                self.command_at[t] = time.monotonic_ns()
+            if t > self.latest_t:
+                self.latest_t, self.latest_u = t, u
+            return
+        if not self.started or t != self.t_ns(self.k):
+            return  # a stale or foreign command: ignored (counted by the recorder)
+        self.round_trips.append(time.monotonic() - self.last_progress)
+        self.advance(u)
+
+    def tick(self):
+        """realtime: integrate and publish every step that is due by the wall clock."""
+        due = int((time.monotonic() - self.t0) * self.control_rate)
+        first = True
+        while self.k < due and not self.finished:
+            if not first:
+                self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
+            elif self.latest_t != self.t_ns(self.k):
+                self.misses += 1  # the command for the step published on time is not in: hold the newest
+            first = False
+            self.advance(self.latest_u)
+
+    def advance(self, u):
+        """Apply u for one control period, move to the next step, publish it (or finish)."""
+        dt = 1.0 / self.plant_rate
+        if self.wind.active:
+            for _ in range(self.sub_steps):
+                s = self.quad.state
+                self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
+        else:
+            self.quad.step(u, dt, steps=self.sub_steps)
+        self.k += 1
+        if self.k % 20 == 0:
+            self.status.update(t=self.k / self.control_rate)  # (written at most every 0.5 s)
+            if self.k % (10 * self.control_rate) == 0:
+                self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
+        if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
+            wall = time.monotonic() - self.started_at
+            summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
+                       "rotor_saturation": self.quad.sat.fraction, "steps": self.n_steps}
+            if self.pacing == "realtime":
+                summary.update(deadline_misses=self.misses, overruns=self.overruns)
+                timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
+                if self.timing_file:
+                    with open(self.timing_file, "w") as f:
+                        json.dump({"control_rate": self.control_rate, "published_ns": self.published_at,
+                                   "command_ns": {str(k): v for k, v in self.command_at.items()},
+                                   "deadline_misses": self.misses, "overruns": self.overruns, "steps": self.n_steps}, f)
+            else:
+                rt = sorted(self.round_trips)
+                timing = (f"step round trip median {rt[len(rt) // 2] * 1e3:.2f} ms, p90 {rt[int(0.9 * len(rt))] * 1e3:.2f} ms, "
+                          f"max {rt[-1] * 1e3:.2f} ms")
+                summary.update(round_trip_ms={"median": rt[len(rt) // 2] * 1e3, "p90": rt[int(0.9 * len(rt))] * 1e3,
+                                              "max": rt[-1] * 1e3})
+            self.get_logger().info(f"done: {self.duration:g} s simulated in {wall:.2f} s wall; "
+                                   f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
+            self.status.update("done" if not self.keep_alive else "idle", t=self.duration, summary=summary)
+            if not self.keep_alive:
+                raise SystemExit(0)
+            self.finished = True
+            self.get_logger().info("keep_alive: idle until SIGINT/SIGTERM")
+            return
+        self.publish_step()
 
 
 def main(argv=None) -> int:
-    return run_node(make_node, argv)
+    return run_node(PlantNode, argv)
 
 
 if __name__ == "__main__":

@@ -15,12 +15,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
+from rclpy.node import Node
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
 
 from .bag_reindex import metadata_dict, write_metadata
-from flatservo_common.graph_topics import GRAPH_TOPICS
 
 
 def _rosbags_qos(kind: str):
@@ -58,72 +61,65 @@ def set_chunk_compressor(storage, kind: str, level: int) -> None:
         storage.compressor = lambda data: zstd.compress(data, level=level)
 
 
-def make_node():
-    from rclpy.node import Node
-    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__("recorder")
+        bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
+        meta = declare(self, "run_metadata", "{}", "JSON stored in the bag's custom_data['flatservo']")
+        declare_nice(self, 10)
+        comp = declare(self, "compression", COMPRESSION, "MCAP chunk compression: zstd, lz4 or none",
+                       lambda v: v in ("zstd", "lz4", "none"), "zstd, lz4 or none")
+        level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
+                        lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
+        if Path(bag).exists():
+            raise ParameterError(f"parameter 'bag': {bag} already exists")
+        try:
+            json.loads(meta)
+        except ValueError as exc:
+            raise ParameterError(f"parameter 'run_metadata': not JSON: {exc}") from None
+        ts = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+        if comp != "none":
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self.writer.set_custom_data("flatservo", meta)
+        self.writer.open()
+        set_chunk_compressor(self.writer.storage, comp, level)
+        write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
+        self._chunks = 0
+        self.counts = {}
+        self.rejected = 0
+        for topic, msgtype, kind in GRAPH_TOPICS:
+            conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
+            self.counts[topic] = 0
+            self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
+                                     qos(kind), raw=True)
+        self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
 
-    class RecorderNode(Node):
-        def __init__(self):
-            super().__init__("recorder")
-            bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
-            meta = declare(self, "run_metadata", "{}", "JSON stored in the bag's custom_data['flatservo']")
-            declare_nice(self, 10)
-            comp = declare(self, "compression", COMPRESSION, "MCAP chunk compression: zstd, lz4 or none",
-                           lambda v: v in ("zstd", "lz4", "none"), "zstd, lz4 or none")
-            level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
-                            lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
-            if Path(bag).exists():
-                raise ParameterError(f"parameter 'bag': {bag} already exists")
-            try:
-                json.loads(meta)
-            except ValueError as exc:
-                raise ParameterError(f"parameter 'run_metadata': not JSON: {exc}") from None
-            ts = get_typestore(Stores.ROS2_JAZZY)
-            self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
-            if comp != "none":
-                self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-            self.writer.set_custom_data("flatservo", meta)
-            self.writer.open()
-            set_chunk_compressor(self.writer.storage, comp, level)
-            write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
-            self._chunks = 0
-            self.counts = {}
-            self.rejected = 0
-            for topic, msgtype, kind in GRAPH_TOPICS:
-                conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
-                self.counts[topic] = 0
-                self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
-                                         qos(kind), raw=True)
-            self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
+    def write(self, conn, topic, data: bytes):
+        try:
+            stamp = header_stamp_ns(data)
+        except CdrError:  # not a CDR message with a stamp: not written (the bag stays readable)
+            self.rejected += 1
+            self.get_logger().warn(f"{topic}: message rejected, not CDR with a header stamp", throttle_duration_sec=2.0)
+            return
+        self.writer.write(conn, stamp, data)
+        self.counts[topic] += 1
+        storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
+        if len(storage.chunks) != self._chunks:
+            self._chunks = len(storage.chunks)
+            storage.bio.flush()
 
-        def write(self, conn, topic, data: bytes):
-            try:
-                stamp = header_stamp_ns(data)
-            except CdrError:  # not a CDR message with a stamp: not written (the bag stays readable)
-                self.rejected += 1
-                self.get_logger().warn(f"{topic}: message rejected, not CDR with a header stamp", throttle_duration_sec=2.0)
-                return
-            self.writer.write(conn, stamp, data)
-            self.counts[topic] += 1
-            storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
-            if len(storage.chunks) != self._chunks:
-                self._chunks = len(storage.chunks)
-                storage.bio.flush()
-
-        def destroy_node(self):
-            if self.writer is not None:
-                self.writer.close()
-                self.writer = None
-                self.get_logger().info("bag closed: " + ", ".join(f"{t} {n}" for t, n in self.counts.items()))
-            return super().destroy_node()
-
-    return RecorderNode()
+    def destroy_node(self):
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            self.get_logger().info("bag closed: " + ", ".join(f"{t} {n}" for t, n in self.counts.items()))
+        return super().destroy_node()
 
 
 def main(argv=None) -> int:
     # on SIGINT/SIGTERM: write everything already queued before closing (up to a minute)
-    return run_node(make_node, argv, drain_s=60.0)
+    return run_node(RecorderNode, argv, drain_s=60.0)
 
 
 if __name__ == "__main__":

@@ -20,132 +20,129 @@ from __future__ import annotations
 import bisect
 from collections import deque
 
-from .camera import FrameSchedule, PinholeCamera
+from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
-from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
 from flatservo_common.ros_conv import odom_pose
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import CameraInfo, Image
+
+from .camera import FrameSchedule, PinholeCamera
 from .ros_image import camera_info_msg
 from .scene import ENCODINGS, RenderParams, SceneRenderer
 
 CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
 
 
-def make_node():
-    from nav_msgs.msg import Odometry
-    from rclpy.node import Node
-    from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import CameraInfo, Image
+class CameraNode(Node):
+    def __init__(self):
+        super().__init__("camera")
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        w = d("width", 640, "image width [px]", lambda v: 8 <= v <= 8192, "8..8192")
+        h = d("height", 480, "image height [px]", lambda v: 8 <= v <= 8192, "8..8192")
+        fx = d("fx", 400.0, "focal length f*alpha_u [px]", positive, "must be > 0")
+        fy = d("fy", 400.0, "focal length f*alpha_v [px]", positive, "must be > 0")
+        cx = d("cx", -1.0, "principal point u [px] (-1: width/2)", lambda v: v == -1.0 or 0 <= v < w, "in [0, width)")
+        cy = d("cy", -1.0, "principal point v [px] (-1: height/2)", lambda v: v == -1.0 or 0 <= v < h, "in [0, height)")
+        self.rate = d("rate", 30.0, "frame rate [Hz] of pose time", lambda v: positive(v) and v <= 1000, "in (0, 1000]")
+        self.encoding = d("encoding", "rgb8", "rgb8, bgr8 or mono8", lambda v: v in ENCODINGS, f"one of {ENCODINGS}")
+        noise = d("noise_sigma", 0.0, "Gaussian pixel noise std [grey levels]", nonneg, "must be >= 0")
+        blur = d("motion_blur_px", 0.0, "motion blur length along u [px]", nonneg, "must be >= 0")
+        seed = d("seed", 0, "seed of the scene texture and noise", lambda v: v >= 0, "must be >= 0")
+        threads = d("render_threads", 1, "OpenCV threads for rendering (1: leave the other cores to the control loop)",
+                    lambda v: v >= 1, "must be >= 1")
+        import cv2
 
-    class CameraNode(Node):
-        def __init__(self):
-            super().__init__("camera")
-            d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-            w = d("width", 640, "image width [px]", lambda v: 8 <= v <= 8192, "8..8192")
-            h = d("height", 480, "image height [px]", lambda v: 8 <= v <= 8192, "8..8192")
-            fx = d("fx", 400.0, "focal length f*alpha_u [px]", positive, "must be > 0")
-            fy = d("fy", 400.0, "focal length f*alpha_v [px]", positive, "must be > 0")
-            cx = d("cx", -1.0, "principal point u [px] (-1: width/2)", lambda v: v == -1.0 or 0 <= v < w, "in [0, width)")
-            cy = d("cy", -1.0, "principal point v [px] (-1: height/2)", lambda v: v == -1.0 or 0 <= v < h, "in [0, height)")
-            self.rate = d("rate", 30.0, "frame rate [Hz] of pose time", lambda v: positive(v) and v <= 1000, "in (0, 1000]")
-            self.encoding = d("encoding", "rgb8", "rgb8, bgr8 or mono8", lambda v: v in ENCODINGS, f"one of {ENCODINGS}")
-            noise = d("noise_sigma", 0.0, "Gaussian pixel noise std [grey levels]", nonneg, "must be >= 0")
-            blur = d("motion_blur_px", 0.0, "motion blur length along u [px]", nonneg, "must be >= 0")
-            seed = d("seed", 0, "seed of the scene texture and noise", lambda v: v >= 0, "must be >= 0")
-            threads = d("render_threads", 1, "OpenCV threads for rendering (1: leave the other cores to the control loop)",
-                        lambda v: v >= 1, "must be >= 1")
-            import cv2
+        cv2.setNumThreads(threads)
+        declare_nice(self, 5)
+        self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
+                          lambda v: len(v) > 0, "non-empty")
+        occ = declare_double_array(self, "occluders", "occluders, 6 numbers each: x, y, length, width, height [m], yaw [rad]")
+        kinds = d("occluder_kinds", "", "comma-separated kinds of the occluders (bridge, gantry, trees; default bridge)")
+        drop_rate = d("drop_rate", 0.0, "fraction of frames dropped at random", lambda v: 0.0 <= v < 1.0, "in [0, 1)")
+        bursts = declare_double_array(self, "drop_bursts", "[t_start, t_end, ...] [s]: every frame in these intervals is dropped")
+        fseed = d("fault_seed", 0, "seed of the random frame drops", lambda v: v >= 0, "must be >= 0")
+        try:
+            self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
+            self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
+            self.renderer = SceneRenderer(self.cam, params=RenderParams(
+                encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed),
+                occluders=occluders_from_flat(occ, kinds))
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+        self.frames_dropped = 0
+        self.schedule = FrameSchedule(self.rate)
+        self.car_stamps, self.car_raw = [], []
+        self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
+        self.frames = 0
+        self.rejected = 0
+        self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
+        self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
+        self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"), raw=True)
+        self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"), raw=True)
+        self._CameraInfo, self._Odometry = CameraInfo, Odometry
+        self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
 
-            cv2.setNumThreads(threads)
-            declare_nice(self, 5)
-            self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
-                              lambda v: len(v) > 0, "non-empty")
-            occ = declare_double_array(self, "occluders", "occluders, 6 numbers each: x, y, length, width, height [m], yaw [rad]")
-            kinds = d("occluder_kinds", "", "comma-separated kinds of the occluders (bridge, gantry, trees; default bridge)")
-            drop_rate = d("drop_rate", 0.0, "fraction of frames dropped at random", lambda v: 0.0 <= v < 1.0, "in [0, 1)")
-            bursts = declare_double_array(self, "drop_bursts", "[t_start, t_end, ...] [s]: every frame in these intervals is dropped")
-            fseed = d("fault_seed", 0, "seed of the random frame drops", lambda v: v >= 0, "must be >= 0")
-            try:
-                self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
-                self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
-                self.renderer = SceneRenderer(self.cam, params=RenderParams(
-                    encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed),
-                    occluders=occluders_from_flat(occ, kinds))
-            except ValueError as exc:
-                raise ParameterError(str(exc)) from None
-            self.frames_dropped = 0
-            self.schedule = FrameSchedule(self.rate)
+    def stamp(self, data):
+        try:
+            return header_stamp_ns(data)
+        except CdrError:
+            self.rejected += 1
+            self.get_logger().warn("odometry rejected: not CDR with a header", throttle_duration_sec=2.0)
+            return None
+
+    def on_car(self, data):
+        t = self.stamp(data)
+        if t is None:
+            return
+        if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
             self.car_stamps, self.car_raw = [], []
-            self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
-            self.frames = 0
-            self.rejected = 0
-            self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
-            self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
-            self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"), raw=True)
-            self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"), raw=True)
-            self._CameraInfo, self._Odometry = CameraInfo, Odometry
-            self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
+        self.car_stamps.append(t)
+        self.car_raw.append(data)
+        if len(self.car_stamps) > 512:
+            del self.car_stamps[:256], self.car_raw[:256]
+        while self.pending and t >= self.pending[0][0]:
+            self.render(*self.pending.popleft())
 
-        def stamp(self, data):
-            try:
-                return header_stamp_ns(data)
-            except CdrError:
-                self.rejected += 1
-                self.get_logger().warn("odometry rejected: not CDR with a header", throttle_duration_sec=2.0)
-                return None
+    def on_quad(self, data):
+        # DDS does not order messages of different writers: a frame at t waits for the car
+        # pose stamped t (deterministic pairing), rendered from on_car if it comes later
+        t = self.stamp(data)
+        if t is None or not self.schedule.due(t):
+            return
+        if self.faults.dropped(t):  # a camera fault: this frame never exists
+            self.frames_dropped += 1
+            return
+        if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
+            self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame
+            return
+        self.render(t, data)
 
-        def on_car(self, data):
-            t = self.stamp(data)
-            if t is None:
-                return
-            if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
-                self.car_stamps, self.car_raw = [], []
-            self.car_stamps.append(t)
-            self.car_raw.append(data)
-            if len(self.car_stamps) > 512:
-                del self.car_stamps[:256], self.car_raw[:256]
-            while self.pending and t >= self.pending[0][0]:
-                self.render(*self.pending.popleft())
-
-        def on_quad(self, data):
-            # DDS does not order messages of different writers: a frame at t waits for the car
-            # pose stamped t (deterministic pairing), rendered from on_car if it comes later
-            t = self.stamp(data)
-            if t is None or not self.schedule.due(t):
-                return
-            if self.faults.dropped(t):  # a camera fault: this frame never exists
-                self.frames_dropped += 1
-                return
-            if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
-                self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame
-                return
-            self.render(t, data)
-
-        def render(self, t, raw):
-            i = bisect.bisect_right(self.car_stamps, t) - 1
-            try:
-                msg = deserialize_message(raw, self._Odometry)
-                x, y, _, yaw = odom_pose(deserialize_message(self.car_raw[i], self._Odometry))
-            except Exception as exc:  # malformed CDR: rclpy raises several types
-                self.rejected += 1
-                self.get_logger().warn(f"odometry rejected: cannot deserialise ({exc})", throttle_duration_sec=2.0)
-                return
-            ch = CHANNELS[self.encoding]
-            pixels = self.renderer.render(odom_pose(msg), (x, y, yaw))
-            st = msg.header.stamp
-            # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py)
-            self.pub_img.publish(encode_image(st.sec, st.nanosec, self.frame_id, self.cam.height, self.cam.width,
-                                              self.encoding, self.cam.width * ch, pixels))
-            info = camera_info_msg(self.cam, msg.header, self._CameraInfo)
-            info.header.frame_id = self.frame_id
-            self.pub_info.publish(info)
-            self.frames += 1
-
-    return CameraNode()
+    def render(self, t, raw):
+        i = bisect.bisect_right(self.car_stamps, t) - 1
+        try:
+            msg = deserialize_message(raw, self._Odometry)
+            x, y, _, yaw = odom_pose(deserialize_message(self.car_raw[i], self._Odometry))
+        except Exception as exc:  # malformed CDR: rclpy raises several types
+            self.rejected += 1
+            self.get_logger().warn(f"odometry rejected: cannot deserialise ({exc})", throttle_duration_sec=2.0)
+            return
+        ch = CHANNELS[self.encoding]
+        pixels = self.renderer.render(odom_pose(msg), (x, y, yaw))
+        st = msg.header.stamp
+        # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py)
+        self.pub_img.publish(encode_image(st.sec, st.nanosec, self.frame_id, self.cam.height, self.cam.width,
+                                          self.encoding, self.cam.width * ch, pixels))
+        info = camera_info_msg(self.cam, msg.header, self._CameraInfo)
+        info.header.frame_id = self.frame_id
+        self.pub_info.publish(info)
+        self.frames += 1
 
 
 def main(argv=None) -> int:
-    return run_node(make_node, argv)
+    return run_node(CameraNode, argv)
 
 
 if __name__ == "__main__":

@@ -13,98 +13,95 @@ from __future__ import annotations
 import math
 from collections import Counter
 
-from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
-from flatservo_common.ros_common import declare, declare_nice, positive, qos, run_node
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from flatservo_common.image_cdr import CdrError, decode_image
-from .ros_image import image_view
+from flatservo_common.ros_common import declare, declare_nice, positive, qos, run_node
 from flatservo_common.ros_conv import ns_to_stamp
-from .ros_image import camera_from_info
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
+from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
+from .ros_image import camera_from_info, image_view
 
 
-def make_node():
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from geometry_msgs.msg import PointStamped
-    from rclpy.node import Node
-    from sensor_msgs.msg import CameraInfo, Image
+def rgb_triplet(v):
+    return isinstance(v, list) and len(v) == 3 and all(isinstance(a, int) and 0 <= a <= 255 for a in v)
 
-    def rgb_triplet(v):
-        return isinstance(v, list) and len(v) == 3 and all(isinstance(a, int) and 0 <= a <= 255 for a in v)
 
-    class DetectorNode(Node):
-        def __init__(self):
-            super().__init__("detector")
-            declare_nice(self, 5)
-            lo = declare(self, "hood_rgb_min", [170, 40, 0], "lower RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
-            hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
-            area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")
-            self.det = HoodDetector(tuple(lo), tuple(hi), area)
-            self.counts = Counter()
+class DetectorNode(Node):
+    def __init__(self):
+        super().__init__("detector")
+        declare_nice(self, 5)
+        lo = declare(self, "hood_rgb_min", [170, 40, 0], "lower RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
+        hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
+        area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")
+        self.det = HoodDetector(tuple(lo), tuple(hi), area)
+        self.counts = Counter()
+        self.info_error = None
+        self.pub = self.create_publisher(PointStamped, "/vision/target", qos("state"))
+        self.pub_status = self.create_publisher(DiagnosticArray, "/vision/status", qos("state"))
+        self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
+        # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
+        self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"), raw=True)
+        self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
+        self._Time = type(PointStamped().header.stamp)
+
+    def on_info(self, msg):
+        try:
+            camera_from_info(msg)
             self.info_error = None
-            self.pub = self.create_publisher(PointStamped, "/vision/target", qos("state"))
-            self.pub_status = self.create_publisher(DiagnosticArray, "/vision/status", qos("state"))
-            self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
-            # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
-            self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"), raw=True)
-            self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
-            self._Time = type(PointStamped().header.stamp)
+        except ValueError as exc:
+            self.info_error = f"camera_info rejected: {exc}"
 
-        def on_info(self, msg):
-            try:
-                camera_from_info(msg)
-                self.info_error = None
-            except ValueError as exc:
-                self.info_error = f"camera_info rejected: {exc}"
+    def reject(self, reason: str, key: str):
+        self.counts["rejected"] += 1
+        self.counts[f"rejected_{key}"] += 1
+        self.get_logger().warn(f"image rejected: {reason}", throttle_duration_sec=2.0)
 
-        def reject(self, reason: str, key: str):
-            self.counts["rejected"] += 1
-            self.counts[f"rejected_{key}"] += 1
-            self.get_logger().warn(f"image rejected: {reason}", throttle_duration_sec=2.0)
-
-        def on_image(self, data: bytes):
-            PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue = self._types
-            self.counts["frames"] += 1
-            u = v = area = math.nan
-            status, text = "rejected", ""
-            try:
-                raw = decode_image(data)
-            except CdrError as exc:
-                self.reject(str(exc), "cdr")
-                return
-            stamp, frame_id = ns_to_stamp(raw.stamp_ns, self._Time), raw.frame_id
-            try:
-                if self.info_error:
-                    raise ImageError("intrinsics", self.info_error)
-                img = image_view(raw)
-                d = self.det.detect(img, raw.encoding)
-                status = d.status
-                self.counts[status] += 1
-                if d.visible:
-                    u, v, area = d.u, d.v, d.area_px
-            except ImageError as exc:
-                text = str(exc)
-                self.reject(text, exc.kind)
-            out = PointStamped()
-            out.header.stamp, out.header.frame_id = stamp, frame_id
-            out.point.x, out.point.y, out.point.z = float(u), float(v), float(area)
-            self.pub.publish(out)
-            st = DiagnosticStatus()
-            st.name, st.hardware_id = "flatservo/hood_detector", frame_id
-            st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
-                        NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
-            st.message = status if not text else f"{status}: {text}"
-            st.values = [KeyValue(key="u", value=f"{u:.3f}"), KeyValue(key="v", value=f"{v:.3f}"),
-                         KeyValue(key="area_px", value=f"{area:.0f}")] + [
-                KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
-            arr = DiagnosticArray()
-            arr.header = out.header
-            arr.status = [st]
-            self.pub_status.publish(arr)
-
-    return DetectorNode()
+    def on_image(self, data: bytes):
+        PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue = self._types
+        self.counts["frames"] += 1
+        u = v = area = math.nan
+        status, text = "rejected", ""
+        try:
+            raw = decode_image(data)
+        except CdrError as exc:
+            self.reject(str(exc), "cdr")
+            return
+        stamp, frame_id = ns_to_stamp(raw.stamp_ns, self._Time), raw.frame_id
+        try:
+            if self.info_error:
+                raise ImageError("intrinsics", self.info_error)
+            img = image_view(raw)
+            d = self.det.detect(img, raw.encoding)
+            status = d.status
+            self.counts[status] += 1
+            if d.visible:
+                u, v, area = d.u, d.v, d.area_px
+        except ImageError as exc:
+            text = str(exc)
+            self.reject(text, exc.kind)
+        out = PointStamped()
+        out.header.stamp, out.header.frame_id = stamp, frame_id
+        out.point.x, out.point.y, out.point.z = float(u), float(v), float(area)
+        self.pub.publish(out)
+        st = DiagnosticStatus()
+        st.name, st.hardware_id = "flatservo/hood_detector", frame_id
+        st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
+                    NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
+        st.message = status if not text else f"{status}: {text}"
+        st.values = [KeyValue(key="u", value=f"{u:.3f}"), KeyValue(key="v", value=f"{v:.3f}"),
+                     KeyValue(key="area_px", value=f"{area:.0f}")] + [
+            KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
+        arr = DiagnosticArray()
+        arr.header = out.header
+        arr.status = [st]
+        self.pub_status.publish(arr)
 
 
 def main(argv=None) -> int:
-    return run_node(make_node, argv)
+    return run_node(DetectorNode, argv)
 
 
 if __name__ == "__main__":
