@@ -1,5 +1,8 @@
+"""Odometry <-> state conversions (flatservo_common.kinematics) and the named state."""
+import math
 
 import numpy as np
+import pytest
 
 from flatservo_common.kinematics import odometry_to_state, state_to_odometry
 from flatservo_sim.quadrotor import Quadrotor
@@ -28,3 +31,15 @@ def test_body_rates_match_rotation_derivative():
     R1 = np.array(rotation(s1[4], s1[3], s1[5]))
     W = R0.T @ (R1 - R0) / dt
     assert np.allclose([W[2, 1], W[0, 2], W[1, 0]], w, atol=1e-5)
+
+
+def test_the_named_state_is_the_boundary_type():
+    """odometry_to_state returns a QuadState whose fields are eq. 1's order (theta before phi)."""
+    from flatservo_common.kinematics import QuadState, odometry_to_state, state_to_odometry
+
+    s = [1.0, -2.0, 5.0, 0.1, -0.05, 0.7, 0.3, -0.2, 0.05, 0.01, -0.02, 0.03]
+    back = odometry_to_state(*state_to_odometry(s))
+    assert isinstance(back, QuadState)
+    assert back.theta == pytest.approx(0.1) and back.phi == pytest.approx(-0.05) and back.psi == pytest.approx(0.7)
+    assert back.pose == pytest.approx((1.0, -2.0, 5.0, 0.7)) and back.velocity == pytest.approx((0.3, -0.2, 0.05))
+    assert back.tilt_deg() == pytest.approx(math.degrees(math.acos(math.cos(0.1) * math.cos(-0.05))))

@@ -59,7 +59,7 @@ class ControllerNode(Node):
     def on_odom(self, msg):
         p, o, v, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear, msg.twist.twist.angular
         s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), self.psi)
-        self.psi = s[5]
+        self.psi = s.psi
         self.odom[stamp_to_ns(msg.header.stamp)] = s
         self.try_step()
 

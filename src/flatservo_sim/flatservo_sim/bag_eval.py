@@ -54,7 +54,7 @@ def _collect(reader, bag):
         if conn.topic == "/quad/odom":
             p, o, v, w = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
             s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), psi_prev)
-            psi_prev = s[5]
+            psi_prev = s.psi
             quad[stamp] = s
         elif conn.topic == "/car/odom":
             o = m.pose.pose.orientation

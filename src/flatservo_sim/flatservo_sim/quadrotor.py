@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flatservo_common.kinematics import QuadState
 from flatservo_common.vehicle import G, QuadrotorParams  # noqa: F401  (the plant's parameters)
 
 
@@ -169,11 +170,14 @@ class Quadrotor:
 
     # ---- helpers --------------------------------------------------------------------------
     @property
+    def quad_state(self) -> QuadState:
+        """The state as the named type of the module boundaries (self.state stays a plain list for RK4)."""
+        return QuadState(*self.state)
+
+    @property
     def pose(self) -> tuple[float, float, float, float]:
-        s = self.state
-        return s[0], s[1], s[2], s[5]
+        return self.quad_state.pose
 
     def tilt_deg(self) -> float:
         """Angle between body z and world z: acos(cos(theta) cos(phi))."""
-        s = self.state
-        return math.degrees(math.acos(max(-1.0, min(1.0, math.cos(s[3]) * math.cos(s[4])))))
+        return self.quad_state.tilt_deg()

@@ -132,8 +132,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     def camera_pose():
         if kinematic:
             return gen.x, gen.y, alt.value(t) + loop2.climb.s[0], gen.psi
-        s = quad.state
-        return s[0], s[1], s[2], s[5]
+        return quad.pose
 
     n = 0
     while True:
@@ -184,8 +183,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         if kinematic:
             n += 1
         elif windy:  # wind force depends on the velocity: one RK4 step at a time
-            s = quad.state
-            quad.step(u_cmd, dt, wind.force(wind.step(dt), (s[6], s[7], s[8])))
+            quad.step(u_cmd, dt, wind.force(wind.step(dt), quad.quad_state.velocity))
             n += 1
         else:  # no external force: integrate up to the next event in one call
             nxt = min((n // ctrl_every + 1) * ctrl_every, n_ticks)
