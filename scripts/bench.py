@@ -296,12 +296,17 @@ def suite_profile(args):
         tmp = Path(tmp)
         run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", str(int(secs * 2 + 40)),
                                 "--quiet", "--record", str(tmp / "bag")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        from flatservo_common.ros_common import read_status
+
         end = time.monotonic() + 180
-        status = tmp / "status-plant.json"
-        while not (status.exists() and json.loads(status.read_text() or "{}").get("t", 0) >= 5.0):
-            if run.poll() is not None or time.monotonic() > end:
-                raise SystemExit(f"the graph did not start flying: {run.stderr.read() if run.stderr else ''}")
-            time.sleep(0.2)
+        while read_status(tmp / "status-plant.json").get("t", 0) < 5.0:  # the flight has begun
+            if time.monotonic() > end:
+                raise SystemExit("the graph did not reach t = 5 s of flight within 180 s")
+            try:  # block on run_graph's exit (a failure) between looks at the plant's status
+                run.wait(timeout=0.2)
+            except subprocess.TimeoutExpired:
+                continue
+            raise SystemExit(f"run_graph exited {run.returncode} before the flight began: {run.stderr.read()}")
         pids = json.loads((tmp / "graph.json").read_text())["pids"]
         spies = {n: subprocess.Popen([spy, "record", "--nonblocking", "-r", "50", "-d", str(int(secs)), "-f", "raw",
                                       "-o", str(tmp / f"{n}.txt"), "-p", str(pid)],

@@ -160,12 +160,13 @@ def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
     return published, missing
 
 
-def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> list[str]:
-    """Every topic's count in the bag against what its publisher says it published. [] = complete."""
+def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> tuple[list[str], dict]:
+    """Every topic's count in the bag against what its publisher says it published: (problems, [] =
+    complete; the publishers' counts, which go into the bag's metadata)."""
     from flatservo_sim.bag_tools import shortfall
 
     published, missing = published_counts(run_dir, nodes)
-    return missing + shortfall(published, recorded)
+    return missing + shortfall(published, recorded), published
 
 
 def camera_scenario_params(sc) -> dict:
@@ -438,10 +439,10 @@ def main(argv=None) -> int:
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
-    shortfall = bag_shortfall(run_dir, list(params), bmeta["topic_counts"])
+    shortfall, published = bag_shortfall(run_dir, list(params), bmeta["topic_counts"])
     from flatservo_sim.bag_tools import record_published
 
-    record_published(bag, published_counts(run_dir, list(params))[0])  # so that `bag.py info` can check it too
+    record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(format_summary(metrics, sc.targets))
     print(f"bag: {bag}")

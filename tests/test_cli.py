@@ -74,11 +74,11 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
         (tmp_path / f"status-{n}.json").write_text(_json.dumps({"node": n, "phase": "exited", "published": c}))
     complete = {t: c for d in sent.values() for t, c in d.items()}
     complete["/clock"] = 120  # best effort: not checked
-    assert rg.bag_shortfall(tmp_path, nodes, complete) == []
+    assert rg.bag_shortfall(tmp_path, nodes, complete)[0] == []
     short = dict(complete, **{"/camera/image_raw": 19})
-    assert rg.bag_shortfall(tmp_path, nodes, short) == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
+    assert rg.bag_shortfall(tmp_path, nodes, short)[0] == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
     (tmp_path / "status-ibvs.json").write_text(_json.dumps({"node": "ibvs", "phase": "running"}))  # died: no final status
-    assert rg.bag_shortfall(tmp_path, nodes, complete) == ["/ibvs/reference: ibvs reported no publish count (no final status file)"]
+    assert rg.bag_shortfall(tmp_path, nodes, complete)[0] == ["/ibvs/reference: ibvs reported no publish count (no final status file)"]
 
 
 def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, monkeypatch):

@@ -106,13 +106,22 @@ def plant_phase(tmp):
     return read_status(tmp / "status-plant.json")
 
 
+def until(p, cond, timeout, what):
+    """Block on run_graph's exit (a failure) in 0.1 s slices until cond() holds; fail naming `what`."""
+    end = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < end, f"{what}: not within {timeout:g} s"
+        try:
+            p.wait(timeout=0.1)
+        except subprocess.TimeoutExpired:
+            continue
+        raise AssertionError(f"{what}: run_graph exited {p.returncode} first: {p.communicate()}")
+
+
 def flying(p, tmp, sim_s):
     """Wait (on the plant's status file) until the flight has reached sim time `sim_s`."""
-    end = time.monotonic() + 180
-    while not (plant_phase(tmp).get("phase") in ("running", "done", "idle") and plant_phase(tmp).get("t", 0.0) >= sim_s):
-        assert p.poll() is None, p.communicate()
-        assert time.monotonic() < end, f"the flight did not reach t = {sim_s} s within 180 s: {plant_phase(tmp)}"
-        time.sleep(0.1)
+    until(p, lambda: plant_phase(tmp).get("phase") in ("running", "done", "idle") and plant_phase(tmp).get("t", 0.0) >= sim_s,
+          180, f"the flight reaching t = {sim_s} s")
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
@@ -265,10 +274,7 @@ def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
 def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "3", "--keep-alive", "--summary-json", str(tmp_path / "m.json"), wait=False)
     started(p, tmp_path, 0.0)
-    end = time.monotonic() + 120
-    while plant_phase(tmp_path).get("phase") != "idle":
-        assert p.poll() is None and time.monotonic() < end, p.communicate()
-        time.sleep(0.1)
+    until(p, lambda: plant_phase(tmp_path).get("phase") == "idle", 120, "the plant idling after the scenario (keep-alive)")
     time.sleep(3.0)  # well after the scenario's end: everything still up
     pids = json.loads((tmp_path / "pids.json").read_text())  # of the start that connected
     assert p.poll() is None and all(alive(pid) for pid in pids.values())
@@ -381,10 +387,7 @@ def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
     the odometry: no node dies, the run ends 0 with a complete bag, and the extra subscriber got data."""
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6", "--summary-json", str(tmp_path / "m.json"), wait=False)
     started(p, tmp_path, 0.0)
-    end = time.monotonic() + 120
-    while not (tmp_path / "graph.json").exists():
-        assert p.poll() is None and time.monotonic() < end, p.communicate()
-        time.sleep(0.1)
+    until(p, (tmp_path / "graph.json").exists, 120, "run_graph writing graph.json")
     from flatservo_common.ros_common import ros_env
 
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]

@@ -317,8 +317,10 @@ def write_status(node, phase: str = "exited") -> None:
         return
     if r.status.fields["phase"] in ("failed",):  # keep the reason; add the counts
         phase = "failed"
+    import time
+
     r.status.update(phase, force=True, published=r.published, publish_failures=r.publish_failures,
-                    cpu_s=round(__import__("time").process_time(), 3))
+                    cpu_s=round(time.process_time(), 3))
 
 
 def declare_double_array(node, name: str, description: str = "") -> list:

@@ -175,6 +175,13 @@ class Quadrotor:
         return QuadState(*self.state)
 
     @property
+    def velocity(self) -> tuple[float, float, float]:
+        """World velocity (x_dot, y_dot, z_dot), read straight from the state list (called every RK4 step
+        with wind: no QuadState built there)."""
+        s = self.state
+        return s[6], s[7], s[8]  # QuadState order
+
+    @property
     def pose(self) -> tuple[float, float, float, float]:
         return self.quad_state.pose
 

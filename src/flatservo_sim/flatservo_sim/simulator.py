@@ -183,7 +183,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         if kinematic:
             n += 1
         elif windy:  # wind force depends on the velocity: one RK4 step at a time
-            quad.step(u_cmd, dt, wind.force(wind.step(dt), quad.quad_state.velocity))
+            quad.step(u_cmd, dt, wind.force(wind.step(dt), quad.velocity))
             n += 1
         else:  # no external force: integrate up to the next event in one call
             nxt = min((n // ctrl_every + 1) * ctrl_every, n_ticks)
