@@ -19,6 +19,7 @@ from bootstrap import ensure_venv  # noqa: E402
 ensure_venv()
 
 from flatservo_sim.bag_eval import BagError, read_run  # noqa: E402
+from flatservo_common.graph_table import CLOCK  # noqa: E402
 from flatservo_sim.bag_tools import completeness, info_text, load_metadata  # noqa: E402
 
 
@@ -98,7 +99,7 @@ def play(a) -> int:
         return 2
     info = load_metadata(a.bag)  # clear error for a missing or damaged bag
     recorded = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in info["topics_with_message_count"]}
-    topics = a.topics or [t for t in recorded if not (a.clock and t == "/clock")]
+    topics = a.topics or [t for t in recorded if not (a.clock and t == CLOCK)]
     unknown = [t for t in topics if t not in recorded]
     if unknown:
         print(f"bag.py: error: not in the bag: {', '.join(unknown)} (it has {', '.join(recorded)})", file=sys.stderr)
@@ -126,7 +127,7 @@ def play(a) -> int:
     rclpy.init()
     node = rclpy.create_node("flatservo_bag_play")
     pubs = {t: node.create_publisher(message_class(recorded[t]), t, qos(kinds.get(t, "state"))) for t in topics}
-    clock_pub = node.create_publisher(Clock, "/clock", qos("clock")) if a.clock else None
+    clock_pub = node.create_publisher(Clock, CLOCK, qos("clock")) if a.clock else None
     if wait_for:
         end = time.monotonic() + a.wait_timeout
         while any(pubs[t].get_subscription_count() < n for t, n in wait_for.items()):

@@ -32,6 +32,8 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
+from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET  # noqa: E402
+
 GOLDEN_DIR = ROOT / "tests" / "data" / "golden"
 SCENARIO = ROOT / "tests" / "data" / "golden-4.2.yaml"
 IMAGE_WINDOW = (2.0, 3.0)   # sim seconds [start, end) in which camera messages are kept
@@ -60,7 +62,7 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
         out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
                                       offered_qos_profiles=c.ext.offered_qos_profiles) for c in r.connections}
         for c, t, raw in r.messages():
-            if c.topic == "/camera/image_raw" and not (keep_images and lo <= t < hi):
+            if c.topic == IMAGE and not (keep_images and lo <= t < hi):
                 continue
             w.write(out[c.id], t, raw)
             counts[c.topic] = counts.get(c.topic, 0) + 1
@@ -100,8 +102,8 @@ def add_camera_info(bag: Path) -> int:
         shutil.rmtree(tmp)
     added = 0
     with Reader(bag) as r:
-        frames = sorted({t for c, t, _ in r.messages() if c.topic == "/vision/target"})
-        have = {t for c, t, _ in r.messages() if c.topic == "/camera/camera_info"}
+        frames = sorted({t for c, t, _ in r.messages() if c.topic == TARGET})
+        have = {t for c, t, _ in r.messages() if c.topic == CAMERA_INFO}
         w = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         golden = json.loads(custom.get("golden", "{}"))
@@ -112,10 +114,10 @@ def add_camera_info(bag: Path) -> int:
         w.open()
         out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
                                       offered_qos_profiles=c.ext.offered_qos_profiles) for c in r.connections}
-        info_conn = next((out[c.id] for c in r.connections if c.topic == "/camera/camera_info"), None)
+        info_conn = next((out[c.id] for c in r.connections if c.topic == CAMERA_INFO), None)
         if info_conn is None:
-            img = next(c for c in r.connections if c.topic == "/vision/target")
-            info_conn = w.add_connection("/camera/camera_info", "sensor_msgs/msg/CameraInfo", typestore=ts,
+            img = next(c for c in r.connections if c.topic == TARGET)
+            info_conn = w.add_connection(CAMERA_INFO, "sensor_msgs/msg/CameraInfo", typestore=ts,
                                          offered_qos_profiles=img.ext.offered_qos_profiles)
         pending = [t for t in frames if t not in have]
         for c, t, raw in r.messages():

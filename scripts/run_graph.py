@@ -32,7 +32,9 @@ from flatservo_common.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
+from flatservo_common.graph_table import TARGET  # noqa: E402
 from flatservo_common.ros_common import DomainLease, read_status, ros_env  # noqa: E402
+from flatservo_sim.evaluation import run_metadata  # noqa: E402
 
 NODES = (  # (name, module)
     ("plant", "flatservo_sim.plant_node"),
@@ -253,94 +255,88 @@ class Graph:
                 os.close(fd)
 
 
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    pacing = "realtime" if args.realtime else "lockstep"
-    try:
-        sc = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        print(f"run_graph.py: error: {exc}", file=sys.stderr)
-        return 2
-    if sc.model != "dynamic":
-        print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
-        return 2
-    duration = args.duration or sc.duration
-    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    bag = None if args.no_record else (args.record or run_dir / "bag")
-    def env_for():
-        lease = DomainLease(args.domain_id)
-        print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
-              f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-              f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo /vision/target", flush=True)
-        return lease, ros_env(lease.domain_id)
+class UsageError(ValueError):
+    pass
 
-    cam, geom = PinholeCamera.from_params(sc.camera_params()), CarGeometry()  # the scenario's camera: to every node
+
+def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[dict, dict]:
+    """-> (ROS parameters of every node, the run metadata the recorder stores). The scenario's camera
+    goes to every node that needs it; --param NODE.NAME=VALUE last (UsageError if malformed)."""
+    cam, geom = PinholeCamera.from_params(sc.camera_params()), CarGeometry()
     cam_rate = float(sc.camera_params().get("rate", 30.0))
-    meta = {"scenario": sc.name, "controller": args.controller, "duration_s": duration, "model": "dynamic",
-            "desired_px": list(desired_px(cam)), "eval_start_s": sc.eval_start, "motion_start_s": sc.motion_start,
-            "camera": cam.camera_info_fields(), "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
-            "seed": args.seed, "wind_mps": args.wind, "pacing": pacing,
-            "latency_steps": sc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps,
-            "occluders": [o.as_list() + [o.kind] for o in sc.occluders], "targets": [list(t) for t in sc.targets],
-            "camera_faults": {"drop_rate": sc.camera_faults.drop_rate, "drop_bursts": sc.camera_faults.bursts_flat(),
-                              "seed": sc.camera_faults.seed}}
+    latency = sc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps
+    meta = run_metadata(sc, args.controller, duration, cam, desired_px(cam), geom, latency, args.seed,
+                        wind_mps=args.wind, pacing=pacing)
     common = {"use_sim_time": "true"}
     params = {
         "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
-                      timing_file=str(run_dir / "timing.json")),
+                      timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
                        rate=cam_rate, **camera_scenario_params(sc)),
         "detector": dict(common),
         "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
-                     duration=float(duration), latency_steps=meta["latency_steps"],
-                     sync="latest" if args.realtime else "stamps"),
+                     duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:
         params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
-    for spec in args.param:
-        node, _, rest = spec.partition(".")
-        key, eq, value = rest.partition("=")
-        if node not in params or not key or not eq:
-            print(f"run_graph.py: error: --param {spec!r}: expected NODE.NAME=VALUE with NODE one of {', '.join(params)}",
-                  file=sys.stderr)
-            return 2
-        params[node][key] = value
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published
         # lockstep: a reader that falls behind slows the graph down, nothing is dropped; realtime: never block
         p["publish_policy"] = "drop" if args.realtime else "block"
         p["publish_timeout_s"] = PUBLISH_TIMEOUT_S
-    params["plant"]["start_timeout_s"] = START_TIMEOUT_S
-    interrupted = []
+    for spec in args.param:
+        node, _, rest = spec.partition(".")
+        key, eq, value = rest.partition("=")
+        if node not in params or not key or not eq:
+            raise UsageError(f"--param {spec!r}: expected NODE.NAME=VALUE with NODE one of {', '.join(params)}")
+        params[node][key] = value
+    return params, meta
 
-    def on_signal(signum, _frame):
-        interrupted.append(signum)
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    wake_r, wake_w = os.pipe()  # a signal wakes the main loop's wait at once
-    os.set_blocking(wake_w, False)
-    signal.set_wakeup_fd(wake_w)
-    wall0 = time.monotonic()
-    try:
-        lease, graph = connect(env_for, params, run_dir, bag, interrupted)
-    except StartError as exc:
-        print(f"run_graph.py: error: {exc}", file=sys.stderr)
-        return 1
-    except RuntimeError as exc:  # DomainLease: no free domain
-        print(f"run_graph.py: error: {exc}", file=sys.stderr)
-        return 2
-    sim_start = None
-    next_line = args.progress_every
+class Progress:
+    """The progress line: rewritten in place on a terminal, a whole line every `every` sim seconds in a log."""
+
+    def __init__(self, graph, duration: float, every: float, quiet: bool):
+        self.graph, self.duration, self.every, self.quiet = graph, duration, every, quiet
+        self.tty = sys.stdout.isatty()
+        self.next_line, self.sim_start, self.wall0 = every, None, time.monotonic()
+
+    def show(self):
+        if self.quiet:
+            return
+        pr = self.graph.progress()
+        if not self.tty:
+            if pr is not None and pr[0] >= self.next_line:
+                self.next_line = (pr[0] // self.every + 1) * self.every
+                err = f"{pr[1]:.2f} px" if pr[1] is not None else "-"
+                print(f"  sim t = {pr[0]:.1f} / {self.duration:g} s, {time.monotonic() - self.wall0:.0f} s wall, pixel error {err}, "
+                      f"target {'visible' if pr[2] else 'NOT VISIBLE'}", flush=True)
+            return
+        if pr is None:
+            line = "starting ..."
+        else:
+            self.sim_start = self.sim_start or (time.monotonic(), pr[0])
+            el = time.monotonic() - self.sim_start[0]
+            rtf = f"{(pr[0] - self.sim_start[1]) / el:5.2f}x" if el > 1 else "  -  "
+            err = f"{pr[1]:6.2f} px" if pr[1] is not None else "   -   "
+            line = (f"sim {pr[0]:6.1f} / {self.duration:g} s  {rtf} real time  pixel error {err}  "
+                    f"target {'visible' if pr[2] else 'NOT VISIBLE'}")
+        print(f"\r  {line:<90s}", end="", flush=True)
+
+    def end(self):
+        if not self.quiet and self.tty:
+            print()
+
+
+def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: int) -> int:
+    """Until the plant is done (or a node dies, or a signal): 0, 1 (a node failed) or 128 + signal."""
+    progress = Progress(graph, duration, args.progress_every, args.quiet)
     kept_alive = False
-    rc = 0
     try:
         while True:
             graph.wait_any(PROGRESS_PERIOD_S, wake_r)  # a node's exit, a signal, or time for a progress line
@@ -348,10 +344,9 @@ def main(argv=None) -> int:
             if interrupted:
                 if kept_alive:  # the scenario had finished: a normal end
                     print(f"\n{signal.Signals(interrupted[0]).name}: stopping the graph", file=sys.stderr)
-                    break
+                    return 0
                 print(f"\ninterrupted ({signal.Signals(interrupted[0]).name}): stopping the graph", file=sys.stderr)
-                rc = 128 + interrupted[0]
-                break
+                return 128 + interrupted[0]
             if args.keep_alive and not kept_alive and graph.status("plant").get("phase") == "idle":
                 kept_alive = True
                 print(f"\nscenario done; the graph stays up in domain {lease.domain_id} for inspection "
@@ -361,58 +356,28 @@ def main(argv=None) -> int:
             if states["plant"] is not None:
                 if states["plant"] != 0:
                     print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
-                    rc = 1
-                break  # (the others deliver what they published, acknowledged, when they are stopped)
+                    return 1
+                return 0  # (the others deliver what they published, acknowledged, when they are stopped)
             dead = [n for n, s in states.items() if s is not None]
             if dead:
                 n = dead[0]
                 print(f"\nnode '{n}' died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)
-                rc = 1
-                break
-            if not args.quiet and not sys.stdout.isatty():  # a log: a whole line every --progress-every sim s
-                pr = graph.progress()
-                if pr is not None and pr[0] >= next_line:
-                    next_line = (pr[0] // args.progress_every + 1) * args.progress_every
-                    err = f"{pr[1]:.2f} px" if pr[1] is not None else "-"
-                    print(f"  sim t = {pr[0]:.1f} / {duration:g} s, {time.monotonic() - wall0:.0f} s wall, pixel error {err}, "
-                          f"target {'visible' if pr[2] else 'NOT VISIBLE'}", flush=True)
-            if not args.quiet and sys.stdout.isatty():
-                pr = graph.progress()
-                if pr is None:
-                    line = "starting ..."
-                else:
-                    sim_start = sim_start or (time.monotonic(), pr[0])
-                    el = time.monotonic() - sim_start[0]
-                    rtf = f"{(pr[0] - sim_start[1]) / el:5.2f}x" if el > 1 else "  -  "
-                    err = f"{pr[1]:6.2f} px" if pr[1] is not None else "   -   "
-                    line = (f"sim {pr[0]:6.1f} / {duration:g} s  {rtf} real time  pixel error {err}  "
-                            f"target {'visible' if pr[2] else 'NOT VISIBLE'}")
-                print(f"\r  {line:<90s}", end="", flush=True)
+                return 1
+            progress.show()
     finally:
-        signal.set_wakeup_fd(-1)
-        for fd in (wake_r, wake_w):
-            os.close(fd)
-        # nodes deliver what they published (up to PUBLISH_TIMEOUT_S for a reader that is behind) when stopped;
-        # after a failure (a node died: its readers' acks never come) the run is lost anyway: 15 s
-        graph.stop([n for n in graph.procs if n != "recorder"], timeout=PUBLISH_TIMEOUT_S + 15.0 if rc == 0 or interrupted else 15.0)
-        if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
-            graph.stop(["recorder"], timeout=90.0)
-        lease.release()
-    statuses = {n: graph.status(n) for n in graph.procs}
-    cpu = {n: st.get("cpu_s") for n, st in statuses.items()}  # each node's own process time, at its exit
-    plant_summary = statuses.get("plant", {}).get("summary")
-    sim_wall = plant_summary.get("flight_wall_s") if plant_summary else None
-    wall = time.monotonic() - wall0
-    if not args.quiet and sys.stdout.isatty():
-        print()
-    if rc != 0 or bag is None:
-        if bag is not None:
-            print(f"bag: {bag}")
-        return rc
+        progress.end()
+
+
+def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
+    """The metrics from the bag (plus the nodes' own accounts), the completeness check, figures."""
     from flatservo_sim.bag_eval import BagError, read_run
+    from flatservo_sim.bag_tools import record_published
     from flatservo_sim.evaluation import evaluate
     from flatservo_sim.summary import format_summary
 
+    statuses = {n: graph.status(n) for n in graph.procs}
+    plant_summary = statuses.get("plant", {}).get("summary")
+    sim_wall = plant_summary.get("flight_wall_s") if plant_summary else None
     try:
         frames, ticks, bmeta = read_run(bag)
     except BagError as exc:
@@ -433,15 +398,13 @@ def main(argv=None) -> int:
             return 1
         metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
                                        np.round(frames["t"] * 1e9).astype(np.int64)))
-    metrics["cpu_s_per_node"] = cpu
+    metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}  # each node's process time at its exit
     metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
     if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
-    shortfall, published = bag_shortfall(run_dir, list(params), bmeta["topic_counts"])
-    from flatservo_sim.bag_tools import record_published
-
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"])
     record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(format_summary(metrics, sc.targets))
@@ -457,6 +420,74 @@ def main(argv=None) -> int:
         for f in write_figures(frames, ticks, bmeta, args.plots):
             print(f"figure: {f}")
     return EXIT_INCOMPLETE_BAG if shortfall else 0
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    pacing = "realtime" if args.realtime else "lockstep"
+    try:
+        sc = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
+    if sc.model != "dynamic":
+        print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
+        return 2
+    duration = args.duration or sc.duration
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    bag = None if args.no_record else (args.record or run_dir / "bag")
+    try:
+        params, _ = node_params(args, sc, duration, pacing, run_dir, bag)
+    except UsageError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
+
+    def env_for():
+        lease = DomainLease(args.domain_id)
+        print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
+              f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+              f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo {TARGET}", flush=True)
+        return lease, ros_env(lease.domain_id)
+
+    interrupted = []
+
+    def on_signal(signum, _frame):
+        interrupted.append(signum)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    wake_r, wake_w = os.pipe()  # a signal wakes the main loop's wait at once
+    os.set_blocking(wake_w, False)
+    signal.set_wakeup_fd(wake_w)
+    wall0 = time.monotonic()
+    try:
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted)
+    except StartError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 1
+    except RuntimeError as exc:  # DomainLease: no free domain
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
+    rc = 0
+    try:
+        rc = supervise(graph, lease, args, duration, interrupted, wake_r)
+    finally:
+        signal.set_wakeup_fd(-1)
+        for fd in (wake_r, wake_w):
+            os.close(fd)
+        # nodes deliver what they published (up to PUBLISH_TIMEOUT_S for a reader that is behind) when stopped;
+        # after a failure (a node died: its readers' acks never come) the run is lost anyway: 15 s
+        graph.stop([n for n in graph.procs if n != "recorder"], timeout=PUBLISH_TIMEOUT_S + 15.0 if rc == 0 or interrupted else 15.0)
+        if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
+            graph.stop(["recorder"], timeout=90.0)
+        lease.release()
+    if rc != 0 or bag is None:
+        if bag is not None:
+            print(f"bag: {bag}")
+        return rc
+    return evaluate_run(args, sc, duration, pacing, run_dir, bag, graph, time.monotonic() - wall0)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@
     python3 scripts/simulate.py                                   # paper-4.2, improved
     python3 scripts/simulate.py --scenario paper-4.1 --controller paper --plots out/fig
     python3 scripts/simulate.py --wind 5 --seed 3 --summary-json out/summary.json
+    python3 scripts/simulate.py --controller classic --set gain.lam=2 --set drop_rate=0.1   # a sweep row's command
 """
 import argparse
 import json
@@ -20,7 +21,7 @@ from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_sim.evaluation import evaluate  # noqa: E402
 from flatservo_sim.summary import format_summary  # noqa: E402
 from flatservo_common.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
-from flatservo_sim.simulator import SimConfig, run  # noqa: E402
+from flatservo_sim.simulator import run  # noqa: E402
 
 
 def build_parser():
@@ -37,11 +38,14 @@ def build_parser():
     p.add_argument("--render", action="store_true",
                    help="close the loop through the renderer and the hood detector (real pixels) instead of "
                         "the exact projection of P")
-    p.add_argument("--pixel-noise", type=_nonneg(float), default=0.0, metavar="SIGMA",
-                   help="with --render: Gaussian pixel noise std [grey levels]")
+    p.add_argument("--pixel-noise", type=_nonneg(float), default=None, metavar="SIGMA",
+                   help="Gaussian noise on the measured image point [px]; with --render: pixel noise std [grey levels]")
     p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
                    help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
                         "flatservo_common.timegrid.LATENCY_STEPS, as the graph)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a sweep axis (flatservo_sim.sweep.AXES: wind, wind_dir, pixel_noise, latency_steps, drop_rate, "
+                        "offset_x, offset_y, gain.NAME); repeatable; what sweep.py rows print")
     add_progress_options(p, "stderr")
     return p
 
@@ -53,26 +57,30 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(f"simulate.py: error: {exc}", file=sys.stderr)
         return 2
+    from flatservo_sim.sweep import configure
+
+    params = {}
+    for spec in args.set:
+        name, eq, value = spec.partition("=")
+        try:
+            params[name.strip()] = float(value)
+        except ValueError:
+            eq = ""
+        if not eq:
+            print(f"simulate.py: error: --set {spec!r}: expected NAME=NUMBER", file=sys.stderr)
+            return 2
     if args.wind is not None:
-        scenario = scenario.with_wind(args.wind)
-    from flatservo_vision.camera import PinholeCamera
-
-    cam_params = scenario.camera_params()  # the scenario's camera block, as run_graph passes it to the nodes
-    cfg = SimConfig(mode=args.controller, seed=args.seed, duration=args.duration, camera=PinholeCamera.from_params(cam_params),
-                    camera_rate=float(cam_params.get("rate", 30.0)))
+        params["wind"] = args.wind
+    if args.pixel_noise is not None:
+        params["pixel_noise"] = args.pixel_noise
     if args.latency_steps is not None:
-        cfg.latency_steps = args.latency_steps
-    measure = None
-    if args.render:
-        from flatservo_vision.pipeline import RenderedMeasurement
-        from flatservo_vision.scene import RenderParams
-
-        measure = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=args.pixel_noise, seed=args.seed),
-                                      occluders=scenario.occluders)
-        cfg.measure_fn = measure
-    elif args.pixel_noise:
-        print("simulate.py: error: --pixel-noise needs --render", file=sys.stderr)
+        params["latency_steps"] = args.latency_steps
+    try:
+        scenario, cfg = configure(scenario, args.controller, params, args.seed, args.duration, args.render)
+    except ValueError as exc:
+        print(f"simulate.py: error: {exc}", file=sys.stderr)
         return 2
+    measure = cfg.measure_fn
 
     tty, next_line = sys.stderr.isatty(), [args.progress_every]
 

@@ -33,12 +33,29 @@ def declared(package: str) -> set[str]:
     return set(re.findall(r"<(?:exec_)?depend>([\w-]+)</(?:exec_)?depend>", xml))
 
 
-def needed(package: str) -> set[str]:
-    out = {ROSDEP.get(m, m) for m in imports(package)}
-    if package == "flatservo_sim":  # the recorder imports every type of the topic table by name (ros_introspect)
-        from flatservo_common.graph_table import GRAPH_TOPICS
+def table_topics_used(package: str) -> set[str]:
+    """The topic constants of graph_table (QUAD_ODOM, ...) the package's code names: a node that
+    subscribes one via ros_common.publisher/subscription needs its message package at run time."""
+    from flatservo_common import graph_table
 
-        out |= {msgtype.split("/")[0] for _, msgtype, _, _, _ in GRAPH_TOPICS}
+    consts = {name: getattr(graph_table, name) for name in dir(graph_table)
+              if name.isupper() and isinstance(getattr(graph_table, name), str) and getattr(graph_table, name).startswith("/")}
+    used = set()
+    for f in (ROOT / "src" / package / package).rglob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module == "flatservo_common.graph_table":
+                used |= {consts[a.name] for a in node.names if a.name in consts}
+    return used
+
+
+def needed(package: str) -> set[str]:
+    from flatservo_common.graph_table import GRAPH_TOPICS
+
+    out = {ROSDEP.get(m, m) for m in imports(package)}
+    used = table_topics_used(package)
+    if package == "flatservo_sim":  # the recorder imports every type of the topic table by name (ros_introspect)
+        used = {topic for topic, *_ in GRAPH_TOPICS}
+    out |= {msgtype.split("/")[0] for topic, msgtype, _, _, _ in GRAPH_TOPICS if topic in used}
     return out
 
 

@@ -23,10 +23,9 @@ import pytest
 from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
 from flatservo_control.target_loss import LossPolicy
 from flatservo_common.scenario import parse_scenario
+from flatservo_sim.evaluation import SPEED_MARGIN_MPS, TILT_MARGIN_DEG
 from flatservo_sim.simulator import SimConfig, run
 
-TILT_MARGIN_DEG = 8.0
-SPEED_MARGIN_MPS = 1.5
 N_STREAMS = 200
 STREAM_S = 6.0
 KINDS = ("true", "none", "nan", "inf", "random", "jump", "noisy", "stop")

@@ -11,18 +11,41 @@ from __future__ import annotations
 
 RECORDER = "recorder"
 
+# The topic names, one constant each: nodes, the bag evaluation and the scripts use these (a rename is
+# one edit here; tests keep the literal names, which are the public contract of docs/topics.md).
+CLOCK = "/clock"
+QUAD_ODOM = "/quad/odom"
+CAR_ODOM = "/car/odom"
+IMAGE = "/camera/image_raw"
+CAMERA_INFO = "/camera/camera_info"
+TARGET = "/vision/target"
+VISION_STATUS = "/vision/status"
+REFERENCE = "/ibvs/reference"
+COMMAND = "/controller/command"
+
 GRAPH_TOPICS = (
     # topic, type, QoS kind, publisher, subscribers (besides the recorder)
-    ("/clock", "rosgraph_msgs/msg/Clock", "clock", "plant", ()),
-    ("/quad/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
-    ("/car/odom", "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
-    ("/camera/image_raw", "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
-    ("/camera/camera_info", "sensor_msgs/msg/CameraInfo", "image", "camera", ("detector", "ibvs")),
-    ("/vision/target", "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
-    ("/vision/status", "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
-    ("/ibvs/reference", "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),
-    ("/controller/command", "geometry_msgs/msg/AccelStamped", "state", "controller", ("plant",)),
+    (CLOCK, "rosgraph_msgs/msg/Clock", "clock", "plant", ()),
+    (QUAD_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
+    (CAR_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
+    (IMAGE, "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
+    (CAMERA_INFO, "sensor_msgs/msg/CameraInfo", "image", "camera", ("detector", "ibvs")),
+    (TARGET, "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
+    (VISION_STATUS, "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
+    (REFERENCE, "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),
+    (COMMAND, "geometry_msgs/msg/AccelStamped", "state", "controller", ("plant",)),
 )
+_BY_TOPIC = {row[0]: row for row in GRAPH_TOPICS}
+
+
+def topic_spec(topic: str) -> tuple[str, str]:
+    """(message type 'pkg/msg/Name', QoS kind) of a topic of the table (KeyError naming it if not)."""
+    try:
+        _, msgtype, kind, _, _ = _BY_TOPIC[topic]
+    except KeyError:
+        raise KeyError(f"{topic!r} is not a topic of flatservo_common.graph_table.GRAPH_TOPICS") from None
+    return msgtype, kind
+
 
 READY_TOPIC = "/flatservo/ready"
 """std_msgs/String, reliable + transient local: each node's start-up status ("NAME ready" or

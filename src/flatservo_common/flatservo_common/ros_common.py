@@ -119,6 +119,25 @@ def qos(kind: str):
 
 
 # ---- parameters ----------------------------------------------------------------------------------
+def publisher(node, topic: str):
+    """node's publisher of a topic of the table (graph_table.GRAPH_TOPICS): type and QoS from the table."""
+    from .graph_table import topic_spec
+    from .ros_introspect import message_class
+
+    msgtype, kind = topic_spec(topic)
+    return node.create_publisher(message_class(msgtype), topic, qos(kind))
+
+
+def subscription(node, topic: str, callback, raw: bool = False):
+    """node's subscription to a topic of the table: type and QoS from the table; raw=True hands the
+    callback the CDR bytes (deserialise only what is used)."""
+    from .graph_table import topic_spec
+    from .ros_introspect import message_class
+
+    msgtype, kind = topic_spec(topic)
+    return node.create_subscription(message_class(msgtype), topic, callback, qos(kind), raw=raw)
+
+
 class ParameterError(ValueError):
     pass
 

@@ -89,9 +89,14 @@ class Scenario:
         """Metrics window start: settle_s after the car starts moving."""
         return self.motion_start + self.settle_s
 
-    def with_wind(self, speed: float, seed_gusts: bool = True) -> "Scenario":
+    def with_wind(self, speed: float, seed_gusts: bool = True, direction_deg: float | None = None) -> "Scenario":
+        """This scenario with a mean wind of `speed` [m/s] (gusts on) blowing towards direction_deg
+        (None: the scenario's direction, else 0 = +x)."""
         m = self.wind.mean
-        direction = math.degrees(math.atan2(m[1], m[0])) if math.hypot(m[0], m[1]) > 0 else 0.0
+        if direction_deg is not None:
+            direction = float(direction_deg)
+        else:
+            direction = math.degrees(math.atan2(m[1], m[0])) if math.hypot(m[0], m[1]) > 0 else 0.0
         return replace(self, wind=replace(WindParams.from_speed(speed, direction, gusts=seed_gusts),
                                           tau=self.wind.tau))
 

@@ -7,15 +7,15 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
 from flatservo_common.kinematics import odometry_to_state
-from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
 from flatservo_common.ros_conv import stamp_to_ns
+from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
 from flatservo_common.vehicle import QuadrotorParams
 from flatservo_common.wire import command_to_accel
 from geometry_msgs.msg import AccelStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from trajectory_msgs.msg import JointTrajectory
 
 from .gains import AltitudeGains, FlatnessGains, GainError
 from .generator import REFERENCE_NAMES, unpack_reference
@@ -51,9 +51,9 @@ class ControllerNode(Node):
         self.odom, self.refs = {}, {}
         self.psi = None
         self.rejected = 0
-        self.pub = self.create_publisher(AccelStamped, "/controller/command", qos("state"))
-        self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"))
-        self.create_subscription(JointTrajectory, "/ibvs/reference", self.on_ref, qos("state"))
+        self.pub = publisher(self, COMMAND)
+        subscription(self, QUAD_ODOM, self.on_odom)
+        subscription(self, REFERENCE, self.on_ref)
         self._Accel = AccelStamped
 
     def on_odom(self, msg):
@@ -79,10 +79,10 @@ class ControllerNode(Node):
             m.header.frame_id = "quad/base_link"
             command_to_accel((u1, u2, u3, u4), m.accel)
             self.pub.publish(m)
-        for store in (self.odom, self.refs):  # drop unmatched entries older than 2 s
+        for store in (self.odom, self.refs):  # drop unmatched entries (timegrid.UNMATCHED_RETENTION_NS)
             if store:
                 newest = max(store)
-                for old in [s for s in store if s < newest - 2_000_000_000]:
+                for old in [s for s in store if s < newest - UNMATCHED_RETENTION_NS]:
                     del store[old]
 
 

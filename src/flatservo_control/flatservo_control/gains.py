@@ -88,3 +88,27 @@ class FlatnessGains:
 
 
 TABLE1 = FlatnessGains()
+
+
+@dataclass(frozen=True)
+class ClassicGains:
+    """The classic IBVS cascade (classic.py): lam, the image-error rate of C&H 2006 eq. 5 [1/s]; kv, the
+    velocity loop [1/s]; w_att [rad/s] and zeta_att, the attitude PD loop; k_psi, the yaw-rate loop [1/s].
+    A cascade needs each loop slower than the one inside it: lam < kv < w_att (refused otherwise).
+    Defaults: the best of the gain sweep in docs/results.md (lam, kv); attitude and yaw loops chosen like
+    the improved controller's inner poles (a few times faster than the position loop)."""
+
+    lam: float = 2.0
+    kv: float = 4.0
+    w_att: float = 15.0
+    zeta_att: float = 0.9
+    k_psi: float = 4.0
+
+    def __post_init__(self):
+        for n in ("lam", "kv", "w_att", "zeta_att", "k_psi"):
+            v = getattr(self, n)
+            if not (math.isfinite(v) and v > 0):
+                raise GainError(f"classic gain {n} = {v!r} is refused: must be finite and > 0")
+        if not self.lam < self.kv < self.w_att:
+            raise GainError(f"classic gains refused: a cascade needs lam < kv < w_att, got {self.lam:g}, {self.kv:g}, "
+                            f"{self.w_att:g}")

@@ -26,6 +26,16 @@ virtual robot (x_r, y_r, psi_r, v_r, omega_r; eq. 6, 16), the image point in the
 before the first) -- what a latency measurement needs; target_state (0 tracking, 1 predicting, 2
 searching: target_loss.py) and target_sigma, the estimate's 1-sigma position uncertainty [m] (inf: no
 estimate)."""
+_INDEX = {n: i for i, n in enumerate(REFERENCE_NAMES)}
+
+
+def _span(first: str, n: int) -> slice:
+    return slice(_INDEX[first], _INDEX[first] + n)
+
+
+# where each part of the reference sits in REFERENCE_NAMES (derived from the names, not counted by hand)
+_X, _Y, _Z, _PSI, _GEN = _span("x", 5), _span("y", 5), _span("z", 5), _span("psi", 3), _span("gen_x", 7)
+_T_MEAS, _STATE, _SIGMA = _INDEX["t_meas"], _INDEX["target_state"], _INDEX["target_sigma"]
 
 
 class TrajectoryGenerator:
@@ -65,6 +75,18 @@ class TrajectoryGenerator:
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
 
 
+def make_generator(camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
+                   latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
+    """Loop 2 for `mode`: a TrajectoryGenerator, or for the classic baseline a classic.ClassicLoop around
+    one (same interface: measure, step, ibvs, climb, smoother, t_meas)."""
+    gen = TrajectoryGenerator(camera, mode, pose0, hood_height, kinematic, latency_s, hood_area)
+    if mode.variant == "classic":
+        from .classic import ClassicLoop
+
+        return ClassicLoop(gen, mode.classic_gains, hood_height)
+    return gen
+
+
 def pack_reference(ref: FlatReference, out: IBVSOutput, t_meas: float = float("nan")) -> list[float]:
     """Values in the order of REFERENCE_NAMES."""
     return [float(a) for a in (*ref.x, *ref.y, *ref.z, *ref.psi, out.x, out.y, out.psi, out.v_r, out.omega_r, out.x_m, out.y_m,
@@ -84,8 +106,8 @@ def unpack_reference(values) -> UnpackedReference:
     v = [float(a) for a in values]
     if len(v) != len(REFERENCE_NAMES):
         raise ValueError(f"expected {len(REFERENCE_NAMES)} reference values, got {len(v)}")
-    state = v[26]
+    state = v[_STATE]
     if state not in (0.0, 1.0, 2.0):
         raise ValueError(f"target_state must be 0, 1 or 2, got {state!r}")
-    return UnpackedReference(FlatReference(tuple(v[0:5]), tuple(v[5:10]), tuple(v[10:15]), tuple(v[15:18])),
-                             tuple(v[18:25]), v[25], int(state), v[27])
+    return UnpackedReference(FlatReference(tuple(v[_X]), tuple(v[_Y]), tuple(v[_Z]), tuple(v[_PSI])),
+                             tuple(v[_GEN]), v[_T_MEAS], int(state), v[_SIGMA])

@@ -43,24 +43,23 @@ import math
 import time
 from collections import deque
 
+from flatservo_common.graph_table import CAMERA_INFO, QUAD_ODOM, REFERENCE, TARGET
 from flatservo_common.car_model import CarGeometry
 from flatservo_common.image_cdr import header_stamp_ns
 from flatservo_common.occlusion import CameraFaults
-from flatservo_common.ros_common import ParameterError, declare, positive, qos, run_node
+from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
 from flatservo_common.ros_conv import odom_pose, stamp_to_ns
 from flatservo_common.scenario import ScenarioError, load_scenario
-from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
+from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
 from flatservo_vision.camera import FrameSchedule
 from flatservo_vision.ros_image import camera_from_info
-from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import CameraInfo
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from .gains import GainError
-from .generator import REFERENCE_NAMES, TrajectoryGenerator, pack_reference
+from .generator import REFERENCE_NAMES, make_generator, pack_reference
 from .ibvs import desired_px
 from .modes import MODES, mode_config
 from .target_loss import STATE_NAMES
@@ -111,10 +110,10 @@ class IBVSNode(Node):
         self.wait_since = None
         self.dropped = 0           # sync=latest: detections older than one already used
         self.last_uv = (math.nan, math.nan)
-        self.pub = self.create_publisher(JointTrajectory, "/ibvs/reference", qos("state"))
-        self.create_subscription(Odometry, "/quad/odom", self.on_odom, qos("state"), raw=True)
-        self.create_subscription(PointStamped, "/vision/target", self.on_target, qos("state"))
-        self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
+        self.pub = publisher(self, REFERENCE)
+        subscription(self, QUAD_ODOM, self.on_odom, raw=True)
+        subscription(self, TARGET, self.on_target)
+        subscription(self, CAMERA_INFO, self.on_info)
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
@@ -163,7 +162,7 @@ class IBVSNode(Node):
         if self.gen is not None or self.camera is None or self.pose0 is None:
             return
         pose = self.pose0
-        self.gen = TrajectoryGenerator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
+        self.gen = make_generator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
                                        latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
         self.state = self.gen.ibvs.tracker.state
 
@@ -201,7 +200,7 @@ class IBVSNode(Node):
                 continue
             self.gen.measure(tf / 1e9, u, v, pose, area)
             self.last_uv = (u, v)
-        for old in [s for s in self.poses if s < tk - 2_000_000_000]:
+        for old in [s for s in self.poses if s < tk - UNMATCHED_RETENTION_NS]:
             del self.poses[old]
 
     def process(self):

@@ -2,6 +2,10 @@
 
 paper    — faithful: eq. 16-17 without target-motion compensation, reference smoothing without
            limits, the `paper` flatness controller (eq. 31 + eq. 35 with Table 1's gains).
+classic  — the baseline the paper argues against (classic.py): classic IBVS (C&H 2006 eq. 5 on eq. 10's
+           gimbal-realisable columns) giving a velocity screw, followed by a velocity-tracking
+           quadrotor controller; the same detections, target estimator and target-loss handling,
+           the same tilt limit and rotor limits as improved.
 improved — exact feedback linearisation of the x/y chain, target-motion compensation,
            feasibility limits on the reference (tilt <= TILT_LIMIT_DEG, speed <= V_MAX_MPS), target loss as a
            designed mode (target_loss.py: gating, bounded prediction, search climb,
@@ -17,12 +21,12 @@ import math
 from dataclasses import dataclass, field
 
 from .flatness import DisturbanceObserver, FlatnessController, G0
-from .gains import AltitudeGains, FlatnessGains, IBVSGains, TABLE1
+from .gains import AltitudeGains, ClassicGains, FlatnessGains, IBVSGains, TABLE1
 from .ibvs import IBVSParams
 from .reference import SmootherParams
 from .target_loss import LossPolicy
 
-MODES = ("paper", "improved")
+MODES = ("paper", "improved", "classic")
 TILT_LIMIT_DEG = 30.0
 """improved: feasibility limit of the reference, tilt <= atan(a_max / g) (reference.py). 30 deg gives
 a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) can be followed."""
@@ -65,6 +69,7 @@ class ModeConfig:
     loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))
     altitude_gains: AltitudeGains = field(default_factory=AltitudeGains)
     ibvs_gains: IBVSGains = field(default_factory=IBVSGains)
+    classic_gains: ClassicGains = field(default_factory=ClassicGains)   # variant "classic" only
 
     def ibvs_params(self, **overrides) -> IBVSParams:
         bounded = self.loss.enabled
@@ -78,7 +83,12 @@ class ModeConfig:
         return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max, j_max=self.j_max,
                               s_max=self.s_max, psi_d_max=PSI_D_MAX if self.loss.enabled else math.inf)
 
-    def controller(self, u1_max: float = math.inf, g: float = G0) -> FlatnessController:
+    def controller(self, u1_max: float = math.inf, g: float = G0):
+        """The tracking controller: compute(state, FlatReference, dt) -> (u1, u2, u3, u4)."""
+        if self.variant == "classic":
+            from .classic import VelocityController
+
+            return VelocityController(self.classic_gains, self.altitude_gains, self.a_max, g=g, u1_max=u1_max)
         return FlatnessController(
             variant=self.variant, gains=self.flatness_gains, altitude_gains=self.altitude_gains,
             g=g, u1_max=u1_max, observer=DisturbanceObserver() if self.observer else None,
@@ -92,4 +102,8 @@ def mode_config(name: str) -> ModeConfig:
         return ModeConfig("improved", "exact", FlatnessGains.poles(5.0, 4.0), compensate=True,
                           a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
                           v_max=V_MAX_MPS, j_max=J_MAX, s_max=S_MAX, loss=LossPolicy())
+    if name == "classic":
+        return ModeConfig("classic", "classic", FlatnessGains.poles(5.0, 4.0), compensate=True,
+                          a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=False, v_max=V_MAX_MPS,
+                          loss=LossPolicy())
     raise ValueError(f"unknown controller mode {name!r}; choose one of {', '.join(MODES)}")

@@ -8,12 +8,62 @@ import math
 
 import numpy as np
 
+from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
 from flatservo_control.target_loss import SEARCHING, TRACKING
 
 METRIC_KEYS = ("scenario", "controller", "duration_s", "frames", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
 LOSS_KEYS = ("visible_fraction", "time_lost_s", "losses", "reacquire_s_max", "reacquired_all", "time_searching_s",
              "min_altitude_m", "max_altitude_m", "max_speed_mps")
+
+
+TILT_MARGIN_DEG = 8.0
+SPEED_MARGIN_MPS = 1.5
+SAFETY_ENVELOPE = (  # (metric, "<=" | "<" | ">=", bound): docs/conventions.md, tests/test_safety_fuzz.py
+    ("max_tilt_deg", "<=", TILT_LIMIT_DEG + TILT_MARGIN_DEG),
+    ("rotor_saturation_fraction", "<", 0.01),
+    ("min_altitude_m", ">=", 2.0),
+    ("max_speed_mps", "<=", V_MAX_MPS + SPEED_MARGIN_MPS),
+)
+"""The safety envelope: the reference's tilt limit + 8 deg (the controller's own correction and a
+braking climb), rotor saturation < 1 % of the steps, altitude >= 2 m, horizontal speed <= the
+reference's bound + 1.5 m/s (overshoot)."""
+
+
+def safety_violations(metrics: dict) -> list[str]:
+    """The SAFETY_ENVELOPE bounds a run's metrics break (a missing or NaN metric breaks its bound)."""
+    out = []
+    for key, op, bound in SAFETY_ENVELOPE:
+        v = metrics.get(key)
+        ok = v is not None and math.isfinite(v) and (v <= bound if op == "<=" else v < bound if op == "<" else v >= bound)
+        if not ok:
+            out.append(f"{key} {v!r} (must be {op} {bound:g})")
+    return out
+
+
+def success(metrics: dict) -> bool:
+    """A run succeeded when P stayed in the image on every frame and the quadrotor in its safety envelope."""
+    return metrics.get("fov_fraction") == 1.0 and not safety_violations(metrics)
+
+
+def run_metadata(scenario, controller: str, duration: float, camera, desired_px, geometry, latency_steps: int, seed: int,
+                 **extra) -> dict:
+    """The description of a run that its evaluation needs, in one layout for the in-process simulator
+    (SimLog.meta) and the graph (the bag's custom_data['flatservo'], written by run_graph): scenario,
+    controller, duration, camera (CameraInfo fields), desired image point, hood geometry, latency,
+    evaluation window, occluders, camera faults, seed; `extra` adds what only one of them knows."""
+    faults = scenario.camera_faults
+    meta = {
+        "scenario": scenario.name, "controller": controller, "duration_s": duration, "model": scenario.model,
+        "latency_steps": latency_steps, "desired_px": [float(a) for a in desired_px],
+        "eval_start_s": scenario.eval_start, "motion_start_s": scenario.motion_start,
+        "camera": camera.camera_info_fields(), "hood_offset_m": geometry.hood_offset, "hood_height_m": geometry.hood_height,
+        "occluders": [o.as_list() + [o.kind] for o in scenario.occluders],
+        "camera_faults": {"drop_rate": faults.drop_rate, "drop_bursts": faults.bursts_flat(), "seed": faults.seed},
+        "targets": [list(t) for t in scenario.targets], "seed": seed,
+    }
+    meta.update(extra)
+    return meta
 
 
 def loss_metrics(frames: dict, ticks: dict) -> dict:

@@ -19,15 +19,15 @@ from __future__ import annotations
 import json
 import time
 
+from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM
 from flatservo_common.kinematics import state_to_odometry
-from flatservo_common.ros_common import GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
+from flatservo_common.ros_common import publisher, subscription, GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
 from flatservo_common.rotations import quaternion_from_euler
 from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
 from flatservo_common.wind import Wind
 from flatservo_common.wire import command_from_accel
-from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -95,10 +95,10 @@ class PlantNode(Node):
         self.latest_t = -1
         self.misses = self.overruns = 0
         self.t0 = None
-        self.pub_clock = self.create_publisher(Clock, "/clock", qos("clock"))
-        self.pub_quad = self.create_publisher(Odometry, "/quad/odom", qos("state"))
-        self.pub_car = self.create_publisher(Odometry, "/car/odom", qos("state"))
-        self.sub_cmd = self.create_subscription(AccelStamped, "/controller/command", self.on_command, qos("state"))
+        self.pub_clock = publisher(self, CLOCK)
+        self.pub_quad = publisher(self, QUAD_ODOM)
+        self.pub_car = publisher(self, CAR_ODOM)
+        self.sub_cmd = subscription(self, COMMAND, self.on_command)
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock

@@ -23,7 +23,7 @@ import numpy as np
 from collections import deque
 
 from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
-from flatservo_control.generator import TrajectoryGenerator
+from flatservo_control.generator import make_generator
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
@@ -33,6 +33,8 @@ from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
 from flatservo_common.scenario import Scenario
 from flatservo_common.wind import Wind
+
+from .evaluation import run_metadata
 
 
 @dataclass
@@ -48,12 +50,15 @@ class SimConfig:
     camera: PinholeCamera = field(default_factory=PinholeCamera)
     quad: QuadrotorParams = field(default_factory=QuadrotorParams)
     car: CarGeometry = field(default_factory=CarGeometry)
+    point_noise_px: float = 0.0  # projection only: Gaussian noise [px, 1 sigma] on the measured image point (seeded by seed)
     measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v) or (u, v, area), NaN if not found;
     #                            default: the exact projection of P (projection only)
 
     def __post_init__(self):
         if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
             raise ValueError("rates must be positive")
+        if not (math.isfinite(self.point_noise_px) and self.point_noise_px >= 0):
+            raise ValueError(f"point_noise_px must be >= 0, got {self.point_noise_px}")
         if self.latency_steps is not None and self.latency_steps < 0:
             raise ValueError(f"latency_steps must be >= 0, got {self.latency_steps}")
         if self.control_rate < 200:
@@ -112,8 +117,8 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     x0, y0, z0, psi0 = scenario.quad_initial
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
     latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
-    loop2 = TrajectoryGenerator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic,
-                                latency_s=latency_steps / cfg.control_rate, hood_area=geom.hood_area)
+    loop2 = make_generator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic,
+                           latency_s=latency_steps / cfg.control_rate, hood_area=geom.hood_area)
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -126,6 +131,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     u_cmd = (cfg.quad.g, 0.0, 0.0, 0.0)
     schedule = FrameSchedule(cfg.camera_rate)
     faults = scenario.camera_faults
+    noise_rng = np.random.default_rng([cfg.seed, 0x9E3779B9]) if cfg.point_noise_px > 0 else None  # own stream (not the gusts')
     measurements = deque()  # (tick at which it may be used, t_f, u, v, pose at t_f)
     wall0 = time.perf_counter()
 
@@ -146,6 +152,9 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             area = math.nan
             if cfg.measure_fn is None:
                 um, vm = (u, v) if vis else (math.nan, math.nan)
+                if noise_rng is not None and vis:
+                    du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
+                    um, vm = um + du, vm + dv
             else:
                 um, vm, *rest = cfg.measure_fn(t, pose, car.pose)
                 area = rest[0] if rest else math.nan
@@ -160,7 +169,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         # ---- generator + controller ---------------------------------------------------
         if n % ctrl_every == 0:
             while measurements and measurements[0][0] <= n:  # frames old enough (fixed latency)
-                gen.measure(*measurements.popleft()[1:])
+                loop2.measure(*measurements.popleft()[1:])
             zd = alt.derivatives(t, 4)
             ref, out = loop2.step(t, dt_c, zd)
             rx, ry, rpsi = ref.x, ref.y, ref.psi
@@ -192,22 +201,14 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             n += k
     wall = time.perf_counter() - wall0
     frames, ticks = rec.arrays()
-    meta = {
-        "scenario": scenario.name, "controller": mode.name, "duration_s": duration, "model": scenario.model,
-        "latency_steps": latency_steps,
-        "wall_s": wall, "desired_px": list(gen.desired_px), "eval_start_s": scenario.eval_start,
-        "motion_start_s": scenario.motion_start, "camera": cam.camera_info_fields(),
-        "hood_offset_m": geom.hood_offset, "hood_height_m": geom.hood_height,
-        "rotor_saturation_fraction": quad.sat.fraction if not kinematic else 0.0,
-        "frames_rejected_by_generator": gen.rejected, "rejections": dict(gen.rejections),
-        "tracker_counts": dict(gen.tracker.counts), "eq14_guard_hits": gen.guard_hits,
-        "target_transitions": [[round(a, 6), b, c] for a, b, c in gen.tracker.transitions],
-        "occluders": [o.as_list() + [o.kind] for o in scenario.occluders],
-        "camera_faults": {"drop_rate": faults.drop_rate, "drop_bursts": faults.bursts_flat(), "seed": faults.seed},
-        "reference_limited_steps": loop2.smoother.limited_steps,
-        "rates_hz": {"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate,
-                     "camera": cfg.camera_rate},
-        "seed": cfg.seed, "wind_mean_mps": list(scenario.wind.mean), "wind_gusts": scenario.wind.gusts,
-    }
+    meta = run_metadata(
+        scenario, mode.name, duration, cam, gen.desired_px, geom, latency_steps, cfg.seed,
+        wall_s=wall, rotor_saturation_fraction=quad.sat.fraction if not kinematic else 0.0,
+        frames_rejected_by_generator=gen.rejected, rejections=dict(gen.rejections),
+        tracker_counts=dict(gen.tracker.counts), eq14_guard_hits=gen.guard_hits,
+        target_transitions=[[round(a, 6), b, c] for a, b, c in gen.tracker.transitions],
+        reference_limited_steps=loop2.smoother.limited_steps,
+        rates_hz={"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate, "camera": cfg.camera_rate},
+        wind_mean_mps=list(scenario.wind.mean), wind_gusts=scenario.wind.gusts)
     return SimLog(frames, ticks, meta)
 

@@ -20,14 +20,17 @@ from __future__ import annotations
 import bisect
 from collections import deque
 
+from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, IMAGE, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
-from flatservo_common.ros_common import ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, qos, run_node
+from flatservo_common.ros_common import (
+    publisher, subscription, ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, run_node,
+)
 from flatservo_common.ros_conv import odom_pose
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo
 
 from .camera import FrameSchedule, PinholeCamera
 from .ros_image import camera_info_msg
@@ -78,10 +81,10 @@ class CameraNode(Node):
         self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
         self.frames = 0
         self.rejected = 0
-        self.pub_img = self.create_publisher(Image, "/camera/image_raw", qos("image"))
-        self.pub_info = self.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
-        self.create_subscription(Odometry, "/car/odom", self.on_car, qos("state"), raw=True)
-        self.create_subscription(Odometry, "/quad/odom", self.on_quad, qos("state"), raw=True)
+        self.pub_img = publisher(self, IMAGE)
+        self.pub_info = publisher(self, CAMERA_INFO)
+        subscription(self, CAR_ODOM, self.on_car, raw=True)
+        subscription(self, QUAD_ODOM, self.on_quad, raw=True)
         self._CameraInfo, self._Odometry = CameraInfo, Odometry
         self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
 

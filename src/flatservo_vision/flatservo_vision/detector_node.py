@@ -14,12 +14,12 @@ import math
 from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET, VISION_STATUS
 from flatservo_common.image_cdr import CdrError, decode_image
-from flatservo_common.ros_common import declare, declare_nice, positive, qos, run_node
+from flatservo_common.ros_common import publisher, subscription, declare, declare_nice, positive, run_node
 from flatservo_common.ros_conv import ns_to_stamp
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, Image
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
 from .ros_image import camera_from_info, image_view
@@ -39,11 +39,11 @@ class DetectorNode(Node):
         self.det = HoodDetector(tuple(lo), tuple(hi), area)
         self.counts = Counter()
         self.info_error = None
-        self.pub = self.create_publisher(PointStamped, "/vision/target", qos("state"))
-        self.pub_status = self.create_publisher(DiagnosticArray, "/vision/status", qos("state"))
-        self.create_subscription(CameraInfo, "/camera/camera_info", self.on_info, qos("image"))
+        self.pub = publisher(self, TARGET)
+        self.pub_status = publisher(self, VISION_STATUS)
+        subscription(self, CAMERA_INFO, self.on_info)
         # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
-        self.create_subscription(Image, "/camera/image_raw", self.on_image, qos("image"), raw=True)
+        subscription(self, IMAGE, self.on_image, raw=True)
         self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
         self._Time = type(PointStamped().header.stamp)
 

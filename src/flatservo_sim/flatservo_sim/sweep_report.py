@@ -1,0 +1,159 @@
+"""The report of a sweep (scripts/sweep.py --report DIR): report.md with the success rate and pixel
+RMS percentiles per cell, and small PNG figures (success rate and pixel RMS against each axis that
+varies, one line per controller; a success-rate heatmap when two axes vary). No ROS, no Dask.
+
+Success (evaluation.success): P in the image on every frame (fov 1.0) and the run inside the safety
+envelope (evaluation.SAFETY_ENVELOPE). A failed run (an exception) counts as not successful.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+MAX_BINS = 10
+
+
+def _num(v):
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return math.nan
+    return f
+
+
+def varying_axes(rows, spec) -> list[str]:
+    out = []
+    for name in spec.axes:
+        vals = {r.get(name) for r in rows}
+        if len(vals) > 1:
+            out.append(name)
+    return out
+
+
+def bins_of(values: np.ndarray, spec_axis: dict):
+    """Edges that group an axis' values: the grid values themselves, or <= MAX_BINS equal bins."""
+    if "values" in spec_axis and len(spec_axis["values"]) <= MAX_BINS:
+        v = np.unique(values)
+        return v, [f"{a:g}" for a in v], lambda x: np.searchsorted(v, x)
+    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+    n = MAX_BINS if hi > lo else 1
+    edges = np.linspace(lo, hi, n + 1)
+    centres = (edges[:-1] + edges[1:]) / 2
+    labels = [f"{a:.3g}-{b:.3g}" for a, b in zip(edges[:-1], edges[1:])]
+    return centres, labels, lambda x: np.clip(np.searchsorted(edges, x, side="right") - 1, 0, n - 1)
+
+
+def summarise(rows):
+    n = len(rows)
+    succ = sum(1 for r in rows if r.get("success") is True)
+    px = np.array([_num(r.get("pixel_rms_px")) for r in rows if r.get("status") == "ok"])
+    px = px[np.isfinite(px)]
+    fov = np.array([_num(r.get("fov_fraction")) for r in rows if r.get("status") == "ok"])
+    tilt = np.array([_num(r.get("max_tilt_deg")) for r in rows if r.get("status") == "ok"])
+    pct = (lambda a, q: float(np.percentile(a, q)) if a.size else math.nan)
+    return {"runs": n, "success_rate": succ / n if n else math.nan, "failed": sum(1 for r in rows if r.get("status") != "ok"),
+            "px_p50": pct(px, 50), "px_p90": pct(px, 90), "px_max": float(px.max()) if px.size else math.nan,
+            "fov_mean": float(np.nanmean(fov)) if fov.size else math.nan,
+            "tilt_p90": pct(tilt[np.isfinite(tilt)], 90) if tilt.size else math.nan}
+
+
+def _fmt(v, pct=False):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    return f"{100 * v:.1f} %" if pct else f"{v:.3g}"
+
+
+def write_report(rows, spec, out_dir, command: str) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    axes = varying_axes(rows, spec)
+    lines = ["# Sweep report", "", f"Command: `{command}`", "",
+             f"{len(rows)} runs: scenarios {', '.join(spec.scenarios)}; controllers {', '.join(spec.controllers)}; "
+             f"{spec.runs} run(s) per grid cell, master seed {spec.master_seed}; duration "
+             + (f"{spec.duration:g} s." if spec.duration is not None else "the scenario's."),
+             "", "Success = P in the image on every frame (fov 1.0) and no safety violation (tilt ≤ 38°, rotor saturation < 1 %, "
+             "altitude ≥ 2 m, speed ≤ 13.5 m/s). px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
+    lines += ["## Overall", "",
+              "| scenario | controller | runs | success rate | failed | px RMS p50 | p90 | max | mean fov | tilt p90 [deg] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for sc in spec.scenarios:
+        for c in spec.controllers:
+            sel = [r for r in rows if r["scenario"] == sc and r["controller"] == c]
+            if not sel:
+                continue
+            s = summarise(sel)
+            lines.append(f"| {sc} | {c} | {s['runs']} | {_fmt(s['success_rate'], True)} | {s['failed']} | {_fmt(s['px_p50'])} | "
+                         f"{_fmt(s['px_p90'])} | {_fmt(s['px_max'])} | {_fmt(s['fov_mean'])} | {_fmt(s['tilt_p90'])} |")
+    for name in axes:
+        vals = np.array([_num(r.get(name)) for r in rows])
+        centres, labels, index = bins_of(vals, spec.axes[name])
+        lines += ["", f"## By {name}", "", "| scenario | controller | " + name + " | runs | success rate | px RMS p50 | p90 |",
+                  "|---|---|---|---|---|---|---|"]
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.2), dpi=80)
+        for sc in spec.scenarios:
+            for c in spec.controllers:
+                sel = [r for r in rows if r["scenario"] == sc and r["controller"] == c]
+                if not sel:
+                    continue
+                idx = index(np.array([_num(r.get(name)) for r in sel]))
+                rate, p50 = [], []
+                for b, lab in enumerate(labels):
+                    cell = [r for r, i in zip(sel, idx) if i == b]
+                    s = summarise(cell) if cell else None
+                    rate.append(s["success_rate"] if s else math.nan)
+                    p50.append(s["px_p50"] if s else math.nan)
+                    if s:
+                        lines.append(f"| {sc} | {c} | {lab} | {s['runs']} | {_fmt(s['success_rate'], True)} | {_fmt(s['px_p50'])} | "
+                                     f"{_fmt(s['px_p90'])} |")
+                lab = c if len(spec.scenarios) == 1 else f"{sc} {c}"
+                a1.plot(centres, 100 * np.array(rate), "o-", label=lab, ms=3)
+                a2.plot(centres, p50, "o-", label=lab, ms=3)
+        a1.set_xlabel(name); a1.set_ylabel("success rate [%]"); a1.set_ylim(-5, 105); a1.grid(alpha=0.3)
+        a2.set_xlabel(name); a2.set_ylabel("pixel RMS, median [px]"); a2.set_yscale("log"); a2.grid(alpha=0.3)
+        a1.legend(fontsize=7)
+        fig.tight_layout()
+        f = out_dir / f"by_{name.replace('.', '_')}.png"
+        fig.savefig(f)
+        plt.close(fig)
+        written.append(f)
+        lines += ["", f"![success rate and pixel RMS vs {name}]({f.name})"]
+    if len(axes) >= 2:
+        ax_a, ax_b = axes[:2]
+        for c in spec.controllers:
+            sel = [r for r in rows if r["controller"] == c]
+            va, vb = np.array([_num(r.get(ax_a)) for r in sel]), np.array([_num(r.get(ax_b)) for r in sel])
+            ca, la, ia = bins_of(va, spec.axes[ax_a])
+            cb, lb, ib = bins_of(vb, spec.axes[ax_b])
+            grid = np.full((len(lb), len(la)), np.nan)
+            ii, jj = ia(va), ib(vb)
+            for j in range(len(lb)):
+                for i in range(len(la)):
+                    cell = [r for r, a, b in zip(sel, ii, jj) if a == i and b == j]
+                    if cell:
+                        grid[j, i] = summarise(cell)["success_rate"] * 100
+            fig, ax = plt.subplots(figsize=(5, 3.6), dpi=80)
+            im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
+            ax.set_xticks(range(len(la)), la, rotation=45, fontsize=7); ax.set_yticks(range(len(lb)), lb, fontsize=7)
+            ax.set_xlabel(ax_a); ax.set_ylabel(ax_b); ax.set_title(f"success rate [%], {c}", fontsize=9)
+            fig.colorbar(im, ax=ax)
+            fig.tight_layout()
+            f = out_dir / f"heatmap_{c}.png"
+            fig.savefig(f)
+            plt.close(fig)
+            written.append(f)
+            lines += ["", f"![success rate over {ax_a} x {ax_b}, {c}]({f.name})"]
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if failed:
+        lines += ["", "## Failed runs", ""] + [f"- `{r.get('command', '')}`: {str(r.get('error', '')).splitlines()[0]}"
+                                             for r in failed[:20]]
+    f = out_dir / "report.md"
+    f.write_text("\n".join(lines) + "\n")
+    return [f] + written
