@@ -340,7 +340,56 @@ def suite_profile(args):
     return figures, body
 
 
-SUITES = {"startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision,
+def suite_sweep(args):
+    """sweep.py on this machine: --sweep-runs runs of paper-4.2 improved (200 s each, wind uniform 0-10 m/s)
+    on a LocalCluster with one worker per core; serial reference: the first --serial-runs of the same
+    points one after the other in this process. Speed-up = serial wall per run / sweep wall per run."""
+    import subprocess
+    import tempfile
+    import time
+
+    from flatservo_sim.sweep import SweepSpec, parse_axis, points, run_point
+
+    n, n_serial = args.sweep_runs, args.serial_runs
+    spec = SweepSpec(["paper-4.2"], ["improved"], {"wind": parse_axis("wind", "0:10")}, runs=n, master_seed=1)
+    pts = points(spec)
+    t0 = time.perf_counter()
+    serial = [run_point(p) for p in pts[:n_serial]]
+    serial_wall = time.perf_counter() - t0
+    bad = [r for r in serial if r["status"] != "ok"]
+    print(f"  serial: {n_serial} runs in {serial_wall:.1f} s ({serial_wall / n_serial:.2f} s/run)"
+          + (f", {len(bad)} failed" if bad else ""))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scenario", "paper-4.2", "--controller", "improved",
+                            "--runs", str(n), "--wind", "0:10", "--seed", "1", "--quiet", "--out", tmp], capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if r.returncode != 0:
+            raise SystemExit(f"bench sweep: sweep.py failed ({r.returncode}): {r.stderr[-2000:]}")
+        import pyarrow.parquet as pq
+
+        rows = pq.read_table(Path(tmp) / "results.parquet").to_pylist()
+    ok = sum(1 for x in rows if x["status"] == "ok")
+    cpu = sum(x["run_cpu_s"] for x in rows)
+    speedup = (serial_wall / n_serial) / (wall / n)
+    workers = os.cpu_count() or 1
+    print(f"  sweep: {n} runs in {wall:.1f} s on {workers} workers -> {3600 * n / wall:.0f} runs/hour, speed-up {speedup:.2f}x")
+    figures = {"runs": n, "ok": ok, "wall_s": round(wall, 1), "runs_per_hour": round(3600 * n / wall), "workers": workers,
+               "serial_runs": n_serial, "serial_s_per_run": round(serial_wall / n_serial, 3), "speedup": round(speedup, 2),
+               "cpu_s_per_run": round(cpu / n, 3), "target_speedup": 1.8}
+    met = "met" if speedup >= 1.8 else "**not met**"
+    body = ("| figure | value | target |\n|---|---|---|\n"
+            f"| sweep of {n} runs, paper-4.2 improved, 200 s each, wind uniform 0-10 m/s: wall (cluster start, tables incl.) "
+            f"| {wall:.1f} s | - |\n"
+            f"| runs per hour | {3600 * n / wall:.0f} | - |\n"
+            f"| serial reference: the first {n_serial} points one after another in one process | {serial_wall / n_serial:.2f} s/run | - |\n"
+            f"| speed-up over serial on {workers} workers | {speedup:.2f}x | >= 1.8x ({met}) |\n"
+            f"| CPU per run (in the workers) | {cpu / n:.2f} s | - |\n"
+            f"| rows ok | {ok} of {n} | all |\n")
+    return figures, body
+
+
+SUITES = {"sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision,
           "transport": suite_transport, "graph": suite_graph}
 
 
@@ -366,6 +415,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--no-write", action="store_true", help="do not update docs/benchmarks.md")
     p.add_argument("--starts", type=int, default=30, metavar="N", help="startup: how many graph starts (default %(default)s)")
+    p.add_argument("--sweep-runs", type=int, default=200, metavar="N", help="sweep: runs of the sweep (default %(default)s)")
+    p.add_argument("--serial-runs", type=int, default=20, metavar="N", help="sweep: runs of the serial reference (default %(default)s)")
     p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")

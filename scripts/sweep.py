@@ -196,6 +196,11 @@ def run_pending(args, pending, journal: Path, done: dict) -> int:
             from tqdm import tqdm
 
             bar = tqdm(total=len(futures), unit="run", file=sys.stderr, dynamic_ncols=True)
+        with open(journal, "a+b") as jb:  # a line cut short by a kill: end it, so the next row starts a line
+            if jb.tell() > 0:
+                jb.seek(-1, os.SEEK_END)
+                if jb.read(1) != b"\n":
+                    jb.write(b"\n")
         with open(journal, "a") as jf:
             for fut in as_completed(futures):
                 p = futures[fut]

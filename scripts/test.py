@@ -3,6 +3,7 @@
 
     python3 scripts/test.py                 # everything
     python3 scripts/test.py -m "not slow"   # the fast tier only
+    python3 scripts/test.py tests/test_sweep.py   # those files only
 """
 import sys
 from pathlib import Path
@@ -14,4 +15,6 @@ ensure_venv()
 
 import pytest  # noqa: E402
 
-sys.exit(pytest.main(["-c", str(ROOT / "pytest.ini"), str(ROOT / "tests")] + sys.argv[1:]))
+args = sys.argv[1:]
+paths = [a for a in args if not a.startswith("-") and Path(a.split("::")[0]).exists()]
+sys.exit(pytest.main(["-c", str(ROOT / "pytest.ini")] + ([] if paths else [str(ROOT / "tests")]) + args))

@@ -95,12 +95,13 @@ class ClassicGains:
     """The classic IBVS cascade (classic.py): lam, the image-error rate of C&H 2006 eq. 5 [1/s]; kv, the
     velocity loop [1/s]; w_att [rad/s] and zeta_att, the attitude PD loop; k_psi, the yaw-rate loop [1/s].
     A cascade needs each loop slower than the one inside it: lam < kv < w_att (refused otherwise).
-    Defaults: the best of the gain sweep in docs/results.md (lam, kv); attitude and yaw loops chosen like
-    the improved controller's inner poles (a few times faster than the position loop)."""
+    Defaults: the best of the gain sweep in docs/results.md (lam, kv, w_att: the highest success rate, then
+    the lowest mean pixel RMS, over paper-4.2 with wind 0-10 m/s); yaw loop 4 /s like the improved
+    controller's yaw poles."""
 
-    lam: float = 2.0
-    kv: float = 4.0
-    w_att: float = 15.0
+    lam: float = 4.0
+    kv: float = 14.0
+    w_att: float = 25.0
     zeta_att: float = 0.9
     k_psi: float = 4.0
 

@@ -4,8 +4,9 @@ dask.distributed; simulate.py uses `configure` so that a row's `command` reprodu
 
 A sweep is scenarios x controllers x the grid of its list-valued axes x `runs` repetitions; a
 distribution-valued axis (uniform lo..hi) is sampled per run. Every run gets its own seed, derived
-from the master seed and the point's scenario, grid cell and repetition -- not the controller, so
-the controllers of a cell meet the same gusts, noise and samples (paired comparisons).
+from the master seed and the point's scenario, grid cell and repetition -- not the controller and
+not the gains, so the controllers and gain sets of a cell meet the same gusts, noise and samples
+(paired comparisons).
 
 Axes (AXES): wind [m/s], wind_dir [deg], pixel_noise [px, Gaussian on the projected point; with
 render: grey levels], latency_steps [control steps], drop_rate [fraction of frames], offset_x,
@@ -135,7 +136,8 @@ def points(spec: SweepSpec) -> list[dict]:
         for cell in itertools.product(*(spec.axes[n]["values"] for n in grid_names)):
             grid = dict(zip(grid_names, cell))
             for r in range(spec.runs):
-                seed = derive_seed(spec.master_seed, scenario, sorted(grid.items()), r)
+                conditions = sorted((k, v) for k, v in grid.items() if not k.startswith("gain."))
+                seed = derive_seed(spec.master_seed, scenario, conditions, r)
                 rng = np.random.default_rng(seed)
                 sampled = {n: float(rng.uniform(*spec.axes[n]["uniform"])) for n in dist_names}
                 values = {**grid, **sampled}
