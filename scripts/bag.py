@@ -7,6 +7,7 @@
     python3 scripts/bag.py play BAG [--topics T ...] [--rate R] [--clock] [--start S] [--loop] [--domain-id N]
                                     [--wait-for-subscribers TOPIC=N ...]
     python3 scripts/bag.py reindex BAG           # recover a bag whose recorder was killed (SIGKILL, power loss)
+    python3 scripts/bag.py video BAG --out run.webm [--speed 4] [--fps 25] [--start S] [--end S] [--size 1280x560]
 """
 import argparse
 import json
@@ -47,8 +48,20 @@ def main(argv=None) -> int:
     rx = sub.add_parser("reindex", help="make a bag whose recorder was killed readable again (rewrites the "
                                          ".mcap summary and metadata.yaml; loses at most the last unfinished chunk)")
     rx.add_argument("bag", type=Path, help="rosbag2 directory whose recorder was killed")
+    vd = sub.add_parser("video", help="a video of the run from the bag alone: camera view with the detection, map, strip")
+    vd.add_argument("bag", type=Path, help="rosbag2 directory recorded by run_graph.py")
+    vd.add_argument("--out", type=Path, required=True, metavar="FILE",
+                    help=".webm (VP9, plays in browsers), .mp4 (mp4v), .avi (MJPG); .webp or .gif: a short animation")
+    vd.add_argument("--speed", type=float, default=4.0, help="sim seconds per video second (default: %(default)s)")
+    vd.add_argument("--fps", type=float, default=25.0, help="video frames per second (default: %(default)s)")
+    vd.add_argument("--start", type=float, default=0.0, metavar="S", help="from S sim seconds after the bag's start")
+    vd.add_argument("--end", type=float, default=None, metavar="S", help="up to S sim seconds after the bag's start")
+    vd.add_argument("--size", default="1280x560", metavar="WxH", help="video size (default: %(default)s)")
+    vd.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     try:
+        if a.cmd == "video":
+            return video(a)
         if a.cmd == "reindex":
             from flatservo_sim.bag_reindex import reindex
 
@@ -84,6 +97,44 @@ def main(argv=None) -> int:
     except BagError as exc:
         print(f"bag.py: error: {exc}", file=sys.stderr)
         return 2
+
+
+def video(a) -> int:
+    from flatservo_sim.video import VideoError, write_video
+
+    try:
+        w, h = (int(v) for v in a.size.lower().split("x"))
+    except ValueError:
+        print(f"bag.py: error: --size {a.size!r}: expected WxH, e.g. 1280x560", file=sys.stderr)
+        return 2
+    bar = None
+    if not a.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=1000, unit="‰", file=sys.stderr, dynamic_ncols=True, desc="video")
+    last = [0]
+
+    def progress(f):
+        n = int(f * 1000)
+        if bar is not None and n > last[0]:
+            bar.update(n - last[0])
+            last[0] = n
+
+    import time
+
+    t0 = time.perf_counter()
+    try:
+        r = write_video(a.bag, a.out, speed=a.speed, fps=a.fps, start=a.start, end=a.end, size=(w, h), progress=progress)
+    except VideoError as exc:
+        print(f"bag.py: error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    print(f"video: {r['file']}: {r['frames']} frames {r['size'][0]}x{r['size'][1]} {r['codec']}, {r['sim_s']:.1f} s of the run, "
+          f"written in {wall:.1f} s ({r['frames'] / wall:.1f} frames/s)")
+    return 0
 
 
 def play(a) -> int:

@@ -61,6 +61,8 @@ def build_parser():
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
     rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write every metric as JSON")
+    p.add_argument("--video", type=Path, default=None, metavar="FILE",
+                   help="also write a video of the run from the bag (bag.py video: .webm, .mp4, .avi; 4x real time)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures from the bag")
     p.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS domain (default: a free one, leased and printed)")
     p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
@@ -419,6 +421,15 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
 
         for f in write_figures(frames, ticks, bmeta, args.plots):
             print(f"figure: {f}")
+    if args.video:
+        from flatservo_sim.video import VideoError, write_video
+
+        try:
+            r = write_video(bag, args.video)
+        except VideoError as exc:
+            print(f"run_graph.py: error: {exc}", file=sys.stderr)
+            return 1
+        print(f"video: {r['file']} ({r['frames']} frames, {r['codec']})")
     return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 

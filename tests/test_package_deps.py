@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")
 ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags",
           "mcap": "python3-mcap", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4",
-          "backports": "python3-zstd", "compression": "python3-zstd"}  # (compression.zstd: Python >= 3.14)
+          "PIL": "python3-pil", "backports": "python3-zstd", "compression": "python3-zstd"}  # (compression.zstd: Python >= 3.14)
 NOT_DEPS = {"setuptools"}  # setup.py's own
 
 
