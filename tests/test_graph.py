@@ -85,6 +85,12 @@ def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
         assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
         assert {ci.compression for ci in summary.chunk_indexes} == {"zstd"}
+    # /tf derived by the recorder: per odometry message, and the chain to camera_optical is the renderer's camera
+    from test_frames import check_bag_tf
+
+    assert counts["/tf"] == counts["/quad/odom"] + counts["/car/odom"] and counts["/tf_static"] == 1
+    assert check_bag_tf(tmp_path / "bag") == 3 * steps  # world->quad, gimbal->camera, world->car per step
+    assert "flatservo_derived" in meta
     assert_no_orphans(tmp_path)
 
 

@@ -6,6 +6,13 @@ Header or is a Clock, so the stamp is read from the raw bytes: image_cdr.header_
 without one is rejected, counted and logged).
 SIGINT/SIGTERM close the bag cleanly.
 
+/tf and /tf_static (tf2_msgs/TFMessage) are *derived* by the recorder from /quad/odom and /car/odom
+(flatservo_common.frames: world -> quad/base_link -> quad/gimbal -> camera_optical, world ->
+car/base_link), one TFMessage per odometry message with its stamp, so the images and /vision/target
+resolve to world coordinates in Foxglove or RViz. No node publishes them live: the pip-installed
+Jazzy wheels have no tf2_msgs typesupport (docs/topics.md). The bag's metadata says so
+(custom_data['flatservo_derived']). Parameter `tf` (default true) turns it off.
+
 Crash safety (for `bag.py reindex`): a preliminary metadata.yaml (zero counts, the run metadata in
 custom_data) is written at start-up and replaced at close, and the file is flushed to the kernel
 every time a chunk is closed, so a SIGKILLed recorder loses at most the chunk it was filling.
@@ -15,6 +22,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from flatservo_common import frames
+from flatservo_common.graph_table import CAR_ODOM, QUAD_ODOM
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
@@ -27,17 +36,21 @@ from .bag_reindex import metadata_dict, write_metadata
 
 
 def _rosbags_qos(kind: str):
+    """The offered QoS written into metadata.yaml for a QoS kind of ros_common.qos."""
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-    depth = 1 if kind == "clock" else 0
+    keep_last = kind in ("clock", "latched")
     rel = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
     inf = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
-    return Qos(history=QosHistory.KEEP_LAST if kind == "clock" else QosHistory.KEEP_ALL, depth=depth, reliability=rel,
-               durability=QosDurability.VOLATILE,
+    return Qos(history=QosHistory.KEEP_LAST if keep_last else QosHistory.KEEP_ALL, depth=1 if keep_last else 0, reliability=rel,
+               durability=QosDurability.TRANSIENT_LOCAL if kind == "latched" else QosDurability.VOLATILE,
                deadline=inf, lifespan=inf, liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=inf,
                avoid_ros_namespace_conventions=False)
 
 
+DERIVED_KEY = "flatservo_derived"
+DERIVED = {"/tf": "derived by the recorder from /quad/odom and /car/odom (flatservo_common.frames), one per odometry message",
+           "/tf_static": "derived by the recorder: quad/base_link -> quad/gimbal (identity)"}
 COMPRESSION = "zstd"
 ZSTD_LEVEL = 3
 
@@ -71,6 +84,7 @@ class RecorderNode(Node):
                        lambda v: v in ("zstd", "lz4", "none"), "zstd, lz4 or none")
         level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
                         lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
+        self.tf = declare(self, "tf", True, "derive /tf and /tf_static from the odometry into the bag")
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
         try:
@@ -82,6 +96,8 @@ class RecorderNode(Node):
         if comp != "none":
             self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self.writer.set_custom_data("flatservo", meta)
+        if self.tf:
+            self.writer.set_custom_data(DERIVED_KEY, json.dumps(DERIVED))
         self.writer.open()
         set_chunk_compressor(self.writer.storage, comp, level)
         write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
@@ -93,7 +109,52 @@ class RecorderNode(Node):
             self.counts[topic] = 0
             self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
                                      qos(kind), raw=True)
-        self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}")
+        if self.tf:
+            self._tf_setup(ts)
+        self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))
+
+    def _tf_setup(self, ts):
+        from nav_msgs.msg import Odometry
+        from rclpy.serialization import deserialize_message
+
+        self._Odometry, self._deser, self._ts = Odometry, deserialize_message, ts
+        T = ts.types
+        self._tf_types = (T["tf2_msgs/msg/TFMessage"], T["geometry_msgs/msg/TransformStamped"], T["std_msgs/msg/Header"],
+                          T["builtin_interfaces/msg/Time"], T["geometry_msgs/msg/Transform"], T["geometry_msgs/msg/Vector3"],
+                          T["geometry_msgs/msg/Quaternion"])
+        self.tf_conn = self.writer.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=ts,
+                                                  offered_qos_profiles=[_rosbags_qos("state")])
+        self.tf_static_conn = self.writer.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=ts,
+                                                         offered_qos_profiles=[_rosbags_qos("latched")])
+        self.counts["/tf"] = self.counts["/tf_static"] = 0
+        self._static_done = False
+
+    def _tf_bytes(self, stamp_ns: int, transforms) -> bytes:
+        TF, TS, Header, Time, Transform, Vector3, Quaternion = self._tf_types
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        msg = TF(transforms=[TS(header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=parent), child_frame_id=child,
+                                transform=Transform(translation=Vector3(x=t[0], y=t[1], z=t[2]),
+                                                    rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])))
+                             for parent, child, t, q in transforms])
+        return bytes(self._ts.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
+
+    def _derive_tf(self, topic, stamp, data):
+        try:
+            m = self._deser(data, self._Odometry)
+        except Exception:  # malformed: already counted as written raw; no transform from it
+            return
+        p, o = m.pose.pose.position, m.pose.pose.orientation
+        pos, q = (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)
+        if topic == QUAD_ODOM:
+            if not self._static_done:
+                self.writer.write(self.tf_static_conn, stamp, self._tf_bytes(stamp, frames.static_transforms()))
+                self.counts["/tf_static"] += 1
+                self._static_done = True
+            tfs = frames.quad_transforms(pos, q)
+        else:
+            tfs = frames.car_transforms(pos, q)
+        self.writer.write(self.tf_conn, stamp, self._tf_bytes(stamp, tfs))
+        self.counts["/tf"] += 1
 
     def write(self, conn, topic, data: bytes):
         try:
@@ -104,6 +165,8 @@ class RecorderNode(Node):
             return
         self.writer.write(conn, stamp, data)
         self.counts[topic] += 1
+        if self.tf and topic in (QUAD_ODOM, CAR_ODOM):
+            self._derive_tf(topic, stamp, data)
         storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
         if len(storage.chunks) != self._chunks:
             self._chunks = len(storage.chunks)
