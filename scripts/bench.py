@@ -389,7 +389,50 @@ def suite_sweep(args):
     return figures, body
 
 
-SUITES = {"sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core, "vision": suite_vision,
+def suite_video(args):
+    """bag.py video on a recorded run (--bag; default: records the default mission, 200 s): frames per
+    second of the writer, and the peak memory of the process that streamed the bag."""
+    import subprocess
+    import tempfile
+    import time
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = args.bag
+        if bag is None:
+            bag = Path(tmp) / "bag"
+            r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--quiet", "--record", str(bag)],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"bench video: run_graph failed ({r.returncode}): {r.stderr[-2000:]}")
+        size = sum(f.stat().st_size for f in Path(bag).glob("*.mcap"))
+        results = {}
+        for ext in (".webm", ".mp4"):
+            out = Path(tmp) / f"run{ext}"
+            code = ("import resource, time; from flatservo_sim.video import write_video; "
+                    "t = time.perf_counter(); r = write_video(%r, %r); w = time.perf_counter() - t; "
+                    "print(r['frames'], w, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)") % (str(bag), str(out))
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"bench video: {r.stderr[-2000:]}")
+            frames, wall, rss = r.stdout.split()[-3:]
+            results[ext] = {"frames": int(frames), "wall_s": round(float(wall), 1), "fps": round(int(frames) / float(wall), 1),
+                            "peak_rss_mib": round(int(rss) / 1024), "file_mib": round(out.stat().st_size / 2**20, 1),
+                            "process_s": round(time.perf_counter() - t0, 1)}
+            print(f"  {ext}: {results[ext]}")
+    figures = {"bag_mib": round(size / 2**20), "videos": results}
+    body = (f"Bag: {'the default mission (200 s, recorded by the suite)' if args.bag is None else args.bag}, "
+            f"{size / 2**20:.0f} MiB of MCAP; video 1280x560, 25 fps, 4x real time (`bag.py video` defaults).\n\n"
+            "| container (codec) | frames | wall [s] | frames per second | peak memory [MiB] | file [MiB] |\n|---|---|---|---|---|---|\n")
+    names = {".webm": "webm (VP9)", ".mp4": "mp4 (mp4v)"}
+    for ext, v in results.items():
+        body += f"| {names[ext]} | {v['frames']} | {v['wall_s']} | {v['fps']} | {v['peak_rss_mib']} | {v['file_mib']} |\n"
+    body += "\nPeak memory is the whole process's (Python, numpy, OpenCV, rosbags); the bag is streamed, not loaded.\n"
+    return figures, body
+
+
+SUITES = {"video": suite_video, "sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core,
+          "vision": suite_vision,
           "transport": suite_transport, "graph": suite_graph}
 
 
@@ -415,6 +458,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="also write the figures as JSON")
     p.add_argument("--no-write", action="store_true", help="do not update docs/benchmarks.md")
     p.add_argument("--starts", type=int, default=30, metavar="N", help="startup: how many graph starts (default %(default)s)")
+    p.add_argument("--bag", type=Path, default=None, help="video: the bag to render (default: record the default mission)")
     p.add_argument("--sweep-runs", type=int, default=200, metavar="N", help="sweep: runs of the sweep (default %(default)s)")
     p.add_argument("--serial-runs", type=int, default=20, metavar="N", help="sweep: runs of the serial reference (default %(default)s)")
     p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
