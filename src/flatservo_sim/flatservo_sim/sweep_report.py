@@ -92,6 +92,28 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             s = summarise(sel)
             lines.append(f"| {sc} | {c} | {s['runs']} | {_fmt(s['success_rate'], True)} | {s['failed']} | {_fmt(s['px_p50'])} | "
                          f"{_fmt(s['px_p90'])} | {_fmt(s['px_max'])} | {_fmt(s['fov_mean'])} | {_fmt(s['tilt_p90'])} |")
+    grid_axes = [n for n in axes if "values" in spec.axes[n]]
+    cells = {}
+    for r in rows:
+        cells.setdefault((r["scenario"], r["controller"]) + tuple(r.get(n) for n in grid_axes), []).append(r)
+    if len(grid_axes) >= 2 and len(cells) <= 80:
+        lines += ["", "## By grid cell (best success rate first, then lowest mean px RMS)", "",
+                  "| scenario | controller | " + " | ".join(grid_axes) + " | runs | success rate | px RMS mean | p50 | p90 | tilt p90 |",
+                  "|---|---|" + "---|" * len(grid_axes) + "---|---|---|---|---|---|"]
+
+        def order(item):
+            s = summarise(item[1])
+            px = [_num(r.get("pixel_rms_px")) for r in item[1]]
+            mean = float(np.nanmean(px)) if np.isfinite(px).any() else math.inf
+            return (-s["success_rate"], mean)
+
+        for key, cell in sorted(cells.items(), key=order):
+            s = summarise(cell)
+            px = np.array([_num(r.get("pixel_rms_px")) for r in cell])
+            mean = float(np.nanmean(px)) if np.isfinite(px).any() else math.nan
+            lines.append(f"| {key[0]} | {key[1]} | " + " | ".join(_fmt(_num(v)) for v in key[2:]) +
+                         f" | {s['runs']} | {_fmt(s['success_rate'], True)} | {_fmt(mean)} | {_fmt(s['px_p50'])} | {_fmt(s['px_p90'])} | "
+                         f"{_fmt(s['tilt_p90'])} |")
     for name in axes:
         vals = np.array([_num(r.get(name)) for r in rows])
         centres, labels, index = bins_of(vals, spec.axes[name])
