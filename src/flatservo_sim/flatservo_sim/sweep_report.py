@@ -65,6 +65,16 @@ def _fmt(v, pct=False):
     return f"{100 * v:.1f} %" if pct else f"{v:.3g}"
 
 
+def _save(fig, path: Path, written: list) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    written.append(path)
+    return path
+
+
 def write_report(rows, spec, out_dir, command: str) -> list[Path]:
     import matplotlib
 
@@ -141,11 +151,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
         a1.set_xlabel(name); a1.set_ylabel("success rate [%]"); a1.set_ylim(-5, 105); a1.grid(alpha=0.3)
         a2.set_xlabel(name); a2.set_ylabel("pixel RMS, median [px]"); a2.set_yscale("log"); a2.grid(alpha=0.3)
         a1.legend(fontsize=7)
-        fig.tight_layout()
-        f = out_dir / f"by_{name.replace('.', '_')}.png"
-        fig.savefig(f)
-        plt.close(fig)
-        written.append(f)
+        f = _save(fig, out_dir / f"by_{name.replace('.', '_')}.png", written)
         lines += ["", f"![success rate and pixel RMS vs {name}]({f.name})"]
     if len(axes) >= 2:
         ax_a, ax_b = axes[:2]
@@ -166,11 +172,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             ax.set_xticks(range(len(la)), la, rotation=45, fontsize=7); ax.set_yticks(range(len(lb)), lb, fontsize=7)
             ax.set_xlabel(ax_a); ax.set_ylabel(ax_b); ax.set_title(f"success rate [%], {c}", fontsize=9)
             fig.colorbar(im, ax=ax)
-            fig.tight_layout()
-            f = out_dir / f"heatmap_{c}.png"
-            fig.savefig(f)
-            plt.close(fig)
-            written.append(f)
+            f = _save(fig, out_dir / f"heatmap_{c}.png", written)
             lines += ["", f"![success rate over {ax_a} x {ax_b}, {c}]({f.name})"]
     failed = [r for r in rows if r.get("status") != "ok"]
     if failed:
