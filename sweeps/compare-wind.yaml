@@ -1,8 +1,8 @@
-# The three controllers side by side over wind (docs/results.md, "Classic IBVS vs Dynamic IBVS"):
+# Dynamic IBVS + flatness (improved) and the classic IBVS baseline side by side over wind (docs/results.md, "Classic IBVS vs Dynamic IBVS"):
 # paper-4.2, 100 runs each, wind uniform 0-10 m/s (gusts on), paired (the same wind and gusts per run).
 #   python3 scripts/sweep.py --config sweeps/compare-wind.yaml --out runs/compare-wind --report docs/sweeps/compare-wind
 scenarios: [paper-4.2]
-controllers: [improved, classic, paper]
+controllers: [improved, classic]
 runs: 100
 seed: 42
 axes:
