@@ -219,3 +219,16 @@ def test_a_sweep_killed_midway_resumes(tmp_path):
     rows = read_table(out)
     assert len(rows) == 12 and len({r["key"] for r in rows}) == 12 and all(r["status"] == "ok" for r in rows)
     assert len(journal.read_text().splitlines()) == 12  # each run once
+
+
+@pytest.mark.slow
+def test_a_sweep_through_the_node_graph(tmp_path):
+    out = tmp_path / "s"
+    r = sweep(["--graph", "--runs", "2", "--wind", "0:3", "--duration", "3", "--quiet", "--out", str(out)])
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = read_table(out)
+    assert len(rows) == 2 and all(x["status"] == "ok" for x in rows), rows
+    for x in rows:
+        assert x["measurement"] == "graph (render+detect, lockstep)" and x["fov_fraction"] == 1.0
+        assert x["command"].startswith("python3 scripts/run_graph.py --scenario paper-4.2 --controller improved --seed ")
+        assert x["bag_complete"] is True and x["run_cpu_s"] > 0

@@ -307,7 +307,7 @@ def run_graph_point(p: dict) -> dict:
         cmd += ["--wind", repr(float(p["wind"]))]
     if "latency_steps" in p:
         cmd += ["--latency-steps", str(int(p["latency_steps"]))]
-    row["command"] = " ".join(["python3 scripts/run_graph.py"] + cmd[3:])
+    row["command"] = " ".join(["python3 scripts/run_graph.py"] + cmd[2:])
     wall0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="flatservo-sweep-") as tmp:
         summary = os.path.join(tmp, "summary.json")
