@@ -175,9 +175,19 @@ def play(a) -> int:
     from flatservo_common.ros_introspect import message_class
 
     kinds = {t: k for t, _, k in GRAPH_TOPICS}
+    types = {}
+    for t in topics:  # a type without typesupport here (the recorder's derived /tf: tf2_msgs) cannot be published
+        try:
+            types[t] = message_class(recorded[t])
+        except ValueError as exc:
+            if a.topics:
+                print(f"bag.py: error: {t}: {exc}", file=sys.stderr)
+                return 2
+            print(f"bag.py: not playing {t}: {exc} (no typesupport in this install)", file=sys.stderr)
+    topics = [t for t in topics if t in types]
     rclpy.init()
     node = rclpy.create_node("flatservo_bag_play")
-    pubs = {t: node.create_publisher(message_class(recorded[t]), t, qos(kinds.get(t, "state"))) for t in topics}
+    pubs = {t: node.create_publisher(types[t], t, qos(kinds.get(t, "state"))) for t in topics}
     clock_pub = node.create_publisher(Clock, CLOCK, qos("clock")) if a.clock else None
     if wait_for:
         end = time.monotonic() + a.wait_timeout
