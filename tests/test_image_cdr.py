@@ -50,3 +50,34 @@ def test_header_stamp_from_raw_bytes_of_several_types():
         assert header_stamp_ns(serialize_message(m)) == 77_123_456_789
     with pytest.raises(CdrError):
         header_stamp_ns(b"\x00\x01\x00\x00abc")
+
+
+def test_odometry_pose_and_tf_message_match_the_standard_serialisation():
+    import random
+
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from rosbags.typesys import Stores, get_typestore
+
+    from flatservo_common import frames
+    from flatservo_common.image_cdr import encode_tf_message, odometry_pose
+
+    rnd = random.Random(4)
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    for frame_id, child in (("world", "quad/base_link"), ("", "x"), ("abc", "")):
+        m = Odometry()
+        m.header.frame_id, m.child_frame_id = frame_id, child
+        m.header.stamp.sec, m.header.stamp.nanosec = 12, 345
+        p, o = m.pose.pose.position, m.pose.pose.orientation
+        p.x, p.y, p.z, o.x, o.y, o.z, o.w = (rnd.uniform(-9, 9) for _ in range(7))
+        assert odometry_pose(serialize_message(m)) == ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+        tfs = frames.quad_transforms((p.x, p.y, p.z), (o.x, o.y, o.z, o.w)) + [(frame_id, child, (1.0, 2.0, 3.0), frames.IDENTITY)]
+        raw = encode_tf_message(12_000_000_345, tfs)
+        back = ts.deserialize_cdr(raw, "tf2_msgs/msg/TFMessage")
+        assert bytes(ts.serialize_cdr(back, "tf2_msgs/msg/TFMessage")) == raw  # byte-identical round trip
+        got = [(x.header.frame_id, x.child_frame_id, (x.transform.translation.x, x.transform.translation.y, x.transform.translation.z),
+                (x.transform.rotation.x, x.transform.rotation.y, x.transform.rotation.z, x.transform.rotation.w)) for x in back.transforms]
+        assert got == [(a, b, tuple(t), tuple(q)) for a, b, t, q in tfs]
+        assert all(x.header.stamp.sec == 12 and x.header.stamp.nanosec == 345 for x in back.transforms)
+    with pytest.raises(CdrError):
+        odometry_pose(b"\x00\x01\x00\x00\x01")

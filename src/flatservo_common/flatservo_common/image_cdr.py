@@ -113,3 +113,47 @@ def header_stamp_ns(buf) -> int:
         raise CdrError("not a CDR message with a header stamp")
     sec, nanosec = struct.unpack_from("<iI" if buf[1] == 1 else ">iI", buf, 4)
     return sec * 1_000_000_000 + nanosec
+
+
+def _skip_string(body, off: int) -> int:
+    off += _pad(off, 4)
+    (n,) = struct.unpack_from("<I", body, off)
+    if n == 0 or off + 4 + n > len(body):
+        raise CdrError("string length out of range")
+    return off + 4 + n
+
+
+def odometry_pose(buf) -> tuple[tuple, tuple]:
+    """((x, y, z), (qx, qy, qz, qw)) of CDR bytes of a nav_msgs/Odometry (little-endian): header,
+    child_frame_id, then pose.pose -- without deserialising the rest (the recorder's /tf path)."""
+    mv = memoryview(buf).cast("B")
+    if len(mv) < 4 or bytes(mv[:2]) != b"\x00\x01":
+        raise CdrError("not a little-endian CDR nav_msgs/Odometry")
+    body = mv[4:]
+    try:
+        off = _skip_string(body, 8)          # header: stamp (8 bytes), frame_id
+        off = _skip_string(body, off)        # child_frame_id
+        off += _pad(off, 8)
+        v = struct.unpack_from("<7d", body, off)
+    except struct.error:
+        raise CdrError("truncated nav_msgs/Odometry") from None
+    return v[:3], v[3:]
+
+
+def encode_tf_message(stamp_ns: int, transforms) -> bytes:
+    """CDR bytes of a tf2_msgs/TFMessage: every transform (parent, child, (x, y, z), (qx, qy, qz, qw))
+    stamped stamp_ns. Byte-identical to the standard serialisation (tested against rosbags')."""
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    out = [struct.pack("<I", len(transforms))]
+    off = 4
+    for parent, child, t, q in transforms:
+        out.append(struct.pack("<iI", sec, nanosec))  # offset is 4-aligned here
+        off += 8
+        for s in (parent, child):
+            b, off2 = _string(s, off)
+            out.append(b)
+            off = off2
+        pad = _pad(off, 8)
+        out.append(b"\x00" * pad + struct.pack("<7d", *t, *q))
+        off += pad + 56
+    return ENCAPSULATION_LE + b"".join(out)

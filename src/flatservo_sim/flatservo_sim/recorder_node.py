@@ -25,7 +25,7 @@ from pathlib import Path
 from flatservo_common import frames
 from flatservo_common.graph_table import CAR_ODOM, QUAD_ODOM
 from flatservo_common.graph_topics import GRAPH_TOPICS
-from flatservo_common.image_cdr import CdrError, header_stamp_ns
+from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns, odometry_pose
 from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
 from rclpy.node import Node
@@ -114,14 +114,6 @@ class RecorderNode(Node):
         self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))
 
     def _tf_setup(self, ts):
-        from nav_msgs.msg import Odometry
-        from rclpy.serialization import deserialize_message
-
-        self._Odometry, self._deser, self._ts = Odometry, deserialize_message, ts
-        T = ts.types
-        self._tf_types = (T["tf2_msgs/msg/TFMessage"], T["geometry_msgs/msg/TransformStamped"], T["std_msgs/msg/Header"],
-                          T["builtin_interfaces/msg/Time"], T["geometry_msgs/msg/Transform"], T["geometry_msgs/msg/Vector3"],
-                          T["geometry_msgs/msg/Quaternion"])
         self.tf_conn = self.writer.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=ts,
                                                   offered_qos_profiles=[_rosbags_qos("state")])
         self.tf_static_conn = self.writer.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=ts,
@@ -129,31 +121,21 @@ class RecorderNode(Node):
         self.counts["/tf"] = self.counts["/tf_static"] = 0
         self._static_done = False
 
-    def _tf_bytes(self, stamp_ns: int, transforms) -> bytes:
-        TF, TS, Header, Time, Transform, Vector3, Quaternion = self._tf_types
-        sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        msg = TF(transforms=[TS(header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=parent), child_frame_id=child,
-                                transform=Transform(translation=Vector3(x=t[0], y=t[1], z=t[2]),
-                                                    rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])))
-                             for parent, child, t, q in transforms])
-        return bytes(self._ts.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
-
     def _derive_tf(self, topic, stamp, data):
+        # by hand from the CDR bytes (image_cdr): ~10x cheaper than deserialising and rosbags' serialiser
         try:
-            m = self._deser(data, self._Odometry)
-        except Exception:  # malformed: already counted as written raw; no transform from it
+            pos, q = odometry_pose(data)
+        except CdrError:  # malformed: written raw as it came; no transform from it
             return
-        p, o = m.pose.pose.position, m.pose.pose.orientation
-        pos, q = (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)
         if topic == QUAD_ODOM:
             if not self._static_done:
-                self.writer.write(self.tf_static_conn, stamp, self._tf_bytes(stamp, frames.static_transforms()))
+                self.writer.write(self.tf_static_conn, stamp, encode_tf_message(stamp, frames.static_transforms()))
                 self.counts["/tf_static"] += 1
                 self._static_done = True
             tfs = frames.quad_transforms(pos, q)
         else:
             tfs = frames.car_transforms(pos, q)
-        self.writer.write(self.tf_conn, stamp, self._tf_bytes(stamp, tfs))
+        self.writer.write(self.tf_conn, stamp, encode_tf_message(stamp, tfs))
         self.counts["/tf"] += 1
 
     def write(self, conn, topic, data: bytes):
