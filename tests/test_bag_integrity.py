@@ -68,7 +68,8 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
     got = {k: [] for k in sent}
     types = {"/quad/odom": Odometry, "/camera/image_raw": Image}
     with AnyReader([bag]) as reader:
-        for c, _, raw in reader.messages():  # compared as messages: CDR padding bytes are not defined
+        conns = [c for c in reader.connections if c.topic in sent]  # (not the /tf the recorder derives)
+        for c, _, raw in reader.messages(connections=conns):  # compared as messages: CDR padding bytes are not defined
             got[c.topic].append(deserialize_message(bytes(raw), types[c.topic]))
     lost_bytes = 0
     for topic in sent:  # each topic: exactly the first messages sent, unchanged
