@@ -12,7 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .evaluation import SAFETY_ENVELOPE
+
 MAX_BINS = 10
+SAFETY_TILT_DEG = next(b for k, _, b in SAFETY_ENVELOPE if k == "max_tilt_deg")
 
 
 def _num(v):
@@ -63,6 +66,14 @@ def _fmt(v, pct=False):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
     return f"{100 * v:.1f} %" if pct else f"{v:.3g}"
+
+
+def _log_if_wide(ax, which: str) -> None:
+    """A log axis when the data span more than 20x (one decade or less reads better linear)."""
+    data = np.concatenate([ln.get_ydata() if which == "y" else ln.get_xdata() for ln in ax.get_lines()] or [np.array([])])
+    data = data[np.isfinite(data) & (data > 0)]
+    if data.size and data.max() > 20 * data.min():
+        (ax.set_yscale if which == "y" else ax.set_xscale)("log")
 
 
 def _save(fig, path: Path, written: list) -> Path:
@@ -149,7 +160,8 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
                 a1.plot(centres, 100 * np.array(rate), "o-", label=lab, ms=3)
                 a2.plot(centres, p50, "o-", label=lab, ms=3)
         a1.set_xlabel(name); a1.set_ylabel("success rate [%]"); a1.set_ylim(-5, 105); a1.grid(alpha=0.3)
-        a2.set_xlabel(name); a2.set_ylabel("pixel RMS, median [px]"); a2.set_yscale("log"); a2.grid(alpha=0.3)
+        a2.set_xlabel(name); a2.set_ylabel("pixel RMS, median [px]"); a2.grid(alpha=0.3)
+        _log_if_wide(a2, "y")
         a1.legend(fontsize=7)
         f = _save(fig, out_dir / f"by_{name.replace('.', '_')}.png", written)
         lines += ["", f"![success rate and pixel RMS vs {name}]({f.name})"]
@@ -174,6 +186,22 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             fig.colorbar(im, ax=ax)
             f = _save(fig, out_dir / f"heatmap_{c}.png", written)
             lines += ["", f"![success rate over {ax_a} x {ax_b}, {c}]({f.name})"]
+    # distributions over all runs: pixel RMS and max tilt, one curve per scenario x controller
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.2), dpi=80)
+    for sc in spec.scenarios:
+        for c in spec.controllers:
+            ok = [r for r in rows if r["scenario"] == sc and r["controller"] == c and r.get("status") == "ok"]
+            lab = c if len(spec.scenarios) == 1 else f"{sc} {c}"
+            for ax, key in ((a1, "pixel_rms_px"), (a2, "max_tilt_deg")):
+                v = np.sort([x for x in (_num(r.get(key)) for r in ok) if math.isfinite(x)])
+                if v.size:
+                    ax.step(v, np.arange(1, v.size + 1) / v.size * 100, where="post", label=lab)
+    _log_if_wide(a1, "x")
+    a1.set_xlabel("pixel RMS [px]"); a1.set_ylabel("runs at or below [%]"); a1.grid(alpha=0.3)
+    a2.axvline(SAFETY_TILT_DEG, color="r", lw=0.8, ls="--", label="safety bound")
+    a2.set_xlabel("max tilt [deg]"); a2.set_ylabel("runs at or below [%]"); a2.grid(alpha=0.3); a2.legend(fontsize=7)
+    f = _save(fig, out_dir / "distributions.png", written)
+    lines += ["", "## Distributions over all runs", "", f"![pixel RMS and max tilt over all runs]({f.name})"]
     failed = [r for r in rows if r.get("status") != "ok"]
     if failed:
         lines += ["", "## Failed runs", ""] + [f"- `{r.get('command', '')}`: {str(r.get('error', '')).splitlines()[0]}"
