@@ -342,8 +342,8 @@ def suite_profile(args):
 
 def suite_sweep(args):
     """sweep.py on this machine: --sweep-runs runs of paper-4.2 improved (200 s each, wind uniform 0-10 m/s)
-    on a LocalCluster with one worker per core; serial reference: the first --serial-runs of the same
-    points one after the other in this process. Speed-up = serial wall per run / sweep wall per run."""
+    on a LocalCluster with one worker per core; serial reference: --serial-runs of the same points (spread
+    over the sweep) one after the other in this process. Speed-up = serial wall per run / sweep wall per run."""
     import subprocess
     import tempfile
     import time
@@ -354,7 +354,8 @@ def suite_sweep(args):
     spec = SweepSpec(["paper-4.2"], ["improved"], {"wind": parse_axis("wind", "0:10")}, runs=n, master_seed=1)
     pts = points(spec)
     t0 = time.perf_counter()
-    serial = [run_point(p) for p in pts[:n_serial]]
+    sample = pts[:: max(1, n // n_serial)][:n_serial]  # spread over the sweep (its winds), not its first points
+    serial = [run_point(p) for p in sample]
     serial_wall = time.perf_counter() - t0
     bad = [r for r in serial if r["status"] != "ok"]
     print(f"  serial: {n_serial} runs in {serial_wall:.1f} s ({serial_wall / n_serial:.2f} s/run)"
@@ -382,7 +383,8 @@ def suite_sweep(args):
             f"| sweep of {n} runs, paper-4.2 improved, 200 s each, wind uniform 0-10 m/s: wall (cluster start, tables incl.) "
             f"| {wall:.1f} s | - |\n"
             f"| runs per hour | {3600 * n / wall:.0f} | - |\n"
-            f"| serial reference: the first {n_serial} points one after another in one process | {serial_wall / n_serial:.2f} s/run | - |\n"
+            f"| serial reference: {n_serial} of the points (every {max(1, n // n_serial)}th) one after another in one process "
+            f"| {serial_wall / n_serial:.2f} s/run | - |\n"
             f"| speed-up over serial on {workers} workers | {speedup:.2f}x | >= 1.8x ({met}) |\n"
             f"| CPU per run (in the workers) | {cpu / n:.2f} s | - |\n"
             f"| rows ok | {ok} of {n} | all |\n")

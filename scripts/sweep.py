@@ -176,7 +176,12 @@ def run_pending(args, pending, journal: Path, done: dict) -> int:
 
     from flatservo_sim.sweep import run_graph_point, run_point
 
+    import dask
+
     logging.getLogger("distributed").setLevel(logging.ERROR)
+    # the workers' statistical profiler (a thread sampling every 10 ms) cost ~30 % per run here (measured: 6.0 vs
+    # 4.6 s per 200 s run; 5.2 s without it); off for the local cluster (an external cluster keeps its own config)
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = None
     if args.scheduler:
         client = Client(args.scheduler, timeout="30s")
