@@ -75,8 +75,8 @@ class ClassicLoop:
     plots only; VelocityController does not use positions).
 
     Measurement gating, the target estimator and the target-loss state machine are Dynamic IBVS's
-    (`ibvs`: a generator.TrajectoryGenerator's DynamicIBVS, whose own law is run but not used), so both
-    controllers see the same detections and differ only in the servo law and the tracking controller."""
+    (`ibvs`: a generator.TrajectoryGenerator's DynamicIBVS, of which only measure() and the tracker run),
+    so both controllers see the same detections and differ only in the servo law and the tracking controller."""
 
     def __init__(self, generator, gains: ClassicGains, hood_height: float = CarGeometry().hood_height):
         self.inner = generator               # a TrajectoryGenerator: its ibvs, climb, smoother, t_meas
@@ -108,14 +108,13 @@ class ClassicLoop:
         if off[0] or self.climb.active:
             zd = tuple(a + b for a, b in zip(zd, off))
         self.vz_cmd = zd[1]
-        out = self.ibvs.step(t, dt, zd[0])   # the tracker's state and estimate (P, v_P, a_P) at t
-        pva = self.ibvs.last_pva
+        state, pva, sigma = self.ibvs.tracker.step(t)  # the target-loss state and estimate (P, v_P, a_P) at t
         vxw = vyw = axw = ayw = psi_dot = 0.0
         if pva is not None:
             _, vP, aP = pva
             vxw, vyw = vP[0], vP[1]                                          # target-motion feed-forward
             axw, ayw = aP[0], aP[1]
-        if self.screw is not None and out.target_state == TRACKING:
+        if self.screw is not None and state == TRACKING:
             vx, vy, wz, psi_f = self.screw
             c, s = math.cos(psi_f), math.sin(psi_f)
             vxw += vx * c + vy * s                                           # camera x: heading, y: right
@@ -127,7 +126,7 @@ class ClassicLoop:
         self.y += vyw * dt
         self.psi += psi_dot * dt
         out = IBVSOutput(t, self.x, self.y, self.psi, vxw, vyw, psi_dot, math.hypot(vxw, vyw), -psi_dot,
-                         self.e[0], self.e[1], out.has_target, (axw, ayw), out.target_state, out.target_sigma)
+                         self.e[0], self.e[1], pva is not None, (axw, ayw), state, sigma)
         return ref, out
 
 

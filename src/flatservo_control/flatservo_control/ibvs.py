@@ -227,7 +227,6 @@ class DynamicIBVS:
         self.rate_limited = 0
         self._fresh = False
         self._held = (0.0, 0.0, math.nan, math.nan)
-        self.last_pva = None
 
     def measure(self, t: float, u: float, v: float, quad_pose, area: float = math.nan) -> bool:
         """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi);
@@ -274,7 +273,6 @@ class DynamicIBVS:
         x_m = y_m = math.nan
         acc_ff = (0.0, 0.0)
         state, pva, sigma = self.tracker.step(t)
-        self.last_pva = pva                  # (P, v_P, a_P) of the estimate at t, or None (classic.py uses it)
         has = pva is not None
         if has and self.p.hold_between_frames and not self._fresh:
             v_r, omega_r, x_m, y_m = self._held

@@ -229,13 +229,23 @@ def _scalar(v):
     return json.dumps(v)
 
 
+def _metrics_into(row: dict, metrics: dict) -> None:
+    """A finished run's summary metrics (dict-valued ones as JSON text), status, success and safety violations."""
+    from .evaluation import safety_violations, success
+
+    for k, v in metrics.items():
+        if k not in ("scenario", "controller"):
+            row[k] = _scalar(v)
+    row.update(status="ok", error="", success=success(metrics), safety_violations="; ".join(safety_violations(metrics)))
+
+
 def run_point(p: dict) -> dict:
     """Run one point in this process -> its result row: the point, status ('ok' or 'failed'), error,
     wall_s, cpu_s, success, safety_violations, the command that reproduces it, and every summary metric
     (dict-valued ones as JSON text). Never raises for a failed run: the exception is the row's error."""
     from flatservo_common.scenario import load_scenario
 
-    from .evaluation import evaluate, safety_violations, success
+    from .evaluation import evaluate
     from .simulator import run
 
     row = dict(p)
@@ -246,12 +256,7 @@ def run_point(p: dict) -> dict:
         scenario, cfg = configure(load_scenario(p["scenario"]), p["controller"], params, int(p["seed"]), p.get("duration"),
                                   bool(p.get("render")))
         log = run(scenario, cfg)
-        metrics = evaluate(log.frames, log.ticks, log.meta)
-        for k, v in metrics.items():
-            if k not in ("scenario", "controller"):
-                row[k] = _scalar(v)
-        viol = safety_violations(metrics)
-        row.update(status="ok", error="", success=success(metrics), safety_violations="; ".join(viol))
+        _metrics_into(row, evaluate(log.frames, log.ticks, log.meta))
     except Exception as exc:  # recorded, never lost: the sweep goes on
         row.update(status="failed", error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}", success=False,
                    safety_violations="")
@@ -321,14 +326,8 @@ def run_graph_point(p: dict) -> dict:
             return row
         with open(summary) as f:
             metrics = json.load(f)
-    from .evaluation import safety_violations, success
-
-    for k, v in metrics.items():
-        if k not in ("scenario", "controller"):
-            row[k] = _scalar(v)
-    row["rotor_saturation_fraction"] = (metrics.get("plant_summary") or {}).get("rotor_saturation", math.nan)
-    metrics["rotor_saturation_fraction"] = row["rotor_saturation_fraction"]
-    viol = safety_violations(metrics)
-    row.update(status="ok", error="", success=success(metrics), safety_violations="; ".join(viol),
-               run_cpu_s=sum(v for v in (metrics.get("cpu_s_per_node") or {}).values() if v))
+    # the graph's rotor saturation is the plant's own account
+    metrics["rotor_saturation_fraction"] = (metrics.get("plant_summary") or {}).get("rotor_saturation", math.nan)
+    _metrics_into(row, metrics)
+    row["run_cpu_s"] = sum(v for v in (metrics.get("cpu_s_per_node") or {}).values() if v)
     return row

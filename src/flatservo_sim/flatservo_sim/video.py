@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from flatservo_common.graph_table import CAR_ODOM, IMAGE, QUAD_ODOM, REFERENCE, TARGET
-from flatservo_common.image_cdr import header_stamp_ns
+from flatservo_common.image_cdr import CdrError, decode_image, header_stamp_ns
 from flatservo_common.rotations import euler_from_quaternion
 
 CODECS = {".webm": "VP90", ".mp4": "mp4v", ".avi": "MJPG"}
@@ -54,7 +54,7 @@ class _Run:
         self.meta = meta
         self.quad = None            # (x, y, z, psi, tilt_deg)
         self.car = None             # (x, y, theta)
-        self.image = None           # (stamp, raw, conn) of the newest image, decoded lazily
+        self.image = None           # (stamp, CDR bytes) of the newest image, decoded lazily
         self.target = None          # (stamp, u, v)
         self.track = deque()        # (stamp, u, v) of the last TRACK_S s
         self.state = None
@@ -87,21 +87,21 @@ class _Run:
             self.track.popleft()
 
 
-def _image_bgr(reader, conn, raw):
+def _image_bgr(raw):
+    """BGR array of an Image's CDR bytes, by the detector's own path (image_cdr.decode_image, a zero-copy
+    view validated by ros_image.image_view); None when it cannot be read."""
     import cv2
+    from flatservo_vision.detector import ImageError
+    from flatservo_vision.ros_image import image_view
 
-    m = reader.deserialize(raw, conn.msgtype)
-    enc = m.encoding
-    ch = {"rgb8": 3, "bgr8": 3, "mono8": 1}.get(enc)
-    if ch is None:
+    try:
+        raw_img = decode_image(raw)
+        a = image_view(raw_img)
+    except (CdrError, ImageError):
         return None
-    a = np.frombuffer(m.data, np.uint8)
-    if a.size != m.height * m.step or m.step < m.width * ch:
-        return None
-    a = a.reshape(m.height, m.step)[:, :m.width * ch].reshape(m.height, m.width, ch)
-    if enc == "rgb8":
+    if raw_img.encoding == "rgb8":
         return cv2.cvtColor(a, cv2.COLOR_RGB2BGR)
-    if enc == "mono8":
+    if raw_img.encoding == "mono8":
         return cv2.cvtColor(a, cv2.COLOR_GRAY2BGR)
     return a.copy()
 
@@ -275,8 +275,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
         nonlocal frames
         img = None
         if run.image is not None and t_ns - run.image[0] <= STALE_IMAGE_NS:
-            st, raw, conn = run.image
-            img = _image_bgr(reader, conn, raw)
+            img = _image_bgr(run.image[1])
         frame = np.empty((H, W, 3), np.uint8)
         frame[:body_h, :cam_w] = _camera_panel(run, img, body_h, cam_w)
         frame[:body_h, cam_w:] = _map_panel(run, body_h, W - cam_w)
@@ -312,7 +311,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
                 elif conn.topic == TARGET:
                     run.on_target(m, t)
                 elif conn.topic == IMAGE:
-                    run.image = (t, raw, conn)
+                    run.image = (t, raw)
                 elif conn.topic == REFERENCE:
                     try:
                         run.state = int(m.points[0].positions[list(m.joint_names).index("target_state")])
