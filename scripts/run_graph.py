@@ -36,6 +36,15 @@ from flatservo_common.graph_table import TARGET  # noqa: E402
 from flatservo_common.ros_common import DomainLease, read_status, ros_env  # noqa: E402
 from flatservo_sim.evaluation import run_metadata  # noqa: E402
 
+PROCESS_LAYOUTS = {
+    # composed (default): the five nodes of the 200 Hz loop share one process (a component container,
+    # flatservo_common.container): Fast DDS delivers between them in-process, without waking another
+    # process per message -- the lockstep graph's main cost on this platform (docs/benchmarks.md 'graph').
+    # The recorder keeps its own process (it must survive, and be paused, on its own; zstd on the other core).
+    "composed": (("sim", ("plant", "camera", "detector", "ibvs", "controller")), ("recorder", ("recorder",))),
+    # isolated: one process per node (fault isolation; kill or pause one node)
+    "isolated": None,
+}
 NODES = (  # (name, module)
     ("plant", "flatservo_sim.plant_node"),
     ("camera", "flatservo_vision.camera_node"),
@@ -70,6 +79,9 @@ def build_parser():
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
                    help="fixed image-pipeline latency in control steps (default: the scenario's camera.latency_s, "
                         "else flatservo_common.timegrid.LATENCY_STEPS)")
+    p.add_argument("--processes", choices=tuple(PROCESS_LAYOUTS), default="composed",
+                   help="composed: plant, camera, detector, ibvs and controller in one process (a component container), "
+                        "the recorder in its own; isolated: one process per node (default: %(default)s)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
@@ -100,12 +112,12 @@ class StartError(RuntimeError):
     """The graph's start hung (run_graph exits 1)."""
 
 
-def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
+def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups=None):
     """Start the graph and wait for the plant to start step 0 (or to fail otherwise, which the main
     loop reports); retry a start that did not connect. -> (lease, graph) of the attempt that stands."""
     for attempt in range(1, START_ATTEMPTS + 1):
         lease, env = env_for()
-        graph = Graph(env, run_dir, params)
+        graph = Graph(env, run_dir, params, groups=groups)
         (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
         (run_dir / "graph.json").write_text(json.dumps({"domain_id": lease.domain_id, "attempt": attempt,
                                                         "pids": {n: p.pid for n, (p, _) in graph.procs.items()}}))
@@ -134,10 +146,10 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list):
                       "retrying in a fresh domain", file=sys.stderr, flush=True)
                 graph.stop()
                 lease.release()
-                for name in graph.procs:  # keep the failed attempt's logs and status files
-                    for f in (run_dir / f"{name}.log", run_dir / f"status-{name}.json"):
-                        if f.exists():
-                            f.rename(f.with_name(f"{f.stem}.attempt{attempt}{f.suffix}"))
+                # keep the failed attempt's logs and status files
+                for f in [run_dir / f"{label}.log" for label in graph.logs] + [run_dir / f"status-{n}.json" for n in graph.procs]:
+                    if f.exists():
+                        f.rename(f.with_name(f"{f.stem}.attempt{attempt}{f.suffix}"))
                 if bag is not None and Path(bag).exists():  # the recorder of that attempt recorded nothing
                     import shutil
 
@@ -189,16 +201,39 @@ def camera_scenario_params(sc) -> dict:
 
 
 class Graph:
-    def __init__(self, env, log_dir: Path, params: dict):
-        self.env, self.log_dir, self.procs = env, log_dir, {}
-        for name, module in NODES:
-            if name not in params:
+    """The graph's processes: one per node, or nodes composed into containers (`groups`, e.g.
+    [("control", ["plant", "ibvs", "controller"]), ...]: flatservo_common.container). `procs` maps
+    every node to its process (nodes of one container share it); a container's log is LABEL.log and
+    each of its nodes' NODE.log links to it."""
+
+    def __init__(self, env, log_dir: Path, params: dict, groups=None):
+        self.env, self.log_dir, self.procs, self.logs = env, log_dir, {}, []
+        modules = dict(NODES)
+        groups = groups or [(name, [name]) for name, _ in NODES]
+        for label, members in groups:
+            members = [m for m in members if m in params]
+            if not members:
                 continue
-            args = [sys.executable, "-m", module, "--ros-args", "-r", f"__node:={name}"]
-            for k, v in params[name].items():
-                args += ["-p", f"{k}:={v}"]
-            log = open(log_dir / f"{name}.log", "w")
-            self.procs[name] = (subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True), log)
+            if len(members) == 1:
+                name = members[0]
+                args = [sys.executable, "-m", modules[name], "--ros-args", "-r", f"__node:={name}"]
+                for k, v in params[name].items():
+                    args += ["-p", f"{k}:={v}"]
+            else:
+                args = [sys.executable, "-m", "flatservo_common.container", *(modules[m] for m in members), "--ros-args"]
+                for m in members:
+                    for k, v in params[m].items():
+                        args += ["-p", f"{m}:{k}:={v}"]
+            log = open(log_dir / f"{label}.log", "w")
+            self.logs.append(label)
+            proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            for m in members:
+                if m != label:
+                    link = log_dir / f"{m}.log"
+                    link.unlink(missing_ok=True)
+                    link.symlink_to(f"{label}.log")
+                    self.logs.append(m)
+                self.procs[m] = (proc, log)
         self.pidfds = {}
         for name, (proc, _) in self.procs.items():  # readable when the process exits (Linux >= 5.3)
             try:
@@ -400,7 +435,10 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
             return 1
         metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
                                        np.round(frames["t"] * 1e9).astype(np.int64)))
-    metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}  # each node's process time at its exit
+    # each node's CPU at its exit: its process's, or in a container its callbacks' (ros_common.run_nodes);
+    # per process: the whole process (what the machine spent), the nodes it held named by its label
+    metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}
+    metrics["cpu_s_per_process"] = {st.get("process", n): st.get("process_cpu_s", st.get("cpu_s")) for n, st in statuses.items()}
     metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
     if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
         metrics["flight_wall_s"] = sim_wall
@@ -474,7 +512,7 @@ def main(argv=None) -> int:
     signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
-        lease, graph = connect(env_for, params, run_dir, bag, interrupted)
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[args.processes])
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 1

@@ -94,7 +94,7 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
     attempts, released = [], []
 
     class FakeGraph:
-        def __init__(self, env, log_dir, params):
+        def __init__(self, env, log_dir, params, groups=None):
             n = len(attempts)
 
             class Proc:
@@ -106,6 +106,7 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
                     raise subprocess.TimeoutExpired("plant", timeout)
             proc = Proc()
             self.log_dir, self.procs, self.n = log_dir, {"plant": (proc, None)}, len(attempts)
+            self.logs = ["plant"]
             attempts.append(env)
             (log_dir / "plant.log").write_text(f"attempt {self.n}\n")
             st = ({"phase": "failed", "reason": "not_connected", "missing": ["ibvs waiting: x"]} if self.n == 0

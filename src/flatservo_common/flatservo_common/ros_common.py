@@ -329,8 +329,10 @@ def read_status(path) -> dict:
         return {}
 
 
-def write_status(node, phase: str = "exited") -> None:
-    """At exit: the node's final status with its publish counts (what run_graph checks the bag against)."""
+def write_status(node, phase: str = "exited", cpu_s: float | None = None, process: str = "") -> None:
+    """At exit: the node's final status with its publish counts (what run_graph checks the bag against),
+    its CPU (cpu_s: the process's, or in a container the executor's account of its callbacks) and the
+    process's (process_cpu_s; `process` names the nodes that shared it)."""
     r = getattr(node, "readiness", None)
     if r is None or not r.status.path:
         return
@@ -338,8 +340,9 @@ def write_status(node, phase: str = "exited") -> None:
         phase = "failed"
     import time
 
+    proc = round(time.process_time(), 3)
     r.status.update(phase, force=True, published=r.published, publish_failures=r.publish_failures,
-                    cpu_s=round(time.process_time(), 3))
+                    cpu_s=proc if cpu_s is None else round(cpu_s, 3), process_cpu_s=proc, process=process or r.name)
 
 
 def declare_double_array(node, name: str, description: str = "") -> list:
@@ -361,8 +364,9 @@ def declare_nice(node, default: int) -> int:
     """A `nice` parameter (0..19) added to the process's CPU niceness. The image pipeline and the
     recorder run nicer than the control loop (plant, ibvs, controller: 0) so that on a machine
     with few cores the 200 Hz loop is scheduled first; they have queues (reliable, keep-all)."""
-    nice = declare(node, "nice", default, "added CPU niceness of this process (0: none)", lambda v: 0 <= v <= 19, "0..19")
-    if nice:
+    nice = declare(node, "nice", default, "added CPU niceness of this process (0: none; ignored in a container)",
+                   lambda v: 0 <= v <= 19, "0..19")
+    if nice and not _COMPOSED:
         os.nice(nice)
     return nice
 
@@ -399,11 +403,14 @@ def deliver(node, timeout_s: float = 5.0) -> list[str]:
 
 
 EXECUTORS = ("lean", "single")
+_COMPOSED = []
+"""Set by run_nodes when several nodes share this process (flatservo_common.container): a node's
+`nice` parameter then does not renice the process (it would renice its neighbours too)."""
 
 
 def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     """rclpy.init -> make_node() (a node class, e.g. DetectorNode) -> spin until SIGINT/SIGTERM -> clean
-    shutdown (exit 0).
+    shutdown (exit 0). One node per process; run_nodes composes several.
 
     A ParameterError at start-up is printed and the process exits with status 2.
     Executor: ros_executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's
@@ -411,10 +418,25 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     offered: in our nodes its callbacks never ran, it spun one core at 100 % and ignored SIGINT/SIGTERM;
     seen on this platform, Dec 2026.)
     """
+    return run_nodes([make_node], argv, drain_s)
+
+
+def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
+    """run_node for several nodes in one process (a component container, flatservo_common.container):
+    one rclpy context, one executor spinning every node, each node its own name, parameters
+    (`--ros-args -p NODE:NAME:=VALUE`), start-up check, status file and publish counts. Messages
+    between nodes of the same process are delivered by Fast DDS in-process (no transport, no
+    wake-up of another process). The CPU of each node's callbacks is measured by the executor
+    (thread time) and reported as the node's cpu_s; process_cpu_s is the whole process."""
     kind = os.environ.get("FLATSERVO_EXECUTOR", "lean")
     if kind not in EXECUTORS:
         print(f"[ERROR] FLATSERVO_EXECUTOR={kind!r}: expected one of {', '.join(EXECUTORS)}", file=sys.stderr, flush=True)
         return 2
+    if kind == "single" and len(makers) > 1:
+        print("[ERROR] FLATSERVO_EXECUTOR=single runs one node per process", file=sys.stderr, flush=True)
+        return 2
+    if len(makers) > 1:
+        _COMPOSED.append(True)
     apply_transport_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -430,12 +452,15 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
         rclpy.init(args=sys.argv if argv is None else argv, signal_handler_options=SignalHandlerOptions.NO)
     else:
         rclpy.init(args=sys.argv if argv is None else argv)
-    node = None
+    nodes = []
+    executor = None
     try:
         try:
-            node = make_node()
-            if not hasattr(node, "readiness"):  # the plant makes its own (it waits on the others)
-                node.readiness = GraphReadiness(node)
+            for make_node in makers:
+                node = make_node()
+                nodes.append(node)
+                if not hasattr(node, "readiness"):  # the plant makes its own (it waits on the others)
+                    node.readiness = GraphReadiness(node)
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2
@@ -444,8 +469,9 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
             executor = SingleThreadedExecutor()
         else:
             from .ros_executor import LeanExecutor
-            executor = LeanExecutor()
-        executor.add_node(node)
+            executor = LeanExecutor(account=len(nodes) > 1)
+        for node in nodes:
+            executor.add_node(node)
         import gc
 
         gc.collect()
@@ -454,16 +480,28 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
             executor.spin(lambda: bool(stop), drain_s) if kind == "lean" else executor.spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
+        except SystemExit as exc:
+            if exc.code not in (0, None) or len(nodes) == 1:
+                raise
+            # a node of a container finished its work (the plant at the end of the scenario): the others
+            # still handle what is queued for them (the camera's last frame -> its detection), as they
+            # would in processes of their own before being stopped; then the container exits 0
+            executor.spin(lambda: True, drain_s)
+            raise
         return 0
     finally:
-        if node is not None:
+        cpu = getattr(executor, "cpu_s", None) if len(nodes) > 1 else None
+        names = ",".join(n.get_name() for n in nodes)
+        for node in nodes:
             r = getattr(node, "readiness", None)
             # lockstep (block): the run is not over until every reader has every message
             late = deliver(node, r.publish_timeout if r is not None and r.policy == "block" else 5.0)
             if late and r is not None:
                 r.status.update(unacknowledged=late)
+        for node in nodes:
             try:
-                write_status(node)
+                write_status(node, cpu_s=None if cpu is None else cpu.get(node.get_name(), 0.0),
+                             process=names)
             except OSError as exc:
                 print(f"[ERROR] cannot write the status file: {exc}", file=sys.stderr, flush=True)
             node.destroy_node()

@@ -16,6 +16,11 @@ def odom_pose(msg) -> tuple[float, float, float, float]:
     return p.x, p.y, p.z, yaw_from_quaternion(msg.pose.pose.orientation)
 
 
+def pose_from_odometry_tuples(position, orientation) -> tuple[float, float, float, float]:
+    """(x, y, z, yaw) from msg_cdr.decode_odometry's position and (x, y, z, w) orientation."""
+    return position[0], position[1], position[2], euler_from_quaternion(*orientation)[2]
+
+
 def stamp_to_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 

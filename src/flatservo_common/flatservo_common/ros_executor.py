@@ -27,7 +27,10 @@ from __future__ import annotations
 
 
 class LeanExecutor:
-    def __init__(self, context=None):
+    """account=True (several nodes in one process): the thread CPU time of each node's callbacks is
+    summed in cpu_s {node name: seconds}, so a container can report CPU per node."""
+
+    def __init__(self, context=None, account: bool = False):
         import rclpy
         from rclpy.signals import SignalHandlerGuardCondition
 
@@ -35,6 +38,8 @@ class LeanExecutor:
         self._sigint_gc = SignalHandlerGuardCondition(self._context)
         self._nodes = []
         self._dirty = True
+        self.account = account
+        self.cpu_s = {}
 
     def add_node(self, node) -> bool:
         if node in self._nodes:
@@ -61,10 +66,22 @@ class LeanExecutor:
 
     def _entities(self):
         n = self._nodes
+        self._owner = {id(e): node.get_name() for node in n
+                       for e in (*node.subscriptions, *node.timers, *node.services, *node.waitables)}
+        for node in n:
+            self.cpu_s.setdefault(node.get_name(), 0.0)
         return ([s for node in n for s in node.subscriptions], [t for node in n for t in node.timers],
                 [s for node in n for s in node.services], [w for node in n for w in node.waitables])
 
+    def _charge(self, entity, t0: float) -> None:
+        import time
+
+        name = self._owner.get(id(entity))
+        if name is not None:
+            self.cpu_s[name] += time.thread_time() - t0
+
     def spin(self, stop=lambda: False, drain_s: float = 2.0) -> None:
+        from rclpy.event_handler import EventHandler
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.subscription import Subscription
 
@@ -72,8 +89,10 @@ class LeanExecutor:
 
         import time
 
+        account, clock = self.account, time.thread_time
         ctx = self._context
         ws = None
+        self._dirty = True  # (a second spin() builds its own wait set)
         deadline = None
         while ctx.ok():
             if deadline is None and stop():
@@ -86,6 +105,10 @@ class LeanExecutor:
                 n_tm = len(timers) + sum(w.get_num_entities().num_timers for w in waitables)
                 n_sub = len(subs) + sum(w.get_num_entities().num_subscriptions for w in waitables)
                 ws = _rclpy.WaitSet(n_sub, n_gc, n_tm, 0, len(srvs), n_ev, ctx.handle)
+                # QoS event handlers (one or two per publisher and subscription) straight to the wait set: their
+                # Python add_to_wait_set / is_ready (a context manager each) cost ~3 us per handler per wake-up
+                events = [(w, w._EventHandler__event) for w in waitables if isinstance(w, EventHandler)]
+                others = [w for w in waitables if not isinstance(w, EventHandler)]
             ws.clear_entities()
             for s in subs:
                 ws.add_subscription(s.handle)
@@ -94,7 +117,8 @@ class LeanExecutor:
             for s in srvs:
                 ws.add_service(s.handle)
             ws.add_guard_condition(self._sigint_gc.handle)
-            for w in waitables:
+            ev_index = [ws.add_event(h) for _, h in events]
+            for w in others:
                 w.add_to_wait_set(ws)
             ws.wait(0 if deadline is not None else 100_000_000)
             if not ctx.ok():
@@ -105,16 +129,22 @@ class LeanExecutor:
             if ready:
                 for s in subs:
                     if s.handle.pointer in ready:
+                        t0 = clock() if account else 0.0
                         take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
                         only_msg = s._callback_type is message_only
                         while (got := take(mtype, raw)) is not None:  # drain: every queued message, in order
                             cb(got[0]) if only_msg else cb(*got)
+                        if account:
+                            self._charge(s, t0)
             ready = ws.get_ready_entities("timer")
             if ready:
                 for t in timers:
                     if t.handle.pointer in ready and t.handle.is_timer_ready():
+                        t0 = clock() if account else 0.0
                         t.handle.call_timer()
                         t.callback()
+                        if account:
+                            self._charge(t, t0)
             ready = ws.get_ready_entities("service")
             if ready:
                 for s in srvs:
@@ -122,7 +152,16 @@ class LeanExecutor:
                         request, header = s.handle.service_take_request(s.srv_type.Request)
                         if header is not None:
                             s.send_response(s.callback(request, s.srv_type.Response()), header)
-            for w in waitables:
+            is_ready = ws.is_ready
+            for (w, _), i in zip(events, ev_index):
+                if is_ready("event", i):
+                    w._ready_to_take_data = True
+                    coro = w.execute(w.take_data())
+                    try:
+                        coro.send(None)
+                    except StopIteration:
+                        pass
+            for w in others:
                 if w.is_ready(ws):
                     coro = w.execute(w.take_data())
                     try:

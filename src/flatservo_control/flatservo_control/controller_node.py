@@ -8,13 +8,16 @@ import dataclasses
 import math
 
 from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
+from flatservo_common.image_cdr import CdrError
 from flatservo_common.kinematics import odometry_to_state
+from flatservo_common.msg_cdr import JointTrajectoryCodec, Vector6Codec, decode_odometry
 from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
 from flatservo_common.ros_conv import stamp_to_ns
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import JointTrajectory
 from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
 from flatservo_common.vehicle import QuadrotorParams
-from flatservo_common.wire import command_to_accel
-from geometry_msgs.msg import AccelStamped
+from flatservo_common.wire import command_vectors
 from rclpy.node import Node
 
 from .gains import AltitudeGains, FlatnessGains, GainError
@@ -52,38 +55,51 @@ class ControllerNode(Node):
         self.psi = None
         self.rejected = 0
         self.pub = publisher(self, COMMAND)
-        subscription(self, QUAD_ODOM, self.on_odom)
-        subscription(self, REFERENCE, self.on_ref)
-        self._Accel = AccelStamped
+        # raw both ways, CDR by hand (flatservo_common.msg_cdr): no generic conversion per step
+        subscription(self, QUAD_ODOM, self.on_odom, raw=True)
+        subscription(self, REFERENCE, self.on_ref, raw=True)
+        self._ref_cdr, self._cmd_cdr = JointTrajectoryCodec("world", REFERENCE_NAMES), Vector6Codec("quad/base_link")
 
-    def on_odom(self, msg):
-        p, o, v, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear, msg.twist.twist.angular
-        s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), self.psi)
+    def reject(self, what: str, why) -> None:
+        self.rejected += 1
+        self.get_logger().warn(f"{what} rejected: {why}", throttle_duration_sec=2.0)
+
+    def on_odom(self, data):
+        try:
+            t, p, o, v, w = decode_odometry(data)
+        except CdrError as exc:
+            return self.reject("odometry", exc)
+        s = odometry_to_state(p, o, v, w, self.psi)
         self.psi = s.psi
-        self.odom[stamp_to_ns(msg.header.stamp)] = s
+        self.odom[t] = s
         self.try_step()
 
-    def on_ref(self, msg):
-        if list(msg.joint_names) != list(REFERENCE_NAMES) or len(msg.points) != 1:
-            self.rejected += 1
-            self.get_logger().warn("reference rejected: unexpected joint_names or points", throttle_duration_sec=2.0)
-            return
-        self.refs[stamp_to_ns(msg.header.stamp)] = unpack_reference(msg.points[0].positions)[0]
+    def on_ref(self, data):
+        try:
+            t, positions = self._ref_cdr.decode(data)
+        except CdrError:  # not our exact layout (another frame id, padding ...): the generic path and its checks
+            try:
+                msg = deserialize_message(data, JointTrajectory)
+            except Exception as exc:  # malformed CDR: rclpy raises several types
+                return self.reject("reference", exc)
+            if list(msg.joint_names) != list(REFERENCE_NAMES) or len(msg.points) != 1:
+                return self.reject("reference", "unexpected joint_names or points")
+            t, positions = stamp_to_ns(msg.header.stamp), msg.points[0].positions
+        self.refs[t] = unpack_reference(positions)[0]
         self.try_step()
 
     def try_step(self):
         for t in sorted(set(self.odom) & set(self.refs)):
-            u1, u2, u3, u4 = self.ctrl.compute(self.odom.pop(t), self.refs.pop(t), 1.0 / self.rate)
-            m = self._Accel()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(t, 1_000_000_000)
-            m.header.frame_id = "quad/base_link"
-            command_to_accel((u1, u2, u3, u4), m.accel)
-            self.pub.publish(m)
+            u = self.ctrl.compute(self.odom.pop(t), self.refs.pop(t), 1.0 / self.rate)
+            self.pub.publish(self._cmd_cdr.encode(t, *command_vectors(u)))
         for store in (self.odom, self.refs):  # drop unmatched entries (timegrid.UNMATCHED_RETENTION_NS)
             if store:
                 newest = max(store)
                 for old in [s for s in store if s < newest - UNMATCHED_RETENTION_NS]:
                     del store[old]
+
+
+NODE = ControllerNode  # for flatservo_common.container
 
 
 def main(argv=None) -> int:

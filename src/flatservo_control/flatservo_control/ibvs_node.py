@@ -45,18 +45,18 @@ from collections import deque
 
 from flatservo_common.graph_table import CAMERA_INFO, QUAD_ODOM, REFERENCE, TARGET
 from flatservo_common.car_model import CarGeometry
-from flatservo_common.image_cdr import header_stamp_ns
+from flatservo_common.image_cdr import CdrError, header_stamp_ns
+from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, decode_point_stamped, finite_or_nan
 from flatservo_common.occlusion import CameraFaults
 from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
-from flatservo_common.ros_conv import odom_pose, stamp_to_ns
+from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
 from flatservo_vision.camera import FrameSchedule
 from flatservo_vision.ros_image import camera_from_info
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from sensor_msgs.msg import CameraInfo
 
 from .gains import GainError
 from .generator import REFERENCE_NAMES, make_generator, pack_reference
@@ -111,15 +111,17 @@ class IBVSNode(Node):
         self.dropped = 0           # sync=latest: detections older than one already used
         self.last_uv = (math.nan, math.nan)
         self.pub = publisher(self, REFERENCE)
+        # raw, CDR by hand (flatservo_common.msg_cdr); camera_info deserialised only when its bytes change
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
-        subscription(self, TARGET, self.on_target)
-        subscription(self, CAMERA_INFO, self.on_info)
+        subscription(self, TARGET, self.on_target, raw=True)
+        subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)
+        self._ref_cdr = JointTrajectoryCodec("world", REFERENCE_NAMES)
+        self._info_bytes = None
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
         from rclpy.clock import ClockType
         self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        self._types = (JointTrajectory, JointTrajectoryPoint, Odometry)
 
     def grid(self, k):
         return step_stamp_ns(k, self.control_rate)
@@ -128,8 +130,8 @@ class IBVSNode(Node):
         try:
             t = header_stamp_ns(data)
             due = self.schedule.due(t)
-            pose = odom_pose(deserialize_message(data, self._types[2])) if (due or self.gen is None) else None
-        except Exception as exc:  # CdrError, or malformed CDR (rclpy raises several types)
+            pose = pose_from_odometry_tuples(*decode_odometry(data)[1:3]) if (due or self.gen is None) else None
+        except CdrError as exc:
             self.rejected += 1
             self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
             return
@@ -166,13 +168,28 @@ class IBVSNode(Node):
                                        latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
         self.state = self.gen.ibvs.tracker.state
 
-    def on_info(self, msg):
+    def on_info_raw(self, data):
+        """The same intrinsics arrive with every frame: only a change of the bytes after the stamp is
+        deserialised and checked."""
+        if len(data) > 12 and self._info_bytes is not None and data[12:] == self._info_bytes:
+            return
+        try:
+            msg = deserialize_message(data, CameraInfo)
+        except Exception as exc:  # malformed CDR: rclpy raises several types
+            self.rejected += 1
+            self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        if self.on_info(msg):
+            self._info_bytes = bytes(data[12:])
+
+    def on_info(self, msg) -> bool:
+        """-> True when msg holds the intrinsics in use."""
         try:
             cam = camera_from_info(msg)
         except ValueError as exc:
             self.rejected += 1
             self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
-            return
+            return False
         if self.camera is None:
             self.camera = cam
             self.get_logger().info(f"camera from /camera/camera_info (stamped {stamp_to_ns(msg.header.stamp) / 1e9:.3f} s): "
@@ -180,13 +197,22 @@ class IBVSNode(Node):
                                    f"c ({cam.cx:g}, {cam.cy:g}); desired point {desired_px(cam)}")
             self.start_generator()
             self.process()
-        elif cam != self.camera:
+            return True
+        if cam != self.camera:
             self.rejected += 1
             self.get_logger().warn("camera_info changed during the run: ignored (the generator keeps the first)",
                                    throttle_duration_sec=2.0)
+            return False
+        return True
 
-    def on_target(self, msg):
-        self.detections[stamp_to_ns(msg.header.stamp)] = (msg.point.x, msg.point.y, msg.point.z)
+    def on_target(self, data):
+        try:
+            t, point = decode_point_stamped(data)
+        except CdrError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f"detection rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        self.detections[t] = point
         if self.sync == "stamps":
             self.process()  # sync=latest: detections are used at the next odometry
 
@@ -204,7 +230,6 @@ class IBVSNode(Node):
             del self.poses[old]
 
     def process(self):
-        JointTrajectory, JointTrajectoryPoint, _ = self._types
         if self.gen is None:
             return  # waiting for /camera/camera_info (watchdog)
         lat = step_stamp_ns(self.latency, self.control_rate)
@@ -225,14 +250,7 @@ class IBVSNode(Node):
             self.wait_since = None
             t = tk / 1e9
             ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
-            msg = JointTrajectory()
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tk, 1_000_000_000)
-            msg.header.frame_id = "world"
-            msg.joint_names = list(REFERENCE_NAMES)
-            pt = JointTrajectoryPoint()
-            pt.positions = [a if math.isfinite(a) else float("nan") for a in pack_reference(ref, out, self.gen.t_meas)]
-            msg.points = [pt]
-            self.pub.publish(msg)
+            self.pub.publish(self._ref_cdr.encode(tk, finite_or_nan(pack_reference(ref, out, self.gen.t_meas))))
             if out.target_state != self.state:
                 self.get_logger().info(f"target {STATE_NAMES[self.state]} -> {STATE_NAMES[out.target_state]} at t = {t:.3f} s "
                                        f"(z_d {ref.z[0]:.2f} m, rejections {self.gen.ibvs.rejections})")
@@ -258,6 +276,9 @@ class IBVSNode(Node):
             self.get_logger().error(f"stalled: no /vision/target for the frame stamped {self.frames[0] / 1e9:.3f} s "
                                     f"within {self.timeout:g} s (camera or detector not answering)")
             raise SystemExit(EXIT_STALL)
+
+
+NODE = IBVSNode  # for flatservo_common.container
 
 
 def main(argv=None) -> int:

@@ -20,17 +20,16 @@ import json
 import time
 
 from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM
+from flatservo_common.image_cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
+from flatservo_common.msg_cdr import OdometryCodec, decode_accel_stamped, encode_clock
 from flatservo_common.ros_common import publisher, subscription, GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
-from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
 from flatservo_common.rotations import quaternion_from_euler
 from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
 from flatservo_common.wind import Wind
-from flatservo_common.wire import command_from_accel
-from nav_msgs.msg import Odometry
+from flatservo_common.wire import command_from_vectors
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 
 from .car import Car
 from .quadrotor import Quadrotor, QuadrotorParams
@@ -98,13 +97,15 @@ class PlantNode(Node):
         self.pub_clock = publisher(self, CLOCK)
         self.pub_quad = publisher(self, QUAD_ODOM)
         self.pub_car = publisher(self, CAR_ODOM)
-        self.sub_cmd = subscription(self, COMMAND, self.on_command)
+        # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
+        self.sub_cmd = subscription(self, COMMAND, self.on_command, raw=True)
+        self._quad_cdr, self._car_cdr = OdometryCodec("world", "quad/base_link"), OdometryCodec("world", "car/base_link")
+        self.rejected = 0
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
         from rclpy.clock import ClockType
         self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        self._types = (Clock, Odometry)
         from flatservo_common.graph_table import READY_TOPIC
         from std_msgs.msg import String
         self.readiness = GraphReadiness(self)
@@ -112,7 +113,13 @@ class PlantNode(Node):
         self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
         self.created_at = time.monotonic()
         if self.readiness.nodes:
-            self.create_subscription(String, READY_TOPIC, self.on_ready, qos("latched"))
+            # every node's last status (transient local), so not keep-last 1: statuses of several nodes that
+            # arrive together (seen with nodes sharing a process) would overwrite each other in the queue
+            from rclpy.qos import HistoryPolicy
+
+            ready_qos = qos("latched")
+            ready_qos.history, ready_qos.depth = HistoryPolicy.KEEP_LAST, 100
+            self.create_subscription(String, READY_TOPIC, self.on_ready, ready_qos)
         self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
                                f"{self.pacing}")
 
@@ -141,32 +148,17 @@ class PlantNode(Node):
     def publish_step(self):
         """Odometry of the quad first (it is on the critical path: controller), then the car
         (camera), then /clock."""
-        Clock, Odometry = self._types
-        stamp = ns_to_stamp(self.t_ns(self.k), type(Clock().clock))
+        t_ns = self.t_ns(self.k)
         pos, q, vb, wb = state_to_odometry(self.quad.state)
-        qm = Odometry()
-        qm.header.stamp, qm.header.frame_id, qm.child_frame_id = stamp, "world", "quad/base_link"
-        p = qm.pose.pose
-        p.position.x, p.position.y, p.position.z = pos
-        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
-        tw = qm.twist.twist
-        tw.linear.x, tw.linear.y, tw.linear.z = vb
-        tw.angular.x, tw.angular.y, tw.angular.z = wb
-        self.pub_quad.publish(qm)
-        t = self.t_ns(self.k) / 1e9
+        self.pub_quad.publish(self._quad_cdr.encode(t_ns, pos, q, vb, wb))
+        t = t_ns / 1e9
         self.car.advance_to(t)
         v, w = self.car.velocities(t)
-        cm = Odometry()
-        cm.header.stamp, cm.header.frame_id, cm.child_frame_id = stamp, "world", "car/base_link"
-        cm.pose.pose.position.x, cm.pose.pose.position.y = self.car.pose[:2]
-        o = cm.pose.pose.orientation
-        o.x, o.y, o.z, o.w = quaternion_from_euler(0.0, 0.0, self.car.pose[2])
-        cm.twist.twist.linear.x, cm.twist.twist.angular.z = v, w
-        self.pub_car.publish(cm)
+        x, y, yaw = self.car.pose
+        self.pub_car.publish(self._car_cdr.encode(t_ns, (x, y, 0.0), quaternion_from_euler(0.0, 0.0, yaw), (v, 0.0, 0.0),
+                                                  (0.0, 0.0, w)))
         if self.k % self.clock_every == 0 or self.k >= self.n_steps:
-            c = Clock()
-            c.clock = stamp
-            self.pub_clock.publish(c)
+            self.pub_clock.publish(encode_clock(t_ns))
         self.last_progress = time.monotonic()
         if self.pacing == "realtime":
             self.published_at.append(time.monotonic_ns())
@@ -204,12 +196,16 @@ class PlantNode(Node):
             self.status.update("failed", reason="stalled", detail=why)
             raise SystemExit(EXIT_STALL)
 
-    def on_command(self, msg):
+    def on_command(self, data):
         if self.finished:
             return
-        t = stamp_to_ns(msg.header.stamp)
-        a = msg.accel
-        u = command_from_accel(a)  # (u1, u2 = theta_dd, u3 = phi_dd, u4)
+        try:
+            t, lin, ang = decode_accel_stamped(data)
+        except CdrError as exc:  # not an AccelStamped: counted, logged, ignored
+            self.rejected += 1
+            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        u = command_from_vectors(lin, ang)  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
         if self.pacing == "realtime":
             if self.started and t not in self.command_at:
                 self.command_at[t] = time.monotonic_ns()
@@ -268,12 +264,15 @@ class PlantNode(Node):
             self.get_logger().info(f"done: {self.duration:g} s simulated in {wall:.2f} s wall; "
                                    f"rotor saturation {self.quad.sat.fraction:.4%}; cpu {time.process_time():.2f} s; {timing}")
             self.status.update("done" if not self.keep_alive else "idle", t=self.duration, summary=summary)
+            self.finished = True  # (commands that still arrive are ignored)
             if not self.keep_alive:
                 raise SystemExit(0)
-            self.finished = True
             self.get_logger().info("keep_alive: idle until SIGINT/SIGTERM")
             return
         self.publish_step()
+
+
+NODE = PlantNode  # for flatservo_common.container
 
 
 def main(argv=None) -> int:

@@ -85,6 +85,7 @@ class RecorderNode(Node):
         level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
                         lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
         self.tf = declare(self, "tf", True, "derive /tf and /tf_static from the odometry into the bag")
+
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
         try:
@@ -162,9 +163,12 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
+NODE = RecorderNode  # for flatservo_common.container
+DRAIN_S = 60.0  # on SIGINT/SIGTERM: write everything already queued before closing (up to a minute)
+
+
 def main(argv=None) -> int:
-    # on SIGINT/SIGTERM: write everything already queued before closing (up to a minute)
-    return run_node(RecorderNode, argv, drain_s=60.0)
+    return run_node(RecorderNode, argv, drain_s=DRAIN_S)
 
 
 if __name__ == "__main__":

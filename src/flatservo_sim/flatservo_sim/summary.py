@@ -39,6 +39,7 @@ GROUPS = (
         ("latency_ms_median", "end-to-end latency, median", "ms", 1.0),
         ("deadline_misses", "deadline misses", "steps", 1.0),
         ("cpu_s_per_node", "CPU per node", "s", 1.0),
+        ("cpu_s_per_process", "CPU per process", "s", 1.0),
     )),
     ("recording", (
         ("bag_complete", "every published message in the bag", "", 1.0),

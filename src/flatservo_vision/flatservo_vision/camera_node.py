@@ -22,14 +22,14 @@ from collections import deque
 
 from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, IMAGE, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
+from flatservo_common.msg_cdr import StampPatcher, decode_odometry
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros_common import (
     publisher, subscription, ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, run_node,
 )
-from flatservo_common.ros_conv import odom_pose
-from nav_msgs.msg import Odometry
+from flatservo_common.ros_conv import pose_from_odometry_tuples
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo
 
 from .camera import FrameSchedule, PinholeCamera
@@ -85,7 +85,9 @@ class CameraNode(Node):
         self.pub_info = publisher(self, CAMERA_INFO)
         subscription(self, CAR_ODOM, self.on_car, raw=True)
         subscription(self, QUAD_ODOM, self.on_quad, raw=True)
-        self._CameraInfo, self._Odometry = CameraInfo, Odometry
+        info = camera_info_msg(self.cam, CameraInfo().header, CameraInfo)
+        info.header.frame_id = self.frame_id
+        self._info_cdr = StampPatcher(serialize_message(info))  # the same every frame but for the stamp
         self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
 
     def stamp(self, data):
@@ -126,22 +128,24 @@ class CameraNode(Node):
     def render(self, t, raw):
         i = bisect.bisect_right(self.car_stamps, t) - 1
         try:
-            msg = deserialize_message(raw, self._Odometry)
-            x, y, _, yaw = odom_pose(deserialize_message(self.car_raw[i], self._Odometry))
-        except Exception as exc:  # malformed CDR: rclpy raises several types
+            _, qp, qo, _, _ = decode_odometry(raw)
+            _, cp, co, _, _ = decode_odometry(self.car_raw[i])
+        except CdrError as exc:
             self.rejected += 1
-            self.get_logger().warn(f"odometry rejected: cannot deserialise ({exc})", throttle_duration_sec=2.0)
+            self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
             return
+        x, y, _, yaw = pose_from_odometry_tuples(cp, co)
         ch = CHANNELS[self.encoding]
-        pixels = self.renderer.render(odom_pose(msg), (x, y, yaw))
-        st = msg.header.stamp
-        # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py)
-        self.pub_img.publish(encode_image(st.sec, st.nanosec, self.frame_id, self.cam.height, self.cam.width,
+        pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw))
+        sec, nanosec = divmod(t, 1_000_000_000)
+        # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py, msg_cdr.py)
+        self.pub_img.publish(encode_image(sec, nanosec, self.frame_id, self.cam.height, self.cam.width,
                                           self.encoding, self.cam.width * ch, pixels))
-        info = camera_info_msg(self.cam, msg.header, self._CameraInfo)
-        info.header.frame_id = self.frame_id
-        self.pub_info.publish(info)
+        self.pub_info.publish(self._info_cdr.encode(t))
         self.frames += 1
+
+
+NODE = CameraNode  # for flatservo_common.container
 
 
 def main(argv=None) -> int:

@@ -16,10 +16,12 @@ from collections import Counter
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET, VISION_STATUS
 from flatservo_common.image_cdr import CdrError, decode_image
+from flatservo_common.msg_cdr import PointStampedCodec
 from flatservo_common.ros_common import publisher, subscription, declare, declare_nice, positive, run_node
 from flatservo_common.ros_conv import ns_to_stamp
-from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import CameraInfo
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
 from .ros_image import camera_from_info, image_view
@@ -41,11 +43,24 @@ class DetectorNode(Node):
         self.info_error = None
         self.pub = publisher(self, TARGET)
         self.pub_status = publisher(self, VISION_STATUS)
-        subscription(self, CAMERA_INFO, self.on_info)
+        subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)  # deserialised only when its bytes change
+        self._info_bytes = None
+        self._target_cdr = PointStampedCodec()
         # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
         subscription(self, IMAGE, self.on_image, raw=True)
-        self._types = (PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue)
-        self._Time = type(PointStamped().header.stamp)
+        self._types = (DiagnosticArray, DiagnosticStatus, KeyValue)
+        self._Time = type(DiagnosticArray().header.stamp)
+
+    def on_info_raw(self, data):
+        if len(data) > 12 and data[12:] == self._info_bytes:
+            return  # the same intrinsics as the last camera_info (only the stamp differs)
+        try:
+            msg = deserialize_message(data, CameraInfo)
+        except Exception as exc:  # malformed CDR: rclpy raises several types
+            self.info_error, self._info_bytes = f"camera_info rejected: {exc}", None
+            return
+        self.on_info(msg)
+        self._info_bytes = bytes(data[12:])
 
     def on_info(self, msg):
         try:
@@ -60,7 +75,7 @@ class DetectorNode(Node):
         self.get_logger().warn(f"image rejected: {reason}", throttle_duration_sec=2.0)
 
     def on_image(self, data: bytes):
-        PointStamped, DiagnosticArray, DiagnosticStatus, KeyValue = self._types
+        DiagnosticArray, DiagnosticStatus, KeyValue = self._types
         self.counts["frames"] += 1
         u = v = area = math.nan
         status, text = "rejected", ""
@@ -82,10 +97,7 @@ class DetectorNode(Node):
         except ImageError as exc:
             text = str(exc)
             self.reject(text, exc.kind)
-        out = PointStamped()
-        out.header.stamp, out.header.frame_id = stamp, frame_id
-        out.point.x, out.point.y, out.point.z = float(u), float(v), float(area)
-        self.pub.publish(out)
+        self.pub.publish(self._target_cdr.encode(raw.stamp_ns, frame_id, (float(u), float(v), float(area))))
         st = DiagnosticStatus()
         st.name, st.hardware_id = "flatservo/hood_detector", frame_id
         st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
@@ -95,9 +107,12 @@ class DetectorNode(Node):
                      KeyValue(key="area_px", value=f"{area:.0f}")] + [
             KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
         arr = DiagnosticArray()
-        arr.header = out.header
+        arr.header.stamp, arr.header.frame_id = stamp, frame_id
         arr.status = [st]
         self.pub_status.publish(arr)
+
+
+NODE = DetectorNode  # for flatservo_common.container
 
 
 def main(argv=None) -> int:

@@ -52,6 +52,11 @@ class RenderParams:
             raise ValueError("texture_m_per_px must be > 0 and tile_px >= 64")
 
 
+WRAP_MARGIN_PX = 768
+"""Wrapped margin of the padded ground texture [px]: views up to ~15 m above the ground at the default
+camera (footprint half-diagonal = z * 400 px / fx in metres, 50 px per metre) use the fast path."""
+
+
 @functools.lru_cache(maxsize=4)
 def ground_texture(tile_px: int, m_per_px: float, seed: int) -> np.ndarray:
     """A seeded, tileable ground: asphalt with lane markings, a grass border and stains.
@@ -102,6 +107,11 @@ class SceneRenderer:
         self.car = car or CarGeometry()
         self.p = params or RenderParams()
         self.texture = ground_texture(self.p.tile_px, self.p.texture_m_per_px, self.p.seed)
+        # the texture with a wrapped-around margin on every side: a view whose footprint stays inside
+        # it is sampled with BORDER_REPLICATE, which never reads the border -- the same pixels as
+        # BORDER_WRAP on the tile, bit for bit (tested), at a third of the cost (1.9 -> 0.7 ms a frame)
+        m = self._margin = min(WRAP_MARGIN_PX, self.p.tile_px)
+        self._padded = cv2.copyMakeBorder(self.texture, m, m, m, m, cv2.BORDER_WRAP)
         self._tile_m = self.p.tile_px * self.p.texture_m_per_px
         self._rng = np.random.default_rng(self.p.seed + 1)
         self._noise_bank = None
@@ -182,8 +192,17 @@ class SceneRenderer:
         # texture (col, row) = (X, Y)/r with X = x + a(u - cx) c + b(v - cy) s, Y = y + a(u - cx) s - b(v - cy) c
         M = np.array([[a * c / r, b * s / r, (x - a * cam.cx * c - b * cam.cy * s) / r],
                       [a * s / r, -b * c / r, (y - a * cam.cx * s + b * cam.cy * c) / r]])
-        cv2.warpAffine(self.texture, M, (cam.width, cam.height), dst=out,
-                       flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_WRAP)
+        # texture coordinates of the image corners: inside the padded texture (+2 px for the bilinear
+        # neighbours), the padded copy without border handling; else the tile with BORDER_WRAP
+        uv = M @ np.array([[0.0, cam.width - 1, 0.0, cam.width - 1], [0.0, 0.0, cam.height - 1, cam.height - 1], [1, 1, 1, 1]])
+        m, n = self._margin, self.p.tile_px
+        if uv.min() >= 2 - m and uv.max() <= n + m - 3:
+            M[:, 2] += m
+            cv2.warpAffine(self._padded, M, (cam.width, cam.height), dst=out,
+                           flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+        else:
+            cv2.warpAffine(self.texture, M, (cam.width, cam.height), dst=out,
+                           flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_WRAP)
 
     def render(self, quad_pose, car_pose) -> np.ndarray:
         """Image seen from quad_pose of the car at car_pose, in the configured encoding.

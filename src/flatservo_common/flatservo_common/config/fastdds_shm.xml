@@ -12,6 +12,10 @@
      process) for 20 s was dropped by its peers, which then freed the samples it had not acknowledged:
      a recorder paused for 20 s lost 3159 of 4001 odometry messages. With 60 s a pause of up to ~55 s
      costs nothing; a process that died is noticed after 60 s (run_graph notices a dead node at once).
+     heartbeatPeriod 100 ms (default 3 s): a reliable writer learns that its readers have everything
+     only from their answer to a heartbeat; at the end of a run every node waits for that
+     (ros_common.deliver) -- with 3 s it waited 2.7 s, with 100 ms about 0.1 s. The extra
+     heartbeats are 10 small messages a second per writer.
      Used by every flatservo node unless FASTRTPS_DEFAULT_PROFILES_FILE is already set. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -43,4 +47,9 @@
       <useBuiltinTransports>false</useBuiltinTransports>
     </rtps>
   </participant>
+  <data_writer profile_name="flatservo_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
