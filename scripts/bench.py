@@ -152,7 +152,7 @@ def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
 
 def graph_notes(f) -> str:
     """Why the targets are missed, from the measured figures."""
-    cpu = f.get("cpu_s_total") or sum(v for v in f["cpu_s_per_node"].values() if v)
+    cpu = f.get("cpu_s_total") or sum(v for v in f["cpu_s_per_process"].values() if v)
     cores = os.cpu_count() or 1
     j = f["platform_jitter"]
     late = 100 * j["late_over_5ms"] / j["ticks"]
@@ -191,8 +191,9 @@ def suite_graph(args):
     r3 = lambda v: None if v is None else round(v, 3)  # noqa: E731
     figures = {"realtime_factor": r3(lock["realtime_factor"]), "wall_s": round(lock["wall_s"], 1),
                "flight_realtime_factor": r3(lock.get("flight_realtime_factor")), "flight_wall_s": lock.get("flight_wall_s"),
-               "cpu_s_per_node": lock["cpu_s_per_node"],
-               "cpu_s_total": round(sum(v for v in lock["cpu_s_per_node"].values() if v), 1),
+               "cpu_s_per_node": lock["cpu_s_per_node"], "cpu_s_per_process": lock["cpu_s_per_process"],
+               "cpu_s_per_message_kind": lock["cpu_s_per_message_kind"],
+               "cpu_s_total": round(sum(v for v in lock["cpu_s_per_process"].values() if v), 1),
                "latency8_realtime_factor": r3(lock8["realtime_factor"]),
                "latency8_flight_realtime_factor": r3(lock8.get("flight_realtime_factor")),
                "latency_ms_median": r3(rt["latency_ms_median"]), "latency_ms_p99": r3(rt["latency_ms_p99"]),
@@ -206,9 +207,11 @@ def suite_graph(args):
             f"| lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run | {figures['wall_s']} s | - |\n"
             f"| real-time factor, whole run (start-up and bag closing included) | {figures['realtime_factor']}x | >= 4x, goal 5x "
             f"({met(figures['realtime_factor'] >= 4)}) |\n"
-            f"| total CPU, all nodes | {figures['cpu_s_total']} s | <= 90 s ({met(figures['cpu_s_total'] <= 90)}) |\n"
+            f"| total CPU, all processes | {figures['cpu_s_total']} s | <= 90 s ({met(figures['cpu_s_total'] <= 90)}) |\n"
             f"| real-time factor, flight alone ({figures['flight_wall_s']} s) | {figures['flight_realtime_factor']}x | - |\n"
-            + "".join(f"| CPU, {n} | {v} s | - |\n" for n, v in figures["cpu_s_per_node"].items())
+            + "".join(f"| CPU, process {n.replace(',', ', ')} | {v} s | - |\n" for n, v in figures["cpu_s_per_process"].items())
+            + "".join(f"| CPU, node {n} (its callbacks) | {v} s | - |\n" for n, v in figures["cpu_s_per_node"].items())
+            + "".join(f"| CPU, callbacks taking `{k}` | {v} s | - |\n" for k, v in figures["cpu_s_per_message_kind"].items())
             + f"| lockstep, `--latency-steps 8` (40 ms image latency): real-time factor whole / flight | "
             f"{figures['latency8_realtime_factor']}x / {figures['latency8_flight_realtime_factor']}x | - |\n"
             f"| `--realtime` end-to-end latency (pose stamp -> first command using the frame) median / p99 | "

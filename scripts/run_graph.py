@@ -42,6 +42,7 @@ PROCESS_LAYOUTS = {
     # process per message -- the lockstep graph's main cost on this platform (docs/benchmarks.md 'graph').
     # The recorder keeps its own process (it must survive, and be paused, on its own; zstd on the other core).
     "composed": (("sim", ("plant", "camera", "detector", "ibvs", "controller")), ("recorder", ("recorder",))),
+    "single": (("sim", ("plant", "camera", "detector", "ibvs", "controller", "recorder")),),
     # isolated: one process per node (fault isolation; kill or pause one node)
     "isolated": None,
 }
@@ -207,7 +208,7 @@ class Graph:
     each of its nodes' NODE.log links to it."""
 
     def __init__(self, env, log_dir: Path, params: dict, groups=None):
-        self.env, self.log_dir, self.procs, self.logs = env, log_dir, {}, []
+        self.env, self.log_dir, self.procs, self.logs, self.labels = env, log_dir, {}, [], {}
         modules = dict(NODES)
         groups = groups or [(name, [name]) for name, _ in NODES]
         for label, members in groups:
@@ -233,13 +234,21 @@ class Graph:
                     link.unlink(missing_ok=True)
                     link.symlink_to(f"{label}.log")
                     self.logs.append(m)
-                self.procs[m] = (proc, log)
+                self.procs[m], self.labels[m] = (proc, log), label
         self.pidfds = {}
         for name, (proc, _) in self.procs.items():  # readable when the process exits (Linux >= 5.3)
             try:
                 self.pidfds[name] = os.pidfd_open(proc.pid)
             except (AttributeError, OSError):
                 self.pidfds[name] = None
+
+    def describe(self, name) -> str:
+        """'node NAME', or for a node of a container 'process LABEL (its nodes)'."""
+        proc = self.procs[name][0]
+        mates = [n for n, (p, _) in self.procs.items() if p is proc]
+        if len(mates) == 1:
+            return f"node '{name}'"
+        return f"process '{self.labels[name]}' ({', '.join(mates)})"
 
     def status(self, name) -> dict:
         """The node's status file (ros_common.StatusFile): phase, progress, at exit its publish counts."""
@@ -275,6 +284,7 @@ class Graph:
             if p.poll() is None:
                 try:
                     os.killpg(p.pid, signal.SIGINT)
+                    os.killpg(p.pid, signal.SIGCONT)  # a stopped process (SIGSTOP) handles the SIGINT only when continued
                 except ProcessLookupError:
                     pass
         end = time.monotonic() + timeout
@@ -306,7 +316,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                         wind_mps=args.wind, pacing=pacing)
     common = {"use_sim_time": "true"}
     params = {
-        "plant": dict(common, scenario=str(sc.source), seed=args.seed, duration=float(duration),
+        # the plant is the clock's source and the recorder records /clock as data: neither runs on it
+        "plant": dict(common, use_sim_time="false", scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
                       expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
@@ -319,7 +330,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:
-        params["recorder"] = dict(common, bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+        params["recorder"] = dict(common, use_sim_time="false", bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published
@@ -374,6 +385,10 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
     """Until the plant is done (or a node dies, or a signal): 0, 1 (a node failed) or 128 + signal."""
     progress = Progress(graph, duration, args.progress_every, args.quiet)
     kept_alive = False
+    # the plant's own watchdog stops a run whose commands stop coming after step_timeout; this one, a run
+    # whose plant process itself stopped (its status file, refreshed while it steps or waits on a blocked
+    # publish, goes silent while the phase says running)
+    silent_s = 2 * args.step_timeout + 5.0
     try:
         while True:
             graph.wait_any(PROGRESS_PERIOD_S, wake_r)  # a node's exit, a signal, or time for a progress line
@@ -392,13 +407,18 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
                 continue
             if states["plant"] is not None:
                 if states["plant"] != 0:
-                    print(f"\nplant exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
+                    print(f"\n{graph.describe('plant')} exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
                     return 1
                 return 0  # (the others deliver what they published, acknowledged, when they are stopped)
             dead = [n for n, s in states.items() if s is not None]
             if dead:
                 n = dead[0]
-                print(f"\nnode '{n}' died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)
+                print(f"\n{graph.describe(n)} died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)
+                return 1
+            st = graph.status("plant")  # a process that stopped (SIGSTOP, a deadlock) reports nothing, exits never
+            if st.get("phase") == "running" and time.monotonic() - st.get("wall", time.monotonic()) > silent_s:
+                print(f"\nstalled: {graph.describe('plant')} has not reported progress for {silent_s:g} s (its status file); "
+                      f"last log lines:\n{graph.tail('plant')}", file=sys.stderr)
                 return 1
             progress.show()
     finally:
@@ -439,6 +459,11 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     # per process: the whole process (what the machine spent), the nodes it held named by its label
     metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}
     metrics["cpu_s_per_process"] = {st.get("process", n): st.get("process_cpu_s", st.get("cpu_s")) for n, st in statuses.items()}
+    kinds = {}  # CPU of the callbacks per message kind (topic), over every process
+    for st in statuses.values():
+        for k, v in (st.get("process_cpu_s_by_kind") or {}).items():
+            kinds[k] = round(kinds.get(k, 0.0) + v, 3)
+    metrics["cpu_s_per_message_kind"] = dict(sorted(kinds.items(), key=lambda kv: -kv[1]))
     metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
     if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
         metrics["flight_wall_s"] = sim_wall

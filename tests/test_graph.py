@@ -153,18 +153,24 @@ def test_sigint_stops_everything_and_closes_the_bag(tmp_path, sig, code):
     assert counts["/controller/command"] > 200
 
 
-def test_a_dying_node_stops_the_run_and_is_named(tmp_path):
-    p = run_graph(tmp_path, "--scenario", SHORT, wait=False)
+@pytest.mark.parametrize("layout, named", [("isolated", "node 'detector' died"),
+                                           ("composed", "process 'sim' (plant, camera, detector, ibvs, controller) exited")])
+def test_a_dying_node_stops_the_run_and_is_named(tmp_path, layout, named):
+    p = run_graph(tmp_path, "--scenario", SHORT, "--processes", layout, wait=False)
     started(p, tmp_path, 0.0)
     flying(p, tmp_path, 0.5)  # after the start-up check: the flight has begun
     os.kill(json.loads((tmp_path / "pids.json").read_text())["detector"], signal.SIGKILL)
     out, err = p.communicate(timeout=120)
-    assert p.returncode == 1 and "detector" in err, out + err
+    assert p.returncode == 1 and named in err, out + err
     assert_no_orphans(tmp_path)
 
 
-def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
-    p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", wait=False)
+@pytest.mark.parametrize("layout, named", [("isolated", "stalled: no /controller/command"),
+                                           ("composed", "stalled: process 'sim' (plant, camera, detector, ibvs, controller) has not")])
+def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path, layout, named):
+    """isolated: the detector stopped, the plant's watchdog names the step it waits for; composed: the
+    whole process stopped, run_graph's own watchdog (its status file went silent)."""
+    p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", "--processes", layout, wait=False)
     started(p, tmp_path, 0.0)
     flying(p, tmp_path, 0.5)  # after the start-up check: the flight has begun
     pid = json.loads((tmp_path / "pids.json").read_text())["detector"]
@@ -176,7 +182,7 @@ def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path):
             os.kill(pid, signal.SIGCONT)
         except ProcessLookupError:
             pass
-    assert p.returncode == 1 and "stalled" in err, out + err
+    assert p.returncode == 1 and named in err, out + err
     assert_no_orphans(tmp_path)
 
 

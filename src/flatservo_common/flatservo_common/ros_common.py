@@ -124,8 +124,14 @@ def publisher(node, topic: str):
     from .graph_table import topic_spec
     from .ros_introspect import message_class
 
+    from rclpy.event_handler import PublisherEventCallbacks
+
     msgtype, kind = topic_spec(topic)
-    return node.create_publisher(message_class(msgtype), topic, qos(kind))
+    # no QoS-event handlers (rclpy's default: an incompatible-QoS warning): the table fixes every graph
+    # pair's QoS, a foreign endpoint with an incompatible QoS is warned about on its own side, and each
+    # handler is an entity every wake-up of the executor has to look at (~3 us a handler in Python)
+    return node.create_publisher(message_class(msgtype), topic, qos(kind),
+                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
 def subscription(node, topic: str, callback, raw: bool = False):
@@ -134,8 +140,11 @@ def subscription(node, topic: str, callback, raw: bool = False):
     from .graph_table import topic_spec
     from .ros_introspect import message_class
 
+    from rclpy.event_handler import SubscriptionEventCallbacks
+
     msgtype, kind = topic_spec(topic)
-    return node.create_subscription(message_class(msgtype), topic, callback, qos(kind), raw=raw)
+    return node.create_subscription(message_class(msgtype), topic, callback, qos(kind), raw=raw,
+                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
 class ParameterError(ValueError):
@@ -279,6 +288,8 @@ def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status
                         raise PublishFailed() from None
                     if failures[_topic] % 50 == 1:
                         log.warn(f"{_topic}: a subscriber is not keeping up (publish blocked); waiting for it")
+                    if status is not None:  # alive, waiting: what run_graph's silence watchdog looks at
+                        status.update(publish_blocked=_topic)
             counts[_topic] += 1  # after: a publish that failed was not sent
         pub.publish = publish
     return counts, failures
@@ -329,7 +340,7 @@ def read_status(path) -> dict:
         return {}
 
 
-def write_status(node, phase: str = "exited", cpu_s: float | None = None, process: str = "") -> None:
+def write_status(node, phase: str = "exited", cpu_s: float | None = None, process: str = "", cpu_by_kind=None) -> None:
     """At exit: the node's final status with its publish counts (what run_graph checks the bag against),
     its CPU (cpu_s: the process's, or in a container the executor's account of its callbacks) and the
     process's (process_cpu_s; `process` names the nodes that shared it)."""
@@ -341,8 +352,9 @@ def write_status(node, phase: str = "exited", cpu_s: float | None = None, proces
     import time
 
     proc = round(time.process_time(), 3)
+    extra = {} if not cpu_by_kind else {"process_cpu_s_by_kind": {k: round(v, 3) for k, v in cpu_by_kind.items()}}
     r.status.update(phase, force=True, published=r.published, publish_failures=r.publish_failures,
-                    cpu_s=proc if cpu_s is None else round(cpu_s, 3), process_cpu_s=proc, process=process or r.name)
+                    cpu_s=proc if cpu_s is None else round(cpu_s, 3), process_cpu_s=proc, process=process or r.name, **extra)
 
 
 def declare_double_array(node, name: str, description: str = "") -> list:
@@ -469,7 +481,7 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
             executor = SingleThreadedExecutor()
         else:
             from .ros_executor import LeanExecutor
-            executor = LeanExecutor(account=len(nodes) > 1)
+            executor = LeanExecutor(account=True)  # (two thread-time reads per callback: ~1 us)
         for node in nodes:
             executor.add_node(node)
         import gc
@@ -491,6 +503,7 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
         return 0
     finally:
         cpu = getattr(executor, "cpu_s", None) if len(nodes) > 1 else None
+        kinds = getattr(executor, "cpu_by_kind", None)
         names = ",".join(n.get_name() for n in nodes)
         for node in nodes:
             r = getattr(node, "readiness", None)
@@ -501,7 +514,7 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
         for node in nodes:
             try:
                 write_status(node, cpu_s=None if cpu is None else cpu.get(node.get_name(), 0.0),
-                             process=names)
+                             process=names, cpu_by_kind=kinds if node is nodes[0] else None)
             except OSError as exc:
                 print(f"[ERROR] cannot write the status file: {exc}", file=sys.stderr, flush=True)
             node.destroy_node()

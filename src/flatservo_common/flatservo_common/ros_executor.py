@@ -25,10 +25,13 @@ had received), for at most `drain_s`, then returns.
 """
 from __future__ import annotations
 
+SERVICES_EVERY = 16
+
 
 class LeanExecutor:
-    """account=True (several nodes in one process): the thread CPU time of each node's callbacks is
-    summed in cpu_s {node name: seconds}, so a container can report CPU per node."""
+    """account=True: the thread CPU time of each node's callbacks is summed in cpu_s {node name: s} (a
+    container reports CPU per node from it) and per message kind in cpu_by_kind {topic: s} (the
+    callbacks that took that topic, including what they computed and published; 'timers')."""
 
     def __init__(self, context=None, account: bool = False):
         import rclpy
@@ -39,7 +42,7 @@ class LeanExecutor:
         self._nodes = []
         self._dirty = True
         self.account = account
-        self.cpu_s = {}
+        self.cpu_s, self.cpu_by_kind = {}, {}
 
     def add_node(self, node) -> bool:
         if node in self._nodes:
@@ -66,8 +69,8 @@ class LeanExecutor:
 
     def _entities(self):
         n = self._nodes
-        self._owner = {id(e): node.get_name() for node in n
-                       for e in (*node.subscriptions, *node.timers, *node.services, *node.waitables)}
+        self._owner = {id(e): (node.get_name(), getattr(e, "topic_name", "timers")) for node in n
+                       for e in (*node.subscriptions, *node.timers)}
         for node in n:
             self.cpu_s.setdefault(node.get_name(), 0.0)
         return ([s for node in n for s in node.subscriptions], [t for node in n for t in node.timers],
@@ -76,9 +79,11 @@ class LeanExecutor:
     def _charge(self, entity, t0: float) -> None:
         import time
 
-        name = self._owner.get(id(entity))
-        if name is not None:
-            self.cpu_s[name] += time.thread_time() - t0
+        owner = self._owner.get(id(entity))
+        if owner is not None:
+            dt = time.thread_time() - t0
+            self.cpu_s[owner[0]] += dt
+            self.cpu_by_kind[owner[1]] = self.cpu_by_kind.get(owner[1], 0.0) + dt
 
     def spin(self, stop=lambda: False, drain_s: float = 2.0) -> None:
         from rclpy.event_handler import EventHandler
@@ -90,6 +95,7 @@ class LeanExecutor:
         import time
 
         account, clock = self.account, time.thread_time
+        it = 0
         ctx = self._context
         ws = None
         self._dirty = True  # (a second spin() builds its own wait set)
@@ -109,13 +115,18 @@ class LeanExecutor:
                 # Python add_to_wait_set / is_ready (a context manager each) cost ~3 us per handler per wake-up
                 events = [(w, w._EventHandler__event) for w in waitables if isinstance(w, EventHandler)]
                 others = [w for w in waitables if not isinstance(w, EventHandler)]
+            # services (each node's ~7 parameter services: ~35 in a container) are looked at on every
+            # SERVICES_EVERY-th wake-up and after every idle one (a request waits a few ms at most)
+            with_srvs = it % SERVICES_EVERY == 0
+            it += 1
             ws.clear_entities()
             for s in subs:
                 ws.add_subscription(s.handle)
             for t in timers:
                 ws.add_timer(t.handle)
-            for s in srvs:
-                ws.add_service(s.handle)
+            if with_srvs:
+                for s in srvs:
+                    ws.add_service(s.handle)
             ws.add_guard_condition(self._sigint_gc.handle)
             ev_index = [ws.add_event(h) for _, h in events]
             for w in others:
@@ -145,7 +156,10 @@ class LeanExecutor:
                         t.callback()
                         if account:
                             self._charge(t, t0)
-            ready = ws.get_ready_entities("service")
+            ready_s = ws.get_ready_entities("service") if with_srvs else ()
+            if not (ready_s or ready or ws.get_ready_entities("subscription")):
+                it = 0  # idle: the services next time
+            ready = ready_s
             if ready:
                 for s in srvs:
                     if s.handle.pointer in ready:

@@ -28,6 +28,7 @@ from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns, odometry_pose
 from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -51,7 +52,13 @@ def _rosbags_qos(kind: str):
 DERIVED_KEY = "flatservo_derived"
 DERIVED = {"/tf": "derived by the recorder from /quad/odom and /car/odom (flatservo_common.frames), one per odometry message",
            "/tf_static": "derived by the recorder: quad/base_link -> quad/gimbal (identity)"}
-COMPRESSION = "zstd"
+COMPRESSION = "lz4"
+"""Chunk compression of the bag, measured on the default mission's images (31 frames spread over a
+200 s run, one frame = one chunk): zstd level 3 4.7 ms a frame, ratio 0.232 (1.20 GiB for the 200 s
+mission); zstd 1 2.5 ms, 0.303 (1.56 GiB); lz4 1.6 ms, 0.405 (2.09 GiB); none 5.3 GiB. lz4 by default:
+the recorder is the graph's biggest CPU user and shares 2 cores with the control loop; lz4 costs
+~19 CPU-s less than zstd 3 per 200 s. `compression:=zstd` (+ `compression_level`) for smaller bags.
+(rosbag2's own default is no compression.)"""
 ZSTD_LEVEL = 3
 
 
@@ -109,7 +116,7 @@ class RecorderNode(Node):
             conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
             self.counts[topic] = 0
             self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
-                                     qos(kind), raw=True)
+                                     qos(kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         if self.tf:
             self._tf_setup(ts)
         self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))

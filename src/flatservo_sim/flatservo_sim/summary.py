@@ -40,6 +40,7 @@ GROUPS = (
         ("deadline_misses", "deadline misses", "steps", 1.0),
         ("cpu_s_per_node", "CPU per node", "s", 1.0),
         ("cpu_s_per_process", "CPU per process", "s", 1.0),
+        ("cpu_s_per_message_kind", "CPU of the callbacks per message kind", "s", 1.0),
     )),
     ("recording", (
         ("bag_complete", "every published message in the bag", "", 1.0),
