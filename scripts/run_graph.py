@@ -41,8 +41,11 @@ PROCESS_LAYOUTS = {
     # flatservo_common.container): Fast DDS delivers between them in-process, without waking another
     # process per message -- the lockstep graph's main cost on this platform (docs/benchmarks.md 'graph').
     # The recorder keeps its own process (it must survive, and be paused, on its own; zstd on the other core).
-    "composed": (("sim", ("plant", "camera", "detector", "ibvs", "controller")), ("recorder", ("recorder",))),
-    "single": (("sim", ("plant", "camera", "detector", "ibvs", "controller", "recorder")),),
+    # (in this order: the executor serves a ready odometry to ibvs and controller before the camera renders)
+    "composed": (("sim", ("plant", "ibvs", "controller", "camera", "detector")), ("recorder", ("recorder",))),
+    # split: the control loop (plant, ibvs, controller) and the image pipeline (camera, detector) in a
+    # process each, so that rendering a frame never delays a control step (--realtime's default)
+    "split": (("control", ("plant", "ibvs", "controller")), ("vision", ("camera", "detector")), ("recorder", ("recorder",))),
     # isolated: one process per node (fault isolation; kill or pause one node)
     "isolated": None,
 }
@@ -80,9 +83,10 @@ def build_parser():
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
                    help="fixed image-pipeline latency in control steps (default: the scenario's camera.latency_s, "
                         "else flatservo_common.timegrid.LATENCY_STEPS)")
-    p.add_argument("--processes", choices=tuple(PROCESS_LAYOUTS), default="composed",
-                   help="composed: plant, camera, detector, ibvs and controller in one process (a component container), "
-                        "the recorder in its own; isolated: one process per node (default: %(default)s)")
+    p.add_argument("--processes", choices=("auto",) + tuple(PROCESS_LAYOUTS), default="auto",
+                   help="composed: plant, ibvs, controller, camera and detector in one process (a component container), "
+                        "the recorder in its own; split: control loop, image pipeline and recorder a process each; "
+                        "isolated: one process per node; auto: composed in lockstep, split with --realtime (default)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
@@ -300,6 +304,14 @@ class Graph:
             fd = self.pidfds.pop(n, None) if hasattr(self, "pidfds") else None
             if fd is not None:
                 os.close(fd)
+
+
+def layout_of(args) -> str:
+    """--processes auto: composed in lockstep (the fewest wake-ups per step), split with --realtime
+    (rendering a frame must not hold up a control step: measured in docs/benchmarks.md 'graph')."""
+    if args.processes != "auto":
+        return args.processes
+    return "split" if args.realtime else "composed"
 
 
 class UsageError(ValueError):
@@ -537,7 +549,7 @@ def main(argv=None) -> int:
     signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
-        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[args.processes])
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[layout_of(args)])
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 1

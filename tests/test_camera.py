@@ -110,3 +110,29 @@ def test_camera_info_fields_and_validation():
         PinholeCamera(fx=-1)
     with pytest.raises(ValueError, match="size"):
         PinholeCamera(width=0)
+
+
+def test_padded_ground_matches_the_wrapped_tile():
+    """The renderer's fast path (a wrapped margin around the texture, no border handling) draws the
+    ground the tile with BORDER_WRAP draws: within one grey level (the interpolation's rounding of a
+    shifted coordinate), on at most 1 % of the pixels; above the margin's reach it is the wrap path."""
+    import cv2
+
+    from flatservo_vision.scene import WRAP_MARGIN_PX, SceneRenderer
+
+    r = SceneRenderer(PinholeCamera(640, 480, 400, 400, 320, 240))
+    cam, rng = r.camera, np.random.default_rng(5)
+    out, ref = np.empty((480, 640, 3), np.uint8), np.empty((480, 640, 3), np.uint8)
+    for z in list(rng.uniform(0.5, 14.0, 40)) + [40.0]:
+        x, y, psi = rng.uniform(-500, 500), rng.uniform(-500, 500), rng.uniform(-4, 4)
+        r._ground((x, y, z, psi), out)
+        c, s, m = math.cos(psi), math.sin(psi), r.p.texture_m_per_px
+        x, y, a = x % r._tile_m, y % r._tile_m, z / cam.fx
+        M = np.array([[a * c / m, a * s / m, (x - a * cam.cx * c - a * cam.cy * s) / m],
+                      [a * s / m, -a * c / m, (y - a * cam.cx * s + a * cam.cy * c) / m]])
+        cv2.warpAffine(r.texture, M, (640, 480), dst=ref, flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                       borderMode=cv2.BORDER_WRAP)
+        d = np.abs(out.astype(int) - ref)
+        assert d.max() <= 1 and (d.max(axis=2) > 0).mean() < 0.01, (z, d.max(), (d.max(axis=2) > 0).mean())
+        if z * 400 / cam.fx / m > WRAP_MARGIN_PX + 400:  # footprint beyond the margin: the exact wrap path
+            assert d.max() == 0

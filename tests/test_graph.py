@@ -95,15 +95,28 @@ def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
 
 
 def test_graph_is_deterministic(tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    a.mkdir(), b.mkdir()
-    pa = run_graph(a, "--scenario", SHORT, "--duration", "8", "--seed", "3", wait=False)
-    pb = run_graph(b, "--scenario", SHORT, "--duration", "8", "--seed", "3", wait=False)  # at once: own domains
-    for p in (pa, pb):
+    """The same run three times at once (own domains), with the nodes composed in one process, split in
+    three, and one process per node: bit-identical commands and detections (lockstep does not depend on
+    timing, nor on which process a node runs in)."""
+    runs = {layout: tmp_path / layout for layout in ("composed", "split", "isolated")}
+    procs = []
+    for layout, d in runs.items():
+        d.mkdir()
+        procs.append(run_graph(d, "--scenario", SHORT, "--duration", "8", "--seed", "3", "--processes", layout, wait=False))
+    for p in procs:
         out, err = p.communicate(timeout=600)
         assert p.returncode == 0, out + err
-    ca, cb = commands(a / "bag"), commands(b / "bag")
-    assert len(ca) == 8 * 200 + 1 and ca == cb  # bit-identical command streams
+    ca, cb, cc = (commands(d / "bag") for d in runs.values())
+    assert len(ca) == 8 * 200 + 1 and ca == cb == cc  # bit-identical command streams
+    ta, tb, tc = (detections(d / "bag") for d in runs.values())
+    assert len(ta) == 8 * 30 + 1 and ta == tb == tc
+
+
+def detections(bag):
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as r:
+        return [bytes(raw)[12:] for c, t, raw in r.messages(connections=[c for c in r.connections if c.topic == "/vision/target"])]
 
 
 def plant_phase(tmp):
@@ -154,7 +167,7 @@ def test_sigint_stops_everything_and_closes_the_bag(tmp_path, sig, code):
 
 
 @pytest.mark.parametrize("layout, named", [("isolated", "node 'detector' died"),
-                                           ("composed", "process 'sim' (plant, camera, detector, ibvs, controller) exited")])
+                                           ("composed", "process 'sim' (plant, ibvs, controller, camera, detector) exited")])
 def test_a_dying_node_stops_the_run_and_is_named(tmp_path, layout, named):
     p = run_graph(tmp_path, "--scenario", SHORT, "--processes", layout, wait=False)
     started(p, tmp_path, 0.0)
@@ -166,7 +179,7 @@ def test_a_dying_node_stops_the_run_and_is_named(tmp_path, layout, named):
 
 
 @pytest.mark.parametrize("layout, named", [("isolated", "stalled: no /controller/command"),
-                                           ("composed", "stalled: process 'sim' (plant, camera, detector, ibvs, controller) has not")])
+                                           ("composed", "stalled: process 'sim' (plant, ibvs, controller, camera, detector) has not")])
 def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path, layout, named):
     """isolated: the detector stopped, the plant's watchdog names the step it waits for; composed: the
     whole process stopped, run_graph's own watchdog (its status file went silent)."""
@@ -316,6 +329,40 @@ def test_parameters_are_served_by_a_running_node(tmp_path):
         assert list(values[2].double_array_value) == [4.0, 6.0, 4.0, 1.0]  # Table 1, the paper mode's default
     finally:
         node.stop()
+        ros.close()
+
+
+def test_a_container_runs_several_nodes_with_their_own_parameters(tmp_path):
+    """flatservo_common.container: two nodes in one process, node-scoped parameters, both serving
+    `ros2 param get`; a module that is not a node module is refused (exit 2)."""
+    import subprocess
+
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from ros_helpers import RosTestContext
+
+    bad = subprocess.run([sys.executable, "-m", "flatservo_common.container", "json"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "not a flatservo node module" in bad.stderr, bad.stdout + bad.stderr
+    ros = RosTestContext()
+    log = open(tmp_path / "container.log", "w")
+    p = subprocess.Popen([sys.executable, "-m", "flatservo_common.container", "flatservo_control.controller_node",
+                          "flatservo_vision.detector_node", "--ros-args", "-p", "controller:mode:=paper",
+                          "-p", "controller:k11:=12.0", "-p", "detector:min_area_px:=12.5"],
+                         env=ros.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        for node, names, check in (("controller", ["mode", "k11"], lambda v: v[0].string_value == "paper" and v[1].double_value == 12.0),
+                                   ("detector", ["min_area_px"], lambda v: v[0].double_value == 12.5)):
+            client = AsyncParameterClient(ros.node, node)
+            assert client.wait_for_services(timeout_sec=30), (tmp_path / "container.log").read_text()
+            fut = client.get_parameters(names)
+            assert ros.spin_until(fut.done, 30), f"{node}: no answer to get_parameters"
+            assert check(fut.result().values), (node, fut.result().values)
+        assert p.poll() is None
+    finally:
+        os.killpg(p.pid, signal.SIGINT)
+        assert p.wait(timeout=30) == 0, (tmp_path / "container.log").read_text()
+        log.close()
         ros.close()
 
 

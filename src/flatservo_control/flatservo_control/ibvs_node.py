@@ -18,8 +18,12 @@ ibvs -> controller -> plant critical path on steps without a due frame. Odometry
 run_graph) stops at the scenario's last step. Odometry is subscribed raw and deserialised only
 for the first message and the frames' poses.
 
-sync = latest (run_graph --realtime): never wait. Each reference (computed when the odometry of
-the step before arrives, or its own off the grid) includes every detection that has arrived by then
+sync = latest (run_graph --realtime): never wait long. Each reference is computed when the odometry
+of the step before arrives (off the plant -> controller critical path) and includes every detection
+that has arrived by then -- except the references after a frame's pose: they wait for that frame's
+detection, at most hold_max_s (1.5 ms) after the next odometry, so that the detection
+reaches the next command (its deadline is one step later) instead of the one two or three steps on
+(measured: docs/benchmarks.md 'graph').
 (in stamp order; one older than a detection already used is dropped and counted). The reference's t_meas says which frame it
 includes, so the end-to-end latency can be measured.
 
@@ -48,7 +52,7 @@ from flatservo_common.car_model import CarGeometry
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, decode_point_stamped, finite_or_nan
 from flatservo_common.occlusion import CameraFaults
-from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
+from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, nonneg, positive, run_node
 from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
@@ -79,6 +83,9 @@ class IBVSNode(Node):
         self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
         dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
         self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
+        self.hold_max = d("hold_max_s", 0.0015, "sync=latest: how long after the next odometry the reference of the step "
+                          "after a frame's pose may wait for that frame's detection [wall s] (0: not at all)", nonneg, ">= 0")
+        self.hold = None  # sync=latest: the frame stamp whose detection the held references wait for
         self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
                       lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
         use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
@@ -122,6 +129,9 @@ class IBVSNode(Node):
         from rclpy.clock import Clock as RosClock
         from rclpy.clock import ClockType
         self.create_timer(0.1, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        # sync=latest: the end of a wait for a frame's detection (hold_max_s); armed by reset(), one shot
+        self.hold_timer = self.create_timer(max(self.hold_max, 1e-4), self.release_hold, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self.hold_timer.cancel()
 
     def grid(self, k):
         return step_stamp_ns(k, self.control_rate)
@@ -157,6 +167,13 @@ class IBVSNode(Node):
                 self.pending.append(self.grid(self.k_sched))
         elif self.k_max is None or t <= self.grid(self.k_max):
             self.pending.append(t)
+        if self.sync == "latest" and self.hold_max > 0:
+            if due:
+                if self.hold is not None:  # (a newer frame: the older one's wait is over)
+                    self.release_hold()
+                self.hold = t
+            elif self.hold is not None and self.hold_timer.is_canceled():
+                self.hold_timer.reset()  # the next step's command waits for the detection at most hold_max_s more
         self.process()
 
     def start_generator(self):
@@ -214,7 +231,15 @@ class IBVSNode(Node):
             return
         self.detections[t] = point
         if self.sync == "stamps":
-            self.process()  # sync=latest: detections are used at the next odometry
+            self.process()
+        elif self.hold is not None and t >= self.hold:  # the awaited frame: the held references go now, with it
+            self.release_hold()
+
+    def release_hold(self):
+        self.hold_timer.cancel()
+        if self.hold is not None:
+            self.hold = None
+            self.process()
 
     def use_arrived(self, tk):
         """sync=latest: apply every detection that has arrived with a stamp <= tk, oldest first."""
@@ -236,6 +261,8 @@ class IBVSNode(Node):
         while self.pending:
             tk = self.pending[0]
             if self.sync == "latest":
+                if self.hold is not None and tk > self.hold:
+                    return  # the step after a frame's pose: wait for its detection (on_target) or the next odometry
                 self.use_arrived(tk)
             while self.frames and self.frames[0] <= tk - lat:
                 tf = self.frames[0]
