@@ -151,28 +151,27 @@ def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
 
 
 def graph_notes(f) -> str:
-    """Why the targets are missed, from the measured figures."""
+    """What the figures say, from the measured figures: how the speed was reached, or why not."""
     cpu = f.get("cpu_s_total") or sum(v for v in f["cpu_s_per_process"].values() if v)
     cores = os.cpu_count() or 1
     j = f["platform_jitter"]
     late = 100 * j["late_over_5ms"] / j["ticks"]
     miss = 100 * f["deadline_misses"] / f["steps"]
-    gain = 100 * (f["latency8_realtime_factor"] / f["realtime_factor"] - 1)
-    out = (f"\nWhy 4x is out of reach here: the lockstep run used {cpu:.0f} CPU-s for 200 s of flight, so on {cores} cores "
-           f"that run could not have gone faster than {cores * 200 / cpu:.2f}x; 4x would need {cpu / 50:.1f} cores at this cost. "
-           "Where it goes (py-spy: `bench.py profile`, section 'profile'): Fast DDS publish and wait calls (every message is a "
-           "reliable write to 2-6 readers and a wake-up of each), the renderer's ground warp, zstd in the recorder. "
-           f"The lockstep flight is also latency-bound: `--latency-steps 8` overlaps the image pipeline with 8 control steps "
-           f"and gains {gain:.0f} %.\n")
-    if late > 0.5:
-        out += (f"\nWhy the realtime targets are missed: the machine itself wakes a bare 200 Hz Python loop more than 5 ms "
-                f"late on {late:.1f} % of its ticks (p99 {j['lateness_ms_p99']} ms) -- every such stall of the plant or the "
-                "controller is a deadline miss or an overrun.\n")
+    out = (f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on {cores} cores (so at most {cores * 200 / cpu:.2f}x at this "
+           "cost). Where it went before and what took it away (docs/benchmarks.md notes, issue 10): every message between "
+           "processes wakes a thread in the receiving one, and a wake-up costs ~50-100 us of CPU on this platform "
+           "(measured: an Odometry ping-pong took 250 us of CPU per round trip between two processes, 73 us between two "
+           "nodes of one process) -- so the five nodes of the 200 Hz loop run composed in one process (`--processes`, "
+           "flatservo_common.container), the recorder in its own; the 200 Hz messages are hand-encoded CDR "
+           "(flatservo_common.msg_cdr) instead of rclpy's generic conversion; the ground texture is pre-wrapped (no "
+           "BORDER_WRAP in the warp); the bag's chunks are lz4.\n")
+    if miss > 100 * j["late_over_5ms"] / j["ticks"] + 1 or (f["latency_ms_median"] or 1e9) > 10:
+        out += (f"\nRealtime: {miss:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late:.1f} % of its ticks); "
+                "the latency is render + image transport + detection + the wait for the next control step.\n")
     else:
-        out += (f"\nWhy the realtime targets are missed: not the platform (a bare 200 Hz loop was late on {late:.1f} % of its "
-                f"ticks) but the graph's own load: {miss:.1f} % of the steps missed with six processes sharing {cores} cores "
-                "at the CPU cost above; the latency is render + image transport + detection + one control step of "
-                "look-ahead (5 ms) + the wait for the next step.\n")
+        out += (f"\nRealtime (`--processes split`, the default with --realtime: rendering never holds up a control step): "
+                f"{miss:.2f} % of the steps missed; the references after a frame's pose wait up to 1.5 ms for its "
+                "detection (ibvs `hold_max_s`), so it reaches the next command.\n")
     return out
 
 
@@ -312,7 +311,10 @@ def suite_profile(args):
             except subprocess.TimeoutExpired:
                 continue
             raise SystemExit(f"run_graph exited {run.returncode} before the flight began: {run.stderr.read()}")
-        pids = json.loads((tmp / "graph.json").read_text())["pids"]
+        by_pid = {}
+        for n, pid in json.loads((tmp / "graph.json").read_text())["pids"].items():  # nodes of a container share a pid
+            by_pid.setdefault(pid, []).append(n)
+        pids = {"+".join(ns): pid for pid, ns in by_pid.items()}
         spies = {n: subprocess.Popen([spy, "record", "--nonblocking", "-r", "50", "-d", str(int(secs)), "-f", "raw",
                                       "-o", str(tmp / f"{n}.txt"), "-p", str(pid)],
                                      stdout=open(tmp / f"{n}.spy.log", "w"), stderr=subprocess.STDOUT)

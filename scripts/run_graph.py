@@ -86,7 +86,7 @@ def build_parser():
     p.add_argument("--processes", choices=("auto",) + tuple(PROCESS_LAYOUTS), default="auto",
                    help="composed: plant, ibvs, controller, camera and detector in one process (a component container), "
                         "the recorder in its own; split: control loop, image pipeline and recorder a process each; "
-                        "isolated: one process per node; auto: composed in lockstep, split with --realtime (default)")
+                        "isolated: one process per node; auto: composed in lockstep, split with --realtime (default: %(default)s)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",

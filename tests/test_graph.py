@@ -84,7 +84,7 @@ def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
         assert header.profile == "ros2"
         assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
-        assert {ci.compression for ci in summary.chunk_indexes} == {"zstd"}
+        assert {ci.compression for ci in summary.chunk_indexes} == {"lz4"}  # (recorder_node.COMPRESSION)
     # /tf derived by the recorder: per odometry message, and the chain to camera_optical is the renderer's camera
     from test_frames import check_bag_tf
 
@@ -178,11 +178,11 @@ def test_a_dying_node_stops_the_run_and_is_named(tmp_path, layout, named):
     assert_no_orphans(tmp_path)
 
 
-@pytest.mark.parametrize("layout, named", [("isolated", "stalled: no /controller/command"),
+@pytest.mark.parametrize("layout, named", [("isolated", "stalled: no /"),  # (the plant's or the ibvs node's watchdog)
                                            ("composed", "stalled: process 'sim' (plant, ibvs, controller, camera, detector) has not")])
 def test_a_stalled_node_stops_the_run_with_a_clear_error(tmp_path, layout, named):
-    """isolated: the detector stopped, the plant's watchdog names the step it waits for; composed: the
-    whole process stopped, run_graph's own watchdog (its status file went silent)."""
+    """isolated: the detector stopped, the plant's (or the ibvs node's) watchdog names what it waits for;
+    composed: the whole process stopped, run_graph's own watchdog (its status file went silent)."""
     p = run_graph(tmp_path, "--scenario", SHORT, "--step-timeout", "3", "--processes", layout, wait=False)
     started(p, tmp_path, 0.0)
     flying(p, tmp_path, 0.5)  # after the start-up check: the flight has begun
@@ -212,7 +212,7 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
     meta = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     for t in meta["topics_with_message_count"]:  # every topic, with the count of metadata.yaml
         assert f"Topic: {t['topic_metadata']['name']} | Type: {t['topic_metadata']['type']} | Count: {t['message_count']} |" in r.stdout
-    assert "zstd (mcap chunks)" in r.stdout and "Storage id:        mcap" in r.stdout
+    assert "lz4 (mcap chunks)" in r.stdout and "Storage id:        mcap" in r.stdout
     r = subprocess.run(bagpy + ["plot", str(tmp_path / "bag"), "--out", str(tmp_path / "fig")], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and len(list((tmp_path / "fig").glob("*.png"))) == 6, r.stderr
     # damaged bags: a clear error and exit 2 from every tool, never a traceback

@@ -102,19 +102,23 @@ class Vector6Codec:
         return b"".join((ENCAPSULATION_LE, _stamp_bytes(stamp_ns), self._mid, _D6.pack(*linear, *angular)))
 
 
-def decode_accel_stamped(buf) -> tuple[int, tuple, tuple]:
-    """(stamp_ns, linear, angular) of CDR bytes of a geometry_msgs/AccelStamped."""
-    body = _check_le(buf, "geometry_msgs/AccelStamped")
+def _stamped_doubles(buf, what: str, fmt: struct.Struct) -> tuple[int, tuple]:
+    """(stamp_ns, the doubles) of a Header-then-doubles message (AccelStamped, PointStamped)."""
+    body = _check_le(buf, what)
     try:
         sec, nsec = _STAMP.unpack_from(body, 0)
         off = _skip_string(body, 8)
         off += _pad(off, 8)
-        v = _D6.unpack_from(body, off)
+        v = fmt.unpack_from(body, off)
     except struct.error:
-        raise CdrError("truncated geometry_msgs/AccelStamped") from None
-    if off + 48 > len(body):
-        raise CdrError("geometry_msgs/AccelStamped of unexpected length")
-    return sec * _NS + nsec, v[:3], v[3:]
+        raise CdrError(f"truncated {what}") from None
+    return sec * _NS + nsec, v
+
+
+def decode_accel_stamped(buf) -> tuple[int, tuple, tuple]:
+    """(stamp_ns, linear, angular) of CDR bytes of a geometry_msgs/AccelStamped."""
+    t, v = _stamped_doubles(buf, "geometry_msgs/AccelStamped", _D6)
+    return t, v[:3], v[3:]
 
 
 class PointStampedCodec:
@@ -132,17 +136,7 @@ class PointStampedCodec:
 
 def decode_point_stamped(buf) -> tuple[int, tuple]:
     """(stamp_ns, (x, y, z)) of CDR bytes of a geometry_msgs/PointStamped."""
-    body = _check_le(buf, "geometry_msgs/PointStamped")
-    try:
-        sec, nsec = _STAMP.unpack_from(body, 0)
-        off = _skip_string(body, 8)
-        off += _pad(off, 8)
-        p = _D3.unpack_from(body, off)
-    except struct.error:
-        raise CdrError("truncated geometry_msgs/PointStamped") from None
-    if off + 24 > len(body):
-        raise CdrError("geometry_msgs/PointStamped of unexpected length")
-    return sec * _NS + nsec, p
+    return _stamped_doubles(buf, "geometry_msgs/PointStamped", _D3)
 
 
 # ---- rosgraph_msgs/Clock ------------------------------------------------------------------------
