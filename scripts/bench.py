@@ -170,8 +170,8 @@ def graph_notes(f) -> str:
                 "the latency is render + image transport + detection + the wait for the next control step.\n")
     else:
         out += (f"\nRealtime (`--processes split`, the default with --realtime: rendering never holds up a control step): "
-                f"{miss:.2f} % of the steps missed; the references after a frame's pose wait up to 1.5 ms for its "
-                "detection (ibvs `hold_max_s`), so it reaches the next command.\n")
+                f"{miss:.2f} % of the steps missed; the references after a frame's pose wait up to 1 ms for its "
+                "detection (ibvs `hold_max_s`), so it reaches the next command; the recorder runs at nice 19.\n")
     return out
 
 
@@ -273,7 +273,7 @@ def suite_startup(args):
     figures = {"starts": n, "failures": len(failures), "retried": len(retried), "wall_s_median": round(float(np.median(walls)), 2),
                "wall_s_max": round(float(walls.max()), 2), "failed": failures, "retried_starts": retried}
     body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| starts of the full graph (6 processes, 2 s flight, recording), back to back | {n} | 30 |\n"
+            f"| starts of the full graph (6 nodes, 2 processes, 2 s flight, recording), back to back | {n} | 30 |\n"
             f"| failed starts (non-zero exit, or a bag without every message from t = 0) | {len(failures)} | "
             f"0 ({met(not failures and n >= 30)}) |\n"
             f"| starts that needed run_graph's retry in a fresh domain (a pair Fast DDS never matched) | {len(retried)} | report |\n"

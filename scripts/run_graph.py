@@ -45,7 +45,8 @@ PROCESS_LAYOUTS = {
     "composed": (("sim", ("plant", "ibvs", "controller", "camera", "detector")), ("recorder", ("recorder",))),
     # split: the control loop (plant, ibvs, controller) and the image pipeline (camera, detector) in a
     # process each, so that rendering a frame never delays a control step (--realtime's default)
-    "split": (("control", ("plant", "ibvs", "controller")), ("vision", ("camera", "detector")), ("recorder", ("recorder",))),
+    # (the image pipeline at nice 5, as its nodes are on their own: the control loop wins a busy core)
+    "split": (("control", ("plant", "ibvs", "controller")), ("vision", ("camera", "detector"), 5), ("recorder", ("recorder",))),
     # isolated: one process per node (fault isolation; kill or pause one node)
     "isolated": None,
 }
@@ -215,7 +216,7 @@ class Graph:
         self.env, self.log_dir, self.procs, self.logs, self.labels = env, log_dir, {}, [], {}
         modules = dict(NODES)
         groups = groups or [(name, [name]) for name, _ in NODES]
-        for label, members in groups:
+        for label, members, *nice in groups:
             members = [m for m in members if m in params]
             if not members:
                 continue
@@ -225,7 +226,8 @@ class Graph:
                 for k, v in params[name].items():
                     args += ["-p", f"{k}:={v}"]
             else:
-                args = [sys.executable, "-m", "flatservo_common.container", *(modules[m] for m in members), "--ros-args"]
+                args = [sys.executable, "-m", "flatservo_common.container", *(["--nice", str(nice[0])] if nice else []),
+                        *(modules[m] for m in members), "--ros-args"]
                 for m in members:
                     for k, v in params[m].items():
                         args += ["-p", f"{m}:{k}:={v}"]
@@ -342,7 +344,9 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         "controller": dict(common, mode=args.controller),
     }
     if bag is not None:
-        params["recorder"] = dict(common, use_sim_time="false", bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+        # --realtime: the recorder at nice 19 (not 10): it compresses each image just when the control loop
+        # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
+        params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published

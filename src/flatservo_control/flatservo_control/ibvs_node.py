@@ -21,7 +21,7 @@ for the first message and the frames' poses.
 sync = latest (run_graph --realtime): never wait long. Each reference is computed when the odometry
 of the step before arrives (off the plant -> controller critical path) and includes every detection
 that has arrived by then -- except the references after a frame's pose: they wait for that frame's
-detection, at most hold_max_s (1.5 ms) after the next odometry, so that the detection
+detection, at most hold_max_s (1 ms) after the next odometry, so that the detection
 reaches the next command (its deadline is one step later) instead of the one two or three steps on
 (measured: docs/benchmarks.md 'graph').
 (in stamp order; one older than a detection already used is dropped and counted). The reference's t_meas says which frame it
@@ -83,7 +83,7 @@ class IBVSNode(Node):
         self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
         dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
         self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
-        self.hold_max = d("hold_max_s", 0.0015, "sync=latest: how long after the next odometry the reference of the step "
+        self.hold_max = d("hold_max_s", 0.001, "sync=latest: how long after the next odometry the reference of the step "
                           "after a frame's pose may wait for that frame's detection [wall s] (0: not at all)", nonneg, ">= 0")
         self.hold = None  # sync=latest: the frame stamp whose detection the held references wait for
         self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
