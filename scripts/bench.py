@@ -180,9 +180,22 @@ def suite_graph(args):
     lockstep (default latency), lockstep with an 8-step (40 ms) image latency, and --realtime."""
     import tempfile
 
+    def machine_speed() -> float:
+        """The in-process core's real-time factor on 60 s of paper-4.2 right now: this machine's speed
+        varies by +-25 % from one quarter of an hour to the next (the same graph run: 4.29x at 13:18,
+        3.32x at 13:34), so the graph's figures come with it (bench core: 61x on a quick moment)."""
+        from flatservo_common.scenario import load_scenario
+        from flatservo_sim.evaluation import evaluate
+        from flatservo_sim.simulator import SimConfig, run
+
+        log = run(load_scenario("paper-4.2"), SimConfig(mode="improved", duration=60.0))
+        return round(evaluate(log.frames, log.ticks, log.meta)["realtime_factor"], 1)
+
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        speed_before = machine_speed()
         lock = _graph_run(tmp, "lockstep")
+        speed_after = machine_speed()
         lock8 = _graph_run(tmp, "lockstep-latency8", "--latency-steps", "8")
         rt = _graph_run(tmp, "realtime", "--realtime")
     jitter = platform_jitter()
@@ -201,6 +214,7 @@ def suite_graph(args):
                "pixel_rms_px": r3(lock["pixel_rms_px"]), "fov_fraction": lock["fov_fraction"],
                "latency8_pixel_rms_px": r3(lock8["pixel_rms_px"]), "realtime_pixel_rms_px": r3(rt["pixel_rms_px"]),
                "realtime_fov_fraction": rt["fov_fraction"], "platform_jitter": jitter,
+               "core_realtime_factor_before_after": [speed_before, speed_after],
                "lockstep_plant": lock["plant_done"]}
     body = ("| figure | value | target |\n|---|---|---|\n"
             f"| lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run | {figures['wall_s']} s | - |\n"
@@ -220,6 +234,8 @@ def suite_graph(args):
             f"{figures['deadline_misses']} of {figures['steps']}"
             f" (+ {figures['plant_overruns']} plant overruns) | <= platform late ticks + 1 pp "
             f"({met(100 * figures['deadline_misses'] / figures['steps'] <= 100 * jitter['late_over_5ms'] / jitter['ticks'] + 1)}) |\n"
+            f"| machine speed: the in-process core on 60 s of paper-4.2, just before / after the lockstep run | "
+            f"{speed_before}x / {speed_after}x | - |\n"
             f"| platform: bare Python 200 Hz sleep loop, ticks > 5 ms late | {jitter['late_over_5ms']} of {jitter['ticks']} "
             f"(p99 {jitter['lateness_ms_p99']} ms, max {jitter['lateness_ms_max']} ms) | - |\n"
             f"\nTracking: lockstep fov_fraction {figures['fov_fraction']}, pixel RMS {figures['pixel_rms_px']} px; "
