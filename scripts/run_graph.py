@@ -346,7 +346,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
     if bag is not None:
         # --realtime: the recorder at nice 19 (not 10): it compresses each image just when the control loop
         # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
-        params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag), run_metadata=json.dumps(json.dumps(meta)))
+        params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag),
+                                  run_metadata=json.dumps(json.dumps(meta)))
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(params)
         p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published
