@@ -6,8 +6,9 @@ spin_once rebuilds the entity lists, enters a context manager per handle, builds
 set and walks every QoS-event waitable (profiled in the graph: ~1-2 ms of Python per step per
 node). Its experimental EventsExecutor would fix that, but hangs with our nodes (ros_common).
 
-What this one does, per wake-up: one reusable rcl wait set filled with the node's
-subscriptions, timers, services, QoS-event waitables, the SIGINT guard condition; after the wait,
+What this one does, per wake-up: one reusable rcl wait set filled with the nodes'
+subscriptions, timers, services (every SERVICES_EVERY-th wake-up and after an idle one), QoS-event
+waitables, the SIGINT guard condition; after the wait,
 each ready subscription is *drained* (all queued messages taken in order), ready timers and
 services are run, ready waitables executed. Callbacks are plain functions (no coroutines, no
 callback groups: everything in our nodes is mutually exclusive anyway). Entities created after
@@ -111,12 +112,14 @@ class LeanExecutor:
                 n_tm = len(timers) + sum(w.get_num_entities().num_timers for w in waitables)
                 n_sub = len(subs) + sum(w.get_num_entities().num_subscriptions for w in waitables)
                 ws = _rclpy.WaitSet(n_sub, n_gc, n_tm, 0, len(srvs), n_ev, ctx.handle)
-                # QoS event handlers (one or two per publisher and subscription) straight to the wait set: their
-                # Python add_to_wait_set / is_ready (a context manager each) cost ~3 us per handler per wake-up
+                # QoS event handlers straight to the wait set: their Python add_to_wait_set / is_ready (a context
+                # manager each) cost ~3 us per handler per wake-up. (EventHandler's private handle: rclpy is pinned,
+                # 7.1.6; single-threaded, so the in-use guard the context manager takes is not needed.)
                 events = [(w, w._EventHandler__event) for w in waitables if isinstance(w, EventHandler)]
                 others = [w for w in waitables if not isinstance(w, EventHandler)]
             # services (each node's ~7 parameter services: ~35 in a container) are looked at on every
-            # SERVICES_EVERY-th wake-up and after every idle one (a request waits a few ms at most)
+            # SERVICES_EVERY-th wake-up and after every idle one: a `ros2 param` request waits at most about
+            # one wait timeout (0.1 s) longer; the 200 Hz loop saves ~35 add_service calls per wake-up
             with_srvs = it % SERVICES_EVERY == 0
             it += 1
             ws.clear_entities()
