@@ -484,7 +484,9 @@ def test_a_30_s_graph_run_prints_finite_figures_and_progress_lines(tmp_path):
     assert "evaluated from the car's start" in r.stdout and "\r" not in r.stdout
     progress = [ln for ln in r.stdout.splitlines() if ln.strip().startswith("sim t = ")]
     ts = [float(ln.split("sim t = ")[1].split(" /")[0]) for ln in progress]  # (the ibvs node reports each 1 s of sim time)
-    assert 2 <= len(ts) <= 3 and ts == sorted(ts) and ts[0] >= 10.0 and all(b - a >= 9.0 for a, b in zip(ts, ts[1:])), progress
+    # one line per 10 s period of sim time (the status file it is read from is written at most every 0.5 s of
+    # wall time, ~2 s of sim time at 4x: a line says the first t seen in its period)
+    assert 2 <= len(ts) <= 3 and ts[0] >= 10.0 and all(b // 10 > a // 10 for a, b in zip(ts, ts[1:])), progress
 
 
 def test_a_320x240_camera_from_the_scenario_tracks_through_the_graph(tmp_path):
