@@ -157,14 +157,14 @@ def graph_notes(f) -> str:
     j = f["platform_jitter"]
     late = 100 * j["late_over_5ms"] / j["ticks"]
     miss = 100 * f["deadline_misses"] / f["steps"]
-    out = (f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on {cores} cores (so at most {cores * 200 / cpu:.2f}x at this "
-           "cost). Where it went before and what took it away (docs/benchmarks.md notes, issue 10): every message between "
-           "processes wakes a thread in the receiving one, and a wake-up costs ~50-100 us of CPU on this platform "
-           "(measured: an Odometry ping-pong took 250 us of CPU per round trip between two processes, 73 us between two "
-           "nodes of one process) -- so the five nodes of the 200 Hz loop run composed in one process (`--processes`, "
-           "flatservo_common.container), the recorder in its own; the 200 Hz messages are hand-encoded CDR "
-           "(flatservo_common.msg_cdr) instead of rclpy's generic conversion; the ground texture is pre-wrapped (no "
-           "BORDER_WRAP in the warp); the bag's chunks are lz4.\n")
+    out = (f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on {cores} cores (so at most {cores * 200 / cpu:.2f}x "
+           "at this cost). Where it went before and what took it away (issue 10): every message between processes "
+           "wakes a thread in the receiving one, and a wake-up costs ~50-100 us of CPU on this platform (measured: an "
+           "Odometry/AccelStamped ping-pong took ~500 us of CPU per round trip between two processes, ~250 in each; "
+           "164 us between two nodes of one process, 73 us with raw takes) -- so the five nodes of the 200 Hz loop run "
+           "composed in one process (`--processes`, flatservo_common.container), the recorder in its own; the 200 Hz "
+           "messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of rclpy's generic conversion; the "
+           "ground texture is pre-wrapped (no BORDER_WRAP in the warp); the bag's chunks are lz4.\n")
     if miss > 100 * j["late_over_5ms"] / j["ticks"] + 1 or (f["latency_ms_median"] or 1e9) > 10:
         out += (f"\nRealtime: {miss:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late:.1f} % of its ticks); "
                 "the latency is render + image transport + detection + the wait for the next control step.\n")

@@ -40,7 +40,7 @@ PROCESS_LAYOUTS = {
     # composed (default): the five nodes of the 200 Hz loop share one process (a component container,
     # flatservo_common.container): Fast DDS delivers between them in-process, without waking another
     # process per message -- the lockstep graph's main cost on this platform (docs/benchmarks.md 'graph').
-    # The recorder keeps its own process (it must survive, and be paused, on its own; zstd on the other core).
+    # The recorder keeps its own process (it must survive, and be paused, on its own; compression on the other core).
     # (in this order: the executor serves a ready odometry to ibvs and controller before the camera renders)
     "composed": (("sim", ("plant", "ibvs", "controller", "camera", "detector")), ("recorder", ("recorder",))),
     # split: the control loop (plant, ibvs, controller) and the image pipeline (camera, detector) in a
@@ -285,7 +285,8 @@ class Graph:
 
     def stop(self, names=None, timeout=15.0):
         names = names or list(self.procs)
-        for n in names:
+        once = list({id(self.procs[n][0]): n for n in names}.values())  # one node per process (a container's nodes share it)
+        for n in once:
             p, _ = self.procs[n]
             if p.poll() is None:
                 try:
@@ -294,15 +295,16 @@ class Graph:
                 except ProcessLookupError:
                     pass
         end = time.monotonic() + timeout
-        for n in names:
+        for n in once:
             p, log = self.procs[n]
             try:
                 p.wait(max(0.1, end - time.monotonic()))
             except subprocess.TimeoutExpired:
-                print(f"node '{n}' did not stop within {timeout:g} s of SIGINT: killed", file=sys.stderr)
+                print(f"{self.describe(n)} did not stop within {timeout:g} s of SIGINT: killed", file=sys.stderr)
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
             log.close()
+        for n in names:
             fd = self.pidfds.pop(n, None) if hasattr(self, "pidfds") else None
             if fd is not None:
                 os.close(fd)

@@ -60,7 +60,8 @@ def test_odometry_pose_and_tf_message_match_the_standard_serialisation():
     from rosbags.typesys import Stores, get_typestore
 
     from flatservo_common import frames
-    from flatservo_common.image_cdr import encode_tf_message, odometry_pose
+    from flatservo_common.image_cdr import encode_tf_message
+    from flatservo_common.msg_cdr import decode_odometry
 
     rnd = random.Random(4)
     ts = get_typestore(Stores.ROS2_JAZZY)
@@ -70,7 +71,7 @@ def test_odometry_pose_and_tf_message_match_the_standard_serialisation():
         m.header.stamp.sec, m.header.stamp.nanosec = 12, 345
         p, o = m.pose.pose.position, m.pose.pose.orientation
         p.x, p.y, p.z, o.x, o.y, o.z, o.w = (rnd.uniform(-9, 9) for _ in range(7))
-        assert odometry_pose(serialize_message(m)) == ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+        assert decode_odometry(serialize_message(m))[1:3] == ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
         tfs = frames.quad_transforms((p.x, p.y, p.z), (o.x, o.y, o.z, o.w)) + [(frame_id, child, (1.0, 2.0, 3.0), frames.IDENTITY)]
         raw = encode_tf_message(12_000_000_345, tfs)
         back = ts.deserialize_cdr(raw, "tf2_msgs/msg/TFMessage")
@@ -80,4 +81,4 @@ def test_odometry_pose_and_tf_message_match_the_standard_serialisation():
         assert got == [(a, b, tuple(t), tuple(q)) for a, b, t, q in tfs]
         assert all(x.header.stamp.sec == 12 and x.header.stamp.nanosec == 345 for x in back.transforms)
     with pytest.raises(CdrError):
-        odometry_pose(b"\x00\x01\x00\x00\x01")
+        decode_odometry(b"\x00\x01\x00\x00\x01")

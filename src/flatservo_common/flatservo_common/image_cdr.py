@@ -123,23 +123,6 @@ def _skip_string(body, off: int) -> int:
     return off + 4 + n
 
 
-def odometry_pose(buf) -> tuple[tuple, tuple]:
-    """((x, y, z), (qx, qy, qz, qw)) of CDR bytes of a nav_msgs/Odometry (little-endian): header,
-    child_frame_id, then pose.pose -- without deserialising the rest (the recorder's /tf path)."""
-    mv = memoryview(buf).cast("B")
-    if len(mv) < 4 or bytes(mv[:2]) != b"\x00\x01":
-        raise CdrError("not a little-endian CDR nav_msgs/Odometry")
-    body = mv[4:]
-    try:
-        off = _skip_string(body, 8)          # header: stamp (8 bytes), frame_id
-        off = _skip_string(body, off)        # child_frame_id
-        off += _pad(off, 8)
-        v = struct.unpack_from("<7d", body, off)
-    except struct.error:
-        raise CdrError("truncated nav_msgs/Odometry") from None
-    return v[:3], v[3:]
-
-
 def encode_tf_message(stamp_ns: int, transforms) -> bytes:
     """CDR bytes of a tf2_msgs/TFMessage: every transform (parent, child, (x, y, z), (qx, qy, qz, qw))
     stamped stamp_ns. Byte-identical to the standard serialisation (tested against rosbags')."""

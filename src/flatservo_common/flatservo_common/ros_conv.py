@@ -5,17 +5,6 @@ from __future__ import annotations
 from .rotations import euler_from_quaternion
 
 
-def yaw_from_quaternion(q) -> float:
-    """ZYX yaw of a geometry_msgs/Quaternion."""
-    return euler_from_quaternion(q.x, q.y, q.z, q.w)[2]
-
-
-def odom_pose(msg) -> tuple[float, float, float, float]:
-    """nav_msgs/Odometry -> (x, y, z, yaw)."""
-    p = msg.pose.pose.position
-    return p.x, p.y, p.z, yaw_from_quaternion(msg.pose.pose.orientation)
-
-
 def pose_from_odometry_tuples(position, orientation) -> tuple[float, float, float, float]:
     """(x, y, z, yaw) from msg_cdr.decode_odometry's position and (x, y, z, w) orientation."""
     return position[0], position[1], position[2], euler_from_quaternion(*orientation)[2]

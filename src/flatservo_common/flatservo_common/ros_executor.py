@@ -137,12 +137,12 @@ class LeanExecutor:
             ws.wait(0 if deadline is not None else 100_000_000)
             if not ctx.ok():
                 return
-            ready = ws.get_ready_entities("subscription")
-            if deadline is not None and (not ready or time.monotonic() > deadline):
+            ready_subs = ws.get_ready_entities("subscription")
+            if deadline is not None and (not ready_subs or time.monotonic() > deadline):
                 return  # stop requested and nothing (more) queued
-            if ready:
+            if ready_subs:
                 for s in subs:
-                    if s.handle.pointer in ready:
+                    if s.handle.pointer in ready_subs:
                         t0 = clock() if account else 0.0
                         take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
                         only_msg = s._callback_type is message_only
@@ -150,22 +150,21 @@ class LeanExecutor:
                             cb(got[0]) if only_msg else cb(*got)
                         if account:
                             self._charge(s, t0)
-            ready = ws.get_ready_entities("timer")
-            if ready:
+            ready_timers = ws.get_ready_entities("timer")
+            if ready_timers:
                 for t in timers:
-                    if t.handle.pointer in ready and t.handle.is_timer_ready():
+                    if t.handle.pointer in ready_timers and t.handle.is_timer_ready():
                         t0 = clock() if account else 0.0
                         t.handle.call_timer()
                         t.callback()
                         if account:
                             self._charge(t, t0)
-            ready_s = ws.get_ready_entities("service") if with_srvs else ()
-            if not (ready_s or ready or ws.get_ready_entities("subscription")):
+            ready_srvs = ws.get_ready_entities("service") if with_srvs else ()
+            if not (ready_subs or ready_timers or ready_srvs):
                 it = 0  # idle: the services next time
-            ready = ready_s
-            if ready:
+            if ready_srvs:
                 for s in srvs:
-                    if s.handle.pointer in ready:
+                    if s.handle.pointer in ready_srvs:
                         request, header = s.handle.service_take_request(s.srv_type.Request)
                         if header is not None:
                             s.send_response(s.callback(request, s.srv_type.Response()), header)

@@ -7,18 +7,19 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from flatservo_common import frames
 from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
 from flatservo_common.image_cdr import CdrError
 from flatservo_common.kinematics import odometry_to_state
 from flatservo_common.msg_cdr import JointTrajectoryCodec, Vector6Codec, decode_odometry
 from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
 from flatservo_common.ros_conv import stamp_to_ns
-from rclpy.serialization import deserialize_message
-from trajectory_msgs.msg import JointTrajectory
 from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
 from flatservo_common.vehicle import QuadrotorParams
 from flatservo_common.wire import command_vectors
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from trajectory_msgs.msg import JointTrajectory
 
 from .gains import AltitudeGains, FlatnessGains, GainError
 from .generator import REFERENCE_NAMES, unpack_reference
@@ -58,7 +59,7 @@ class ControllerNode(Node):
         # raw both ways, CDR by hand (flatservo_common.msg_cdr): no generic conversion per step
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
         subscription(self, REFERENCE, self.on_ref, raw=True)
-        self._ref_cdr, self._cmd_cdr = JointTrajectoryCodec("world", REFERENCE_NAMES), Vector6Codec("quad/base_link")
+        self._ref_cdr, self._cmd_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES), Vector6Codec(frames.QUAD_BASE)
 
     def reject(self, what: str, why) -> None:
         self.rejected += 1

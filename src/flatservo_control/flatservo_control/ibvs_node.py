@@ -47,6 +47,7 @@ import math
 import time
 from collections import deque
 
+from flatservo_common import frames
 from flatservo_common.graph_table import CAMERA_INFO, QUAD_ODOM, REFERENCE, TARGET
 from flatservo_common.car_model import CarGeometry
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
@@ -57,7 +58,7 @@ from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
 from flatservo_vision.camera import FrameSchedule
-from flatservo_vision.ros_image import camera_from_info
+from flatservo_vision.ros_image import RepeatedMessage, camera_from_info
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
@@ -122,8 +123,8 @@ class IBVSNode(Node):
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
         subscription(self, TARGET, self.on_target, raw=True)
         subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)
-        self._ref_cdr = JointTrajectoryCodec("world", REFERENCE_NAMES)
-        self._info_bytes = None
+        self._ref_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES)
+        self._info = RepeatedMessage()
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
@@ -188,7 +189,7 @@ class IBVSNode(Node):
     def on_info_raw(self, data):
         """The same intrinsics arrive with every frame: only a change of the bytes after the stamp is
         deserialised and checked."""
-        if len(data) > 12 and self._info_bytes is not None and data[12:] == self._info_bytes:
+        if self._info.seen(data):
             return
         try:
             msg = deserialize_message(data, CameraInfo)
@@ -197,7 +198,7 @@ class IBVSNode(Node):
             self.get_logger().warn(f"camera_info rejected: {exc}", throttle_duration_sec=2.0)
             return
         if self.on_info(msg):
-            self._info_bytes = bytes(data[12:])
+            self._info.keep(data)
 
     def on_info(self, msg) -> bool:
         """-> True when msg holds the intrinsics in use."""
@@ -262,7 +263,7 @@ class IBVSNode(Node):
             tk = self.pending[0]
             if self.sync == "latest":
                 if self.hold is not None and tk > self.hold:
-                    return  # the step after a frame's pose: wait for its detection (on_target) or the next odometry
+                    return  # after a frame's pose: wait for its detection (on_target) or hold_max_s (release_hold)
                 self.use_arrived(tk)
             while self.frames and self.frames[0] <= tk - lat:
                 tf = self.frames[0]

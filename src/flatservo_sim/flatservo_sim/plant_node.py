@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import time
 
+from flatservo_common import frames
 from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
@@ -99,7 +100,7 @@ class PlantNode(Node):
         self.pub_car = publisher(self, CAR_ODOM)
         # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
         self.sub_cmd = subscription(self, COMMAND, self.on_command, raw=True)
-        self._quad_cdr, self._car_cdr = OdometryCodec("world", "quad/base_link"), OdometryCodec("world", "car/base_link")
+        self._quad_cdr, self._car_cdr = OdometryCodec(frames.WORLD, frames.QUAD_BASE), OdometryCodec(frames.WORLD, frames.CAR_BASE)
         self.rejected = 0
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started

@@ -25,7 +25,8 @@ from pathlib import Path
 from flatservo_common import frames
 from flatservo_common.graph_table import CAR_ODOM, QUAD_ODOM
 from flatservo_common.graph_topics import GRAPH_TOPICS
-from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns, odometry_pose
+from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
+from flatservo_common.msg_cdr import decode_odometry
 from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -132,7 +133,7 @@ class RecorderNode(Node):
     def _derive_tf(self, topic, stamp, data):
         # by hand from the CDR bytes (image_cdr): ~10x cheaper than deserialising and rosbags' serialiser
         try:
-            pos, q = odometry_pose(data)
+            _, pos, q, _, _ = decode_odometry(data)
         except CdrError:  # malformed: written raw as it came; no transform from it
             return
         if topic == QUAD_ODOM:

@@ -24,7 +24,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
-from .ros_image import camera_from_info, image_view
+from .ros_image import RepeatedMessage, camera_from_info, image_view
 
 
 def rgb_triplet(v):
@@ -44,7 +44,7 @@ class DetectorNode(Node):
         self.pub = publisher(self, TARGET)
         self.pub_status = publisher(self, VISION_STATUS)
         subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)  # deserialised only when its bytes change
-        self._info_bytes = None
+        self._info = RepeatedMessage()
         self._target_cdr = PointStampedCodec()
         # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
         subscription(self, IMAGE, self.on_image, raw=True)
@@ -52,15 +52,16 @@ class DetectorNode(Node):
         self._Time = type(DiagnosticArray().header.stamp)
 
     def on_info_raw(self, data):
-        if len(data) > 12 and data[12:] == self._info_bytes:
+        if self._info.seen(data):
             return  # the same intrinsics as the last camera_info (only the stamp differs)
         try:
             msg = deserialize_message(data, CameraInfo)
         except Exception as exc:  # malformed CDR: rclpy raises several types
-            self.info_error, self._info_bytes = f"camera_info rejected: {exc}", None
+            self.info_error = f"camera_info rejected: {exc}"
+            self._info.forget()
             return
         self.on_info(msg)
-        self._info_bytes = bytes(data[12:])
+        self._info.keep(data)
 
     def on_info(self, msg):
         try:

@@ -41,6 +41,24 @@ def camera_from_info(msg):
                          cx=float(k[2]), cy=float(k[5]))
 
 
+class RepeatedMessage:
+    """A raw-subscribed message that comes again and again the same but for its header stamp
+    (/camera/camera_info with every frame): seen(data) tells whether its CDR bytes after the stamp are
+    the ones last kept (keep(data)), so a node deserialises and checks it only when it changes."""
+
+    def __init__(self):
+        self._tail = None
+
+    def seen(self, data) -> bool:
+        return self._tail is not None and len(data) > 12 and data[12:] == self._tail
+
+    def keep(self, data) -> None:
+        self._tail = bytes(data[12:])
+
+    def forget(self) -> None:
+        self._tail = None
+
+
 def image_view(raw) -> np.ndarray:
     """Validated numpy view of a decoded image (detector.ImageError if malformed)."""
     from .detector import image_from_fields

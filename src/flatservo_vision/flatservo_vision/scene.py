@@ -108,10 +108,13 @@ class SceneRenderer:
         self.p = params or RenderParams()
         self.texture = ground_texture(self.p.tile_px, self.p.texture_m_per_px, self.p.seed)
         # the texture with a wrapped-around margin on every side: a view whose footprint stays inside
-        # it is sampled with BORDER_REPLICATE, which never reads the border -- the same pixels as
-        # BORDER_WRAP on the tile, bit for bit (tested), at a third of the cost (1.9 -> 0.7 ms a frame)
+        # it is sampled with BORDER_REPLICATE, which never reads the border -- the pixels of BORDER_WRAP
+        # on the tile within one grey level (the rounding of a shifted coordinate; tested), at a third
+        # of the cost (1.9 -> 0.7 ms a frame)
         m = self._margin = min(WRAP_MARGIN_PX, self.p.tile_px)
         self._padded = cv2.copyMakeBorder(self.texture, m, m, m, m, cv2.BORDER_WRAP)
+        w, h = self.camera.width - 1, self.camera.height - 1
+        self._corners = np.array([[0.0, w, 0.0, w], [0.0, 0.0, h, h], [1.0, 1.0, 1.0, 1.0]])  # image corners, homogeneous
         self._tile_m = self.p.tile_px * self.p.texture_m_per_px
         self._rng = np.random.default_rng(self.p.seed + 1)
         self._noise_bank = None
@@ -194,7 +197,7 @@ class SceneRenderer:
                       [a * s / r, -b * c / r, (y - a * cam.cx * s + b * cam.cy * c) / r]])
         # texture coordinates of the image corners: inside the padded texture (+2 px for the bilinear
         # neighbours), the padded copy without border handling; else the tile with BORDER_WRAP
-        uv = M @ np.array([[0.0, cam.width - 1, 0.0, cam.width - 1], [0.0, 0.0, cam.height - 1, cam.height - 1], [1, 1, 1, 1]])
+        uv = M @ self._corners
         m, n = self._margin, self.p.tile_px
         if uv.min() >= 2 - m and uv.max() <= n + m - 3:
             M[:, 2] += m
