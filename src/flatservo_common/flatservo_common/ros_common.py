@@ -259,6 +259,8 @@ def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status
 
     from rclpy._rclpy_pybind11 import RCLError
 
+    from .ros_executor import PUBLISHED as published
+
     counts, failures = {}, {}
     log = node.get_logger()
     for pub in list(node.publishers):
@@ -291,6 +293,7 @@ def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status
                     if status is not None:  # alive, waiting: what run_graph's silence watchdog looks at
                         status.update(publish_blocked=_topic)
             counts[_topic] += 1  # after: a publish that failed was not sent
+            published.add(_topic)  # this process's readers of it have it now (ros_executor.HOT_PASSES)
         pub.publish = publish
     return counts, failures
 

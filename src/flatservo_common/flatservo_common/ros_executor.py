@@ -27,6 +27,19 @@ had received), for at most `drain_s`, then returns.
 from __future__ import annotations
 
 SERVICES_EVERY = 16
+HOT_PASSES = 8
+"""In-process hand-off: a publish by a node of this process (ros_common.count_publishes notes its topic
+in PUBLISHED) has already been delivered to this process's subscriptions of that topic when it returns
+(Fast DDS delivers to readers in the same process inside the write, in the synchronous publication
+mode rmw_fastrtps uses), so the next wake-up takes those subscriptions straight away instead of going
+through the wait set (~60 us per wake-up with a container's ~20 subscriptions, timers and events, for
+one or two ready subscriptions). At most HOT_PASSES such passes in a row, then a full wait (timers,
+services, other processes' messages, a stop request) -- the lockstep chain plant -> ibvs -> controller
+-> plant never runs dry, so without the bound nothing else would be looked at. A hot pass that finds
+nothing (a delivery not yet made) costs a few failed takes; the full wait after it catches the message."""
+
+PUBLISHED: set = set()
+"""Topics published by this process's nodes since the executor last looked (see HOT_PASSES)."""
 
 
 class LeanExecutor:
@@ -44,6 +57,7 @@ class LeanExecutor:
         self._dirty = True
         self.account = account
         self.cpu_s, self.cpu_by_kind = {}, {}
+        self.hot_takes = 0  # messages taken by the in-process hand-off (HOT_PASSES), not after a wait
 
     def add_node(self, node) -> bool:
         if node in self._nodes:
@@ -74,6 +88,10 @@ class LeanExecutor:
                        for e in (*node.subscriptions, *node.timers)}
         for node in n:
             self.cpu_s.setdefault(node.get_name(), 0.0)
+        self._by_topic = {}
+        for node in n:
+            for s in node.subscriptions:
+                self._by_topic.setdefault(s.topic_name, []).append(s)
         return ([s for node in n for s in node.subscriptions], [t for node in n for t in node.timers],
                 [s for node in n for s in node.services], [w for node in n for w in node.waitables])
 
@@ -101,9 +119,35 @@ class LeanExecutor:
         ws = None
         self._dirty = True  # (a second spin() builds its own wait set)
         deadline = None
+        published, hot = PUBLISHED, 0
+        published.clear()
+
+        def drain(s):
+            t0 = clock() if account else 0.0
+            take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
+            only_msg = s._callback_type is message_only
+            n = 0
+            while (got := take(mtype, raw)) is not None:  # drain: every queued message, in order
+                cb(got[0]) if only_msg else cb(*got)
+                n += 1
+            if account:
+                self._charge(s, t0)
+            return n
+
         while ctx.ok():
             if deadline is None and stop():
                 deadline = time.monotonic() + drain_s
+            if published and hot < HOT_PASSES and not self._dirty:  # in-process hand-off (HOT_PASSES)
+                hot += 1
+                topics = list(published)
+                published.clear()
+                by_topic = self._by_topic
+                for topic in topics:
+                    for s in by_topic.get(topic, ()):
+                        self.hot_takes += drain(s)
+                continue
+            hot = 0
+            published.clear()  # the wait below sees whatever they delivered
             if self._dirty:  # entities added or removed (Node calls wake()): rebuild the wait set
                 self._dirty = False
                 subs, timers, srvs, waitables = self._entities()
@@ -143,13 +187,7 @@ class LeanExecutor:
             if ready_subs:
                 for s in subs:
                     if s.handle.pointer in ready_subs:
-                        t0 = clock() if account else 0.0
-                        take, mtype, raw, cb = s.handle.take_message, s.msg_type, s.raw, s.callback
-                        only_msg = s._callback_type is message_only
-                        while (got := take(mtype, raw)) is not None:  # drain: every queued message, in order
-                            cb(got[0]) if only_msg else cb(*got)
-                        if account:
-                            self._charge(s, t0)
+                        drain(s)
             ready_timers = ws.get_ready_entities("timer")
             if ready_timers:
                 for t in timers:
