@@ -164,7 +164,9 @@ def graph_notes(f) -> str:
            "164 us between two nodes of one process, 73 us with raw takes) -- so the five nodes of the 200 Hz loop run "
            "composed in one process (`--processes`, flatservo_common.container), the recorder in its own; the 200 Hz "
            "messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of rclpy's generic conversion; the "
-           "ground texture is pre-wrapped (no BORDER_WRAP in the warp); the bag's chunks are lz4.\n")
+           "ground texture is pre-wrapped (no BORDER_WRAP in the warp); the bag's chunks are lz4; in a process, a "
+           "publish is taken by the readers of that process straight away, without a wait-set wake-up "
+           "(flatservo_common.ros_executor.HOT_PASSES).\n")
     if miss > 100 * j["late_over_5ms"] / j["ticks"] + 1 or (f["latency_ms_median"] or 1e9) > 10:
         out += (f"\nRealtime: {miss:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late:.1f} % of its ticks); "
                 "the latency is render + image transport + detection + the wait for the next control step.\n")
