@@ -293,7 +293,7 @@ def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status
                     if status is not None:  # alive, waiting: what run_graph's silence watchdog looks at
                         status.update(publish_blocked=_topic)
             counts[_topic] += 1  # after: a publish that failed was not sent
-            published.add(_topic)  # this process's readers of it have it now (ros_executor.HOT_PASSES)
+            published[_topic] = None  # this process's readers of it have it now (ros_executor.HOT_PASSES)
         pub.publish = publish
     return counts, failures
 

@@ -10,8 +10,10 @@ What this one does, per wake-up: one reusable rcl wait set filled with the nodes
 subscriptions, timers, services (every SERVICES_EVERY-th wake-up and after an idle one), QoS-event
 waitables, the SIGINT guard condition; after the wait,
 each ready subscription is *drained* (all queued messages taken in order), ready timers and
-services are run, ready waitables executed. Callbacks are plain functions (no coroutines, no
-callback groups: everything in our nodes is mutually exclusive anyway). Entities created after
+services are run, ready waitables executed. Between wake-ups, what the nodes of this process just
+published is taken by their readers in this process without a wait (HOT_PASSES).
+Callbacks are plain functions (no coroutines, no callback groups: everything in our nodes is
+mutually exclusive anyway). Entities created after
 spin() started are picked up (rclpy's Node calls wake() when it creates or destroys one).
 
 Semantics kept: per-topic message order; context shutdown ends spin(); an exception in a
@@ -32,14 +34,16 @@ HOT_PASSES = 8
 in PUBLISHED) has already been delivered to this process's subscriptions of that topic when it returns
 (Fast DDS delivers to readers in the same process inside the write, in the synchronous publication
 mode rmw_fastrtps uses), so the next wake-up takes those subscriptions straight away instead of going
-through the wait set (~60 us per wake-up with a container's ~20 subscriptions, timers and events, for
-one or two ready subscriptions). At most HOT_PASSES such passes in a row, then a full wait (timers,
-services, other processes' messages, a stop request) -- the lockstep chain plant -> ibvs -> controller
--> plant never runs dry, so without the bound nothing else would be looked at. A hot pass that finds
+through the wait set (measured in the composed graph: ~60 us per wake-up, for one or two ready
+subscriptions among the container's ~20 subscriptions, timers and events). At most HOT_PASSES such
+passes in a row, then a full wait (timers, services, other processes' messages, a stop request) -- the
+lockstep chain plant -> ibvs -> controller -> plant never runs dry, so without the bound nothing else
+would be looked at. A hot pass that finds
 nothing (a delivery not yet made) costs a few failed takes; the full wait after it catches the message."""
 
-PUBLISHED: set = set()
-"""Topics published by this process's nodes since the executor last looked (see HOT_PASSES)."""
+PUBLISHED: dict = {}
+"""Topics published by this process's nodes since the executor last looked (see HOT_PASSES), as dict keys:
+in the order they were first published (a set's order would change from run to run with the hash seed)."""
 
 
 class LeanExecutor:
