@@ -37,10 +37,12 @@ def make_ping_pong(ctx, limit):
     """Two nodes: 'ping' publishes n on /ping, 'pong' answers n on /pong, ping answers n + 1 ... until
     `limit` (or for ever with limit None). ping also has a 20 ms timer."""
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Int64
 
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    # transient local: a message published before its reader is matched is delivered at the match, so the
+    # test starts the chain without waiting for discovery
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     ping = rclpy.create_node("ping", context=ctx)
     pong = rclpy.create_node("pong", context=ctx)
     got = {"ping": [], "pong": [], "ticks": 0}
@@ -64,13 +66,6 @@ def make_ping_pong(ctx, limit):
     return ping, pong, pub_ping, got
 
 
-def wait_matched(pub, timeout=10.0):
-    end = time.monotonic() + timeout
-    while pub.get_subscription_count() < 1:
-        assert time.monotonic() < end, f"no subscription of {pub.topic_name} matched within {timeout} s"
-        time.sleep(0.01)  # polling a DDS match count (no event to wait on for it in rclpy)
-
-
 def test_in_process_chain_delivers_every_message_in_order_mostly_without_waiting(context):
     from std_msgs.msg import Int64
 
@@ -78,7 +73,6 @@ def test_in_process_chain_delivers_every_message_in_order_mostly_without_waiting
     ex = ros_executor.LeanExecutor(context)
     ex.add_node(ping)
     ex.add_node(pong)
-    wait_matched(pub_ping)
     pub_ping.publish(Int64(data=0))
     end = time.monotonic() + 60.0
     ex.spin(lambda: len(got["ping"]) >= 2000 or time.monotonic() > end, drain_s=0.5)
@@ -98,7 +92,6 @@ def test_a_chain_that_never_runs_dry_does_not_starve_timers_or_the_stop(context)
     ex = ros_executor.LeanExecutor(context)
     ex.add_node(ping)
     ex.add_node(pong)
-    wait_matched(pub_ping)
     pub_ping.publish(Int64(data=0))
     t0 = time.monotonic()
     ex.spin(lambda: got["ticks"] >= 10 or time.monotonic() - t0 > 30.0, drain_s=0.2)

@@ -8,8 +8,8 @@ share one rclpy context and one executor (ros_common.run_nodes); each keeps its 
 parameters (node-scoped: `-p plant:duration:=60.0`), start-up check and status file. Between
 nodes of one container Fast DDS delivers in-process, which is what makes it cheap: measured with
 a ping-pong of Odometry/AccelStamped here, a round trip took 164 us of CPU in one process (73 us
-with raw takes) against ~500 us in two (297 us raw) (docs/benchmarks.md 'graph'). A node's `nice` is ignored; --nice renices the
-container.
+with raw takes) against ~500 us in two (297 us raw) (docs/benchmarks.md 'graph'). A node's `nice` is
+ignored; --nice renices the container.
 
 Imports its node modules by name (run_graph passes them), so flatservo_common depends on no other
 flatservo package.

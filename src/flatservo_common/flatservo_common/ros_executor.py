@@ -38,8 +38,8 @@ through the wait set (measured in the composed graph: ~60 us per wake-up, for on
 subscriptions among the container's ~20 subscriptions, timers and events). At most HOT_PASSES such
 passes in a row, then a full wait (timers, services, other processes' messages, a stop request) -- the
 lockstep chain plant -> ibvs -> controller -> plant never runs dry, so without the bound nothing else
-would be looked at. A hot pass that finds
-nothing (a delivery not yet made) costs a few failed takes; the full wait after it catches the message."""
+would be looked at. A hot pass that finds nothing (a delivery not yet made) costs a few failed takes;
+the full wait after it catches the message."""
 
 PUBLISHED: dict = {}
 """Topics published by this process's nodes since the executor last looked (see HOT_PASSES), as dict keys:
@@ -88,23 +88,20 @@ class LeanExecutor:
 
     def _entities(self):
         n = self._nodes
-        self._owner = {id(e): (node.get_name(), getattr(e, "topic_name", "timers")) for node in n
-                       for e in (*node.subscriptions, *node.timers)}
+        self._owner, self._by_topic = {}, {}
         for node in n:
             self.cpu_s.setdefault(node.get_name(), 0.0)
-        self._by_topic = {}
-        for node in n:
             for s in node.subscriptions:
+                self._owner[id(s)] = (node.get_name(), s.topic_name)
                 self._by_topic.setdefault(s.topic_name, []).append(s)
+            for t in node.timers:
+                self._owner[id(t)] = (node.get_name(), "timers")
         return ([s for node in n for s in node.subscriptions], [t for node in n for t in node.timers],
                 [s for node in n for s in node.services], [w for node in n for w in node.waitables])
 
-    def _charge(self, entity, t0: float) -> None:
-        import time
-
+    def _charge(self, entity, dt: float) -> None:
         owner = self._owner.get(id(entity))
         if owner is not None:
-            dt = time.thread_time() - t0
             self.cpu_s[owner[0]] += dt
             self.cpu_by_kind[owner[1]] = self.cpu_by_kind.get(owner[1], 0.0) + dt
 
@@ -135,7 +132,7 @@ class LeanExecutor:
                 cb(got[0]) if only_msg else cb(*got)
                 n += 1
             if account:
-                self._charge(s, t0)
+                self._charge(s, clock() - t0)
             return n
 
         while ctx.ok():
@@ -200,7 +197,7 @@ class LeanExecutor:
                         t.handle.call_timer()
                         t.callback()
                         if account:
-                            self._charge(t, t0)
+                            self._charge(t, clock() - t0)
             ready_srvs = ws.get_ready_entities("service") if with_srvs else ()
             if not (ready_subs or ready_timers or ready_srvs):
                 it = 0  # idle: the services next time
