@@ -1,11 +1,17 @@
 #!/usr/bin/env python3
-"""The one benchmark entry point: prints figures and records them in docs/benchmarks.md.
+"""The one benchmark entry point: prints figures, writes them as a measurement record
+(docs/data/bench-SUITE.json: the figures, this command, UTC time, commit, machine and the machine's
+speed beside any timing) and renders docs/benchmarks.md (and every other generated block) from the
+records (scripts/records.py, scripts/docs_blocks.py).
 
     python3 scripts/bench.py core [--json FILE] [--no-write]
 
 Suites: core (in-process paper-4.2 real-time factor), vision (render/detect time and accuracy),
-transport (image latency between two processes), graph (the full node graph: lockstep, lockstep with a
-40 ms image latency, --realtime; ~10 min).
+transport (image latency between two processes, flatservo's transport defaults one at a time),
+graph (the full node graph: lockstep, lockstep with a 40 ms image latency, --realtime; ~10 min),
+startup (30 graph starts), profile (py-spy on each process of a running graph), sweep (200 runs on
+this machine's cores), video (bag.py video on the default mission), tests (the suite on a fresh
+clone: counts and times).
 """
 import argparse
 import datetime
@@ -21,7 +27,7 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
-BENCH_DOC = ROOT / "docs" / "benchmarks.md"
+from records import machine, machine_speed, make_record, render_all, save  # noqa: E402
 
 
 def suite_core(args):
@@ -39,12 +45,8 @@ def suite_core(args):
         m = evaluate(log.frames, log.ticks, log.meta)
         results[label] = {"wall_s": round(m["wall_s"], 3), "realtime_factor": round(m["realtime_factor"], 1)}
         print(f"  paper-4.2 {label:15s} 200 s simulated in {m['wall_s']:.2f} s wall -> {m['realtime_factor']:.1f}x real time")
-    figures = {"realtime_factor": results["improved"]["realtime_factor"], "wall_s": results["improved"]["wall_s"],
-               "runs": results, "target_realtime_factor": 50}
-    table = ["| run (paper-4.2, 200 s, plant 1 kHz, control 200 Hz, camera 30 Hz) | wall [s] | real-time factor |",
-             "|---|---|---|"]
-    table += [f"| {k} | {v['wall_s']} | {v['realtime_factor']}x |" for k, v in results.items()]
-    return figures, "\n".join(table) + "\n\nTarget: >= 50x for the improved run (JSON key `realtime_factor`).\n"
+    return {"realtime_factor": results["improved"]["realtime_factor"], "wall_s": results["improved"]["wall_s"],
+            "runs": results, "target_realtime_factor": 50}
 
 
 def suite_vision(args):
@@ -64,58 +66,50 @@ def suite_vision(args):
     print(f"  render {figures['render_ms_median']} ms, detect {figures['detect_ms_median']} ms (median, {m['n']} frames)")
     print(f"  accuracy median {figures['accuracy_median_px']} px, max {figures['accuracy_max_px']} px; "
           f"with noise sigma 8: median {figures['noise8_accuracy_median_px']} px, max {figures['noise8_accuracy_max_px']} px")
-    body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| render, 640x480 rgb8 (median of {m['n']}) | {figures['render_ms_median']} ms | <= 2 ms |\n"
-            f"| detect (median of {m['n']}) | {figures['detect_ms_median']} ms | <= 1 ms |\n"
-            f"| centroid vs exact projection of P, median / max ({m['n']} random unoccluded views, noise off) | "
-            f"{figures['accuracy_median_px']} / {figures['accuracy_max_px']} px | <= 0.3 / 1.5 px |\n"
-            f"| same, pixel noise sigma = 8 (300 views) | {figures['noise8_accuracy_median_px']} / "
-            f"{figures['noise8_accuracy_max_px']} px | report |\n"
-            f"| render with noise (median) | {figures['noise8_render_ms_median']} ms | - |\n")
-    return figures, body
+    return figures
+
+
+TRANSPORT_VARIANTS = (  # (label, what, environment variables of ros_env kept, width, height)
+    ("fastdds_default", "plain Fast DDS: default profile, asynchronous publication, default malloc", (), 640, 480),
+    ("shm_profile", "+ the shared-memory profile (64 MiB segment)", ("FASTRTPS_DEFAULT_PROFILES_FILE",), 640, 480),
+    ("shm_sync", "+ synchronous publication", ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE"), 640, 480),
+    ("flatservo_defaults", "+ malloc thresholds: flatservo's defaults, which every node applies", None, 640, 480),
+    ("floor_64x48", "flatservo's defaults, a 64x48 image (the cost that does not scale with the image)", None, 64, 48),
+)
+TRANSPORT_TUNED = ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_",
+                   "MALLOC_TRIM_THRESHOLD_")
 
 
 def suite_transport(args):
-    """640x480 rgb8 between two processes at 30 Hz for 30 s: with our SHM profile and without."""
+    """Images between two processes at 30 Hz for 30 s, reliable keep-all, publish stamp -> callback:
+    plain Fast DDS, then flatservo's transport defaults added one at a time (an A/B of each), and the
+    floor (a 64x48 image with every default)."""
     import subprocess
     import tempfile
 
     from flatservo_common.ros_common import DomainLease, ros_env
 
     results = {}
-    tuned = ("FASTRTPS_DEFAULT_PROFILES_FILE", "RMW_FASTRTPS_PUBLICATION_MODE", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")
-    for label, shm in (("flatservo_defaults", True), ("fastdds_default", False)):
+    for label, what, keep, w, h in TRANSPORT_VARIANTS:
         with DomainLease() as lease, tempfile.TemporaryDirectory() as tmp:
             env = ros_env(lease.domain_id)
-            if not shm:  # plain Fast DDS: no profile, asynchronous publication, default malloc
-                env = {k: v for k, v in env.items() if k not in tuned}
+            if keep is not None:  # only the listed defaults (--plain: the probe adds none itself)
+                env = {k: v for k, v in env.items() if k not in TRANSPORT_TUNED or k in keep}
             out = f"{tmp}/sub.json"
             mod = [sys.executable, "-m", "flatservo_vision.ros_transport_probe"]
-            flag = [] if shm else ["--plain"]
+            flag = (["--plain"] if keep is not None else []) + ["--width", str(w), "--height", str(h)]
             sub = subprocess.Popen(mod + ["sub", "--expect", "900", "--seconds", "30", "--out", out] + flag, env=env)
             pub = subprocess.run(mod + ["pub", "--rate", "30", "--seconds", "30"] + flag, env=env, capture_output=True, text=True,
                                  timeout=180)
             sub.wait(timeout=180)
             sent = json.loads(pub.stdout.strip().splitlines()[-1])["frames_sent"]
             r = json.loads(Path(out).read_text())
-            results[label] = {"frames_sent": sent, "frames_lost": sent - r["frames_received"],
+            results[label] = {"what": what, "width": w, "height": h, "frames_sent": sent,
+                              "frames_lost": sent - r["frames_received"],
                               "latency_ms_median": round(r["latency_ms_median"], 3), "latency_ms_p99": round(r["latency_ms_p99"], 3),
                               "latency_ms_max": round(r["latency_ms_max"], 3)}
-            print(f"  {label:16s} {results[label]}")
-    figures = dict(results["flatservo_defaults"])
-    figures["fastdds_default"] = results["fastdds_default"]
-    body = ("| transport (640x480 rgb8, 30 Hz, 30 s, reliable keep-all) | median | p99 | max | sent | lost |\n|---|---|---|---|---|---|\n"
-            + "".join(f"| {k} | {v['latency_ms_median']} ms | {v['latency_ms_p99']} ms | {v['latency_ms_max']} ms | "
-                      f"{v['frames_sent']} | {v['frames_lost']} |\n" for k, v in results.items())
-            + "\nTarget: median <= 3 ms and no frame lost with flatservo's defaults, which every node applies "
-              "(`flatservo_common.ros_common`): the Fast DDS profile with a 64 MiB shared-memory segment "
-              "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc "
-              "malloc thresholds that keep image buffers on the heap, and pre-serialised images "
-              "(`image_cdr.py`). `fastdds_default`: none of the first three.\n"
-              "\nMeasured along the way (this machine, medians): default Fast DDS 15 ms; + SHM profile 3.7-4.3 ms; "
-              "+ synchronous publication -1.4 ms (A/B, 2 x 600 frames); + malloc thresholds 2.9 ms vs 4.1 ms (A/B, 450 frames). "
-              "Floor: a 64x48 image takes 1.3 ms between the same two processes.\n")
-    return figures, body
+            print(f"  {label:18s} {results[label]}", flush=True)
+    return {"variants": results, "target_latency_ms_median": 3.0}
 
 
 def _graph_run(tmp: Path, name: str, *extra):
@@ -150,54 +144,20 @@ def platform_jitter(seconds: float = 20.0, rate: int = 200) -> dict:
             "lateness_ms_max": round(float(a.max()), 2)}
 
 
-def graph_notes(f) -> str:
-    """What the figures say, from the measured figures: how the speed was reached, or why not."""
-    cpu = f.get("cpu_s_total") or sum(v for v in f["cpu_s_per_process"].values() if v)
-    cores = os.cpu_count() or 1
-    j = f["platform_jitter"]
-    late = 100 * j["late_over_5ms"] / j["ticks"]
-    miss = 100 * f["deadline_misses"] / f["steps"]
-    out = (f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on {cores} cores (so at most {cores * 200 / cpu:.2f}x "
-           "at this cost). Where it went before and what took it away (issue 10): every message between processes "
-           "wakes a thread in the receiving one, and a wake-up costs ~50-100 us of CPU on this platform (measured: an "
-           "Odometry/AccelStamped ping-pong took ~500 us of CPU per round trip between two processes, ~250 in each; "
-           "164 us between two nodes of one process, 73 us with raw takes) -- so the five nodes of the 200 Hz loop run "
-           "composed in one process (`--processes`, flatservo_common.container), the recorder in its own; the 200 Hz "
-           "messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of rclpy's generic conversion; the "
-           "ground texture is pre-wrapped (no BORDER_WRAP in the warp); the bag's chunks are lz4; in a process, a "
-           "publish is taken by the readers of that process straight away, without a wait-set wake-up "
-           "(flatservo_common.ros_executor.HOT_PASSES).\n")
-    if miss > 100 * j["late_over_5ms"] / j["ticks"] + 1 or (f["latency_ms_median"] or 1e9) > 10:
-        out += (f"\nRealtime: {miss:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late:.1f} % of its ticks); "
-                "the latency is render + image transport + detection + the wait for the next control step.\n")
-    else:
-        out += (f"\nRealtime (`--processes split`, the default with --realtime: rendering never holds up a control step): "
-                f"{miss:.2f} % of the steps missed; the references after a frame's pose wait up to 1 ms for its "
-                "detection (ibvs `hold_max_s`), so it reaches the next command; the recorder runs at nice 19.\n")
-    return out
-
-
 def suite_graph(args):
     """The full 200 s paper-4.2 graph with rendering, detection and recording (640x480 / 30 Hz):
     lockstep (default latency), lockstep with an 8-step (40 ms) image latency, and --realtime."""
     import tempfile
 
-    def machine_speed() -> float:
-        """The in-process core's real-time factor on 60 s of paper-4.2 right now: this machine's speed
-        varies by +-25 % from one quarter of an hour to the next (the same graph run: 4.29x at 13:18,
-        3.32x at 13:34), so the graph's figures come with it (bench core: 61x on a quick moment)."""
-        from flatservo_common.scenario import load_scenario
-        from flatservo_sim.evaluation import evaluate
-        from flatservo_sim.simulator import SimConfig, run
-
-        log = run(load_scenario("paper-4.2"), SimConfig(mode="improved", duration=60.0))
-        return round(evaluate(log.frames, log.ticks, log.meta)["realtime_factor"], 1)
+    from flatservo_control.ibvs_node import HOLD_MAX_S
+    from flatservo_sim.recorder_node import COMPRESSION
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         speed_before = machine_speed()
         lock = _graph_run(tmp, "lockstep")
         speed_after = machine_speed()
+        args.speed = [speed_before, speed_after]
         lock8 = _graph_run(tmp, "lockstep-latency8", "--latency-steps", "8")
         rt = _graph_run(tmp, "realtime", "--realtime")
     jitter = platform_jitter()
@@ -216,41 +176,8 @@ def suite_graph(args):
                "pixel_rms_px": r3(lock["pixel_rms_px"]), "fov_fraction": lock["fov_fraction"],
                "latency8_pixel_rms_px": r3(lock8["pixel_rms_px"]), "realtime_pixel_rms_px": r3(rt["pixel_rms_px"]),
                "realtime_fov_fraction": rt["fov_fraction"], "platform_jitter": jitter,
-               "core_realtime_factor_before_after": [speed_before, speed_after],
-               "lockstep_plant": lock["plant_done"]}
-    body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run | {figures['wall_s']} s | - |\n"
-            f"| real-time factor, whole run (start-up and bag closing included) | {figures['realtime_factor']}x | >= 4x, goal 5x "
-            f"({met(figures['realtime_factor'] >= 4)}) |\n"
-            f"| total CPU, all processes | {figures['cpu_s_total']} s | <= 90 s ({met(figures['cpu_s_total'] <= 90)}) |\n"
-            f"| real-time factor, flight alone ({figures['flight_wall_s']} s) | {figures['flight_realtime_factor']}x | - |\n"
-            + "".join(f"| CPU, process {n.replace(',', ', ')} | {v} s | - |\n" for n, v in figures["cpu_s_per_process"].items())
-            + "".join(f"| CPU, node {n} (its callbacks) | {v} s | - |\n" for n, v in figures["cpu_s_per_node"].items())
-            + "".join(f"| CPU, callbacks taking `{k}` | {v} s | - |\n" for k, v in figures["cpu_s_per_message_kind"].items())
-            + f"| lockstep, `--latency-steps 8` (40 ms image latency): real-time factor whole / flight | "
-            f"{figures['latency8_realtime_factor']}x / {figures['latency8_flight_realtime_factor']}x | - |\n"
-            f"| `--realtime` end-to-end latency (pose stamp -> first command using the frame) median / p99 | "
-            f"{figures['latency_ms_median']} ms / {figures['latency_ms_p99']} ms | "
-            f"median <= 10 ms ({met(figures['latency_ms_median'] <= 10)}) |\n"
-            f"| `--realtime` deadline misses (command not back before the next 5 ms step) | "
-            f"{figures['deadline_misses']} of {figures['steps']}"
-            f" (+ {figures['plant_overruns']} plant overruns) | <= platform late ticks + 1 pp "
-            f"({met(100 * figures['deadline_misses'] / figures['steps'] <= 100 * jitter['late_over_5ms'] / jitter['ticks'] + 1)}) |\n"
-            f"| machine speed: the in-process core on 60 s of paper-4.2, just before / after the lockstep run | "
-            f"{speed_before}x / {speed_after}x | - |\n"
-            f"| platform: bare Python 200 Hz sleep loop, ticks > 5 ms late | {jitter['late_over_5ms']} of {jitter['ticks']} "
-            f"(p99 {jitter['lateness_ms_p99']} ms, max {jitter['lateness_ms_max']} ms) | - |\n"
-            f"\nTracking: lockstep fov_fraction {figures['fov_fraction']}, pixel RMS {figures['pixel_rms_px']} px; "
-            f"latency 8: {figures['latency8_pixel_rms_px']} px; realtime: fov {figures['realtime_fov_fraction']}, "
-            f"{figures['realtime_pixel_rms_px']} px. Lockstep plant: {figures['lockstep_plant']}.\n"
-            f"\n`--realtime` CPU per node: {figures['realtime_cpu_s_per_node']}; frames whose detection was never used: "
-            f"{figures['realtime_frames_never_used']}.\n" + graph_notes(figures))
-    return figures, body
-
-
-def met(ok: bool) -> str:
-    """The target column's verdict, from the measured figure."""
-    return "met" if ok else "**not met**"
+               "lockstep_plant": lock["plant_done"], "hold_max_s": HOLD_MAX_S, "compression": COMPRESSION}
+    return figures
 
 
 def suite_startup(args):
@@ -290,16 +217,7 @@ def suite_startup(args):
     retried = [r for r in results if (r["attempts"] or 1) > 1]
     figures = {"starts": n, "failures": len(failures), "retried": len(retried), "wall_s_median": round(float(np.median(walls)), 2),
                "wall_s_max": round(float(walls.max()), 2), "failed": failures, "retried_starts": retried}
-    body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| starts of the full graph (6 nodes, 2 processes, 2 s flight, recording), back to back | {n} | 30 |\n"
-            f"| failed starts (non-zero exit, or a bag without every message from t = 0) | {len(failures)} | "
-            f"0 ({met(not failures and n >= 30)}) |\n"
-            f"| starts that needed run_graph's retry in a fresh domain (a pair Fast DDS never matched) | {len(retried)} | report |\n"
-            f"| wall per run (start-up + 2 s flight + bag closing), median / max | {figures['wall_s_median']} s / "
-            f"{figures['wall_s_max']} s | - |\n")
-    if failures:
-        body += "\nFailures: " + "; ".join(f"start {r['start']}: {r['why']}" for r in failures) + "\n"
-    return figures, body
+    return figures
 
 
 def suite_profile(args):
@@ -340,7 +258,7 @@ def suite_profile(args):
         for sp in spies.values():
             sp.wait()
         run.wait()
-        figures, rows = {}, []
+        figures = {}
         for n in pids:
             if not (tmp / f"{n}.txt").exists():
                 raise SystemExit(f"py-spy on {n} wrote nothing:\n{(tmp / f'{n}.spy.log').read_text()}")
@@ -355,12 +273,8 @@ def suite_profile(args):
             short = lambda fr: fr.split(" (")[0] + " (" + fr.split(" (")[1].split("/")[-1] if " (" in fr else fr  # noqa: E731
             top = [(short(fr), round(100 * c / total, 1)) for fr, c in own.most_common(4)]
             figures[n] = {"samples": total, "cpu_fraction": round(total / (50 * secs), 2), "own": top}
-            rows.append(f"| {n} | {total / (50 * secs):.0%} | " + "; ".join(f"{fr} {pc} %" for fr, pc in top) + " |")
-    body = (f"py-spy 0.4, {secs:g} s of a lockstep flight, 50 samples/s per node (non-blocking); a sample is a moment "
-            "the process was running. `publisher.py:70` / `ros_executor.py:99` are rclpy's C calls into rcl / Fast DDS "
-            "(publish: conversion + a reliable write to every reader; wait: the wait set), so that is transport, not Python.\n\n"
-            "| node | busy | most samples, own time |\n|---|---|---|\n" + "\n".join(rows) + "\n")
-    return figures, body
+    figures = {"seconds": secs, "rate_hz": 50, "processes": figures}
+    return figures
 
 
 def suite_sweep(args):
@@ -401,17 +315,7 @@ def suite_sweep(args):
     figures = {"runs": n, "ok": ok, "wall_s": round(wall, 1), "runs_per_hour": round(3600 * n / wall), "workers": workers,
                "serial_runs": n_serial, "serial_s_per_run": round(serial_wall / n_serial, 3), "speedup": round(speedup, 2),
                "cpu_s_per_run": round(cpu / n, 3), "target_speedup": 1.8}
-    met = "met" if speedup >= 1.8 else "**not met**"
-    body = ("| figure | value | target |\n|---|---|---|\n"
-            f"| sweep of {n} runs, paper-4.2 improved, 200 s each, wind uniform 0-10 m/s: wall (cluster start, tables incl.) "
-            f"| {wall:.1f} s | - |\n"
-            f"| runs per hour | {3600 * n / wall:.0f} | - |\n"
-            f"| serial reference: {n_serial} of the points (every {max(1, n // n_serial)}th) one after another in one process "
-            f"| {serial_wall / n_serial:.2f} s/run | - |\n"
-            f"| speed-up over serial on {workers} workers | {speedup:.2f}x | >= 1.8x ({met}) |\n"
-            f"| CPU per run (in the workers) | {cpu / n:.2f} s | - |\n"
-            f"| rows ok | {ok} of {n} | all |\n")
-    return figures, body
+    return figures
 
 
 def suite_video(args):
@@ -445,43 +349,75 @@ def suite_video(args):
                             "peak_rss_mib": round(int(rss) / 1024), "file_mib": round(out.stat().st_size / 2**20, 1),
                             "process_s": round(time.perf_counter() - t0, 1)}
             print(f"  {ext}: {results[ext]}")
-    figures = {"bag_mib": round(size / 2**20), "videos": results}
-    body = (f"Bag: {'the default mission (200 s, recorded by the suite)' if args.bag is None else args.bag}, "
-            f"{size / 2**20:.0f} MiB of MCAP; video 1280x560, 25 fps, 4x real time (`bag.py video` defaults).\n\n"
-            "| container (codec) | frames | wall [s] | frames per second | peak memory [MiB] | file [MiB] |\n|---|---|---|---|---|---|\n")
-    names = {".webm": "webm (VP9)", ".mp4": "mp4 (mp4v)"}
-    for ext, v in results.items():
-        body += f"| {names[ext]} | {v['frames']} | {v['wall_s']} | {v['fps']} | {v['peak_rss_mib']} | {v['file_mib']} |\n"
-    body += "\nPeak memory is the whole process's (Python, numpy, OpenCV, rosbags); the bag is streamed, not loaded.\n"
-    return figures, body
+    return {"bag_mib": round(size / 2**20), "videos": results, "bag": "the default mission (200 s, recorded by the suite)"
+            if args.bag is None else str(args.bag)}
 
 
-SUITES = {"video": suite_video, "sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core,
+def _junit(path: Path) -> dict:
+    """Counts and per-test times of a pytest junit XML file."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    suite = root if root.tag == "testsuite" else root.find("testsuite")
+    cases = []
+    for c in suite.iter("testcase"):
+        status = "failed" if c.find("failure") is not None or c.find("error") is not None else (
+            "skipped" if c.find("skipped") is not None else "passed")
+        cases.append({"id": f"{c.get('classname')}::{c.get('name')}", "s": round(float(c.get("time", 0.0)), 2), "status": status})
+    return {"tests": len(cases), "passed": sum(c["status"] == "passed" for c in cases),
+            "failed": sum(c["status"] == "failed" for c in cases), "skipped": sum(c["status"] == "skipped" for c in cases),
+            "pytest_s": round(float(suite.get("time", 0.0)), 1), "cases": cases}
+
+
+def suite_tests(args):
+    """The suite as CI runs it: a fresh clone of HEAD (uncommitted changes are not in it), CI=true,
+    `python3 scripts/test.py -m "not slow"` (which also creates .venv from nothing) and then the whole
+    suite, `python3 scripts/test.py`. Counts and times from pytest's junit XML; wall times of the
+    commands, the first with the set-up."""
+    import subprocess
+    import tempfile
+    import time
+
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="flatservo-tests-") as tmp:
+        clone = Path(tmp) / "clone"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+        env = dict(os.environ, CI="true")
+        env.pop("VIRTUAL_ENV", None)
+        for label, extra in (("fast", ["-m", "not slow"]), ("all", [])):
+            xml = Path(tmp) / f"{label}.xml"
+            t0 = time.monotonic()
+            r = subprocess.run(["python3", "scripts/test.py", *extra, "-q", f"--junitxml={xml}"], cwd=clone, env=env,
+                               capture_output=True, text=True)
+            wall = time.monotonic() - t0
+            j = _junit(xml) if xml.exists() else {"tests": 0, "cases": []}
+            slow = sorted(j["cases"], key=lambda c: -c["s"])[:5]
+            out[label] = {"command": " ".join(["python3 scripts/test.py", *(f'"{a}"' if " " in a else a for a in extra)]),
+                          "exit": r.returncode, "wall_s": round(wall, 1), **{k: v for k, v in j.items() if k != "cases"},
+                          "slowest": slow, "fuzz_s": round(sum(c["s"] for c in j["cases"] if "safety_fuzz" in c["id"]), 1)}
+            print(f"  {label}: exit {r.returncode}, {j.get('tests')} tests in {j.get('pytest_s')} s of pytest, {wall:.0f} s wall",
+                  flush=True)
+            if r.returncode != 0:
+                print(r.stdout[-3000:], r.stderr[-2000:], file=sys.stderr)
+        out["setup_included_in"] = "fast"
+    return out
+
+
+SUITES = {"tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core,
           "vision": suite_vision,
           "transport": suite_transport, "graph": suite_graph}
 
 
-def machine() -> str:
-    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-
-
-def record(suite: str, command: str, body: str) -> None:
-    BENCH_DOC.parent.mkdir(parents=True, exist_ok=True)
-    text = BENCH_DOC.read_text() if BENCH_DOC.exists() else (
-        "# Benchmarks\n\nEach section is written by `scripts/bench.py SUITE`; rerun the command shown to reproduce.\n")
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    section = (f"<!-- bench:{suite} -->\n## {suite}\n\nCommand: `{command}`  \nMeasured: {stamp} on {machine()}\n\n"
-               f"{body}<!-- /bench:{suite} -->")
-    pat = re.compile(rf"<!-- bench:{suite} -->.*?<!-- /bench:{suite} -->", re.S)
-    text = pat.sub(lambda _: section, text) if pat.search(text) else text.rstrip() + "\n\n" + section + "\n"
-    BENCH_DOC.write_text(text)
+TIMED = {"core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests"}
+"""Suites whose figures are timings: their record carries the machine's speed, taken before (and for
+graph, around) the measurement."""
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("suite", choices=sorted(SUITES), help="benchmark suite")
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="also write the figures as JSON")
-    p.add_argument("--no-write", action="store_true", help="do not update docs/benchmarks.md")
+    p.add_argument("--no-write", action="store_true", help="write no record (docs/data/bench-SUITE.json) and leave the docs alone")
     p.add_argument("--starts", type=int, default=30, metavar="N", help="startup: how many graph starts (default %(default)s)")
     p.add_argument("--bag", type=Path, default=None, help="video: the bag to render (default: record the default mission)")
     p.add_argument("--sweep-runs", type=int, default=200, metavar="N", help="sweep: runs of the sweep (default %(default)s)")
@@ -489,14 +425,25 @@ def main(argv=None) -> int:
     p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")
-    figures, body = SUITES[args.suite](args)
+    args.speed = None
+    speed = machine_speed() if args.suite in TIMED else None
+    figures = SUITES[args.suite](args)
+    if args.speed is not None:  # the suite took its own (graph: before and after its lockstep run)
+        speed = args.speed
     print(json.dumps(figures, indent=2))
+    if speed is not None:
+        print(f"machine speed: {speed}")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(figures, indent=2) + "\n")
     if not args.no_write:
-        record(args.suite, f"python3 scripts/bench.py {args.suite}", body)
-        print(f"recorded in {BENCH_DOC.relative_to(ROOT)}")
+        command = "python3 scripts/bench.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        path = save(make_record(f"bench-{args.suite}", command.strip(), figures, speed=speed))
+        print(f"record: {path.relative_to(ROOT)}")
+        problems = render_all()
+        for line in problems:
+            print(f"bench.py: {line}", file=sys.stderr)
+        print("rendered README.md, docs/results.md, docs/benchmarks.md from the records")
     return 0
 
 

@@ -8,6 +8,7 @@ against the true P is recorded. H = 0.1 s is the pipeline latency scale (what tr
 0.5 and 1.0 s the coasting horizon of target_loss.PREDICTING.
 
     python3 scripts/compare_target_models.py                  # the table (Markdown) on stdout
+    python3 scripts/make_results.py --only models             # the same, as the record docs/results.md shows
     python3 scripts/compare_target_models.py --noise 0.02     # noisier points [m]
 """
 import argparse
@@ -67,6 +68,18 @@ def errors(make, t, pts, t0, noise, seed=0):
     return {h: np.asarray(v) for h, v in out.items()}
 
 
+def measure(noise: float = 0.005) -> dict:
+    """Prediction errors p50 / p95 [m] per scenario, model and horizon (what make_results.py records)."""
+    out = {"noise_m": noise, "rate_hz": 30.0, "horizons_s": list(HORIZONS), "rows": []}
+    for name in LIBRARY:
+        t, pts, t0 = track(name)
+        for m, make in MODELS.items():
+            e = errors(make, t, pts, t0, noise)
+            out["rows"].append({"scenario": name, "model": m, "p50": [float(np.percentile(e[h], 50)) for h in HORIZONS],
+                                "p95": [float(np.percentile(e[h], 95)) for h in HORIZONS]})
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--noise", type=nonneg(float), default=0.005, metavar="M",
@@ -76,12 +89,9 @@ def main(argv=None) -> int:
     print(f"prediction error of P [m], noise {args.noise:g} m, 30 Hz\n")
     print(f"| scenario | model | {cols} |")
     print("|---|---|" + "---|" * len(HORIZONS))
-    for name in LIBRARY:
-        t, pts, t0 = track(name)
-        for m, make in MODELS.items():
-            e = errors(make, t, pts, t0, args.noise)
-            cells = " | ".join(f"{np.percentile(e[h], 50):.3f} / {np.percentile(e[h], 95):.3f}" for h in HORIZONS)
-            print(f"| {name} | {m} | {cells} |")
+    for r in measure(args.noise)["rows"]:
+        cells = " | ".join(f"{a:.3f} / {b:.3f}" for a, b in zip(r["p50"], r["p95"]))
+        print(f"| {r['scenario']} | {r['model']} | {cells} |")
     return 0
 
 

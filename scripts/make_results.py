@@ -1,13 +1,25 @@
 #!/usr/bin/env python3
-"""Regenerate the measured tables of docs/results.md.
+"""Measure the figures of docs/results.md into records (docs/data/results-*.json) and render the
+documents' generated blocks from the records (scripts/records.py, scripts/docs_blocks.py).
 
-    python3 scripts/make_results.py            # in-process tables, about 4 minutes on 2 cores
-    python3 scripts/make_results.py --graph    # also the 200 s node-graph run vs in-process (+3 min)
-                                               # and u-turns + occlusion through the graph (+2 min)
+    python3 scripts/make_results.py                  # every in-process section (about 5 minutes on 2 cores), then render
+    python3 scripts/make_results.py --graph          # also the node-graph runs (+5 minutes)
+    python3 scripts/make_results.py --only main,hoods   # those sections only
+    python3 scripts/make_results.py --render         # no measurement: rewrite every generated block from the records
+    python3 scripts/make_results.py --check          # exit 1, naming file and line, when a block differs from its records
+
+Sections: main (paper-4.2 / 4.1 in both modes, with the analysis of the runs the text quotes), ablation,
+vision (--render), library (the scenario library, in-process), hoods (detected / expected hood area),
+models (which target motion model predicts P best), graph and library-graph (through the node graph;
+with --graph or --only).
 """
+import argparse
 import dataclasses
-import re
+import json
+import math
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -15,160 +27,273 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
-from flatservo_control.modes import mode_config  # noqa: E402
-from flatservo_sim.evaluation import evaluate  # noqa: E402
-from flatservo_common.scenario import load_scenario  # noqa: E402
-from flatservo_sim.simulator import SimConfig, run  # noqa: E402
+import numpy as np  # noqa: E402
 
-DOC = ROOT / "docs" / "results.md"
-COLS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg",
-        "generated_vs_car_rms_m", "generated_heading_error_rms_deg", "first_frame_out_of_view_s", "realtime_factor")
+from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
-
-def fmt(v):
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"
-    return str(v)
+SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "graph", "library-graph")
+IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models")
+LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
+GRAPH_LIBRARY = ("u-turns", "occlusion")
 
 
-def row(label, sc_name, mode, wind=None, seed=0, render=None, cols=COLS):
+def _scalars(m: dict) -> dict:
+    """The scalar metrics of a run (what the tables may show)."""
+    return {k: v for k, v in m.items() if v is None or isinstance(v, (bool, int, float, str))}
+
+
+def _run(sc_name, mode, seed=0, wind=None, render=None):
+    from flatservo_common.scenario import load_scenario
+    from flatservo_sim.evaluation import evaluate
+    from flatservo_sim.simulator import SimConfig, run
+
     sc = load_scenario(sc_name)
     if wind is not None:
         sc = sc.with_wind(wind)
-    m = evaluate(*_run(sc, mode, seed, render))
-    print(f"  {label:45s} fov={m['fov_fraction']:.3f} pix_rms={m['pixel_rms_px']:.3g}", flush=True)
-    return "| " + " | ".join([label] + [fmt(m.get(c)) for c in cols]) + " |"
-
-
-def _run(sc, mode, seed, render=None):
     cfg = SimConfig(mode=mode, seed=seed)
     if render is not None:  # RenderParams: close the loop through the renderer and the detector
         from flatservo_vision.pipeline import RenderedMeasurement
 
         cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render, occluders=sc.occluders)
     log = run(sc, cfg)
-    return log.frames, log.ticks, log.meta
+    return log, evaluate(log.frames, log.ticks, log.meta), sc
 
 
-def table(rows, cols=COLS):
-    head = "| run | " + " | ".join(cols) + " |\n|" + "---|" * (len(cols) + 1)
-    return head + "\n" + "\n".join(rows) + "\n"
+def row(label, sc_name, mode, wind=None, seed=0, render=None, keep_log=False):
+    log, m, sc = _run(sc_name, mode, seed, wind, render)
+    print(f"  {label:45s} fov={m['fov_fraction']:.3f} pix_rms={m['pixel_rms_px']:.3g}", flush=True)
+    out = {"label": label, "scenario": sc_name, "mode": mode if isinstance(mode, str) else mode.name, "wind": wind, "seed": seed,
+           "render": render is not None, "metrics": _scalars(m)}
+    return (out, log, sc) if keep_log else out
 
 
-def replace(text, tag, body):
-    pat = re.compile(rf"<!-- results:{tag} -->.*?<!-- /results:{tag} -->", re.S)
-    block = f"<!-- results:{tag} -->\n{body}<!-- /results:{tag} -->"
-    if not pat.search(text):
-        raise SystemExit(f"docs/results.md has no '{tag}' section markers")
-    return pat.sub(lambda _: block, text)
+# ---- analyses of single runs (what the text of docs/results.md quotes) ---------------------------
+def frame_error(log):
+    fr, meta = log.frames, log.meta
+    u0, v0 = meta["desired_px"]
+    e = np.hypot(fr["u"] - u0, fr["v"] - v0)
+    return fr["t"], e, fr["u"]
 
 
-def graph_section() -> str:
-    """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed."""
-    import json
-    import subprocess
-    import tempfile
+def analyse_step(log, sc) -> dict:
+    """The car's start (eq. 38's step) in an improved run: the peak image error after it, the
+    field-of-view guard's climb (altitude reference above z_d(t)), and from when on P stays within 1 px."""
+    t, e, u = frame_error(log)
+    t_s = float(sc.motion_start)
+    after = (t >= t_s) & np.isfinite(e)
+    k = int(np.argmax(np.where(after, e, -1)))
+    tk = log.ticks["t"]
+    zd = np.array([sc.altitude.value(x) for x in tk])
+    off = log.ticks["ref_z"][:, 0] - zd
+    j = int(np.argmax(off))
+    raised = np.nonzero(off > 1e-3)[0]
+    bad = np.nonzero(after & (e > 1.0))[0]
+    return {"step_t_s": t_s, "peak_px": float(e[k]), "peak_t_s": float(t[k]), "peak_u_px": float(u[k]),
+            "climb_max_m": float(off[j]), "climb_max_t_s": float(tk[j]),
+            "back_on_zd_t_s": float(tk[raised[-1] + 1]) if raised.size and raised[-1] + 1 < tk.size else None,
+            "within_1px_from_t_s": float(t[bad[-1] + 1]) if bad.size and bad[-1] + 1 < t.size else t_s}
 
-    cols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+
+def analyse_paper_loss(log, sc) -> dict:
+    """The paper mode losing P at the car's step: what its unlimited reference asked for between the
+    step and the loss, how many control steps the rotors could not realise, how far it fell behind."""
+    from flatservo_control.flatness import G0
+
+    tk = log.ticks
+    t = tk["t"]
+    t_s = float(sc.motion_start)
+    fr = log.frames
+    lost = fr["t"][(fr["in_view"] < 0.5) & (fr["t"] >= t_s)]
+    t_l = float(lost[0]) if lost.size else float(t[-1])
+    w = (t >= t_s) & (t < t_l)
+    acc = np.hypot(tk["ref_x"][w, 2], tk["ref_y"][w, 2])
+    sat = np.any(np.abs(tk["u_cmd"][w] - tk["u_applied"][w]) > 1e-9, axis=1)
+    behind = np.hypot(tk["state"][w, 0] - tk["ref_x"][w, 0], tk["state"][w, 1] - tk["ref_y"][w, 0])
+    a = float(acc.max())
+    return {"step_t_s": t_s, "loss_t_s": t_l, "ref_acc_max": a, "ref_tilt_deg": math.degrees(math.atan(a / G0)),
+            "ref_yaw_acc_max": float(np.abs(tk["ref_psi"][w, 2]).max()), "saturated_steps": int(sat.sum()),
+            "steps": int(w.sum()), "behind_max_m": float(behind.max())}
+
+
+def rms_without(log, t_from: float, t_to: float) -> float:
+    """Pixel RMS over the evaluation window without the frames in [t_from, t_to)."""
+    t, e, _ = frame_error(log)
+    vis = log.frames["visible"] > 0.5
+    sel = (t >= log.meta["eval_start_s"]) & vis & ~((t >= t_from) & (t < t_to)) & np.isfinite(e)
+    return float(np.sqrt(np.mean(e[sel] ** 2)))
+
+
+# ---- sections -------------------------------------------------------------------------------------
+def section_main():
+    r42, log42, sc42 = row("paper-4.2 improved, no wind", "paper-4.2", "improved", keep_log=True)
+    p42, logp, scp = row("paper-4.2 paper, no wind", "paper-4.2", "paper", keep_log=True)
+    rows = [r42, p42,
+            row("paper-4.2 improved, --wind 5 (seed 0)", "paper-4.2", "improved", 5.0, 0),
+            row("paper-4.2 improved, --wind 5 (seed 1)", "paper-4.2", "improved", 5.0, 1),
+            row("paper-4.2 paper, --wind 5 (seed 0)", "paper-4.2", "paper", 5.0, 0),
+            row("paper-4.1 improved", "paper-4.1", "improved"),
+            row("paper-4.1 paper", "paper-4.1", "paper")]
+    return {"rows": rows, "improved_step": analyse_step(log42, sc42), "paper_loss": analyse_paper_loss(logp, scp)}
+
+
+def section_ablation():
+    from flatservo_control.modes import mode_config
+
+    paper = mode_config("paper")
+    a_max = 9.81 * math.tan(math.radians(25.0))
+    variants = [("paper", paper),
+                ("paper + yaw-acceleration limit", dataclasses.replace(paper, name="paper+psi", psi_dd_max=2.0)),
+                ("paper + tilt limit", dataclasses.replace(paper, name="paper+tilt", a_max=a_max)),
+                ("paper + both limits", dataclasses.replace(paper, name="paper+limits", psi_dd_max=2.0, a_max=a_max)),
+                ("paper + both limits + compensation",
+                 dataclasses.replace(paper, name="paper+limits+comp", psi_dd_max=2.0, a_max=a_max, compensate=True))]
+    return {"rows": [row(label, "paper-4.2", mode) for label, mode in variants], "tilt_limit_deg": 25.0, "psi_dd_max": 2.0}
+
+
+def section_vision():
+    from flatservo_vision.scene import RenderParams
+
+    return {"rows": [row("improved, projection only", "paper-4.2", "improved"),
+                     row("improved, --render", "paper-4.2", "improved", render=RenderParams(seed=0)),
+                     row("improved, --render --pixel-noise 8", "paper-4.2", "improved", render=RenderParams(seed=0, noise_sigma=8.0)),
+                     row("improved, --render, --wind 5", "paper-4.2", "improved", wind=5.0, render=RenderParams(seed=0))]}
+
+
+def section_library():
+    from flatservo_vision.scene import RenderParams
+
+    rows, extra = [], {}
+    for name in LIBRARY:
+        rows.append(row(f"{name}, improved, --render", name, "improved", render=RenderParams(seed=0)))
+        r, log, sc = row(f"{name}, improved, projection", name, "improved", keep_log=True)
+        rows.append(r)
+        if name == "stop-and-go":  # the unphysical step at 55 s: the run without the 3 s after it
+            step = _last_start(sc)
+            extra["stop_and_go_step_t_s"] = step
+            extra["stop_and_go_without_step_rms_px"] = rms_without(log, step, step + 3.0)
+        rows.append(row(f"{name}, paper, projection", name, "paper"))
+    return {"rows": rows, "library": list(LIBRARY), **extra}
+
+
+def _last_start(sc) -> float:
+    """When the car last drives off from standstill (its wheel speeds, sampled at 1 kHz)."""
+    t = np.arange(0.0, sc.duration, 0.001)
+    moving = np.array([abs(sum(sc.wheels(x))) > 1e-9 for x in t])
+    starts = np.nonzero(moving[1:] & ~moving[:-1])[0]
+    return float(t[starts[-1] + 1])
+
+
+def section_hoods():
+    """Detected blob area over the hood's expected image area (fx fy A / Z^2), with image noise 8:
+    unoccluded (paper-4.2 60 s, u-turns 75 s) and under the occluders (occlusion)."""
+    from flatservo_common.scenario import load_scenario
+    from flatservo_sim.simulator import SimConfig, run
+    from flatservo_vision.pipeline import RenderedMeasurement
+    from flatservo_vision.scene import RenderParams
+
+    out = {}
+    for name, dur in (("paper-4.2", 60.0), ("u-turns", 75.0), ("occlusion", None)):
+        sc = load_scenario(name)
+        cfg = SimConfig(mode="improved", seed=0, duration=dur)
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(seed=0, noise_sigma=8.0), occluders=sc.occluders)
+        log = run(sc, cfg)
+        fr = log.frames
+        expected = cfg.camera.fx * cfg.camera.fy * cfg.car.hood_area / fr["depth"] ** 2
+        ratio = fr["area"] / expected
+        ok = np.isfinite(ratio) & (fr["visible"] > 0.5)
+        out[name] = {"duration_s": dur or sc.duration, "frames": int(ok.sum()), "min": float(ratio[ok].min()),
+                     "median": float(np.median(ratio[ok])), "max": float(ratio[ok].max())}
+        print(f"  hoods {name}: {out[name]}", flush=True)
+    from flatservo_control.modes import MIN_AREA_RATIO
+
+    return {"scenarios": out, "noise_sigma": 8.0, "min_area_ratio": MIN_AREA_RATIO}
+
+
+def section_models():
+    import compare_target_models as ctm
+
+    return ctm.measure()
+
+
+def _graph(args, *extra):
     with tempfile.TemporaryDirectory() as tmp:
-        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", "200", "--quiet",
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--quiet", *extra,
                             "--record", f"{tmp}/bag", "--summary-json", f"{tmp}/g.json"], capture_output=True, text=True)
         if r.returncode != 0:
-            raise SystemExit(f"run_graph failed ({r.returncode}):\n{r.stderr[-3000:]}")
+            raise SystemExit(f"run_graph {' '.join(extra)} failed ({r.returncode}):\n{r.stderr[-3000:]}")
         g = json.loads(Path(f"{tmp}/g.json").read_text())
-        size = sum(f.stat().st_size for f in Path(f"{tmp}/bag").iterdir())
+        g["bag_bytes"] = sum(f.stat().st_size for f in Path(f"{tmp}/bag").iterdir())
+    return g
+
+
+def section_graph():
+    """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed."""
+    from flatservo_sim.recorder_node import COMPRESSION
     from flatservo_vision.scene import RenderParams
 
-    sim = evaluate(*_run(load_scenario("paper-4.2"), "improved", 0, RenderParams(seed=0)))
-    rows = [f"| graph (6 processes, bag) | {r.returncode} | " + " | ".join(fmt(g.get(c)) for c in cols) + " |",
-            "| in-process `--render` | 0 | " + " | ".join(fmt(sim.get(c)) for c in cols) + " |"]
-    diff = {c: abs(g[c] - sim[c]) / abs(sim[c]) * 100 for c in ("pixel_rms_px", "position_rms_m", "max_tilt_deg")}
-    print(f"  graph vs in-process: {diff}", flush=True)
-    return ("| run | exit | " + " | ".join(cols) + " |\n|" + "---|" * (len(cols) + 2) + "\n" + "\n".join(rows) + "\n\n"
-            f"Differences: pixel RMS {diff['pixel_rms_px']:.1f} %, position RMS {diff['position_rms_m']:.1f} %, "
-            f"max tilt {diff['max_tilt_deg']:.2f} % (requirement: within 10 %). Both sample the frames on the 5 ms control grid "
-            "and use a detection one control step after its image; what differs is the pose's round trip through "
-            "odometry messages (last-bit differences), which the detector's pixel quantisation turns into a different "
-            f"sequence of sub-pixel measurement errors. Flight alone: {fmt(g.get('flight_wall_s'))} s "
-            f"({fmt(g.get('flight_realtime_factor'))}x real time). Recorded per topic: "
-            + ", ".join(f"{t} {n}" for t, n in g["topic_counts"].items())
-            + " (/clock is best effort, as rclpy subscribes it; every other count equals what was published). "
-            f"The bag is {size / 2**30:.2f} GiB (zstd chunks; the images dominate).\n")
+    g = _graph(None, "--duration", "200")
+    sim = row("in-process `--render`", "paper-4.2", "improved", render=RenderParams(seed=0))
+    keep = ("exit", "fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor",
+            "flight_wall_s", "flight_realtime_factor")
+    graph = {k: g.get(k) for k in keep}
+    return {"graph": graph, "in_process": sim, "topic_counts": g["topic_counts"], "bag_bytes": g["bag_bytes"],
+            "compression": COMPRESSION, "processes": list((g.get("cpu_s_per_process") or {}).keys()),
+            "command": "python3 scripts/run_graph.py --duration 200"}
 
 
-LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
-LCOLS = ("fov_fraction", "visible_fraction", "pixel_rms_px", "pixel_max_px", "time_lost_s", "losses", "reacquire_s_max",
-         "max_tilt_deg", "min_altitude_m", "max_altitude_m", "rotor_saturation_fraction")
-
-
-def library_section(with_graph: bool) -> str:
-    """Every library scenario: improved with --render and on the projection, paper on the projection;
-    u-turns and occlusion through the graph with --graph."""
-    import json
-    import subprocess
-    import tempfile
-
-    from flatservo_vision.scene import RenderParams
-
+def section_library_graph():
     rows = []
-    for name in LIBRARY:
-        rows.append(row(f"{name}, improved, --render", name, "improved", render=RenderParams(seed=0), cols=LCOLS))
-        rows.append(row(f"{name}, improved, projection", name, "improved", cols=LCOLS))
-        rows.append(row(f"{name}, paper, projection", name, "paper", cols=LCOLS))
-    if with_graph:
-        for name in ("u-turns", "occlusion"):
-            with tempfile.TemporaryDirectory() as tmp:
-                r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", name, "--quiet",
-                                    "--record", f"{tmp}/bag", "--summary-json", f"{tmp}/g.json"], capture_output=True, text=True)
-                if r.returncode != 0:
-                    raise SystemExit(f"run_graph {name} failed ({r.returncode}):\n{r.stderr[-3000:]}")
-                g = json.loads(Path(f"{tmp}/g.json").read_text())
-            print(f"  {name} graph: fov={g['fov_fraction']:.3f} pix_rms={g['pixel_rms_px']:.3g}", flush=True)
-            rows.append("| " + " | ".join([f"{name}, improved, graph (lockstep, bag)"] + [fmt(g.get(c)) for c in LCOLS]) + " |")
-    return table(rows, LCOLS)
+    for name in GRAPH_LIBRARY:
+        g = _graph(None, "--scenario", name)
+        print(f"  {name} graph: fov={g['fov_fraction']:.3f} pix_rms={g['pixel_rms_px']:.3g}", flush=True)
+        rows.append({"label": f"{name}, improved, graph (lockstep, bag)", "scenario": name, "mode": "improved",
+                     "metrics": _scalars(g), "command": f"python3 scripts/run_graph.py --scenario {name}"})
+    return {"rows": rows}
 
 
-def main():
-    paper = mode_config("paper")
-    main_rows = [
-        row("paper-4.2 improved, no wind", "paper-4.2", "improved"),
-        row("paper-4.2 paper, no wind", "paper-4.2", "paper"),
-        row("paper-4.2 improved, --wind 5 (seed 0)", "paper-4.2", "improved", 5.0, 0),
-        row("paper-4.2 improved, --wind 5 (seed 1)", "paper-4.2", "improved", 5.0, 1),
-        row("paper-4.2 paper, --wind 5 (seed 0)", "paper-4.2", "paper", 5.0, 0),
-        row("paper-4.1 improved", "paper-4.1", "improved"),
-        row("paper-4.1 paper", "paper-4.1", "paper"),
-    ]
-    abl = [
-        row("paper", "paper-4.2", paper),
-        row("paper + yaw-acceleration limit", "paper-4.2", dataclasses.replace(paper, name="paper+psi", psi_dd_max=2.0)),
-        row("paper + tilt limit", "paper-4.2", dataclasses.replace(paper, name="paper+tilt", a_max=4.575)),
-        row("paper + both limits", "paper-4.2", dataclasses.replace(paper, name="paper+limits", psi_dd_max=2.0, a_max=4.575)),
-        row("paper + both limits + compensation", "paper-4.2",
-            dataclasses.replace(paper, name="paper+limits+comp", psi_dd_max=2.0, a_max=4.575, compensate=True)),
-    ]
-    from flatservo_vision.scene import RenderParams
+RUNNERS = {"main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
+           "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph}
+TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph"}  # their rows carry real-time factors
 
-    vcols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg",
-             "measurement_error_rms_px", "frames_without_measurement", "realtime_factor")
-    vision_rows = [
-        row("improved, projection only", "paper-4.2", "improved", cols=vcols),
-        row("improved, --render", "paper-4.2", "improved", render=RenderParams(seed=0), cols=vcols),
-        row("improved, --render --pixel-noise 8", "paper-4.2", "improved", render=RenderParams(seed=0, noise_sigma=8.0), cols=vcols),
-        row("improved, --render, --wind 5", "paper-4.2", "improved", wind=5.0, render=RenderParams(seed=0), cols=vcols),
-    ]
-    text = DOC.read_text()
-    if "--graph" in sys.argv[1:]:
-        text = replace(text, "graph", graph_section())
-    text = replace(text, "library", library_section("--graph" in sys.argv[1:]))
-    text = replace(text, "vision", table(vision_rows, vcols))
-    text = replace(text, "main", table(main_rows))
-    text = replace(text, "ablation", table(abl))
-    DOC.write_text(text)
-    print(f"wrote {DOC.relative_to(ROOT)}")
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--graph", action="store_true", help="also the node-graph sections (graph, library-graph)")
+    p.add_argument("--only", default=None, metavar="S[,S]", help=f"these sections only: {', '.join(SECTIONS)}")
+    p.add_argument("--render", action="store_true", help="measure nothing; rewrite the generated blocks from the records")
+    p.add_argument("--check", action="store_true",
+                   help="measure nothing; exit 1 when a generated block of README.md, docs/results.md or docs/benchmarks.md "
+                        "differs from its records or a record is missing (file and line named)")
+    args = p.parse_args(argv)
+    if args.check:
+        problems = check()
+        for line in problems:
+            print(line)
+        if problems:
+            print(f"make_results.py --check: {len(problems)} problem(s); rerun the command a block's last line names, or "
+                  "`python3 scripts/make_results.py --render` after editing a record", file=sys.stderr)
+            return 1
+        print("make_results.py --check: every generated block is what its records give")
+        return 0
+    if not args.render:
+        names = IN_PROCESS + (("graph", "library-graph") if args.graph else ())
+        if args.only:
+            names = tuple(n.strip() for n in args.only.split(","))
+            bad = [n for n in names if n not in RUNNERS]
+            if bad:
+                p.error(f"unknown section(s) {', '.join(bad)}; sections: {', '.join(SECTIONS)}")
+        for name in names:
+            print(f"section {name}:", flush=True)
+            speed = machine_speed() if name in TIMED else None
+            figures = RUNNERS[name]()
+            path = save(make_record(f"results-{name}", f"python3 scripts/make_results.py --only {name}", figures, speed=speed))
+            print(f"  record: {path.relative_to(ROOT)}", flush=True)
+    problems = render_all()
+    for line in problems:
+        print(f"make_results.py: {line}", file=sys.stderr)
+    print("rendered README.md, docs/results.md, docs/benchmarks.md from the records")
+    return 1 if problems else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -70,6 +70,9 @@ from .modes import MODES, mode_config
 from .target_loss import STATE_NAMES
 
 EXIT_STALL = 3
+HOLD_MAX_S = 0.001
+"""Default of `hold_max_s` (sync=latest): how long the reference of the step after a frame's pose may
+wait for that frame's detection [wall s]."""
 
 
 class IBVSNode(Node):
@@ -84,7 +87,7 @@ class IBVSNode(Node):
         self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
         dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
         self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
-        self.hold_max = d("hold_max_s", 0.001, "sync=latest: how long after the next odometry the reference of the step "
+        self.hold_max = d("hold_max_s", HOLD_MAX_S, "sync=latest: how long after the next odometry the reference of the step "
                           "after a frame's pose may wait for that frame's detection [wall s] (0: not at all)", nonneg, ">= 0")
         self.hold = None  # sync=latest: the frame stamp whose detection the held references wait for
         self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",

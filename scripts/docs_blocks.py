@@ -1,0 +1,439 @@
+"""The renderers of the documents' generated blocks (records.py): BLOCKS[name](records) -> markdown.
+
+Every figure a block shows comes from a record under docs/data/ (records.py says what a record
+holds); the text around the figures -- what they are, what they are compared with, the targets --
+is here, and so are the verdicts ('met' / 'not met'), computed from the figures. A block ends with
+the provenance of its records: command, UTC time, commit, machine, and the machine's speed where
+timing is involved. PLACEMENT says in which document each block must appear.
+"""
+from __future__ import annotations
+
+import math
+
+BLOCKS = {}
+PLACEMENT = {"README.md": [], "docs/results.md": [], "docs/benchmarks.md": []}
+
+
+def block(name: str, doc: str):
+    """Register a renderer for the block `name`, which must appear in `doc`."""
+    def wrap(fn):
+        BLOCKS[name] = fn
+        PLACEMENT[doc].append(name)
+        return fn
+    return wrap
+
+
+# ---- formatting ---------------------------------------------------------------------------------
+def fmt(v, digits: int = 3) -> str:
+    """A figure as the tables print it: 3 significant digits, '-' for none, 'nan' kept visible."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.{digits}e}"
+    return str(v)
+
+
+def pct(v, digits: int = 1) -> str:
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.{digits}f} %"
+
+
+def met(ok: bool) -> str:
+    """The target column's verdict, from the measured figure."""
+    return "met" if ok else "**not met**"
+
+
+def speed_text(speed) -> str:
+    if not speed:
+        return ""
+    if isinstance(speed, list):
+        return " / ".join(f"{s['core_realtime_factor']}x" for s in speed) + f" ({speed[0]['what']}; before / after)"
+    return f"{speed['core_realtime_factor']}x ({speed['what']})"
+
+
+def when(rec) -> str:
+    return rec["utc"][:16].replace("T", " ") + " UTC"
+
+
+def provenance(*recs, lead: str = "Measured") -> str:
+    """The closing line of a block: where each of its figures comes from."""
+    parts = []
+    for rec in recs:
+        commit = rec["commit"][:10] + (" with uncommitted changes" if rec.get("dirty") else "")
+        sp = speed_text(rec.get("machine_speed"))
+        what = "History, measured" if rec.get("history") else lead
+        parts.append(f"{what} by `{rec['command']}` on {when(rec)}, commit {commit}, {rec['machine']}"
+                     + (f"; machine speed {sp}" if sp else "") + f" (record `docs/data/{rec['name']}.json`)")
+        if rec.get("note"):
+            parts[-1] += f". {rec['note']}"
+    return "\n*" + ".*\n*".join(parts) + ".*\n"
+
+
+def table(head, rows) -> str:
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out) + "\n"
+
+
+# ==================================================================================================
+# docs/benchmarks.md
+# ==================================================================================================
+BENCH = "docs/benchmarks.md"
+
+
+@block("bench-core", BENCH)
+def bench_core(R):
+    r = R["bench-core"]
+    f = r["figures"]
+    rows = [(k, v["wall_s"], f"{v['realtime_factor']}x") for k, v in f["runs"].items()]
+    t = f["target_realtime_factor"]
+    return (table(("run (paper-4.2, 200 s, plant 1 kHz, control 200 Hz, camera 30 Hz)", "wall [s]", "real-time factor"), rows)
+            + f"\nTarget: >= {t}x for the improved run ({met(f['realtime_factor'] >= t)}: {f['realtime_factor']}x).\n"
+            + provenance(r))
+
+
+@block("bench-vision", BENCH)
+def bench_vision(R):
+    r = R["bench-vision"]
+    f = r["figures"]
+    n = f["frames"]
+    rows = [(f"render, 640x480 rgb8 (median of {n})", f"{f['render_ms_median']} ms", f"<= 2 ms ({met(f['render_ms_median'] <= 2)})"),
+            (f"detect (median of {n})", f"{f['detect_ms_median']} ms", f"<= 1 ms ({met(f['detect_ms_median'] <= 1)})"),
+            (f"centroid vs exact projection of P, median / max ({n} random unoccluded views, noise off)",
+             f"{f['accuracy_median_px']} / {f['accuracy_max_px']} px",
+             f"<= 0.3 / 1.5 px ({met(f['accuracy_median_px'] <= 0.3 and f['accuracy_max_px'] <= 1.5)})"),
+            ("same, pixel noise sigma = 8 (300 views)", f"{f['noise8_accuracy_median_px']} / {f['noise8_accuracy_max_px']} px", "report"),
+            ("render with noise (median)", f"{f['noise8_render_ms_median']} ms", "-")]
+    return table(("figure", "value", "target"), rows) + provenance(r)
+
+
+@block("bench-transport", BENCH)
+def bench_transport(R):
+    r = R["bench-transport"]
+    f = r["figures"]
+    rows = [(k, v["what"], f"{v['width']}x{v['height']}", f"{v['latency_ms_median']} ms", f"{v['latency_ms_p99']} ms",
+             f"{v['latency_ms_max']} ms", v["frames_sent"], v["frames_lost"]) for k, v in f["variants"].items()]
+    d = f["variants"]["flatservo_defaults"]
+    t = f["target_latency_ms_median"]
+    return (table(("variant", "what", "image", "median", "p99", "max", "sent", "lost"), rows)
+            + f"\nEach variant: rgb8 images at 30 Hz for 30 s between two processes, reliable keep-all, publish stamp -> "
+              "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros_common.ros_env`): "
+              "the Fast DDS profile with a 64 MiB shared-memory segment "
+              "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc malloc "
+              "thresholds that keep image buffers on the heap; images are pre-serialised (`image_cdr.py`) in every row.\n"
+            + f"\nTarget: median <= {t:g} ms and no frame lost with flatservo's defaults "
+              f"({met(d['latency_ms_median'] <= t and d['frames_lost'] == 0)}: {d['latency_ms_median']} ms, "
+              f"{d['frames_lost']} lost).\n" + provenance(r))
+
+
+@block("bench-graph", BENCH)
+def bench_graph(R):
+    r = R["bench-graph"]
+    f = r["figures"]
+    j = f["platform_jitter"]
+    miss_pp = 100 * f["deadline_misses"] / f["steps"]
+    late_pp = 100 * j["late_over_5ms"] / j["ticks"]
+    speed = r.get("machine_speed") or [{"core_realtime_factor": None}] * 2
+    rows = [("lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run", f"{f['wall_s']} s", "-"),
+            ("real-time factor, whole run (start-up and bag closing included)", f"{f['realtime_factor']}x",
+             f">= 4x, goal 5x ({met(f['realtime_factor'] >= 4)})"),
+            ("total CPU, all processes", f"{f['cpu_s_total']} s", f"<= 90 s ({met(f['cpu_s_total'] <= 90)})"),
+            (f"real-time factor, flight alone ({f['flight_wall_s']} s)", f"{f['flight_realtime_factor']}x", "-")]
+    rows += [(f"CPU, process {n.replace(',', ', ')}", f"{v} s", "-") for n, v in f["cpu_s_per_process"].items()]
+    rows += [(f"CPU, node {n} (its callbacks)", f"{v} s", "-") for n, v in f["cpu_s_per_node"].items()]
+    rows += [(f"CPU, callbacks taking `{k}`", f"{v} s", "-") for k, v in f["cpu_s_per_message_kind"].items()]
+    rows += [("lockstep, `--latency-steps 8` (40 ms image latency): real-time factor whole / flight",
+              f"{f['latency8_realtime_factor']}x / {f['latency8_flight_realtime_factor']}x", "-"),
+             ("`--realtime` end-to-end latency (pose stamp -> first command using the frame) median / p99",
+              f"{f['latency_ms_median']} ms / {f['latency_ms_p99']} ms", f"median <= 10 ms ({met(f['latency_ms_median'] <= 10)})"),
+             ("`--realtime` deadline misses (command not back before the next 5 ms step)",
+              f"{f['deadline_misses']} of {f['steps']} (+ {f['plant_overruns']} plant overruns)",
+              f"<= platform late ticks + 1 pp ({met(miss_pp <= late_pp + 1)})"),
+             ("machine speed: the in-process core on 60 s of paper-4.2, just before / after the lockstep run",
+              f"{speed[0]['core_realtime_factor']}x / {speed[1]['core_realtime_factor']}x", "-"),
+             ("platform: bare Python 200 Hz sleep loop, ticks > 5 ms late",
+              f"{j['late_over_5ms']} of {j['ticks']} (p99 {j['lateness_ms_p99']} ms, max {j['lateness_ms_max']} ms)", "-")]
+    procs = len(f["cpu_s_per_process"])
+    cpu = f["cpu_s_total"]
+    text = (table(("figure", "value", "target"), rows)
+            + f"\nTracking: lockstep fov_fraction {f['fov_fraction']}, pixel RMS {f['pixel_rms_px']} px; latency 8: "
+              f"{f['latency8_pixel_rms_px']} px; realtime: fov {f['realtime_fov_fraction']}, {f['realtime_pixel_rms_px']} px. "
+              f"Lockstep plant: {f['lockstep_plant']}.\n"
+            + f"\n`--realtime` CPU per node: {f['realtime_cpu_s_per_node']}; frames whose detection was never used: "
+              f"{f['realtime_frames_never_used']}.\n"
+            + f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on 2 cores (so at most {2 * 200 / cpu:.2f}x at this cost), "
+              f"{procs} processes ({', '.join(f['cpu_s_per_process'])}), bag chunks {f['compression']}. What keeps the "
+              "CPU down (issue 10): every message between processes wakes a thread in the receiving one, so the five "
+              "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.container) and the "
+              "recorder in its own; the 200 Hz messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of "
+              "rclpy's generic conversion; the ground texture is pre-wrapped (no BORDER_WRAP in the warp); in a process, "
+              "a publish is taken by the readers of that process straight away, without a wait-set wake-up "
+              "(flatservo_common.ros_executor.HOT_PASSES). The CPU per message kind above is where it goes now.\n")
+    if miss_pp > late_pp + 1 or (f["latency_ms_median"] or 1e9) > 10:
+        text += (f"\nRealtime: {miss_pp:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late_pp:.1f} % of its "
+                 "ticks); the latency is render + image transport + detection + the wait for the next control step.\n")
+    else:
+        text += (f"\nRealtime (`--processes split`, the default with --realtime: rendering never holds up a control step): "
+                 f"{miss_pp:.2f} % of the steps missed; the references after a frame's pose wait up to "
+                 f"{1000 * f['hold_max_s']:g} ms for its detection (ibvs `hold_max_s`), so it reaches the next command; "
+                 "the recorder runs at nice 19.\n")
+    return text + provenance(r)
+
+
+@block("bench-startup", BENCH)
+def bench_startup(R):
+    r = R["bench-startup"]
+    f = r["figures"]
+    n = f["starts"]
+    rows = [("starts of the full graph (6 nodes, 2 processes, 2 s flight, recording), back to back", n, 30),
+            ("failed starts (non-zero exit, or a bag without every message from t = 0)", f["failures"],
+             f"0 ({met(not f['failures'] and n >= 30)})"),
+            ("starts that needed run_graph's retry in a fresh domain (a pair Fast DDS never matched)", f["retried"], "report"),
+            ("wall per run (start-up + 2 s flight + bag closing), median / max", f"{f['wall_s_median']} s / {f['wall_s_max']} s", "-")]
+    text = table(("figure", "value", "target"), rows)
+    if f["failed"]:
+        text += "\nFailures: " + "; ".join(f"start {x['start']}: {x['why']}" for x in f["failed"]) + "\n"
+    return text + provenance(r)
+
+
+def _profile_rows(f):
+    return [(n, f"{v['cpu_fraction']:.0%}", "; ".join(f"{fr} {pc} %" for fr, pc in v["own"])) for n, v in f.items()]
+
+
+@block("bench-profile", BENCH)
+def bench_profile(R):
+    r = R["bench-profile"]
+    f = r["figures"]
+    return (f"py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per process (non-blocking); a sample "
+            "is a moment the process was running (a process of several nodes: the sum of its nodes). "
+            "`publisher.py` / `ros_executor.py` lines are rclpy's C calls into rcl / Fast DDS (publish: a write to every "
+            "reader; wait: the wait set), so that is transport, not Python.\n\n"
+            + table(("process", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
+
+
+@block("bench-profile-history", BENCH)
+def bench_profile_history(R):
+    r = R["history-bench-profile-2026-12-14"]
+    f = r["figures"]
+    return (f"The profile issue 10's speed work started from (one process per node, rclpy's message conversion, zstd 3 "
+            f"chunks): py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per node.\n\n"
+            + table(("node", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
+
+
+@block("bench-sweep", BENCH)
+def bench_sweep(R):
+    r = R["bench-sweep"]
+    f = r["figures"]
+    n, ns = f["runs"], f["serial_runs"]
+    rows = [(f"sweep of {n} runs, paper-4.2 improved, 200 s each, wind uniform 0-10 m/s: wall (cluster start, tables incl.)",
+             f"{f['wall_s']} s", "-"),
+            ("runs per hour", f["runs_per_hour"], "-"),
+            (f"serial reference: {ns} of the points (every {max(1, n // ns)}th) one after another in one process",
+             f"{f['serial_s_per_run']} s/run", "-"),
+            (f"speed-up over serial on {f['workers']} workers", f"{f['speedup']}x",
+             f">= {f['target_speedup']}x ({met(f['speedup'] >= f['target_speedup'])})"),
+            ("CPU per run (in the workers)", f"{f['cpu_s_per_run']} s", "-"),
+            ("rows ok", f"{f['ok']} of {n}", "all")]
+    return table(("figure", "value", "target"), rows) + provenance(r)
+
+
+@block("bench-video", BENCH)
+def bench_video(R):
+    r = R["bench-video"]
+    f = r["figures"]
+    names = {".webm": "webm (VP9)", ".mp4": "mp4 (mp4v)"}
+    rows = [(names[k], v["frames"], v["wall_s"], v["fps"], v["peak_rss_mib"], v["file_mib"]) for k, v in f["videos"].items()]
+    return (f"Bag: {f['bag']}, {f['bag_mib']} MiB of MCAP; video 1280x560, 25 fps, 4x real time (`bag.py video` defaults).\n\n"
+            + table(("container (codec)", "frames", "wall [s]", "frames per second", "peak memory [MiB]", "file [MiB]"), rows)
+            + "\nPeak memory is the whole process's (Python, numpy, OpenCV, rosbags); the bag is streamed, not loaded.\n"
+            + provenance(r))
+
+
+@block("bench-tests", BENCH)
+def bench_tests(R):
+    r = R["bench-tests"]
+    f = r["figures"]
+    rows = []
+    for label in ("fast", "all"):
+        t = f[label]
+        rows.append((f"`{t['command']}`" + (" (creates .venv first)" if label == f["setup_included_in"] else ""), t["tests"],
+                     f"{t['passed']} / {t['failed']} / {t['skipped']}", f"{t['pytest_s']} s", f"{t['wall_s']} s"))
+    slow = "; ".join(f"`{c['id'].split('.')[-1]}` {c['s']} s" for c in f["all"]["slowest"])
+    return (table(("command (fresh clone, CI=true)", "tests", "passed / failed / skipped", "pytest", "wall"), rows)
+            + f"\nSlowest tests: {slow}.\n" + provenance(r))
+
+
+# ==================================================================================================
+# docs/results.md
+# ==================================================================================================
+RESULTS = "docs/results.md"
+COLS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "generated_vs_car_rms_m",
+        "generated_heading_error_rms_deg", "first_frame_out_of_view_s", "realtime_factor")
+VCOLS = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "measurement_error_rms_px",
+         "frames_without_measurement", "realtime_factor")
+LCOLS = ("fov_fraction", "visible_fraction", "pixel_rms_px", "pixel_max_px", "time_lost_s", "losses", "reacquire_s_max",
+         "max_tilt_deg", "min_altitude_m", "max_altitude_m", "rotor_saturation_fraction")
+
+
+def rows_table(rows, cols) -> str:
+    return table(("run",) + cols, [(r["label"],) + tuple(fmt(r["metrics"].get(c)) for c in cols) for r in rows])
+
+
+def by_label(rows) -> dict:
+    return {r["label"]: r["metrics"] for r in rows}
+
+
+@block("results-main", RESULTS)
+def results_main(R):
+    r = R["results-main"]
+    f = r["figures"]
+    m = by_label(f["rows"])
+    i42, w0, w1 = m["paper-4.2 improved, no wind"], m["paper-4.2 improved, --wind 5 (seed 0)"], m["paper-4.2 improved, --wind 5 (seed 1)"]
+    i41, p41 = m["paper-4.1 improved"], m["paper-4.1 paper"]
+    s, pl = f["improved_step"], f["paper_loss"]
+    ok42 = i42["fov_fraction"] == 1 and i42["pixel_rms_px"] <= 2 and i42["max_tilt_deg"] <= 35 and i42["position_rms_m"] <= 0.05
+    okw = all(x["fov_fraction"] == 1 and x["pixel_rms_px"] <= 5 for x in (w0, w1))
+    back = f"is back on z_d(t) at t = {fmt(s['back_on_zd_t_s'])} s" if s["back_on_zd_t_s"] is not None else "stays above z_d(t)"
+    text = rows_table(f["rows"], COLS) + (
+        f"\n**Against the core issue's targets** (paper-4.2 improved, no wind: fov 1.0, ≤ 2 px RMS, ≤ 35° tilt, ≤ 0.05 m "
+        f"position RMS; with `--wind 5`: fov 1.0, ≤ 5 px RMS): {'all met' if ok42 and okw else '**not all met**'} — "
+        f"{fmt(i42['pixel_rms_px'])} px, {fmt(i42['max_tilt_deg'])}°, {fmt(i42['position_rms_m'])} m without wind; "
+        f"{fmt(w0['pixel_rms_px'])} / {fmt(w1['pixel_rms_px'])} px with wind (seeds 0, 1). At the car's 0 → 3 m/s step at "
+        f"t = {fmt(s['step_t_s'])} s, P peaks {fmt(s['peak_px'])} px from the desired point (t = {s['peak_t_s']:.2f} s, "
+        f"u = {s['peak_u_px']:.0f} px), which sets off the field-of-view guard: the altitude reference rises by up to "
+        f"{s['climb_max_m']:.1f} m (t = {s['climb_max_t_s']:.1f} s) and {back}; P is within 1 px of the desired point "
+        f"from t = {s['within_1px_from_t_s']:.1f} s on.\n"
+        f"\n**paper-4.1** (kinematic, as Sec. 4.1): P stays in view in both modes (fov {fmt(i41['fov_fraction'])} / "
+        f"{fmt(p41['fov_fraction'])}). The generated (x_d, y_d) follows the car ({fmt(i41['generated_vs_car_rms_m'])} m RMS "
+        f"improved, {fmt(p41['generated_vs_car_rms_m'])} m paper) and ψ_d converges to θ_v while the car drives forward "
+        "(tested: `tests/test_closed_loop.py`). eq. 37 reverses the car every ~4.8 s and spins it at up to 4 rad/s; the "
+        "unicycle law's heading dynamics are δ̇ = −(V/d) sin δ + …, unstable for V < 0, so ψ_d slips off θ_v during "
+        f"reversals (heading RMS {fmt(i41['generated_heading_error_rms_deg'])}° / {fmt(p41['generated_heading_error_rms_deg'])}°) "
+        "and the camera then sits on the other side of P — that is the paper's law, not a tracking failure; the image "
+        f"error stays ≤ {fmt(i41['pixel_max_px'])} px (improved) / {fmt(p41['pixel_max_px'])} px (paper). Improved's "
+        f"residual {fmt(i41['pixel_rms_px'])} px RMS is the lag of its target estimator behind eq. 37's large accelerations.\n"
+        f"\n**paper mode on paper-4.2** loses the target at t = {pl['loss_t_s']:.1f} s: between the car's velocity step "
+        f"and the loss its unlimited reference asks for up to {pl['ref_acc_max']:.1f} m/s² ({pl['ref_tilt_deg']:.0f}° tilt) "
+        f"and a yaw acceleration of {pl['ref_yaw_acc_max']:.1f} rad/s², beyond the rotors' authority; "
+        f"{pl['saturated_steps']} of those {pl['steps']} control steps saturate the rotors, the quadrotor falls up to "
+        f"{pl['behind_max_m']:.1f} m behind its reference and P leaves the image. The ablation below shows which of "
+        "improved's limits keeps P in view.\n")
+    return text + provenance(r)
+
+
+@block("results-ablation", RESULTS)
+def results_ablation(R):
+    r = R["results-ablation"]
+    f = r["figures"]
+    m = by_label(f["rows"])
+    comp, lim = m["paper + both limits + compensation"], m["paper + both limits"]
+    yaw, tilt = m["paper + yaw-acceleration limit"], m["paper + tilt limit"]
+    return (rows_table(f["rows"], COLS)
+            + f"\nLimits as in the ablation: tilt ≤ {f['tilt_limit_deg']:g}°, yaw acceleration ≤ {f['psi_dd_max']:g} rad/s². "
+              f"The yaw-acceleration limit alone keeps P in view {pct(yaw['fov_fraction'])} of the frames (first frame out "
+              f"at t = {fmt(yaw['first_frame_out_of_view_s'])} s, at {fmt(yaw['max_tilt_deg'])}° of tilt during the initial "
+              f"convergence); the tilt limit alone {pct(tilt['fov_fraction'])}; both {pct(lim['fov_fraction'])}. Without "
+              f"target-motion compensation the paper's proportional law trails the car by {fmt(lim['pixel_rms_px'])} px RMS "
+              "(f v / (Z k) = 400 · 3 / (4.1 · 28) = 10.5 px from the law alone, plus the per-frame hold); with both limits "
+              f"and the compensation the `paper` flatness controller reaches {fmt(comp['pixel_rms_px'])} px RMS.\n"
+            + "\nReal-time factors in these tables are from the same runs (2 cores, shared with the other runs of the "
+              "script); `python3 scripts/bench.py core` measures them alone (docs/benchmarks.md).\n" + provenance(r))
+
+
+@block("results-vision", RESULTS)
+def results_vision(R):
+    r = R["results-vision"]
+    return rows_table(r["figures"]["rows"], VCOLS) + provenance(r)
+
+
+@block("results-graph", RESULTS)
+def results_graph(R):
+    r = R["results-graph"]
+    f = r["figures"]
+    g, sim = f["graph"], f["in_process"]["metrics"]
+    cols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+    n = len(f["processes"])
+    rows = [(f"graph ({n} processes: {'; '.join(f['processes'])}; bag)", g["exit"]) + tuple(fmt(g.get(c)) for c in cols),
+            ("in-process `--render`", 0) + tuple(fmt(sim.get(c)) for c in cols)]
+    diff = {c: abs(g[c] - sim[c]) / abs(sim[c]) * 100 for c in ("pixel_rms_px", "position_rms_m", "max_tilt_deg")}
+    counts = ", ".join(f"{t} {k}" for t, k in f["topic_counts"].items())
+    return (table(("run", "exit") + cols, rows)
+            + f"\nDifferences: pixel RMS {diff['pixel_rms_px']:.1f} %, position RMS {diff['position_rms_m']:.1f} %, max tilt "
+              f"{diff['max_tilt_deg']:.2f} % (requirement: within 10 %: {met(max(diff.values()) <= 10)}). Both sample the frames "
+              "on the 5 ms control grid and use a detection one control step after its image; what differs is the pose's "
+              "round trip through odometry messages (last-bit differences), which the detector's pixel quantisation turns "
+              f"into a different sequence of sub-pixel measurement errors. Flight alone: {fmt(g.get('flight_wall_s'))} s "
+              f"({fmt(g.get('flight_realtime_factor'))}x real time; docs/benchmarks.md 'graph' measures the graph's speed "
+              f"alone). Recorded per topic: {counts} (/clock is best effort, as rclpy subscribes it; every other count "
+              f"equals what was published). The bag is {f['bag_bytes'] / 2**30:.2f} GiB ({f['compression']} chunks; the "
+              "images dominate).\n" + provenance(r))
+
+
+@block("results-library", RESULTS)
+def results_library(R):
+    r = R["results-library"]
+    rg = R.get("results-library-graph")
+    f = r["figures"]
+    rows = f["rows"] + (rg["figures"]["rows"] if rg else [])
+    m = by_label(rows)
+
+    def g(name, kind="--render"):
+        return m[f"{name}, improved, {kind}"]
+
+    lines = []
+    four = [n for n in ("u-turns", "slalom", "gusty", "latency") if n in f["library"]]
+    ok4 = all(g(n)["fov_fraction"] == 1 and g(n)["pixel_rms_px"] <= 10 and not g(n)["losses"] for n in four)
+    lines.append(f"* {', '.join(f'`{n}`' for n in four)}: fov_fraction 1.0 and px RMS ≤ 10, no loss — {met(ok4)} (render: "
+                 + ", ".join(f"{fmt(g(n)['pixel_rms_px'])} px" for n in four) + ").")
+    sg = g("stop-and-go")
+    lines.append(f"* `stop-and-go`: fov_fraction {fmt(sg['fov_fraction'])}, {fmt(sg['losses'])} losses; px RMS "
+                 f"{fmt(sg['pixel_rms_px'])} px (render; target ≤ 10: {met(sg['pixel_rms_px'] <= 10)}). Without the 3 s after "
+                 f"the unphysical step at t = {f['stop_and_go_step_t_s']:.3f} s the projection run is at "
+                 f"{fmt(f['stop_and_go_without_step_rms_px'])} px RMS.")
+    for n in ("occlusion", "frame-drops"):
+        x = g(n)
+        lines.append(f"* `{n}`: tracking again ≤ 1.0 s after P is visible again and px RMS ≤ 10 over the visible frames — "
+                     f"{met((x['reacquire_s_max'] or 0) <= 1.0 and x['pixel_rms_px'] <= 10)}: {fmt(x['pixel_rms_px'])} px, "
+                     f"{fmt(x['losses'])} losses, re-acquired after at most {fmt(x['reacquire_s_max'])} s (render).")
+    imp = [m[k] for k in m if ", improved," in k and "graph" not in k]
+    lines.append(f"* Every scenario, improved: max tilt at most {fmt(max(x['max_tilt_deg'] for x in imp))}°, altitude at least "
+                 f"{fmt(min(x['min_altitude_m'] for x in imp))} m, rotor saturation at most "
+                 f"{pct(max(x['rotor_saturation_fraction'] or 0 for x in imp), 2)} of the steps.")
+    pap = {k.split(",")[0]: m[k] for k in m if ", paper," in k}
+    lost = [n for n, x in pap.items() if x["fov_fraction"] < 1]
+    lines.append(f"* paper mode (the paper as published) on the same cars loses P in {len(lost)} of {len(pap)} scenarios ("
+                 + ", ".join(f"{n} fov {fmt(pap[n]['fov_fraction'])}" for n in lost) + ").")
+    if rg:
+        lines.append("* Through the graph (lockstep, bag): " + "; ".join(
+            f"{x['scenario']} {fmt(x['metrics']['pixel_rms_px'])} px, fov {fmt(x['metrics']['fov_fraction'])}"
+            for x in rg["figures"]["rows"]) + ".")
+    return (rows_table(rows, LCOLS) + "\n**Against the targets.**\n\n" + "\n".join(lines) + "\n"
+            + provenance(r, *([rg] if rg else [])))
+
+
+@block("results-hoods", RESULTS)
+def results_hoods(R):
+    r = R["results-hoods"]
+    f = r["figures"]
+    s = f["scenarios"]
+    clear = [n for n in s if n != "occlusion"]
+    return (f"The ratio of the detected blob area to the hood's expected image area (fx fy A / Z², pixel noise "
+            f"{f['noise_sigma']:g}): " + "; ".join(
+                f"{n} ({s[n]['duration_s']:g} s, {s[n]['frames']} frames) min {s[n]['min']:.3f}, median {s[n]['median']:.3f}"
+                for n in clear)
+            + f" (above 1: anti-aliased edges); under the occluders of `occlusion` it falls to {s['occlusion']['min']:.2f}. "
+              f"improved refuses detections below {f['min_area_ratio']:g} (`MIN_AREA_RATIO`): a partly covered hood biases the "
+              "centroid, and a biased detection decelerates the constant-acceleration filter.\n" + provenance(r))
+
+
+@block("results-models", RESULTS)
+def results_models(R):
+    r = R["results-models"]
+    f = r["figures"]
+    head = ("scenario", "model") + tuple(f"{h:g} s p50 / p95" for h in f["horizons_s"])
+    rows = [(x["scenario"], x["model"]) + tuple(f"{a:.3f} / {b:.3f}" for a, b in zip(x["p50"], x["p95"])) for x in f["rows"]]
+    return (f"P sampled at {f['rate_hz']:g} Hz with {1000 * f['noise_m']:g} mm of Gaussian noise; prediction error of P [m] "
+            "from what the estimator has seen so far, p50 / p95.\n\n" + table(head, rows) + provenance(r))
