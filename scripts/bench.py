@@ -14,11 +14,8 @@ this machine's cores), video (bag.py video on the default mission), tests (the s
 clone: counts and times).
 """
 import argparse
-import datetime
 import json
 import os
-import platform
-import re
 import sys
 from pathlib import Path
 
@@ -370,10 +367,10 @@ def _junit(path: Path) -> dict:
 
 
 def suite_tests(args):
-    """The suite as CI runs it: a fresh clone of HEAD (uncommitted changes are not in it), CI=true,
-    `python3 scripts/test.py -m "not slow"` (which also creates .venv from nothing) and then the whole
-    suite, `python3 scripts/test.py`. Counts and times from pytest's junit XML; wall times of the
-    commands, the first with the set-up."""
+    """The suite as CI runs it: a fresh clone of HEAD (uncommitted changes are not in it), CI=true; the
+    set-up alone (`python3 scripts/bootstrap.py`: .venv from nothing, which every entry script does
+    first), then `python3 scripts/test.py -m "not slow"` and the whole suite, `python3 scripts/test.py`.
+    Counts and times from pytest's junit XML, and the wall time of each command."""
     import subprocess
     import tempfile
     import time
@@ -384,6 +381,10 @@ def suite_tests(args):
         subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
         env = dict(os.environ, CI="true")
         env.pop("VIRTUAL_ENV", None)
+        t0 = time.monotonic()
+        subprocess.run(["python3", "scripts/bootstrap.py"], cwd=clone, env=env, check=True, capture_output=True)
+        out["setup_s"] = round(time.monotonic() - t0, 1)
+        print(f"  set-up (.venv from nothing): {out['setup_s']} s", flush=True)
         for label, extra in (("fast", ["-m", "not slow"]), ("all", [])):
             xml = Path(tmp) / f"{label}.xml"
             t0 = time.monotonic()
@@ -399,13 +400,12 @@ def suite_tests(args):
                   flush=True)
             if r.returncode != 0:
                 print(r.stdout[-3000:], r.stderr[-2000:], file=sys.stderr)
-        out["setup_included_in"] = "fast"
     return out
 
 
-SUITES = {"tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup, "profile": suite_profile, "core": suite_core,
-          "vision": suite_vision,
-          "transport": suite_transport, "graph": suite_graph}
+SUITES = {"tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup,
+          "profile": suite_profile, "core": suite_core, "vision": suite_vision, "transport": suite_transport,
+          "graph": suite_graph}
 
 
 TIMED = {"core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests"}

@@ -119,7 +119,7 @@ def bench_transport(R):
     d = f["variants"]["flatservo_defaults"]
     t = f["target_latency_ms_median"]
     return (table(("variant", "what", "image", "median", "p99", "max", "sent", "lost"), rows)
-            + f"\nEach variant: rgb8 images at 30 Hz for 30 s between two processes, reliable keep-all, publish stamp -> "
+            + "\nEach variant: rgb8 images at 30 Hz for 30 s between two processes, reliable keep-all, publish stamp -> "
               "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros_common.ros_env`): "
               "the Fast DDS profile with a 64 MiB shared-memory segment "
               "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc malloc "
@@ -259,11 +259,12 @@ def bench_tests(R):
     rows = []
     for label in ("fast", "all"):
         t = f[label]
-        rows.append((f"`{t['command']}`" + (" (creates .venv first)" if label == f["setup_included_in"] else ""), t["tests"],
+        rows.append((f"`{t['command']}`", t["tests"],
                      f"{t['passed']} / {t['failed']} / {t['skipped']}", f"{t['pytest_s']} s", f"{t['wall_s']} s"))
     slow = "; ".join(f"`{c['id'].split('.')[-1]}` {c['s']} s" for c in f["all"]["slowest"])
     return (table(("command (fresh clone, CI=true)", "tests", "passed / failed / skipped", "pytest", "wall"), rows)
-            + f"\nSlowest tests: {slow}.\n" + provenance(r))
+            + f"\nSet-up first (`python3 scripts/bootstrap.py`, .venv from nothing): {f['setup_s']} s. Slowest tests: {slow}.\n"
+            + provenance(r))
 
 
 # ==================================================================================================
@@ -437,3 +438,148 @@ def results_models(R):
     rows = [(x["scenario"], x["model"]) + tuple(f"{a:.3f} / {b:.3f}" for a, b in zip(x["p50"], x["p95"])) for x in f["rows"]]
     return (f"P sampled at {f['rate_hz']:g} Hz with {1000 * f['noise_m']:g} mm of Gaussian noise; prediction error of P [m] "
             "from what the estimator has seen so far, p50 / p95.\n\n" + table(head, rows) + provenance(r))
+
+
+# ==================================================================================================
+# README.md
+# ==================================================================================================
+README = "README.md"
+
+
+def _minutes(s: float) -> str:
+    """'about N minutes' for a duration in seconds (to the half minute; seconds under 90 s)."""
+    if s < 90:
+        return f"about {s:.0f} s"
+    m = round(s / 30) / 2
+    return f"about {m:g} minutes"
+
+
+def summary_excerpt(summary: dict, targets) -> str:
+    """The lines of run_graph's end-of-run summary (flatservo_sim.summary.format_summary, the code that
+    prints it) that the README shows: the headline and verdict, the first tracking lines, the timing."""
+    from flatservo_sim.summary import format_summary
+
+    lines = format_summary(summary, tuple(tuple(t) for t in targets), diagnostics=False).splitlines()
+    out, group = [], None
+    shown = {"tracking:": 2, "timing:": 2}
+    for ln in lines:
+        if not ln.startswith(" "):
+            group = ln if ln.endswith(":") else None
+            if group is None:
+                out.append(ln)
+            elif group in shown:
+                out.append(ln)
+            continue
+        if group is None:
+            out.append(ln)
+        elif group in shown:
+            if shown[group] > 0:
+                out.append(ln)
+            elif shown[group] == 0:
+                out.append("  ...")
+            shown[group] -= 1
+    return "\n".join(out)
+
+
+@block("readme-default-run", README)
+def readme_default_run(R):
+    r, core, tests = R["results-default-run"], R["bench-core"], R.get("bench-tests")
+    f = r["figures"]
+    s = f["summary"]
+    setup = f" (plus {_minutes(tests['figures']['setup_s'])} for the first set-up)" if tests else ""
+    return ("What you will see at the end of the default run (the excerpt below is rendered from a real one, with the code that "
+            "prints it; the full key set goes to `--summary-json FILE`):\n\n```text\n"
+            + summary_excerpt(s, f["targets"]) + "\nbag: runs/<time>/bag\n```\n\n"
+            + f"It takes {_minutes(f['command_wall_s'])} on 2 cores{setup}; the bag ({f['bag_bytes'] / 2**30:.1f} GiB for "
+              f"the 200 s: the images), the nodes' logs and status files are in `runs/<time>/` (`--plots DIR` adds the "
+              f"paper-style figures). `python3 scripts/simulate.py` gives the same summary in-process in "
+              f"{_minutes(core['figures']['runs']['improved']['wall_s'])}.\n" + provenance(r, core, *([tests] if tests else [])))
+
+
+@block("readme-tests", README)
+def readme_tests(R):
+    r = R["bench-tests"]
+    f = r["figures"]
+    fast, full = f["fast"], f["all"]
+    return (f"`python3 scripts/test.py -m \"not slow\"` runs the fast tier alone ({fast['tests']} tests, "
+            f"{_minutes(fast['pytest_s'])} of pytest, of which {fast['fuzz_s']:g} s are the safety fuzz test); the slow tier "
+            "(node, graph, replay and bag processes, the scenario library in-process and through the graph) brings the "
+            f"whole suite to {full['tests']} tests in {_minutes(full['pytest_s'])} of pytest on 2 cores "
+            f"({_minutes(full['wall_s'])} for the command; the first command on a fresh clone also spends "
+            f"{_minutes(f['setup_s'])} creating `.venv`). CI (`.ci/run`) runs exactly `python3 scripts/test.py`.\n"
+            + provenance(r))
+
+
+@block("readme-golden", README)
+def readme_golden(R):
+    """The golden bags' sizes, from the committed files themselves (their metadata.yaml is their record)."""
+    golden = R.root / "tests" / "data" / "golden"
+    sizes = {d.name: sum(f.stat().st_size for f in d.iterdir()) for d in sorted(golden.iterdir()) if d.is_dir()}
+    return ("CI replays the golden bags in `tests/data/golden/` (" + ", ".join(f"`{n}` {b / 1e6:.1f} MB" for n, b in sizes.items())
+            + "; a 6 s paper-4.2-like flight with 3 m/s wind, `improved` with 30 camera frames, and `paper`) into freshly "
+              "started nodes (`tests/test_replay.py`): the detector must reproduce the recorded detections within 1e-6 px, "
+              "ibvs + controller the recorded references and commands within 1e-9. A change that is *meant* to change "
+              "behaviour regenerates them with `python3 scripts/make_golden_bags.py` (the command and commit that made a bag "
+              "are in its `metadata.yaml` custom_data).\n")
+
+
+@block("readme-video", README)
+def readme_video(R):
+    r = R["bench-video"]
+    v = r["figures"]["videos"]
+    return ("```bash\npython3 scripts/bag.py video runs/<time>/bag --out run.webm     # the chase: camera view + map + strip "
+            "(VP9, plays in browsers)\npython3 scripts/bag.py video runs/<time>/bag --out run.mp4      # mp4v: VLC, most "
+            "players; not every browser\npython3 scripts/run_graph.py --duration 60 --video run.webm     # the same at the end "
+            f"of a run\n```\n\nWriting mp4 is {v['.mp4']['fps'] / v['.webm']['fps']:.0f}x faster than webm "
+            f"({v['.mp4']['fps']:g} against {v['.webm']['fps']:g} frames per second).\n" + provenance(r))
+
+
+# ---- sweeps (records written by `sweep.py ... --record NAME`) -------------------------------------
+def _sweep_row(sel) -> tuple:
+    """runs, success [Wilson 95 %], fov mean, px RMS p50 / p90 / max, tilt p90, rotor saturation max of a set of runs."""
+    from flatservo_sim.sweep_report import rate_text, summarise
+
+    s = summarise(sel)
+    sat = [r.get("rotor_saturation_fraction") for r in sel if r.get("rotor_saturation_fraction") is not None]
+    return (s["runs"], rate_text(s), fmt(s["fov_mean"]), fmt(s["px_p50"]), fmt(s["px_p90"]), fmt(s["px_max"]), fmt(s["tilt_p90"]),
+            pct(max(sat), 2) if sat else "–")
+
+
+SWEEP_HEAD = ("runs", "success [Wilson 95 %]", "fov mean", "px RMS p50", "p90", "max", "tilt p90 [deg]", "rotor sat. max")
+
+
+def _bins(rows, key, edges):
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        last = hi == edges[-1]
+        yield f"{lo:g}-{hi:g}", [r for r in rows if r.get(key) is not None and lo <= r[key] and (r[key] < hi or (last and r[key] <= hi))]
+
+
+def sweep_by_wind(rec, edges=(0, 2, 4, 6, 8, 10)) -> str:
+    f = rec["figures"]
+    rows = f["rows"]
+    out = []
+    for c in f["spec"]["controllers"]:
+        sel = [r for r in rows if r["controller"] == c]
+        out += [(c, lab) + _sweep_row(b) for lab, b in _bins(sel, "wind", list(edges)) if b]
+    overall = [(c, "all") + _sweep_row([r for r in rows if r["controller"] == c]) for c in f["spec"]["controllers"]]
+    return table(("controller", "wind [m/s]") + SWEEP_HEAD, out) + "\n" + table(("controller", "wind [m/s]") + SWEEP_HEAD, overall)
+
+
+def sweep_by_cells(rec, keys) -> str:
+    f = rec["figures"]
+    rows = f["rows"]
+    cells = {}
+    for r in rows:
+        cells.setdefault((r["controller"],) + tuple(r.get(k) for k in keys), []).append(r)
+    order = sorted(cells.items(), key=lambda kv: tuple((x if x is not None else -1) for x in kv[0]))
+    out = [tuple(fmt(x) if not isinstance(x, str) else x for x in key) + _sweep_row(v) for key, v in order]
+    return table(("controller",) + tuple(keys) + SWEEP_HEAD, out)
+
+
+def sweep_library_table(rec) -> str:
+    f = rec["figures"]
+    rows = sorted(f["rows"], key=lambda r: (r["scenario"], r["controller"]))
+    return table(("scenario", "controller", "success", "fov", "px RMS", "px max", "max tilt [deg]", "min alt [m]", "losses", "rotor sat."),
+                 [(r["scenario"], r["controller"], "yes" if r.get("success") else "no", fmt(r.get("fov_fraction")),
+                   fmt(r.get("pixel_rms_px")), fmt(r.get("pixel_max_px")), fmt(r.get("max_tilt_deg")), fmt(r.get("min_altitude_m")),
+                   fmt(r.get("losses")), pct(r.get("rotor_saturation_fraction"), 2)) for r in rows])

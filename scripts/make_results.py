@@ -10,8 +10,8 @@ documents' generated blocks from the records (scripts/records.py, scripts/docs_b
 
 Sections: main (paper-4.2 / 4.1 in both modes, with the analysis of the runs the text quotes), ablation,
 vision (--render), library (the scenario library, in-process), hoods (detected / expected hood area),
-models (which target motion model predicts P best), graph and library-graph (through the node graph;
-with --graph or --only).
+models (which target motion model predicts P best), graph, library-graph and default-run (through the
+node graph; with --graph or --only; default-run is the README's first screen).
 """
 import argparse
 import dataclasses
@@ -31,7 +31,8 @@ import numpy as np  # noqa: E402
 
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
-SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "graph", "library-graph")
+SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "graph", "library-graph", "default-run")
+GRAPH = ("graph", "library-graph", "default-run")
 IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
 GRAPH_LIBRARY = ("u-turns", "occlusion")
@@ -241,6 +242,20 @@ def section_graph():
             "command": "python3 scripts/run_graph.py --duration 200"}
 
 
+def section_default_run():
+    """The default mission as a newcomer runs it (`python3 scripts/run_graph.py`): its summary (the README's
+    excerpt), wall time and bag size."""
+    import time
+
+    from flatservo_common.scenario import load_scenario
+
+    t0 = time.monotonic()
+    g = _graph(None)
+    wall = time.monotonic() - t0
+    return {"command": "python3 scripts/run_graph.py", "summary": g, "command_wall_s": round(wall, 1),
+            "bag_bytes": g["bag_bytes"], "targets": [list(t) for t in load_scenario("paper-4.2").targets]}
+
+
 def section_library_graph():
     rows = []
     for name in GRAPH_LIBRARY:
@@ -252,13 +267,14 @@ def section_library_graph():
 
 
 RUNNERS = {"main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
-           "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph}
-TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph"}  # their rows carry real-time factors
+           "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
+           "default-run": section_default_run}
+TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run"}  # their rows carry real-time factors
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--graph", action="store_true", help="also the node-graph sections (graph, library-graph)")
+    p.add_argument("--graph", action="store_true", help=f"also the node-graph sections ({', '.join(GRAPH)})")
     p.add_argument("--only", default=None, metavar="S[,S]", help=f"these sections only: {', '.join(SECTIONS)}")
     p.add_argument("--render", action="store_true", help="measure nothing; rewrite the generated blocks from the records")
     p.add_argument("--check", action="store_true",
@@ -276,7 +292,7 @@ def main(argv=None) -> int:
         print("make_results.py --check: every generated block is what its records give")
         return 0
     if not args.render:
-        names = IN_PROCESS + (("graph", "library-graph") if args.graph else ())
+        names = IN_PROCESS + (GRAPH if args.graph else ())
         if args.only:
             names = tuple(n.strip() for n in args.only.split(","))
             bad = [n for n in names if n not in RUNNERS]

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Start the flatservo node graph (plant, camera, detector, ibvs, controller + recorder), each
-its own process, in a ROS domain of its own; run the scenario in lockstep (or --realtime); print the metrics
-computed from the recorded bag.
+"""Start the flatservo node graph (plant, camera, detector, ibvs, controller + recorder) in a ROS
+domain of its own -- by default in two processes (the five nodes composed in one container, the
+recorder in its own; --processes for the other layouts) -- run the scenario in lockstep (or
+--realtime), and print the metrics computed from the recorded bag.
 
     python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
     python3 scripts/run_graph.py --duration 60 --wind 5 --summary-json out/graph.json

@@ -54,6 +54,9 @@ def build_parser():
     p.add_argument("--graph", action="store_true", help="run each point through the node graph (axes: wind, latency_steps)")
     p.add_argument("--retry-failed", action="store_true", help="run the rows that failed before again")
     p.add_argument("--report", type=Path, default=None, metavar="DIR", help="write report.md and PNG figures there")
+    p.add_argument("--record", default=None, metavar="NAME",
+                   help="also write the measurement record docs/data/NAME.json (every run's key figures, the command, time, "
+                        "commit) and render the documents' blocks from the records (scripts/records.py)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -160,11 +163,21 @@ def main(argv=None) -> int:
     if len(rows) < len(keys):
         print(f"sweep.py: error: {len(keys) - len(rows)} runs have no row", file=sys.stderr)
         return 1
+    command = "python3 scripts/sweep.py " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.report:
         from flatservo_sim.sweep_report import write_report
 
-        for f in write_report(rows, spec, args.report, "python3 scripts/sweep.py " + " ".join(argv if argv is not None else sys.argv[1:])):
+        for f in write_report(rows, spec, args.report, command):
             print(f"report: {f}")
+    if args.record:
+        from records import make_record, render_all, save
+
+        from flatservo_sim.sweep_report import record_figures
+
+        path = save(make_record(args.record, command, record_figures(rows, spec)))
+        print(f"record: {path.relative_to(ROOT)}")
+        for line in render_all():
+            print(f"sweep.py: {line}", file=sys.stderr)
     return 0 if not failed else 3
 
 

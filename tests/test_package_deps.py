@@ -9,9 +9,15 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")
-ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags",
-          "mcap": "python3-mcap", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4",
-          "PIL": "python3-pil", "backports": "python3-zstd", "compression": "python3-zstd"}  # (compression.zstd: Python >= 3.14)
+ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags-pip",
+          "mcap": "python3-mcap-pip", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4-pip",
+          "PIL": "python3-pil", "backports": "python3-backports-zstd-pip",
+          "compression": None}  # compression.zstd: the standard library from Python 3.14 on, no key
+UPSTREAM = {  # rosdep keys of ros/rosdistro's rosdep/python.yaml (checked 2026-08-22) -> the PyPI distributions they stand for
+    "python3-numpy": {"numpy"}, "python3-yaml": {"PyYAML"}, "python3-opencv": {"opencv-python", "opencv-python-headless"},
+    "python3-matplotlib": {"matplotlib"}, "python3-pil": {"pillow", "Pillow"}, "python3-rosbags-pip": {"rosbags"},
+    "python3-pytest": {"pytest"},
+}
 NOT_DEPS = {"setuptools"}  # setup.py's own
 
 
@@ -51,7 +57,7 @@ def table_topics_used(package: str) -> set[str]:
 def needed(package: str) -> set[str]:
     from flatservo_common.graph_table import GRAPH_TOPICS
 
-    out = {ROSDEP.get(m, m) for m in imports(package)}
+    out = {ROSDEP.get(m, m) for m in imports(package)} - {None}
     used = table_topics_used(package)
     if package == "flatservo_sim":  # the recorder imports every type of the topic table by name (ros_introspect)
         used = {topic for topic, *_ in GRAPH_TOPICS}
@@ -63,6 +69,40 @@ def needed(package: str) -> set[str]:
 def test_package_xml_declares_exactly_what_the_code_imports(package):
     assert declared(package) == needed(package), {"undeclared": needed(package) - declared(package),
                                                   "declared, not imported": declared(package) - needed(package)}
+
+
+def local_keys() -> dict:
+    """Our own rosdep keys (ros2_ws/rosdep.yaml) -> the pip distributions they install."""
+    import yaml
+
+    data = yaml.safe_load((ROOT / "ros2_ws" / "rosdep.yaml").read_text())
+    out = {}
+    for key, platforms in data.items():
+        pkgs = {tuple(v["pip"]["packages"]) for v in platforms.values()}
+        assert len(pkgs) == 1, f"{key}: the same pip packages on every platform"
+        out[key] = set(pkgs.pop())
+    return out
+
+
+def test_every_rosdep_key_exists_and_installs_what_the_code_imports():
+    """A key in a package.xml is either rosdistro's (UPSTREAM) or ours (ros2_ws/rosdep.yaml), never a guess;
+    and the distribution it stands for provides the module the code imports (importlib.metadata)."""
+    import importlib.metadata as md
+
+    keys = {**UPSTREAM, **local_keys()}
+    provided = md.packages_distributions()
+    for package in ORDER:
+        for key in declared(package):
+            if key.startswith("flatservo_") or not key.startswith("python3-"):
+                continue  # a ROS package (rclpy, nav_msgs, ...) or ours
+            assert key in keys, f"{package}: rosdep key {key} is neither rosdistro's nor in ros2_ws/rosdep.yaml"
+    for module, key in ROSDEP.items():
+        if key is None:
+            continue
+        assert key in keys, f"{module}: {key} is not a known rosdep key"
+        dists = {d.lower().replace("_", "-") for d in provided.get(module, [])}
+        want = {d.lower().replace("_", "-") for d in keys[key]}
+        assert dists & want, f"import {module} is provided by {sorted(dists)}, but rosdep key {key} installs {sorted(want)}"
 
 
 def test_flatservo_packages_depend_one_way_only():

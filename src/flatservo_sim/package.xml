@@ -3,7 +3,7 @@
 <package format="3">
   <name>flatservo_sim</name>
   <version>0.1.0</version>
-  <description>Plant simulator for flatservo: quadrotor (eq. 1-2), car (eq. 36-38), wind, scenarios, in-process closed loop and evaluation.</description>
+  <description>Plant and experiments for flatservo: quadrotor (eq. 1-2) and car (eq. 36-38) plant and its node, the in-process closed loop, evaluation and summaries, figures, sweeps and their reports, video, and the recorder node with the bag tools.</description>
   <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -18,15 +18,15 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-lz4-pip</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-pil</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-zstd</exec_depend>
+  <exec_depend>python3-backports-zstd-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -6,10 +6,10 @@ Each MODULE is a node module that names its node class `NODE` (and, if it needs 
 its queue at a stop than the default 2 s, `DRAIN_S`), e.g. flatservo_sim.plant_node. The nodes
 share one rclpy context and one executor (ros_common.run_nodes); each keeps its own name,
 parameters (node-scoped: `-p plant:duration:=60.0`), start-up check and status file. Between
-nodes of one container Fast DDS delivers in-process, which is what makes it cheap: measured with
-a ping-pong of Odometry/AccelStamped here, a round trip took 164 us of CPU in one process (73 us
-with raw takes) against ~500 us in two (297 us raw) (docs/benchmarks.md 'graph'). A node's `nice` is
-ignored; --nice renices the container.
+nodes of one container a message wakes no other process (and the lean executor hands a publish to
+the readers of its own process without a wait-set wake-up), which is what makes it cheap: the CPU
+per process and per message kind of the composed graph are in docs/benchmarks.md, 'graph'. A node's
+`nice` is ignored; --nice renices the container.
 
 Imports its node modules by name (run_graph passes them), so flatservo_common depends on no other
 flatservo package.

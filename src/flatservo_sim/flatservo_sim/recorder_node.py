@@ -1,9 +1,9 @@
 """recorder node: subscribes every graph topic serialized (raw=True, no re-encoding) and writes a
 rosbag2 directory: metadata.yaml (version 9, storage mcap, topics with types, counts and offered
-QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, zstd-compressed chunks), written
-with `rosbags`. The log time of a message is its sim-time stamp (every recorded type starts with a
-Header or is a Clock, so the stamp is read from the raw bytes: image_cdr.header_stamp_ns; a message
-without one is rejected, counted and logged).
+QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, chunks compressed with COMPRESSION,
+lz4, by default; parameter `compression`), written with `rosbags`. The log time of a message is its
+sim-time stamp (every recorded type starts with a Header or is a Clock, so the stamp is read from the
+raw bytes: image_cdr.header_stamp_ns; a message without one is rejected, counted and logged).
 SIGINT/SIGTERM close the bag cleanly.
 
 /tf and /tf_static (tf2_msgs/TFMessage) are *derived* by the recorder from /quad/odom and /car/odom
@@ -54,11 +54,9 @@ DERIVED_KEY = "flatservo_derived"
 DERIVED = {"/tf": "derived by the recorder from /quad/odom and /car/odom (flatservo_common.frames), one per odometry message",
            "/tf_static": "derived by the recorder: quad/base_link -> quad/gimbal (identity)"}
 COMPRESSION = "lz4"
-"""Chunk compression of the bag, measured on the default mission's images (31 frames spread over a
-200 s run, one frame = one chunk): zstd level 3 4.7 ms a frame, ratio 0.232 (1.20 GiB for the 200 s
-mission); zstd 1 2.5 ms, 0.303 (1.56 GiB); lz4 1.6 ms, 0.405 (2.09 GiB); none 5.3 GiB. lz4 by default:
-the recorder is the graph's biggest CPU user and shares 2 cores with the control loop; lz4 costs
-~19 CPU-s less than zstd 3 per 200 s. `compression:=zstd` (+ `compression_level`) for smaller bags.
+"""Chunk compression of the bag. lz4 by default: the recorder is the graph's biggest CPU user
+(docs/benchmarks.md, 'graph') and shares 2 cores with the control loop, and lz4 compresses a frame in a
+fraction of zstd's time for a larger bag; `compression:=zstd` (+ `compression_level`) for smaller bags.
 (rosbag2's own default is no compression.)"""
 ZSTD_LEVEL = 3
 

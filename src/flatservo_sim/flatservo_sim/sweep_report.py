@@ -48,6 +48,39 @@ def bins_of(values: np.ndarray, spec_axis: dict):
     return centres, labels, lambda x: np.clip(np.searchsorted(edges, x, side="right") - 1, 0, n - 1)
 
 
+RECORD_KEYS = ("scenario", "controller", "run", "seed", "status", "success", "safety_violations", "fov_fraction", "pixel_rms_px",
+               "pixel_max_px", "max_tilt_deg", "rotor_saturation_fraction", "min_altitude_m", "losses", "time_lost_s",
+               "reacquire_s_max", "max_altitude_m", "time_above_zd_s", "command")
+
+
+def record_figures(rows, spec) -> dict:
+    """What a sweep's measurement record holds (scripts/sweep.py --record): the sweep and, per run, its
+    parameters and key figures -- enough to render any table of the report again."""
+    keep = RECORD_KEYS + tuple(spec.axes)
+    return {"spec": {"scenarios": spec.scenarios, "controllers": spec.controllers, "axes": spec.axes, "runs": spec.runs,
+                     "seed": spec.master_seed, "duration": spec.duration, "render": spec.render},
+            "rows": [{k: r.get(k) for k in keep if k in r} for r in rows]}
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a success rate (95 % for z = 1.96): (low, high); (nan, nan) for n = 0."""
+    if n == 0:
+        return math.nan, math.nan
+    p = successes / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def rate_text(s: dict) -> str:
+    """'99.9 % [99.4, 100.0]': a success rate with its Wilson 95 % interval."""
+    if not s["runs"]:
+        return "–"
+    lo, hi = s["wilson"]
+    return f"{100 * s['success_rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
 def summarise(rows):
     n = len(rows)
     succ = sum(1 for r in rows if r.get("success") is True)
@@ -56,7 +89,8 @@ def summarise(rows):
     fov = np.array([_num(r.get("fov_fraction")) for r in rows if r.get("status") == "ok"])
     tilt = np.array([_num(r.get("max_tilt_deg")) for r in rows if r.get("status") == "ok"])
     pct = (lambda a, q: float(np.percentile(a, q)) if a.size else math.nan)
-    return {"runs": n, "success_rate": succ / n if n else math.nan, "failed": sum(1 for r in rows if r.get("status") != "ok"),
+    return {"runs": n, "success_rate": succ / n if n else math.nan, "successes": succ, "wilson": wilson(succ, n),
+            "failed": sum(1 for r in rows if r.get("status") != "ok"),
             "px_p50": pct(px, 50), "px_p90": pct(px, 90), "px_max": float(px.max()) if px.size else math.nan,
             "fov_mean": float(np.nanmean(fov)) if fov.size else math.nan,
             "tilt_p90": pct(tilt[np.isfinite(tilt)], 90) if tilt.size else math.nan}
@@ -103,7 +137,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
              "", "Success = P in the image on every frame (fov 1.0) and no safety violation (tilt ≤ 38°, rotor saturation < 1 %, "
              "altitude ≥ 2 m, speed ≤ 13.5 m/s). px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
     lines += ["## Overall", "",
-              "| scenario | controller | runs | success rate | failed | px RMS p50 | p90 | max | mean fov | tilt p90 [deg] |",
+              "| scenario | controller | runs | success rate [Wilson 95 %] | failed | px RMS p50 | p90 | max | mean fov | tilt p90 [deg] |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     for sc in spec.scenarios:
         for c in spec.controllers:
@@ -111,7 +145,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             if not sel:
                 continue
             s = summarise(sel)
-            lines.append(f"| {sc} | {c} | {s['runs']} | {_fmt(s['success_rate'], True)} | {s['failed']} | {_fmt(s['px_p50'])} | "
+            lines.append(f"| {sc} | {c} | {s['runs']} | {rate_text(s)} | {s['failed']} | {_fmt(s['px_p50'])} | "
                          f"{_fmt(s['px_p90'])} | {_fmt(s['px_max'])} | {_fmt(s['fov_mean'])} | {_fmt(s['tilt_p90'])} |")
     grid_axes = [n for n in axes if "values" in spec.axes[n]]
     cells = {}
@@ -119,7 +153,8 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
         cells.setdefault((r["scenario"], r["controller"]) + tuple(r.get(n) for n in grid_axes), []).append(r)
     if len(grid_axes) >= 2 and len(cells) <= 80:
         lines += ["", "## By grid cell (best success rate first, then lowest mean px RMS)", "",
-                  "| scenario | controller | " + " | ".join(grid_axes) + " | runs | success rate | px RMS mean | p50 | p90 | tilt p90 |",
+                  "| scenario | controller | " + " | ".join(grid_axes)
+                  + " | runs | success rate [Wilson 95 %] | px RMS mean | p50 | p90 | tilt p90 |",
                   "|---|---|" + "---|" * len(grid_axes) + "---|---|---|---|---|---|"]
 
         def order(item):
@@ -133,12 +168,13 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             px = np.array([_num(r.get("pixel_rms_px")) for r in cell])
             mean = float(np.nanmean(px)) if np.isfinite(px).any() else math.nan
             lines.append(f"| {key[0]} | {key[1]} | " + " | ".join(_fmt(_num(v)) for v in key[2:]) +
-                         f" | {s['runs']} | {_fmt(s['success_rate'], True)} | {_fmt(mean)} | {_fmt(s['px_p50'])} | {_fmt(s['px_p90'])} | "
+                         f" | {s['runs']} | {rate_text(s)} | {_fmt(mean)} | {_fmt(s['px_p50'])} | {_fmt(s['px_p90'])} | "
                          f"{_fmt(s['tilt_p90'])} |")
     for name in axes:
         vals = np.array([_num(r.get(name)) for r in rows])
         centres, labels, index = bins_of(vals, spec.axes[name])
-        lines += ["", f"## By {name}", "", "| scenario | controller | " + name + " | runs | success rate | px RMS p50 | p90 |",
+        lines += ["", f"## By {name}", "",
+                  "| scenario | controller | " + name + " | runs | success rate [Wilson 95 %] | px RMS p50 | p90 |",
                   "|---|---|---|---|---|---|---|"]
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.2), dpi=80)
         for sc in spec.scenarios:
@@ -154,7 +190,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
                     rate.append(s["success_rate"] if s else math.nan)
                     p50.append(s["px_p50"] if s else math.nan)
                     if s:
-                        lines.append(f"| {sc} | {c} | {lab} | {s['runs']} | {_fmt(s['success_rate'], True)} | {_fmt(s['px_p50'])} | "
+                        lines.append(f"| {sc} | {c} | {lab} | {s['runs']} | {rate_text(s)} | {_fmt(s['px_p50'])} | "
                                      f"{_fmt(s['px_p90'])} |")
                 lab = c if len(spec.scenarios) == 1 else f"{sc} {c}"
                 a1.plot(centres, 100 * np.array(rate), "o-", label=lab, ms=3)
