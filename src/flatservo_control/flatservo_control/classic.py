@@ -111,7 +111,7 @@ class ClassicLoop:
         state, pva, sigma = self.ibvs.tracker.step(t)  # the target-loss state and estimate (P, v_P, a_P) at t
         vxw = vyw = axw = ayw = psi_dot = 0.0
         if pva is not None:
-            _, vP, aP = pva
+            _, vP, aP, *_ = pva
             vxw, vyw = vP[0], vP[1]                                          # target-motion feed-forward
             axw, ayw = aP[0], aP[1]
         if self.screw is not None and state == TRACKING:
@@ -126,7 +126,7 @@ class ClassicLoop:
         self.y += vyw * dt
         self.psi += psi_dot * dt
         out = IBVSOutput(t, self.x, self.y, self.psi, vxw, vyw, psi_dot, math.hypot(vxw, vyw), -psi_dot,
-                         self.e[0], self.e[1], pva is not None, (axw, ayw), state, sigma)
+                         self.e[0], self.e[1], pva is not None, (axw, ayw), target_state=state, target_sigma=sigma)
         return ref, out
 
 

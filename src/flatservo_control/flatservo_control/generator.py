@@ -11,7 +11,7 @@ from flatservo_common.car_model import CarGeometry
 from .flatness import FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
-from .reference import ReferenceSmoother
+from .reference import make_smoother
 from .target_loss import AltitudeOffset
 
 
@@ -50,7 +50,7 @@ class TrajectoryGenerator:
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
                  latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
         self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area), pose0, latency_s)
-        self.smoother = ReferenceSmoother(mode.smoother_params())
+        self.smoother = make_smoother(mode.smoother_params())
         self.smoother.reset(*pose0)
         self.kinematic = kinematic
         lp = self.ibvs.p.loss
@@ -67,11 +67,12 @@ class TrajectoryGenerator:
         off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))  # the state of the step before
         if off[0] or self.climb.active:
             zd = tuple(a + b for a, b in zip(zd, off))
-        out = self.ibvs.step(t, dt, zd[0])
+        out = self.ibvs.step(t, dt, zd)
         if self.kinematic:
             rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
         else:
-            rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff)
+            rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff,
+                                              out.jerk_ff, out.snap_ff, out.psi_dd_ff)
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
 
 

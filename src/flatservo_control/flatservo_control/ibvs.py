@@ -35,6 +35,7 @@ from flatservo_vision.camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
 
 from .gains import IBVSGains
+from .taylor import trailer
 from .target_loss import SEARCHING, LossPolicy, TargetTracker
 
 NOMINAL_DEPTH_M = 4.0
@@ -87,7 +88,9 @@ class IBVSParams:
     jerk_psd: float = 30.0      # Kalman filter process noise q [m^2/s^5]
     meas_sigma_px: float = 0.5   # Kalman filter measurement noise [px]
     loss: LossPolicy = field(default_factory=lambda: LossPolicy(enabled=False))  # target_loss.py
-    target_model: str = "ca"     # "ca": TargetEstimator; "ct": target_models.TurnRateEstimator (compared, not used)
+    target_model: str = "ca"     # "ca": TargetEstimator; "ct": target_models.TurnRateEstimator; "imm": IMMTargetEstimator
+    imm_q: tuple = (0.5, 30.0, 400.0)  # imm: white acceleration / jerk / snap of its CV / CA / CJ models
+    imm_p_stay: float = 0.97     # imm: probability that the model stays the same from one frame to the next
     accel_psd: float = 4.0       # ct: white acceleration [m^2/s^3]
     turn_psd: float = 2.0        # ct: white turn-rate acceleration [rad^2/s^3]
     hood_area: float = CarGeometry().hood_area  # hood area [m^2]
@@ -190,7 +193,10 @@ class IBVSOutput:
     x_m: float
     y_m: float
     has_target: bool
-    acc_ff: tuple = (0.0, 0.0)  # estimated target acceleration (improved mode), smoother feed-forward
+    acc_ff: tuple = (0.0, 0.0)  # improved: the robot's acceleration, jerk and snap and psi's acceleration along the
+    jerk_ff: tuple = (0.0, 0.0)  # converged law's trajectory (taylor.trailer), the reference smoother's feed-forward
+    snap_ff: tuple = (0.0, 0.0)
+    psi_dd_ff: float = 0.0
     target_state: int = SEARCHING  # target_loss.TRACKING / PREDICTING / SEARCHING
     target_sigma: float = math.inf  # 1-sigma position uncertainty of the estimate [m]
 
@@ -216,6 +222,11 @@ class DynamicIBVS:
 
             def factory():
                 return TurnRateEstimator(params.accel_psd, params.turn_psd, sigma_m)
+        elif params.target_model == "imm" and params.compensate:
+            from .target_models import IMMTargetEstimator
+
+            def factory():
+                return IMMTargetEstimator(sigma_m, *params.imm_q, p_stay=params.imm_p_stay)
         else:
             def factory():
                 return TargetEstimator(params.jerk_psd, sigma_m, params.compensate)
@@ -265,19 +276,23 @@ class DynamicIBVS:
         self._fresh = True
         return True
 
-    def step(self, t: float, dt: float, z_d: float) -> IBVSOutput:
+    def step(self, t: float, dt: float, z_d) -> IBVSOutput:
         """Law at time t (eq. 16-17) on the virtual camera at depth z_d - hood_height; then
-        integrate eq. 6 over dt. Returns the generated pose and rates at t."""
-        depth = z_d - self.p.hood_height
+        integrate eq. 6 over dt. Returns the generated pose and rates at t. z_d: the altitude
+        reference, or (z_d, z_d', z_d'', ...) -- its derivatives enter the improved mode's feed-forward."""
+        zd = tuple(z_d) if isinstance(z_d, (tuple, list)) else (z_d,)
+        depth = zd[0] - self.p.hood_height
         v_r = omega_r = 0.0
         x_m = y_m = math.nan
-        acc_ff = (0.0, 0.0)
+        acc_ff = jerk_ff = snap_ff = (0.0, 0.0)
+        psi_dd_ff = 0.0
+        bounded = False
         state, pva, sigma = self.tracker.step(t)
         has = pva is not None
         if has and self.p.hold_between_frames and not self._fresh:
             v_r, omega_r, x_m, y_m = self._held
         elif has:
-            P, vP, aP = pva
+            P, vP, aP, *higher = pva  # higher: the jerk, from an estimator that has it
             c, s = math.cos(self.psi), math.sin(self.psi)
             dx, dy = P[0] - self.x, P[1] - self.y
             x_m, y_m = (dx * c + dy * s) / depth, (dx * s - dy * c) / depth   # eq. 8 in the virtual camera
@@ -287,7 +302,6 @@ class DynamicIBVS:
             if self.p.compensate:
                 th_x -= (vP[0] * c + vP[1] * s) / depth
                 th_y -= (vP[0] * s - vP[1] * c) / depth
-                acc_ff = aP
             xm = x_m
             if abs(xm) < self.p.xm_min:
                 xm = math.copysign(self.p.xm_min, xm if xm != 0 else self.x_star)
@@ -300,13 +314,19 @@ class DynamicIBVS:
                 omega_r = math.copysign(self.p.omega_max, y_m)
                 v_r = -depth * (th_x - y_m * omega_r)
                 self.rate_limited += 1
+                bounded = True
             if abs(v_r) > self.p.v_r_max:
                 v_r = math.copysign(self.p.v_r_max, v_r)
                 self.rate_limited += 1
+                bounded = True
+            if self.p.compensate and not bounded:  # the converged law's trajectory, differentiated (taylor.py)
+                d_ders = [self.x_star * (zd[0] - self.p.hood_height)] + [self.x_star * a for a in zd[1:5]]
+                c_ders, psi_ders = trailer((P, vP, aP, *higher), d_ders, self.psi)
+                acc_ff, jerk_ff, snap_ff, psi_dd_ff = c_ders[2], c_ders[3], c_ders[4], psi_ders[2]
             self._held, self._fresh = (v_r, omega_r, x_m, y_m), False
         psi_dot = -omega_r                      # omega_r turns about the downward optical axis
         out = IBVSOutput(t, self.x, self.y, self.psi, v_r * math.cos(self.psi), v_r * math.sin(self.psi),
-                         psi_dot, v_r, omega_r, x_m, y_m, has, acc_ff, state, sigma)
+                         psi_dot, v_r, omega_r, x_m, y_m, has, acc_ff, jerk_ff, snap_ff, psi_dd_ff, state, sigma)
         # eq. 6, integrated exactly for constant (v_r, psi_dot) over dt
         dpsi = psi_dot * dt
         if abs(dpsi) < 1e-9:

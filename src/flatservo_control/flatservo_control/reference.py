@@ -53,6 +53,7 @@ class SmootherParams:
     j_max: float = math.inf  # m/s^3, bound on |x_ddd_d| per axis (inf = no limit)
     s_max: float = math.inf  # m/s^4, bound on |x_d^(4)| per axis (inf = no limit)
     omega_psi: float = 8.0
+    c_jerk: float | None = None   # jerk-error gain of the snap law (None: 2 omega, critically damped)
     psi_dd_max: float = math.inf  # rad/s^2
     psi_d_max: float = math.inf   # rad/s, bound on |psi_dot_d| (inf = no limit)
 
@@ -65,8 +66,20 @@ class SmootherParams:
             if not getattr(self, n) > 0:
                 raise GainError(f"reference smoother {n} = {getattr(self, n)!r} must be > 0")
         w = self.omega
-        check_hurwitz("reference smoother (omega, k_v, k_p)",
-                      (2 * w, w * w, w * w * self.k_v, w * w * self.k_v * self.k_p))
+        if self.c_jerk is not None and not (math.isfinite(self.c_jerk) and self.c_jerk > 0):
+            raise GainError(f"reference smoother c_jerk = {self.c_jerk!r} must be a positive number")
+        check_hurwitz("reference smoother (c_jerk, omega, k_v, k_p)",
+                      (self.cj, w * w, w * w * self.k_v, w * w * self.k_v * self.k_p))
+
+    @property
+    def cj(self) -> float:
+        return 2 * self.omega if self.c_jerk is None else self.c_jerk
+
+    @staticmethod
+    def poles(p: float, **limits) -> "SmootherParams":
+        """All four poles of the chain's linear part at -p: s^4 + c_j s^3 + w^2 s^2 + w^2 k_v s + w^2 k_v k_p
+        = (s + p)^4, i.e. c_j = 4p, w = sqrt(6) p, k_v = 2p/3, k_p = p/4."""
+        return SmootherParams(omega=math.sqrt(6.0) * p, k_v=2 * p / 3, k_p=p / 4, c_jerk=4 * p, **limits)
 
 
 @dataclass
@@ -82,28 +95,33 @@ class ReferenceSmoother:
         self.chain = [[x, 0.0, 0.0, 0.0], [y, 0.0, 0.0, 0.0]]
         self.psi = [psi, 0.0]
 
-    def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0)):
-        """Reference at the current instant, then advance by dt.
+    def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0), jerk_ff=(0.0, 0.0),
+             snap_ff=(0.0, 0.0), psi_dd_ff: float = 0.0):
+        """Reference at the current instant, then advance by dt. acc_ff, jerk_ff, snap_ff: the
+        generated trajectory's own acceleration, jerk and snap (improved mode: taylor.trailer), psi_dd_ff
+        its heading's acceleration; with all four the chain follows the generated trajectory without
+        lag (zero in paper mode: the published structure).
 
         Returns (x_derivs[5], y_derivs[5], psi_derivs[3]).
         """
         p = self.params
-        w = p.omega
+        w, cj = p.omega, p.cj
         vc = [vel_r[i] + p.k_p * (pos_r[i] - self.chain[i][0]) for i in range(2)]
         vn = math.hypot(vc[0], vc[1])
         if vn > p.v_max:  # speed bound: the command is scaled, the feed-forward dropped
             vc = [c * p.v_max / vn for c in vc]
-            acc_ff = (0.0, 0.0)
+            acc_ff = jerk_ff = snap_ff = (0.0, 0.0)
             self.limited_steps += 1
         tgt = [acc_ff[i] + p.k_v * (vc[i] - self.chain[i][1]) for i in range(2)]
         n = math.hypot(tgt[0], tgt[1])
         if n > p.a_max:
             tgt = [t * p.a_max / n for t in tgt]
+            jerk_ff = snap_ff = (0.0, 0.0)  # the bound, not the trajectory, sets the acceleration now
             self.limited_steps += 1
         out = []
         for i in range(2):
             x, v, a, j = self.chain[i]
-            s = w * w * (tgt[i] - a) - 2 * w * j
+            s = w * w * (tgt[i] - a) + cj * (jerk_ff[i] - j) + snap_ff[i]
             if p.s_max < math.inf or p.j_max < math.inf:  # attitude-rate feasibility (improved mode)
                 lo, hi = -p.s_max, p.s_max
                 if p.j_max < math.inf:  # the jerk at the end of the step stays within +-j_max
@@ -116,7 +134,7 @@ class ReferenceSmoother:
             self.chain[i] = chain_step(x, v, a, j, s, dt)
         wp = p.omega_psi
         ps, psd = self.psi
-        psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd)
+        psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd) + psi_dd_ff
         if abs(psdd) > p.psi_dd_max:
             psdd = math.copysign(p.psi_dd_max, psdd)
             self.limited_steps += 1
@@ -127,3 +145,117 @@ class ReferenceSmoother:
                 self.limited_steps += 1
         self.psi = [ps + psd * dt + psdd * dt * dt / 2, psd + psdd * dt]
         return out[0], out[1], (ps, psd, psdd)
+
+
+def sqrt_gain(e: float, k: float, a: float) -> float:
+    """The position loop's rate command for an error e [m]: k e while small, sqrt(2 a (|e| - a/(2 k^2)))
+    beyond the knee |e| = a / k^2 (the speed from which a constant deceleration a stops exactly at
+    the target: a large error is closed in about minimum time, without overshoot). Continuous with a
+    continuous slope at the knee. k [1/s], a [m/s^2]."""
+    knee = a / (k * k)
+    if abs(e) <= knee:
+        return k * e
+    return math.copysign(math.sqrt(2.0 * a * (abs(e) - knee / 2.0)), e)
+
+
+@dataclass
+class NestedParams:
+    """The improved mode's reference chain: nested saturated loops (position -> velocity ->
+    acceleration -> jerk -> snap), each a proportional loop with its command saturated before it
+    reaches the next one (Teel's nested saturations), plus the generated trajectory's own derivatives
+    as feed-forward. Linear part (nothing saturated):
+        s^4 + k_j s^3 + k_j k_a s^2 + k_j k_a k_v s + k_j k_a k_v k_p   (checked Hurwitz).
+    k_p [1/s] with the sqrt shaping of `sqrt_gain` (a_close: the deceleration it plans with), then
+    k_v, k_a, k_j [1/s]; bounds: v_max [m/s] on the velocity command (2-D), a_max [m/s^2] on the
+    acceleration command (2-D: the tilt limit), j_max [m/s^3] and s_max [m/s^4] per axis (the attitude
+    rate and acceleration the rotors can give: x^(3) ~ g theta_dot, x^(4) ~ g theta_dd).
+    Heading: as SmootherParams (omega_psi, psi_dd_max, psi_d_max), with the heading's acceleration as
+    feed-forward."""
+
+    k_p: float = 3.0
+    k_v: float = 7.0
+    k_a: float = 15.0
+    k_j: float = 35.0
+    a_close: float = 3.0
+    a_max: float = math.inf
+    v_max: float = math.inf
+    j_max: float = math.inf
+    s_max: float = math.inf
+    omega_psi: float = 8.0
+    psi_dd_max: float = math.inf
+    psi_d_max: float = math.inf
+
+    def __post_init__(self):
+        for n in ("k_p", "k_v", "k_a", "k_j", "a_close", "omega_psi"):
+            v = getattr(self, n)
+            if not (math.isfinite(v) and v > 0):
+                raise GainError(f"reference chain {n} = {v!r} must be a positive number")
+        for n in ("a_max", "psi_dd_max", "psi_d_max", "v_max", "j_max", "s_max"):
+            if not getattr(self, n) > 0:
+                raise GainError(f"reference chain {n} = {getattr(self, n)!r} must be > 0")
+        kj, ka, kv, kp = self.k_j, self.k_a, self.k_v, self.k_p
+        check_hurwitz("reference chain (k_j, k_a, k_v, k_p)", (kj, kj * ka, kj * ka * kv, kj * ka * kv * kp))
+
+
+@dataclass
+class NestedSmoother(ReferenceSmoother):
+    """ReferenceSmoother's interface (reset, step, chain, psi, limited_steps) with NestedParams."""
+
+    params: NestedParams = field(default_factory=NestedParams)
+
+    def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0), jerk_ff=(0.0, 0.0),
+             snap_ff=(0.0, 0.0), psi_dd_ff: float = 0.0):
+        p = self.params
+        ch = self.chain
+        # position loop (sqrt-shaped, on the 2-D error): the velocity command, bounded by v_max
+        ex, ey = pos_r[0] - ch[0][0], pos_r[1] - ch[1][0]
+        en = math.hypot(ex, ey)
+        g = sqrt_gain(en, p.k_p, p.a_close) / en if en > 0 else p.k_p
+        vc = [vel_r[0] + g * ex, vel_r[1] + g * ey]
+        vn = math.hypot(vc[0], vc[1])
+        if vn > p.v_max:  # the command is scaled, the trajectory's derivatives no longer apply
+            vc = [c * p.v_max / vn for c in vc]
+            acc_ff = jerk_ff = snap_ff = (0.0, 0.0)
+            self.limited_steps += 1
+        # velocity loop: the acceleration command, bounded by a_max (the tilt limit)
+        ac = [acc_ff[i] + p.k_v * (vc[i] - ch[i][1]) for i in range(2)]
+        an = math.hypot(ac[0], ac[1])
+        if an > p.a_max:
+            ac = [c * p.a_max / an for c in ac]
+            jerk_ff = snap_ff = (0.0, 0.0)
+            self.limited_steps += 1
+        out = []
+        for i in range(2):
+            x, v, a, j = ch[i]
+            jc = jerk_ff[i] + p.k_a * (ac[i] - a)              # acceleration loop: the jerk command
+            if abs(jc) > p.j_max:
+                jc = math.copysign(p.j_max, jc)
+                self.limited_steps += 1
+            s = snap_ff[i] + p.k_j * (jc - j)                  # jerk loop: the snap
+            lo, hi = -p.s_max, p.s_max
+            if p.j_max < math.inf:  # the jerk at the end of the step stays within +-j_max
+                lo, hi = max(lo, (-p.j_max - j) / dt), min(hi, (p.j_max - j) / dt)
+            s_c = min(max(s, lo), hi) if lo <= hi else (lo if s < lo else hi)
+            if s_c != s:
+                s = s_c
+                self.limited_steps += 1
+            out.append((x, v, a, j, s))
+            ch[i] = chain_step(x, v, a, j, s, dt)
+        wp = p.omega_psi
+        ps, psd = self.psi
+        psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd) + psi_dd_ff
+        if abs(psdd) > p.psi_dd_max:
+            psdd = math.copysign(p.psi_dd_max, psdd)
+            self.limited_steps += 1
+        if p.psi_d_max < math.inf:
+            lo, hi = (-p.psi_d_max - psd) / dt, (p.psi_d_max - psd) / dt
+            if not lo <= psdd <= hi:
+                psdd = min(max(psdd, lo), hi)
+                self.limited_steps += 1
+        self.psi = [ps + psd * dt + psdd * dt * dt / 2, psd + psdd * dt]
+        return out[0], out[1], (ps, psd, psdd)
+
+
+def make_smoother(params):
+    """The reference chain for its parameters: NestedSmoother for NestedParams, else ReferenceSmoother."""
+    return NestedSmoother(params) if isinstance(params, NestedParams) else ReferenceSmoother(params)

@@ -177,7 +177,7 @@ class TargetTracker:
 
     # ---- measurements ---------------------------------------------------------------------------
     def _gate(self, t: float, xy) -> bool:
-        p, _, _ = self.est.at(t)
+        p = self.est.at(t)[0]
         var = self.est.position_var(t)
         f2 = self.p.gate_floor_m ** 2
         d2 = sum((xy[i] - p[i]) ** 2 / (var[i] + self.est.r2 + f2) for i in range(2))
@@ -310,10 +310,10 @@ class TargetTracker:
     def _clamped(self, pva):
         """A prediction with its speed bounded by target_speed_max_mps (coasting on a noisy
         velocity estimate must not fly the quadrotor away faster than any car)."""
-        p, v, a = pva
+        p, v, *rest = pva
         n = math.hypot(*v)
         vmax = self.p.target_speed_max_mps
-        return (p, (v[0] * vmax / n, v[1] * vmax / n), a) if n > vmax else pva
+        return (p, (v[0] * vmax / n, v[1] * vmax / n), *rest) if n > vmax else pva
 
     def climb_target(self, z_nominal: float) -> float:
         """Altitude offset asked for at this step: towards the ceiling while SEARCHING or while the

@@ -106,3 +106,158 @@ class TurnRateEstimator:
         """Predicted position, velocity and acceleration (omega x v) of P at time t."""
         x, y, vx, vy, w = _ct(self.x, t - self.t) if t != self.t else self.x
         return (x, y), (vx, vy), (-w * vy, w * vx)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Interacting multiple models: constant velocity / acceleration / jerk (the improved mode's estimator)
+# ---------------------------------------------------------------------------------------------------
+def _kinematic(order: int, T: float, q: float, dim: int = 4):
+    """F, Q of one axis for a nested kinematic model in a `dim`-state (p, v, a, j): the derivatives up
+    to `order` follow the chain driven by white noise of the next one (spectral density q); the higher
+    ones are reset to zero (with a small variance so that the mixed covariance stays regular)."""
+    F = np.zeros((dim, dim))
+    for i in range(order + 1):
+        for k in range(i, order + 1):
+            F[i, k] = T ** (k - i) / math.factorial(k - i)
+    Q = np.zeros((dim, dim))
+    n = order + 1  # the noise enters the derivative `order` (white q): Q_ik = q T^(2n-1-i-k) / ((n-1-i)! (n-1-k)! (2n-1-i-k))
+    for i in range(n):
+        for k in range(n):
+            e = 2 * n - 1 - i - k
+            Q[i, k] = q * T ** e / (math.factorial(n - 1 - i) * math.factorial(n - 1 - k) * e)
+    for i in range(n, dim):
+        Q[i, i] = 1e-6
+    return F, Q
+
+
+class IMMTargetEstimator:
+    """P's world (x, y) by an interacting-multiple-model filter (Blom & Bar-Shalom 1988; Bar-Shalom, Li &
+    Kirubarajan 2001, Sec. 11.6) over three nested kinematic models of the hood point: constant velocity
+    (white acceleration q_cv), constant acceleration (white jerk q_ca) and constant jerk (white snap
+    q_cj), each in the per-axis state (p, v, a, j), with a Markov switching matrix (p_stay on the
+    diagonal). On a straight road the CV model wins and the estimate is smooth however noisy the
+    detections; in a manoeuvre the CA / CJ models take over within a few frames and give the
+    derivatives up to the jerk that the reference's feed-forward needs (taylor.trailer). Same
+    interface as ibvs.TargetEstimator: update(t, xy), at(t) -> (p, v, a, j), position_var(t), r2,
+    ready; and mode_probabilities.
+
+    Written out (numpy, all models and both axes in one array) rather than with filterpy's
+    IMMEstimator: the same algorithm there made a 200 s paper-4.2 run 3.7x slower (57.7 s against
+    15.4 s, measured side by side), a per-frame cost the 200 Hz graph cannot carry; the result was the
+    same (tests/test_target_models.py compares the two).
+
+    Measurement noise: the nominal sigma, raised to what the innovations of the most likely model
+    show (innovation covariance matching: a running mean of nu^2 - H P H', floored at the nominal), so
+    that a detector noisier than assumed is averaged rather than followed and does not look like a
+    manoeuvre."""
+
+    MODELS = ("cv", "ca", "cj")
+    R_ALPHA = 0.02      # weight of one frame in the running measurement-noise estimate
+    R_SCALE_MAX = 1e6   # at most 1000x the nominal measurement std
+    MU_MIN = 1e-6       # floor of a model's probability
+
+    def __init__(self, meas_sigma_m: float, q_cv: float = 0.5, q_ca: float = 30.0, q_cj: float = 400.0,
+                 p_stay: float = 0.97, adapt_noise: bool = True):
+        self.q = (q_cv, q_ca, q_cj)
+        self.r2_nominal = meas_sigma_m ** 2
+        self.r2 = self.r2_nominal
+        self.adapt = adapt_noise
+        n = len(self.MODELS)
+        self.Pi = np.full((n, n), (1 - p_stay) / (n - 1))   # Pi[i, j]: P(model j at k | model i at k-1)
+        np.fill_diagonal(self.Pi, p_stay)
+        self.mu = np.full(n, 1.0 / n)
+        self.t = None
+        self.X = np.zeros((n, 2, 4))       # per model, per axis: (p, v, a, j)
+        self.P = np.zeros((n, 2, 4, 4))
+        self._fq = {}
+        self._x = self._Pc = None          # the combined estimate at self.t (cached after each update)
+
+    @property
+    def ready(self) -> bool:
+        return self.t is not None
+
+    @property
+    def mode_probabilities(self) -> dict:
+        return {m: float(p) for m, p in zip(self.MODELS, self.mu)}
+
+    def _models(self, T: float):
+        key = round(T, 9)
+        if key not in self._fq:
+            if len(self._fq) > 64:
+                self._fq.clear()
+            FQ = [_kinematic(order, T, q) for order, q in enumerate(self.q, start=1)]
+            self._fq[key] = (np.array([f for f, _ in FQ])[:, None], np.array([q for _, q in FQ])[:, None])
+        return self._fq[key]
+
+    def combined(self):
+        """The IMM's output at self.t: the probability-weighted state (2, 4) and covariance (2, 4, 4)."""
+        if self._x is None:
+            mu = self.mu[:, None, None]
+            x = (mu * self.X).sum(axis=0)
+            d = self.X - x
+            self._x = x
+            self._Pc = (mu[..., None] * (self.P + d[..., :, None] * d[..., None, :])).sum(axis=0)
+            self._xl = x.tolist()
+        return self._x, self._Pc
+
+    def update(self, t: float, xy) -> None:
+        z = np.array([float(xy[0]), float(xy[1])])
+        self._x = None
+        if self.t is None:
+            self.X[:] = 0.0
+            self.X[:, :, 0] = z
+            self.P[:] = np.diag([self.r2, 25.0, 25.0, 25.0])
+            self.t = t
+            return
+        T = t - self.t
+        if T > 0:  # interaction (mixing), then each model's prediction
+            cbar = self.mu @ self.Pi
+            w = (self.Pi * self.mu[:, None] / cbar[None, :])[:, :, None, None]  # w[i, j]: model i's weight in j's start
+            X0 = (w * self.X[:, None]).sum(axis=0)                   # (j, axis, 4)
+            d = self.X[:, None] - X0[None]                           # (i, j, axis, 4)
+            P0 = (w[..., None] * (self.P[:, None] + d[..., :, None] * d[..., None, :])).sum(axis=0)
+            F, Q = self._models(T)
+            self.X = (F @ X0[..., None])[..., 0]
+            self.P = F @ P0 @ np.swapaxes(F, -1, -2) + Q
+            self.mu = cbar
+            self.t = t
+        # update: a scalar measurement of p per axis and model
+        best = int(np.argmax(self.mu))
+        nu = z[None, :] - self.X[:, :, 0]                            # (m, axis)
+        hph = self.P[:, :, 0, 0]
+        S = hph + self.r2
+        K = self.P[:, :, :, 0] / S[..., None]                        # (m, axis, 4)
+        self.X = self.X + K * nu[..., None]
+        self.P = self.P - K[..., :, None] * self.P[:, :, None, 0, :]
+        loglik = -0.5 * np.sum(nu * nu / S + np.log(2 * math.pi * S), axis=1)
+        lik = np.exp(loglik - loglik.max())
+        mu = np.maximum(self.mu * lik, 0.0)
+        mu = np.maximum(mu / mu.sum(), self.MU_MIN)  # no model's probability dies out (it could never come back)
+        self.mu = mu / mu.sum()
+        if self.adapt:  # innovation covariance matching on the most likely model (before this update)
+            est = float(np.mean(nu[best] ** 2 - hph[best]))
+            r2 = self.r2 + self.R_ALPHA * (est - self.r2)
+            self.r2 = min(max(r2, self.r2_nominal), self.r2_nominal * self.R_SCALE_MAX)
+
+    def at(self, t: float):
+        """Predicted position, velocity, acceleration and jerk of P at time t (no state change)."""
+        self.combined()
+        T = t - self.t
+        out = []
+        for p, v, a, j in self._xl:
+            out.append((p + v * T + a * T * T / 2 + j * T ** 3 / 6, v + a * T + j * T * T / 2, a + j * T, j))
+        (px, vx, ax, jx), (py, vy, ay, jy) = out
+        return (px, py), (vx, vy), (ax, ay), (jx, jy)
+
+    def position_var(self, t: float) -> tuple:
+        """Predicted variance [m^2] of P's x and y at t: the combined covariance carried by the
+        constant-jerk chain plus the probability-weighted process noise of the models."""
+        _, P = self.combined()
+        T = max(0.0, t - self.t)
+        if T == 0.0:
+            return float(P[0, 0, 0]), float(P[1, 0, 0])
+        F1, _ = _kinematic(3, T, 0.0)
+        _, Q = self._models(T)
+        Qm = np.einsum("m,mij->ij", self.mu, Q[:, 0])
+        Pp = F1 @ P @ F1.T + Qm
+        return float(Pp[0, 0, 0]), float(Pp[1, 0, 0])

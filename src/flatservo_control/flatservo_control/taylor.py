@@ -1,0 +1,80 @@
+"""Truncated Taylor series ("jets") and the virtual robot's trajectory as one. No ROS imports.
+
+A jet of order n is the list [f, f', f''/2!, ..., f^(n)/n!] of a function's normalised Taylor
+coefficients at one instant; sums, products, quotients, sin and cos of jets are jets (the standard
+recurrences of automatic Taylor expansion), and an ODE y' = F(y, t) is expanded order by order.
+
+Used for the feed-forward of the improved reference (reference.py): the time derivatives, up to the
+4th, of the camera position that keeps P at the desired image point while the camera moves as the
+paper's differential-drive robot (eq. 6) -- the "trailer" the converged Dynamic IBVS law (eq. 16-17 with
+e = 0) produces. With the desired point at (x*, y*) = (x*, 0) in the image (eq. 8) and depth
+Z(t) = z_d(t) - hood height, P sits d(t) = x* Z(t) ahead of the camera along its heading psi:
+
+    P = c + d h(psi),   h = (cos psi, sin psi),   n = dh/dpsi = (-sin psi, cos psi)
+    c_dot = v_r h  (eq. 6)   =>   v_r = P_dot . h - d_dot,   psi_dot = (P_dot . n) / d
+
+(the second is eq. 16's omega_r = -psi_dot with the image error at zero: the robot turns so that P
+stays on its axis). Given P's derivatives (the target estimator's prediction) and z_d's, this expands
+psi(t) and c(t) = P - d h(psi) as jets, so c's velocity, acceleration, jerk and snap and psi's rate
+and acceleration are exact derivatives of one trajectory.
+"""
+from __future__ import annotations
+
+import math
+
+
+def mul(a, b):
+    """Product of two jets of the same order."""
+    return [sum(a[j] * b[k - j] for j in range(k + 1)) for k in range(len(a))]
+
+
+def div(a, b):
+    """Quotient a / b of two jets (b[0] != 0)."""
+    q = []
+    for k in range(len(a)):
+        q.append((a[k] - sum(b[j] * q[k - j] for j in range(1, k + 1))) / b[0])
+    return q
+
+
+def sincos(u):
+    """(sin u, cos u) of a jet u."""
+    s, c = [math.sin(u[0])], [math.cos(u[0])]
+    for k in range(1, len(u)):
+        s.append(sum(j * u[j] * c[k - j] for j in range(1, k + 1)) / k)
+        c.append(-sum(j * u[j] * s[k - j] for j in range(1, k + 1)) / k)
+    return s, c
+
+
+def derivatives(jet):
+    """[f, f', f'', ...] from the normalised coefficients."""
+    return [a * math.factorial(k) for k, a in enumerate(jet)]
+
+
+def from_derivatives(ders, order: int):
+    """The jet of order `order` of a function with the derivatives `ders` (missing ones: zero)."""
+    ders = list(ders) + [0.0] * (order + 1 - len(ders))
+    return [ders[k] / math.factorial(k) for k in range(order + 1)]
+
+
+def trailer(p_ders, d_ders, psi0: float, order: int = 4):
+    """The camera trajectory of the converged Dynamic IBVS robot (module docstring).
+
+    p_ders: ((x, y), (vx, vy), (ax, ay), ...) derivatives of P at this instant (missing ones zero);
+    d_ders: (d, d_dot, ...) of d = x* Z; psi0: the robot's heading now.
+    Returns (c_ders, psi_ders): c_ders[k] = (x, y) of c's k-th derivative (k = 0..order) and
+    psi_ders[k] of psi's (k = 0..order)."""
+    px = from_derivatives([p[0] for p in p_ders], order)
+    py = from_derivatives([p[1] for p in p_ders], order)
+    d = from_derivatives(d_ders, order)
+    vx = [(k + 1) * px[k + 1] for k in range(order)] + [0.0]  # P_dot's jet (its top coefficient is not known: 0)
+    vy = [(k + 1) * py[k + 1] for k in range(order)] + [0.0]
+    psi = [psi0] + [0.0] * order
+    for k in range(order):  # psi_dot = (P_dot . n(psi)) / d, expanded one order at a time
+        s, c = sincos(psi)
+        rate = div([-a + b for a, b in zip(mul(vx, s), mul(vy, c))], d)
+        psi[k + 1] = rate[k] / (k + 1)
+    s, c = sincos(psi)
+    cx = [a - b for a, b in zip(px, mul(d, c))]
+    cy = [a - b for a, b in zip(py, mul(d, s))]
+    dx, dy = derivatives(cx), derivatives(cy)
+    return [(dx[k], dy[k]) for k in range(order + 1)], derivatives(psi)
