@@ -51,7 +51,7 @@ class ControllerNode(Node):
             field = "flatness_gains" if isinstance(gains, FlatnessGains) else "altitude_gains"
             cfg = dataclasses.replace(cfg, **{field: gains})
         p = QuadrotorParams()
-        self.ctrl = cfg.controller(u1_max=p.u1_max, g=p.g)
+        self.ctrl = cfg.controller(u1_max=p.u1_max, g=p.g, vehicle=p)
         self.odom, self.refs = {}, {}
         self.psi = None
         self.rejected = 0

@@ -222,12 +222,19 @@ class FlatnessController:
     g: float = G0
     u1_max: float = math.inf
     observer: DisturbanceObserver | None = None
+    vehicle: object = None  # a flatservo_common.vehicle.QuadrotorParams: with it, commands are desaturated
+    tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (tilt_barrier)
+    barrier_rate: float = 12.0      # [1/s] of the tilt barrier
 
     def __post_init__(self):
         if self.variant not in ("paper", "exact"):
             raise ValueError(f"controller variant must be 'paper' or 'exact', got {self.variant!r}")
         self._last_u1 = self.g
         self.u1_clipped = 0
+        self.desaturated = 0
+        self.tilt_limited = 0
+        self._tan_cap = math.tan(math.radians(self.tilt_cap_deg)) if self.tilt_cap_deg < 90 else math.inf
+        self._desat = RotorBudget(self.vehicle) if self.vehicle is not None else None
 
     def compute(self, state, ref: FlatReference, dt: float):
         """Inputs (u1, u2, u3, u4) for the measured 12-state `state` and the reference."""
@@ -253,8 +260,8 @@ class FlatnessController:
         k41, k42 = self.gains.kpsi
         u4 = ref.psi[2] + k41 * (ref.psi[1] - wps) + k42 * wrap_angle(ref.psi[0] - ps)
         # --- x/y chain --------------------------------------------------------------------
-        acc, jerk = translational_chain(th, ph, ps, wth, wph, wps, G, nu_z_d)
-        acc = (acc[0] + d[0], acc[1] + d[1])
+        acc_thrust, jerk = translational_chain(th, ph, ps, wth, wph, wps, G, nu_z_d)
+        acc = (acc_thrust[0] + d[0], acc_thrust[1] + d[1])
         kx, ky = self.gains.kx, self.gains.ky
         corr = (
             kx[0] * (ref.x[3] - jerk[0]) + kx[1] * (ref.x[2] - acc[0]) + kx[2] * (ref.x[1] - vx) + kx[3] * (ref.x[0] - x),
@@ -262,11 +269,83 @@ class FlatnessController:
         )
         if self.variant == "exact":
             snap = (ref.x[4] + corr[0], ref.y[4] + corr[1])
+            if self._tan_cap < math.inf:
+                snap = self.tilt_barrier(acc_thrust, jerk, snap, G)
             u2, u3 = angle_accels_for_snap(th, ph, ps, wth, wph, wps, u4, G, nu_z_d, nu_z_dd, snap)
         else:
             _, (_, u2d, u3d, _) = flat_map(ref, g)                     # eq. 31 (sin fixed)
             c, s = math.cos(ps), math.sin(ps)
             u2 = u2d + (c * corr[0] + s * corr[1]) / g                 # eq. 34-35, psi restored
             u3 = u3d + (s * corr[0] - c * corr[1]) / g                 # roll sign fixed
+        if self._desat is not None:
+            u1, u2, u3, u4 = self._desat.fit(u1, u2, u3, u4)
+            self.desaturated += self._desat.last_scaled
         self._last_u1 = u1
         return u1, u2, u3, u4
+
+    def tilt_barrier(self, r, rd, snap, G: float):
+        """The tilt never beyond tilt_cap_deg, whatever the reference or the wind asks (improved mode):
+        r = G M w is the thrust's horizontal acceleration (eq. 28 without the disturbance), rd its
+        derivative, and tan(tilt) = |r| / G. With h = A^2 - |r|^2 (A = G tan(cap)), a second-order
+        control barrier function keeps h >= 0: the snap's component along r is cut so that
+        h'' + 2 l h' + l^2 h >= 0, i.e. r . s <= l^2 h / 2 - |rd|^2 - 2 l r . rd (l = barrier_rate).
+        What is cut is tracking: the quadrotor gives up position (and pixels) before tilt."""
+        A = G * self._tan_cap
+        rr = r[0] * r[0] + r[1] * r[1]
+        if rr <= 1e-12:
+            return snap
+        lam = self.barrier_rate
+        bound = lam * lam * (A * A - rr) / 2 - (rd[0] * rd[0] + rd[1] * rd[1]) - 2 * lam * (r[0] * rd[0] + r[1] * rd[1])
+        rs = r[0] * snap[0] + r[1] * snap[1]
+        if rs <= bound:
+            return snap
+        self.tilt_limited += 1
+        k = (rs - bound) / rr
+        return snap[0] - k * r[0], snap[1] - k * r[1]
+
+
+class RotorBudget:
+    """Desaturation (improved mode): a command (u1, u2, u3, u4) whose rotor thrusts (eq. 2 inverted)
+    leave [T_min, T_max] is brought back inside by giving up, in this order, yaw acceleration u4, then
+    roll and pitch acceleration (u2, u3 scaled together, so the tilt direction is kept), then
+    thrust -- instead of letting the rotors clip each thrust independently, which turns an
+    over-demand into an arbitrary torque and, held for a few steps, into a loss of attitude. Each
+    stage keeps the largest fraction of its input that fits (the thrusts are linear in it)."""
+
+    def __init__(self, vehicle):
+        import numpy as np
+
+        self.lo, self.hi = vehicle.thrust_min, vehicle.thrust_max
+        self.rows = [tuple(float(a) for a in r) for r in np.linalg.inv(vehicle.mixer())]
+        self.last_scaled = 0
+
+    def _thrusts(self, u):
+        return [sum(a * x for a, x in zip(r, u)) for r in self.rows]
+
+    def _largest(self, base, full) -> float:
+        """The largest k in [0, 1] with base + k (full - base) inside the limits (0 if none)."""
+        k = 1.0
+        for b, f in zip(self._thrusts(base), self._thrusts(full)):
+            d = f - b
+            if f > self.hi and d > 0:
+                k = min(k, max(0.0, (self.hi - b) / d))
+            elif f < self.lo and d < 0:
+                k = min(k, max(0.0, (self.lo - b) / d))
+        return k
+
+    def _inside(self, u) -> bool:
+        T = self._thrusts(u)
+        return min(T) >= self.lo and max(T) <= self.hi
+
+    def fit(self, u1, u2, u3, u4):
+        if self._inside((u1, u2, u3, u4)):
+            self.last_scaled = 0
+            return u1, u2, u3, u4
+        self.last_scaled = 1
+        if self._inside((u1, u2, u3, 0.0)):      # yaw acceleration first
+            return u1, u2, u3, self._largest((u1, u2, u3, 0.0), (u1, u2, u3, u4)) * u4
+        if self._inside((u1, 0.0, 0.0, 0.0)):    # then roll and pitch, together
+            k = self._largest((u1, 0.0, 0.0, 0.0), (u1, u2, u3, 0.0))
+            return u1, k * u2, k * u3, 0.0
+        T0 = self._thrusts((u1, 0.0, 0.0, 0.0))[0]  # the bare thrust (equal on every rotor) does not fit
+        return u1 * min(max(T0, self.lo), self.hi) / T0 if T0 else u1, 0.0, 0.0, 0.0

@@ -11,7 +11,8 @@ from flatservo_common.car_model import CarGeometry
 from .flatness import FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
-from .reference import make_smoother
+from .flatness import G0
+from .reference import ReferenceSmoother
 from .target_loss import AltitudeOffset
 
 
@@ -50,8 +51,11 @@ class TrajectoryGenerator:
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
                  latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
         self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area), pose0, latency_s)
-        self.smoother = make_smoother(mode.smoother_params())
+        self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)
+        self.schedule = mode.smoother_schedule()   # improved: the bandwidth follows the detections' noise
+        self.tilt_budget = mode.adaptive           # improved: the acceleration bound is on the tilt (g + z_dd)
+        self.g = G0
         self.kinematic = kinematic
         lp = self.ibvs.p.loss
         self.climb = AltitudeOffset(lp.climb_rate_mps, lp.descend_rate_mps)
@@ -71,8 +75,11 @@ class TrajectoryGenerator:
         if self.kinematic:
             rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
         else:
+            if self.schedule is not None:
+                self.smoother.params = self.schedule.params_for(self.ibvs.noise_px())
+            a_scale = max(0.0, (self.g + zd[2]) / self.g) if self.tilt_budget else 1.0
             rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff,
-                                              out.jerk_ff, out.snap_ff, out.psi_dd_ff)
+                                              out.jerk_ff, out.snap_ff, out.psi_dd_ff, a_scale)
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
 
 

@@ -238,6 +238,14 @@ class DynamicIBVS:
         self.rate_limited = 0
         self._fresh = False
         self._held = (0.0, 0.0, math.nan, math.nan)
+        self._search_depth = None  # improved: the virtual camera's depth while SEARCHING (see step)
+
+    def noise_px(self) -> float:
+        """The target estimator's current measurement-noise estimate [px, 1 sigma, at the nominal
+        depth]; the nominal one before the first detection."""
+        est = self.tracker.est
+        r2 = est.r2 if est is not None else (self.p.meas_sigma_px / self.camera.fx * NOMINAL_DEPTH_M) ** 2
+        return math.sqrt(r2) * self.camera.fx / NOMINAL_DEPTH_M
 
     def measure(self, t: float, u: float, v: float, quad_pose, area: float = math.nan) -> bool:
         """Add the image point (u, v) [px] taken at time t from the measured pose (x, y, z, psi);
@@ -289,6 +297,16 @@ class DynamicIBVS:
         bounded = False
         state, pva, sigma = self.tracker.step(t)
         has = pva is not None
+        if self.p.compensate and self.p.loss.enabled:
+            # SEARCHING (improved): the virtual camera keeps the depth it had when the search began, so
+            # the search's climb widens the view around the predicted P instead of backing the camera
+            # away from it (at the desired x* the camera sits x* Z behind P: 1.1 m at 4.1 m, 2.4 m at 9 m)
+            if state == SEARCHING and self._search_depth is None:
+                self._search_depth = depth
+            elif state != SEARCHING:
+                self._search_depth = None
+            if self._search_depth is not None:
+                depth, zd = self._search_depth, (self._search_depth + self.p.hood_height,)
         if has and self.p.hold_between_frames and not self._fresh:
             v_r, omega_r, x_m, y_m = self._held
         elif has:
@@ -302,6 +320,9 @@ class DynamicIBVS:
             if self.p.compensate:
                 th_x -= (vP[0] * c + vP[1] * s) / depth
                 th_y -= (vP[0] * s - vP[1] * c) / depth
+                if len(zd) > 1:  # the depth's own rate (a climb, a descent): d(X/Z)/dt = X_dot/Z - (X/Z) Z_dot/Z
+                    th_x += x_m * zd[1] / depth
+                    th_y += y_m * zd[1] / depth
             xm = x_m
             if abs(xm) < self.p.xm_min:
                 xm = math.copysign(self.p.xm_min, xm if xm != 0 else self.x_star)

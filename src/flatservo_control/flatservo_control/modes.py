@@ -17,13 +17,14 @@ improved — exact feedback linearisation of the x/y chain, target-motion compen
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 from .flatness import DisturbanceObserver, FlatnessController, G0
 from .gains import AltitudeGains, ClassicGains, FlatnessGains, IBVSGains, TABLE1
 from .ibvs import IBVSParams
-from .reference import SmootherParams
+from .reference import NoiseSchedule, SmootherParams
 from .target_loss import LossPolicy
 
 MODES = ("paper", "improved", "classic")
@@ -33,12 +34,35 @@ a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) ca
 PSI_DD_MAX = 2.0
 """improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
 reference.py: the rest is left to the attitude loop; 3 rad/s^2 saturated the rotors under noisy detections)."""
-J_MAX, S_MAX = 30.0, 150.0
-"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~3 rad/s
-and attitude acceleration <= ~15 rad/s^2 (x^(4) ~ g theta_dd), well within the rotors' ~57 rad/s^2 pitch
-authority at hover (eq. 2 with the default airframe), leaving room for the yaw channel and the
-feedback. Chosen by the safety fuzz test: 300 m/s^4 saturated the rotors on 1.2 % of the steps of a
-stream of noisy and jumping detections; 150 never did in 200 streams."""
+J_MAX, S_MAX = 60.0, 300.0
+"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~6 rad/s
+and attitude acceleration <= ~30 rad/s^2 (x^(4) ~ g theta_dd), within the rotors' ~68 rad/s^2 pitch
+authority at hover (eq. 2 with the default airframe) with room for the yaw channel and the feedback;
+what the rotors cannot give is given up by the controller's desaturation (flatness.RotorBudget), yaw
+first. Chosen on the scenario library (docs/results.md, "The flagship controller") and held by the
+safety fuzz test (tests/test_safety_fuzz.py)."""
+IMM_Q = (0.1, 30.0, 3000.0)
+"""improved: the target estimator's models (target_models.IMMTargetEstimator): white acceleration of the
+constant-velocity model [m^2/s^3], white jerk of the constant-acceleration model [m^2/s^5], white snap of
+the constant-jerk model [m^2/s^7]."""
+IMM_P_STAY = 0.99
+"""improved: probability that the target keeps its motion model from one frame to the next."""
+MEAS_SIGMA_PX = 0.02
+"""improved: the detections' nominal noise [px, 1 sigma]; the estimator raises its own estimate from
+the innovations (noisier detections are averaged), never below this."""
+SMOOTHER_CLEAN_POLE = 7.0
+"""improved: with clean detections the reference chain's four poles are at -7 rad/s
+(reference.SmootherParams.poles); with noisy ones (>= SIGMA_NOISY_PX) the chain of the paper mode
+(omega 12, k_v 4, k_p 2); in between, interpolated (reference.NoiseSchedule)."""
+SIGMA_CLEAN_PX, SIGMA_NOISY_PX = 0.2, 1.0
+FLATNESS_POLES = (8.0, 4.0)
+"""improved: the tracking controller's error poles (x, y at -8, yaw at -4; eq. 35 with exact
+linearisation) and its disturbance observer's double pole (OBSERVER_POLE)."""
+OBSERVER_POLE = 30.0
+TILT_CAP_MARGIN_DEG = 6.0
+"""improved: the tracking controller never asks for more tilt than TILT_LIMIT_DEG + this (flatness.
+FlatnessController.tilt_barrier): a gust or a transient that needs more costs position, not the safety
+envelope's tilt bound (TILT_LIMIT_DEG + 8)."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
@@ -70,28 +94,43 @@ class ModeConfig:
     altitude_gains: AltitudeGains = field(default_factory=AltitudeGains)
     ibvs_gains: IBVSGains = field(default_factory=IBVSGains)
     classic_gains: ClassicGains = field(default_factory=ClassicGains)   # variant "classic" only
+    adaptive: bool = False  # improved: IMM estimator, noise-scheduled reference, tilt budget, desaturation
 
     def ibvs_params(self, **overrides) -> IBVSParams:
         bounded = self.loss.enabled
+        est = dict(target_model="imm", imm_q=IMM_Q, imm_p_stay=IMM_P_STAY, meas_sigma_px=MEAS_SIGMA_PX) if self.adaptive else {}
         return IBVSParams(gains=self.ibvs_gains, compensate=self.compensate,
                           hold_between_frames=not self.compensate, loss=self.loss,
                           omega_max=OMEGA_R_MAX if bounded else math.inf, v_r_max=2 * self.v_max if bounded else math.inf,
-                          min_area_ratio=MIN_AREA_RATIO if bounded else 0.0,
-                          **overrides)
+                          min_area_ratio=MIN_AREA_RATIO if bounded else 0.0, **{**est, **overrides})
 
     def smoother_params(self) -> SmootherParams:
         return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max, j_max=self.j_max,
                               s_max=self.s_max, psi_d_max=PSI_D_MAX if self.loss.enabled else math.inf)
 
-    def controller(self, u1_max: float = math.inf, g: float = G0):
-        """The tracking controller: compute(state, FlatReference, dt) -> (u1, u2, u3, u4)."""
+    def smoother_schedule(self) -> NoiseSchedule | None:
+        """improved: the reference chain's bandwidth set by the detections' noise (reference.NoiseSchedule);
+        None: fixed (smoother_params)."""
+        if not self.adaptive:
+            return None
+        base = self.smoother_params()
+        fast = SmootherParams.poles(SMOOTHER_CLEAN_POLE)
+        clean = dataclasses.replace(base, omega=fast.omega, k_v=fast.k_v, k_p=fast.k_p, c_jerk=fast.c_jerk)
+        return NoiseSchedule(clean, base, SIGMA_CLEAN_PX, SIGMA_NOISY_PX)
+
+    def controller(self, u1_max: float = math.inf, g: float = G0, vehicle=None):
+        """The tracking controller: compute(state, FlatReference, dt) -> (u1, u2, u3, u4). vehicle: the
+        airframe (flatservo_common.vehicle.QuadrotorParams) whose rotor limits the improved controller
+        desaturates against."""
         if self.variant == "classic":
             from .classic import VelocityController
 
             return VelocityController(self.classic_gains, self.altitude_gains, self.a_max, g=g, u1_max=u1_max)
         return FlatnessController(
             variant=self.variant, gains=self.flatness_gains, altitude_gains=self.altitude_gains,
-            g=g, u1_max=u1_max, observer=DisturbanceObserver() if self.observer else None,
+            g=g, u1_max=u1_max, observer=DisturbanceObserver(omega=OBSERVER_POLE if self.adaptive else 20.0)
+            if self.observer else None, vehicle=vehicle if self.adaptive else None,
+            tilt_cap_deg=TILT_LIMIT_DEG + TILT_CAP_MARGIN_DEG if self.adaptive else math.inf,
         )
 
 
@@ -99,9 +138,9 @@ def mode_config(name: str) -> ModeConfig:
     if name == "paper":
         return ModeConfig("paper", "paper", TABLE1, compensate=False, a_max=math.inf, observer=False)
     if name == "improved":
-        return ModeConfig("improved", "exact", FlatnessGains.poles(5.0, 4.0), compensate=True,
+        return ModeConfig("improved", "exact", FlatnessGains.poles(*FLATNESS_POLES), compensate=True,
                           a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
-                          v_max=V_MAX_MPS, j_max=J_MAX, s_max=S_MAX, loss=LossPolicy())
+                          v_max=V_MAX_MPS, j_max=J_MAX, s_max=S_MAX, loss=LossPolicy(), adaptive=True)
     if name == "classic":
         return ModeConfig("classic", "classic", FlatnessGains.poles(5.0, 4.0), compensate=True,
                           a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=False, v_max=V_MAX_MPS,

@@ -96,11 +96,13 @@ class ReferenceSmoother:
         self.psi = [psi, 0.0]
 
     def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0), jerk_ff=(0.0, 0.0),
-             snap_ff=(0.0, 0.0), psi_dd_ff: float = 0.0):
+             snap_ff=(0.0, 0.0), psi_dd_ff: float = 0.0, a_scale: float = 1.0):
         """Reference at the current instant, then advance by dt. acc_ff, jerk_ff, snap_ff: the
         generated trajectory's own acceleration, jerk and snap (improved mode: taylor.trailer), psi_dd_ff
         its heading's acceleration; with all four the chain follows the generated trajectory without
-        lag (zero in paper mode: the published structure).
+        lag (zero in paper mode: the published structure). a_scale: this step's acceleration bound is
+        a_max * a_scale (improved: (g + z_dd_d) / g, so the bound is on the tilt, atan(a / (g + z_dd)),
+        whatever the vertical acceleration).
 
         Returns (x_derivs[5], y_derivs[5], psi_derivs[3]).
         """
@@ -114,8 +116,9 @@ class ReferenceSmoother:
             self.limited_steps += 1
         tgt = [acc_ff[i] + p.k_v * (vc[i] - self.chain[i][1]) for i in range(2)]
         n = math.hypot(tgt[0], tgt[1])
-        if n > p.a_max:
-            tgt = [t * p.a_max / n for t in tgt]
+        a_max = p.a_max * a_scale
+        if n > a_max:
+            tgt = [t * a_max / n for t in tgt]
             jerk_ff = snap_ff = (0.0, 0.0)  # the bound, not the trajectory, sets the acceleration now
             self.limited_steps += 1
         out = []
@@ -147,115 +150,39 @@ class ReferenceSmoother:
         return out[0], out[1], (ps, psd, psdd)
 
 
-def sqrt_gain(e: float, k: float, a: float) -> float:
-    """The position loop's rate command for an error e [m]: k e while small, sqrt(2 a (|e| - a/(2 k^2)))
-    beyond the knee |e| = a / k^2 (the speed from which a constant deceleration a stops exactly at
-    the target: a large error is closed in about minimum time, without overshoot). Continuous with a
-    continuous slope at the knee. k [1/s], a [m/s^2]."""
-    knee = a / (k * k)
-    if abs(e) <= knee:
-        return k * e
-    return math.copysign(math.sqrt(2.0 * a * (abs(e) - knee / 2.0)), e)
+@dataclass(frozen=True)
+class NoiseSchedule:
+    """The improved reference's bandwidth, set by the detections' noise (a noise-adaptive model): with
+    clean detections the chain's poles are those of `clean` (fast: the estimate's derivatives can be
+    followed), with noisy ones those of `noisy` (slow: the noise is averaged, not flown). sigma_px is the
+    target estimator's current measurement-noise estimate, in pixels at the nominal depth; between
+    sigma_clean_px and sigma_noisy_px the four gains are interpolated in log(sigma), in steps of 5 %
+    (a few parameter sets, cached)."""
 
-
-@dataclass
-class NestedParams:
-    """The improved mode's reference chain: nested saturated loops (position -> velocity ->
-    acceleration -> jerk -> snap), each a proportional loop with its command saturated before it
-    reaches the next one (Teel's nested saturations), plus the generated trajectory's own derivatives
-    as feed-forward. Linear part (nothing saturated):
-        s^4 + k_j s^3 + k_j k_a s^2 + k_j k_a k_v s + k_j k_a k_v k_p   (checked Hurwitz).
-    k_p [1/s] with the sqrt shaping of `sqrt_gain` (a_close: the deceleration it plans with), then
-    k_v, k_a, k_j [1/s]; bounds: v_max [m/s] on the velocity command (2-D), a_max [m/s^2] on the
-    acceleration command (2-D: the tilt limit), j_max [m/s^3] and s_max [m/s^4] per axis (the attitude
-    rate and acceleration the rotors can give: x^(3) ~ g theta_dot, x^(4) ~ g theta_dd).
-    Heading: as SmootherParams (omega_psi, psi_dd_max, psi_d_max), with the heading's acceleration as
-    feed-forward."""
-
-    k_p: float = 3.0
-    k_v: float = 7.0
-    k_a: float = 15.0
-    k_j: float = 35.0
-    a_close: float = 3.0
-    a_max: float = math.inf
-    v_max: float = math.inf
-    j_max: float = math.inf
-    s_max: float = math.inf
-    omega_psi: float = 8.0
-    psi_dd_max: float = math.inf
-    psi_d_max: float = math.inf
+    clean: SmootherParams
+    noisy: SmootherParams
+    sigma_clean_px: float = 0.2
+    sigma_noisy_px: float = 1.0
 
     def __post_init__(self):
-        for n in ("k_p", "k_v", "k_a", "k_j", "a_close", "omega_psi"):
-            v = getattr(self, n)
-            if not (math.isfinite(v) and v > 0):
-                raise GainError(f"reference chain {n} = {v!r} must be a positive number")
-        for n in ("a_max", "psi_dd_max", "psi_d_max", "v_max", "j_max", "s_max"):
-            if not getattr(self, n) > 0:
-                raise GainError(f"reference chain {n} = {getattr(self, n)!r} must be > 0")
-        kj, ka, kv, kp = self.k_j, self.k_a, self.k_v, self.k_p
-        check_hurwitz("reference chain (k_j, k_a, k_v, k_p)", (kj, kj * ka, kj * ka * kv, kj * ka * kv * kp))
+        if not 0 < self.sigma_clean_px < self.sigma_noisy_px:
+            raise GainError(f"noise schedule: need 0 < sigma_clean_px < sigma_noisy_px, got {self.sigma_clean_px}, "
+                            f"{self.sigma_noisy_px}")
+        object.__setattr__(self, "_cache", {})
+        for k in range(21):  # every interpolated set is checked (Hurwitz) once, here
+            self._at(k)
 
+    def _at(self, k: int) -> SmootherParams:
+        if k not in self._cache:
+            lam = k / 20
+            c, n = self.clean, self.noisy
+            f = lambda a, b: a + lam * (b - a)  # noqa: E731
+            self._cache[k] = SmootherParams(omega=f(c.omega, n.omega), k_v=f(c.k_v, n.k_v), k_p=f(c.k_p, n.k_p),
+                                            c_jerk=f(c.cj, n.cj), a_max=c.a_max, v_max=c.v_max, j_max=c.j_max, s_max=c.s_max,
+                                            omega_psi=c.omega_psi, psi_dd_max=c.psi_dd_max, psi_d_max=c.psi_d_max)
+        return self._cache[k]
 
-@dataclass
-class NestedSmoother(ReferenceSmoother):
-    """ReferenceSmoother's interface (reset, step, chain, psi, limited_steps) with NestedParams."""
-
-    params: NestedParams = field(default_factory=NestedParams)
-
-    def step(self, dt: float, pos_r, vel_r, psi_r: float, psi_dot_r: float, acc_ff=(0.0, 0.0), jerk_ff=(0.0, 0.0),
-             snap_ff=(0.0, 0.0), psi_dd_ff: float = 0.0):
-        p = self.params
-        ch = self.chain
-        # position loop (sqrt-shaped, on the 2-D error): the velocity command, bounded by v_max
-        ex, ey = pos_r[0] - ch[0][0], pos_r[1] - ch[1][0]
-        en = math.hypot(ex, ey)
-        g = sqrt_gain(en, p.k_p, p.a_close) / en if en > 0 else p.k_p
-        vc = [vel_r[0] + g * ex, vel_r[1] + g * ey]
-        vn = math.hypot(vc[0], vc[1])
-        if vn > p.v_max:  # the command is scaled, the trajectory's derivatives no longer apply
-            vc = [c * p.v_max / vn for c in vc]
-            acc_ff = jerk_ff = snap_ff = (0.0, 0.0)
-            self.limited_steps += 1
-        # velocity loop: the acceleration command, bounded by a_max (the tilt limit)
-        ac = [acc_ff[i] + p.k_v * (vc[i] - ch[i][1]) for i in range(2)]
-        an = math.hypot(ac[0], ac[1])
-        if an > p.a_max:
-            ac = [c * p.a_max / an for c in ac]
-            jerk_ff = snap_ff = (0.0, 0.0)
-            self.limited_steps += 1
-        out = []
-        for i in range(2):
-            x, v, a, j = ch[i]
-            jc = jerk_ff[i] + p.k_a * (ac[i] - a)              # acceleration loop: the jerk command
-            if abs(jc) > p.j_max:
-                jc = math.copysign(p.j_max, jc)
-                self.limited_steps += 1
-            s = snap_ff[i] + p.k_j * (jc - j)                  # jerk loop: the snap
-            lo, hi = -p.s_max, p.s_max
-            if p.j_max < math.inf:  # the jerk at the end of the step stays within +-j_max
-                lo, hi = max(lo, (-p.j_max - j) / dt), min(hi, (p.j_max - j) / dt)
-            s_c = min(max(s, lo), hi) if lo <= hi else (lo if s < lo else hi)
-            if s_c != s:
-                s = s_c
-                self.limited_steps += 1
-            out.append((x, v, a, j, s))
-            ch[i] = chain_step(x, v, a, j, s, dt)
-        wp = p.omega_psi
-        ps, psd = self.psi
-        psdd = wp * wp * (psi_r - ps) + 2 * wp * (psi_dot_r - psd) + psi_dd_ff
-        if abs(psdd) > p.psi_dd_max:
-            psdd = math.copysign(p.psi_dd_max, psdd)
-            self.limited_steps += 1
-        if p.psi_d_max < math.inf:
-            lo, hi = (-p.psi_d_max - psd) / dt, (p.psi_d_max - psd) / dt
-            if not lo <= psdd <= hi:
-                psdd = min(max(psdd, lo), hi)
-                self.limited_steps += 1
-        self.psi = [ps + psd * dt + psdd * dt * dt / 2, psd + psdd * dt]
-        return out[0], out[1], (ps, psd, psdd)
-
-
-def make_smoother(params):
-    """The reference chain for its parameters: NestedSmoother for NestedParams, else ReferenceSmoother."""
-    return NestedSmoother(params) if isinstance(params, NestedParams) else ReferenceSmoother(params)
+    def params_for(self, sigma_px: float) -> SmootherParams:
+        lo, hi = math.log(self.sigma_clean_px), math.log(self.sigma_noisy_px)
+        lam = (math.log(max(sigma_px, 1e-12)) - lo) / (hi - lo)
+        return self._at(int(round(20 * min(1.0, max(0.0, lam)))))

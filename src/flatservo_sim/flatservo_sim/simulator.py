@@ -122,7 +122,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    ctrl = mode.controller(u1_max=cfg.quad.u1_max, g=cfg.quad.g)
+    ctrl = mode.controller(u1_max=cfg.quad.u1_max, g=cfg.quad.g, vehicle=cfg.quad)
     wind = Wind(scenario.wind, seed=cfg.seed)
     windy = wind.active and not kinematic
     rec = _Recorder()
