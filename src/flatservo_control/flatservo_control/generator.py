@@ -75,11 +75,16 @@ class TrajectoryGenerator:
         if self.kinematic:
             rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
         else:
+            jerk, snap, psi_dd = out.jerk_ff, out.snap_ff, out.psi_dd_ff
             if self.schedule is not None:
-                self.smoother.params = self.schedule.params_for(self.ibvs.noise_px())
+                sigma = self.ibvs.noise_px()
+                self.smoother.params = self.schedule.params_for(sigma)
+                w = self.schedule.feedforward_weight(sigma)
+                if w < 1.0:
+                    jerk, snap, psi_dd = (w * jerk[0], w * jerk[1]), (w * snap[0], w * snap[1]), w * psi_dd
             a_scale = max(0.0, (self.g + zd[2]) / self.g) if self.tilt_budget else 1.0
             rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff,
-                                              out.jerk_ff, out.snap_ff, out.psi_dd_ff, a_scale)
+                                              jerk, snap, psi_dd, a_scale)
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out
 
 

@@ -34,13 +34,19 @@ a_max = 5.66 m/s^2: a car's lateral acceleration of 5 m/s^2 (slalom, U-turns) ca
 PSI_DD_MAX = 2.0
 """improved: bound on the heading reference's acceleration [rad/s^2] (yaw authority about 4 rad/s^2,
 reference.py: the rest is left to the attitude loop; 3 rad/s^2 saturated the rotors under noisy detections)."""
-J_MAX, S_MAX = 60.0, 300.0
-"""improved: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude rate <= ~6 rad/s
-and attitude acceleration <= ~30 rad/s^2 (x^(4) ~ g theta_dd), within the rotors' ~68 rad/s^2 pitch
-authority at hover (eq. 2 with the default airframe) with room for the yaw channel and the feedback;
-what the rotors cannot give is given up by the controller's desaturation (flatness.RotorBudget), yaw
-first. Chosen on the scenario library (docs/results.md, "The flagship controller") and held by the
-safety fuzz test (tests/test_safety_fuzz.py)."""
+J_MAX, S_MAX = 30.0, 150.0
+"""improved, noisy detections: bounds on the reference's jerk [m/s^3] and snap [m/s^4] per axis: attitude
+rate <= ~3 rad/s and attitude acceleration <= ~15 rad/s^2 (x^(4) ~ g theta_dd). Chosen by the safety
+fuzz test: 300 m/s^4 saturated the rotors on 1.2 % of the steps of a stream of noisy and jumping
+detections; 150 never did in 200 streams."""
+J_MAX_CLEAN, S_MAX_CLEAN = 80.0, 600.0
+"""improved, clean detections (reference.NoiseSchedule): attitude rate <= ~8 rad/s, attitude acceleration
+<= ~60 rad/s^2, about the rotors' ~68 rad/s^2 pitch authority at hover (eq. 2 with the default airframe);
+what they cannot give is given up by the controller's desaturation (flatness.RotorBudget), yaw first,
+and no tilt beyond TILT_CAP_DEG is asked (flatness.FlatnessController.tilt_barrier)."""
+REF_TILT_DEG = 33.0
+"""improved: the reference's tilt limit (atan(a_max / (g + z_dd_d))); TILT_LIMIT_DEG stays the classic
+baseline's and the safety envelope's reference (evaluation.SAFETY_ENVELOPE: TILT_LIMIT_DEG + 8)."""
 IMM_Q = (0.1, 30.0, 3000.0)
 """improved: the target estimator's models (target_models.IMMTargetEstimator): white acceleration of the
 constant-velocity model [m^2/s^3], white jerk of the constant-acceleration model [m^2/s^5], white snap of
@@ -50,19 +56,20 @@ IMM_P_STAY = 0.99
 MEAS_SIGMA_PX = 0.02
 """improved: the detections' nominal noise [px, 1 sigma]; the estimator raises its own estimate from
 the innovations (noisier detections are averaged), never below this."""
-SMOOTHER_CLEAN_POLE = 7.0
-"""improved: with clean detections the reference chain's four poles are at -7 rad/s
-(reference.SmootherParams.poles); with noisy ones (>= SIGMA_NOISY_PX) the chain of the paper mode
-(omega 12, k_v 4, k_p 2); in between, interpolated (reference.NoiseSchedule)."""
+SMOOTHER_CLEAN = dict(omega=25.0, c_jerk=40.0, k_v=6.0, k_p=2.5)
+"""improved: with clean detections (<= SIGMA_CLEAN_PX) the reference chain's gains (reference.
+SmootherParams: poles about -4.4 +- 3.1j and -15.6 +- 8.8j, a fast acceleration stage); with noisy ones
+(>= SIGMA_NOISY_PX) the chain of the paper mode (omega 12, k_v 4, k_p 2, critically damped acceleration
+stage) and J_MAX, S_MAX; in between, interpolated (reference.NoiseSchedule)."""
 SIGMA_CLEAN_PX, SIGMA_NOISY_PX = 0.2, 1.0
 FLATNESS_POLES = (8.0, 4.0)
 """improved: the tracking controller's error poles (x, y at -8, yaw at -4; eq. 35 with exact
 linearisation) and its disturbance observer's double pole (OBSERVER_POLE)."""
 OBSERVER_POLE = 30.0
-TILT_CAP_MARGIN_DEG = 6.0
-"""improved: the tracking controller never asks for more tilt than TILT_LIMIT_DEG + this (flatness.
-FlatnessController.tilt_barrier): a gust or a transient that needs more costs position, not the safety
-envelope's tilt bound (TILT_LIMIT_DEG + 8)."""
+TILT_CAP_DEG = 36.0
+"""improved: the tracking controller never asks for more tilt than this (flatness.FlatnessController.
+tilt_barrier): a gust or a transient that needs more costs position, not the safety envelope's tilt
+bound (evaluation.SAFETY_ENVELOPE: 38 deg)."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
@@ -114,8 +121,7 @@ class ModeConfig:
         if not self.adaptive:
             return None
         base = self.smoother_params()
-        fast = SmootherParams.poles(SMOOTHER_CLEAN_POLE)
-        clean = dataclasses.replace(base, omega=fast.omega, k_v=fast.k_v, k_p=fast.k_p, c_jerk=fast.c_jerk)
+        clean = dataclasses.replace(base, j_max=J_MAX_CLEAN, s_max=S_MAX_CLEAN, **SMOOTHER_CLEAN)
         return NoiseSchedule(clean, base, SIGMA_CLEAN_PX, SIGMA_NOISY_PX)
 
     def controller(self, u1_max: float = math.inf, g: float = G0, vehicle=None):
@@ -130,7 +136,7 @@ class ModeConfig:
             variant=self.variant, gains=self.flatness_gains, altitude_gains=self.altitude_gains,
             g=g, u1_max=u1_max, observer=DisturbanceObserver(omega=OBSERVER_POLE if self.adaptive else 20.0)
             if self.observer else None, vehicle=vehicle if self.adaptive else None,
-            tilt_cap_deg=TILT_LIMIT_DEG + TILT_CAP_MARGIN_DEG if self.adaptive else math.inf,
+            tilt_cap_deg=TILT_CAP_DEG if self.adaptive else math.inf,
         )
 
 
@@ -139,7 +145,7 @@ def mode_config(name: str) -> ModeConfig:
         return ModeConfig("paper", "paper", TABLE1, compensate=False, a_max=math.inf, observer=False)
     if name == "improved":
         return ModeConfig("improved", "exact", FlatnessGains.poles(*FLATNESS_POLES), compensate=True,
-                          a_max=G0 * math.tan(math.radians(TILT_LIMIT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
+                          a_max=G0 * math.tan(math.radians(REF_TILT_DEG)), observer=True, psi_dd_max=PSI_DD_MAX,
                           v_max=V_MAX_MPS, j_max=J_MAX, s_max=S_MAX, loss=LossPolicy(), adaptive=True)
     if name == "classic":
         return ModeConfig("classic", "classic", FlatnessGains.poles(5.0, 4.0), compensate=True,

@@ -159,8 +159,8 @@ class NoiseSchedule:
     sigma_clean_px and sigma_noisy_px the four gains are interpolated in log(sigma), in steps of 5 %
     (a few parameter sets, cached)."""
 
-    clean: SmootherParams
-    noisy: SmootherParams
+    clean: SmootherParams   # gains and the jerk / snap bounds with clean detections
+    noisy: SmootherParams   # ... with noisy ones
     sigma_clean_px: float = 0.2
     sigma_noisy_px: float = 1.0
 
@@ -178,11 +178,22 @@ class NoiseSchedule:
             c, n = self.clean, self.noisy
             f = lambda a, b: a + lam * (b - a)  # noqa: E731
             self._cache[k] = SmootherParams(omega=f(c.omega, n.omega), k_v=f(c.k_v, n.k_v), k_p=f(c.k_p, n.k_p),
-                                            c_jerk=f(c.cj, n.cj), a_max=c.a_max, v_max=c.v_max, j_max=c.j_max, s_max=c.s_max,
-                                            omega_psi=c.omega_psi, psi_dd_max=c.psi_dd_max, psi_d_max=c.psi_d_max)
+                                            c_jerk=f(c.cj, n.cj), a_max=c.a_max, v_max=c.v_max, j_max=f(c.j_max, n.j_max),
+                                            s_max=f(c.s_max, n.s_max), omega_psi=c.omega_psi, psi_dd_max=c.psi_dd_max,
+                                            psi_d_max=c.psi_d_max)
         return self._cache[k]
 
-    def params_for(self, sigma_px: float) -> SmootherParams:
+    def level(self, sigma_px: float) -> int:
+        """0 (clean) .. 20 (noisy): where sigma_px sits between sigma_clean_px and sigma_noisy_px, in log."""
         lo, hi = math.log(self.sigma_clean_px), math.log(self.sigma_noisy_px)
         lam = (math.log(max(sigma_px, 1e-12)) - lo) / (hi - lo)
-        return self._at(int(round(20 * min(1.0, max(0.0, lam)))))
+        return int(round(20 * min(1.0, max(0.0, lam))))
+
+    def params_for(self, sigma_px: float) -> SmootherParams:
+        return self._at(self.level(sigma_px))
+
+    def feedforward_weight(self, sigma_px: float) -> float:
+        """The weight of the estimate's highest derivatives in the feed-forward (jerk, snap, heading
+        acceleration): 1 with clean detections, 0 with noisy ones, whose third and fourth derivatives
+        are noise."""
+        return 1.0 - self.level(sigma_px) / 20

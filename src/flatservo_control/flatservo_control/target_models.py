@@ -155,6 +155,7 @@ class IMMTargetEstimator:
     R_ALPHA = 0.02      # weight of one frame in the running measurement-noise estimate
     R_SCALE_MAX = 1e6   # at most 1000x the nominal measurement std
     MU_MIN = 1e-6       # floor of a model's probability
+    R_CLIP = 9.0        # one frame raises the estimate by at most R_ALPHA * (R_CLIP - 1): 3 sigma
 
     def __init__(self, meas_sigma_m: float, q_cv: float = 0.5, q_ca: float = 30.0, q_cj: float = 400.0,
                  p_stay: float = 0.97, adapt_noise: bool = True):
@@ -234,8 +235,10 @@ class IMMTargetEstimator:
         mu = np.maximum(self.mu * lik, 0.0)
         mu = np.maximum(mu / mu.sum(), self.MU_MIN)  # no model's probability dies out (it could never come back)
         self.mu = mu / mu.sum()
-        if self.adapt:  # innovation covariance matching on the most likely model (before this update)
-            est = float(np.mean(nu[best] ** 2 - hph[best]))
+        if self.adapt:  # innovation covariance matching on the most likely model (before this update), each
+            # frame's share clipped at R_CLIP times the current estimate: a manoeuvre's or a step's few large
+            # innovations (which the model switch explains) barely move it, persistent noise does
+            est = min(float(np.mean(nu[best] ** 2 - hph[best])), self.R_CLIP * self.r2)
             r2 = self.r2 + self.R_ALPHA * (est - self.r2)
             self.r2 = min(max(r2, self.r2_nominal), self.r2_nominal * self.R_SCALE_MAX)
 
