@@ -86,10 +86,10 @@ class WheelProfile:
 
     def first_motion_time(self) -> float:
         """Earliest time at which a wheel turns (start of the evaluation clock)."""
-        if self.table:
-            for t, a, b in self.table:
+        if self.table:  # the samples are interpolated: a wheel turns from the still sample before the first moving one
+            for i, (t, a, b) in enumerate(self.table):
                 if abs(a) > 1e-9 or abs(b) > 1e-9:
-                    return float(t)
+                    return float(self.table[i - 1][0]) if i > 0 else float(t)
             return math.inf
         starts = [w.t_start for w in self.windows]
         return min(starts) if starts else math.inf
