@@ -95,7 +95,8 @@ def test_profiles_eq37_eq38_and_table():
         assert fd == pytest.approx(d[n + 1], rel=1e-5, abs=1e-12)
     tab = WheelProfile(table=((0, 0, 0), (10, 10, 20)))
     assert tab(5) == (5, 10) and tab(-1) == (0, 0) and tab(20) == (10, 20)
-    assert tab.first_motion_time() == 10
+    assert tab.first_motion_time() == 0  # interpolated: the wheels turn from the still sample at t = 0 on
+    assert WheelProfile(table=((0, 0, 0), (5, 0, 0), (7, 2, 2))).first_motion_time() == 5
     w = WheelProfile(windows=(Window(20, 200, SinusoidSum(1.0), SinusoidSum(1.0)),))
     assert w(10) == (0, 0) and w(30) == (1, 1) and w.first_motion_time() == 20
 

@@ -312,10 +312,13 @@ class RotorBudget:
     over-demand into an arbitrary torque and, held for a few steps, into a loss of attitude. Each
     stage keeps the largest fraction of its input that fits (the thrusts are linear in it)."""
 
+    MARGIN = 0.005  # of the thrust range, kept free: a command on the limit stays inside it after rounding
+
     def __init__(self, vehicle):
         import numpy as np
 
-        self.lo, self.hi = vehicle.thrust_min, vehicle.thrust_max
+        span = vehicle.thrust_max - vehicle.thrust_min
+        self.lo, self.hi = vehicle.thrust_min + self.MARGIN * span, vehicle.thrust_max - self.MARGIN * span
         self.rows = [tuple(float(a) for a in r) for r in np.linalg.inv(vehicle.mixer())]
         self.last_scaled = 0
 

@@ -13,7 +13,7 @@ from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
 from .flatness import G0
 from .reference import ReferenceSmoother
-from .target_loss import AltitudeOffset
+from .target_loss import TRACKING, AltitudeOffset
 
 
 REFERENCE_NAMES = tuple(
@@ -55,6 +55,7 @@ class TrajectoryGenerator:
         self.smoother.reset(*pose0)
         self.schedule = mode.smoother_schedule()   # improved: the bandwidth follows the detections' noise
         self.tilt_budget = mode.adaptive           # improved: the acceleration bound is on the tilt (g + z_dd)
+        self.a_scale_max = mode.a_scale_max
         self.g = G0
         self.kinematic = kinematic
         lp = self.ibvs.p.loss
@@ -82,7 +83,11 @@ class TrajectoryGenerator:
                 w = self.schedule.feedforward_weight(sigma)
                 if w < 1.0:
                     jerk, snap, psi_dd = (w * jerk[0], w * jerk[1]), (w * snap[0], w * snap[1]), w * psi_dd
-            a_scale = max(0.0, (self.g + zd[2]) / self.g) if self.tilt_budget else 1.0
+            a_scale = 1.0
+            if self.tilt_budget:  # the bound is on the tilt, (g + z_dd) / g -- while tracking up to a_scale_max,
+                # so that were the climb to stop at once the tilt would not pass the controller's cap
+                top = self.a_scale_max if out.target_state == TRACKING else 1.0
+                a_scale = min(top, max(0.0, (self.g + zd[2]) / self.g))
             rx, ry, rpsi = self.smoother.step(dt, (out.x, out.y), (out.x_dot, out.y_dot), out.psi, out.psi_dot, out.acc_ff,
                                               jerk, snap, psi_dd, a_scale)
         return FlatReference(tuple(rx), tuple(ry), tuple(zd), tuple(rpsi)), out

@@ -103,6 +103,13 @@ class ModeConfig:
     classic_gains: ClassicGains = field(default_factory=ClassicGains)   # variant "classic" only
     adaptive: bool = False  # improved: IMM estimator, noise-scheduled reference, tilt budget, desaturation
 
+    @property
+    def a_scale_max(self) -> float:
+        """improved: how far a climb may raise the reference's acceleration bound (g + z_dd) / g: up to
+        tan(TILT_CAP_DEG) / tan(REF_TILT_DEG), so that if the climb ended at once the tilt would stay at
+        the controller's cap."""
+        return math.tan(math.radians(TILT_CAP_DEG)) / math.tan(math.radians(REF_TILT_DEG)) if self.adaptive else 1.0
+
     def ibvs_params(self, **overrides) -> IBVSParams:
         bounded = self.loss.enabled
         est = dict(target_model="imm", imm_q=IMM_Q, imm_p_stay=IMM_P_STAY, meas_sigma_px=MEAS_SIGMA_PX) if self.adaptive else {}

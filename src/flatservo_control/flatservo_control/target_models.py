@@ -160,6 +160,7 @@ class IMMTargetEstimator:
     def __init__(self, meas_sigma_m: float, q_cv: float = 0.5, q_ca: float = 30.0, q_cj: float = 400.0,
                  p_stay: float = 0.97, adapt_noise: bool = True):
         self.q = (q_cv, q_ca, q_cj)
+        self.orders = (1, 2, 3)  # the derivative each model's white noise drives
         self.r2_nominal = meas_sigma_m ** 2
         self.r2 = self.r2_nominal
         self.adapt = adapt_noise
@@ -186,7 +187,7 @@ class IMMTargetEstimator:
         if key not in self._fq:
             if len(self._fq) > 64:
                 self._fq.clear()
-            FQ = [_kinematic(order, T, q) for order, q in enumerate(self.q, start=1)]
+            FQ = [_kinematic(order, T, q) for order, q in zip(self.orders, self.q)]
             self._fq[key] = (np.array([f for f, _ in FQ])[:, None], np.array([q for _, q in FQ])[:, None])
         return self._fq[key]
 
@@ -254,13 +255,13 @@ class IMMTargetEstimator:
 
     def position_var(self, t: float) -> tuple:
         """Predicted variance [m^2] of P's x and y at t: the combined covariance carried by the
-        constant-jerk chain plus the probability-weighted process noise of the models."""
+        constant-jerk chain plus the probability-weighted process noise of the models (their position
+        entries: q T^(2n-1) / ((n-1)!^2 (2n-1)) for a model driven in its n-th derivative)."""
         _, P = self.combined()
         T = max(0.0, t - self.t)
         if T == 0.0:
             return float(P[0, 0, 0]), float(P[1, 0, 0])
-        F1, _ = _kinematic(3, T, 0.0)
-        _, Q = self._models(T)
-        Qm = np.einsum("m,mij->ij", self.mu, Q[:, 0])
-        Pp = F1 @ P @ F1.T + Qm
-        return float(Pp[0, 0, 0]), float(Pp[1, 0, 0])
+        f = np.array([1.0, T, T * T / 2, T ** 3 / 6])
+        q = sum(m * qi * T ** (2 * n - 1) / (math.factorial(n - 1) ** 2 * (2 * n - 1))
+                for n, m, qi in zip((o + 1 for o in self.orders), self.mu, self.q))
+        return float(f @ P[0] @ f) + q, float(f @ P[1] @ f) + q

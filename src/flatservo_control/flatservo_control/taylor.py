@@ -1,8 +1,9 @@
 """Truncated Taylor series ("jets") and the virtual robot's trajectory as one. No ROS imports.
 
 A jet of order n is the list [f, f', f''/2!, ..., f^(n)/n!] of a function's normalised Taylor
-coefficients at one instant; sums, products, quotients, sin and cos of jets are jets (the standard
-recurrences of automatic Taylor expansion), and an ODE y' = F(y, t) is expanded order by order.
+coefficients at one instant; products, quotients, sin and cos of jets are jets (the Cauchy product and
+the standard recurrences of automatic Taylor expansion), and an ODE y' = F(y, t) is expanded order by
+order (`trailer`).
 
 Used for the feed-forward of the improved reference (reference.py): the time derivatives, up to the
 4th, of the camera position that keeps P at the desired image point while the camera moves as the
@@ -23,28 +24,6 @@ from __future__ import annotations
 import math
 
 
-def mul(a, b):
-    """Product of two jets of the same order."""
-    return [sum(a[j] * b[k - j] for j in range(k + 1)) for k in range(len(a))]
-
-
-def div(a, b):
-    """Quotient a / b of two jets (b[0] != 0)."""
-    q = []
-    for k in range(len(a)):
-        q.append((a[k] - sum(b[j] * q[k - j] for j in range(1, k + 1))) / b[0])
-    return q
-
-
-def sincos(u):
-    """(sin u, cos u) of a jet u."""
-    s, c = [math.sin(u[0])], [math.cos(u[0])]
-    for k in range(1, len(u)):
-        s.append(sum(j * u[j] * c[k - j] for j in range(1, k + 1)) / k)
-        c.append(-sum(j * u[j] * s[k - j] for j in range(1, k + 1)) / k)
-    return s, c
-
-
 def derivatives(jet):
     """[f, f', f'', ...] from the normalised coefficients."""
     return [a * math.factorial(k) for k, a in enumerate(jet)]
@@ -62,19 +41,45 @@ def trailer(p_ders, d_ders, psi0: float, order: int = 4):
     p_ders: ((x, y), (vx, vy), (ax, ay), ...) derivatives of P at this instant (missing ones zero);
     d_ders: (d, d_dot, ...) of d = x* Z; psi0: the robot's heading now.
     Returns (c_ders, psi_ders): c_ders[k] = (x, y) of c's k-th derivative (k = 0..order) and
-    psi_ders[k] of psi's (k = 0..order)."""
+    psi_ders[k] of psi's (k = 0..order).
+
+    The expansion is incremental (per control step, so it is written out): at order k the heading's
+    coefficient psi[k+1] follows from psi_dot = (P_dot . n) / d with the sin / cos jets known up to k,
+    which then gain their order k + 1 (the recurrences of `sincos`, one coefficient at a time)."""
     px = from_derivatives([p[0] for p in p_ders], order)
     py = from_derivatives([p[1] for p in p_ders], order)
     d = from_derivatives(d_ders, order)
-    vx = [(k + 1) * px[k + 1] for k in range(order)] + [0.0]  # P_dot's jet (its top coefficient is not known: 0)
-    vy = [(k + 1) * py[k + 1] for k in range(order)] + [0.0]
-    psi = [psi0] + [0.0] * order
-    for k in range(order):  # psi_dot = (P_dot . n(psi)) / d, expanded one order at a time
-        s, c = sincos(psi)
-        rate = div([-a + b for a, b in zip(mul(vx, s), mul(vy, c))], d)
-        psi[k + 1] = rate[k] / (k + 1)
-    s, c = sincos(psi)
-    cx = [a - b for a, b in zip(px, mul(d, c))]
-    cy = [a - b for a, b in zip(py, mul(d, s))]
-    dx, dy = derivatives(cx), derivatives(cy)
-    return [(dx[k], dy[k]) for k in range(order + 1)], derivatives(psi)
+    vx = [(k + 1) * px[k + 1] for k in range(order)]
+    vy = [(k + 1) * py[k + 1] for k in range(order)]
+    psi = [psi0]
+    S, C = [math.sin(psi0)], [math.cos(psi0)]
+    R = []
+    d0 = d[0]
+    for k in range(order):
+        acc = 0.0
+        for j in range(k + 1):                        # (P_dot . n)_k, n = (-sin, cos)
+            acc += vy[j] * C[k - j] - vx[j] * S[k - j]
+        for j in range(1, k + 1):                     # (.. / d)_k
+            acc -= d[j] * R[k - j]
+        r = acc / d0
+        R.append(r)
+        psi.append(r / (k + 1))
+        m = k + 1                                     # sin / cos gain their order m
+        sm = cm = 0.0
+        for j in range(1, m + 1):
+            w = j * psi[j]
+            sm += w * C[m - j]
+            cm -= w * S[m - j]
+        S.append(sm / m)
+        C.append(cm / m)
+    out = []
+    f = 1.0
+    for k in range(order + 1):
+        if k:
+            f *= k
+        cx, cy = px[k], py[k]
+        for j in range(k + 1):
+            cx -= d[j] * C[k - j]
+            cy -= d[j] * S[k - j]
+        out.append((cx * f, cy * f))
+    return out, derivatives(psi)
