@@ -21,9 +21,12 @@ def metrics(name, mode, duration=None, wind=None, seed=0):
     return evaluate(log.frames, log.ticks, log.meta), log
 
 
-def check_42_improved(m):
+def check_42_improved(m, px_bound):
+    """The core issue's targets (fov 1.0, <= 35 deg, <= 0.05 m) and a regression bound on the pixel
+    error: px_bound is about 2x what the run measures (docs/results.md): a real change of behaviour,
+    not a change of the last digits, fails it."""
     assert m["fov_fraction"] == 1.0
-    assert m["pixel_rms_px"] <= 2.0
+    assert m["pixel_rms_px"] <= px_bound
     assert m["max_tilt_deg"] <= 35.0
     assert m["position_rms_m"] <= 0.05
 
@@ -31,12 +34,12 @@ def check_42_improved(m):
 def test_paper_42_improved_no_wind_short():
     m, _ = metrics("paper-4.2", "improved", duration=60)
     assert set(METRIC_KEYS) <= set(m) and m["frames"] == 60 * 30 + 1
-    check_42_improved(m)
+    check_42_improved(m, px_bound=0.006)  # measured 0.0027 px
 
 
 def test_paper_42_improved_wind_5_short():
     m, _ = metrics("paper-4.2", "improved", duration=60, wind=5.0, seed=1)
-    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 5.0
+    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 0.3  # the target: <= 5; measured 0.13 (2x margin)
 
 
 def test_paper_41_generated_trajectory_follows_the_car_and_keeps_it_in_view():
@@ -52,10 +55,14 @@ def test_paper_41_generated_trajectory_follows_the_car_and_keeps_it_in_view():
 
 
 def test_paper_mode_runs_and_is_reported_honestly():
+    """The paper as published, as docs/results.md documents it: on paper-4.1 it keeps P in view but
+    trails the car; on paper-4.2 it loses P at the car's step (t = 20 s): the first frame out of view
+    at 20.7 s, tilting past 45 deg (measured 20.735 s, 45.3 deg; the margins: +-0.2 s, 5 deg)."""
     m, _ = metrics("paper-4.1", "paper", duration=40)
     assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] > 2.0  # trails the car: no compensation
     m, _ = metrics("paper-4.2", "paper", duration=30)
-    assert math.isfinite(m["max_tilt_deg"]) and m["frames"] == 901
+    assert m["frames"] == 901 and m["fov_fraction"] < 0.8
+    assert 20.5 <= m["first_frame_out_of_view_s"] <= 20.9 and m["max_tilt_deg"] > 40.0
 
 
 def test_runs_are_deterministic_for_a_seed():
@@ -68,13 +75,13 @@ def test_runs_are_deterministic_for_a_seed():
 
 @pytest.mark.slow
 def test_paper_42_improved_full_run():
-    check_42_improved(metrics("paper-4.2", "improved")[0])
+    check_42_improved(metrics("paper-4.2", "improved")[0], px_bound=0.01)  # measured 0.0046 px
 
 
 @pytest.mark.slow
 def test_paper_42_improved_full_run_wind_5():
     m, _ = metrics("paper-4.2", "improved", wind=5.0)
-    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 5.0
+    assert m["fov_fraction"] == 1.0 and m["pixel_rms_px"] <= 0.7  # the target: <= 5; measured 0.35 (2x margin)
 
 
 @pytest.mark.slow

@@ -2,18 +2,20 @@
 for the scenarios where the rendered detector matters (occlusion: partly covered hoods), with the
 renderer + detector in the loop. Targets (issue: target loss as a designed mode):
 
-* stop-and-go, u-turns, slalom, gusty, latency: fov_fraction 1.0 and px RMS <= 10 (stop-and-go's
-  unphysical step is measured on its own: the rest of the run is held to 10 px);
+* stop-and-go, u-turns, slalom, gusty, latency and the harder fast-weave and lane-change: fov_fraction
+  1.0 and px RMS <= 10 (stop-and-go's unphysical step is measured on its own: the rest of the run is
+  held to 3 px, about 2x what it measures);
 * occlusion, frame-drops: tracking again <= 1.0 s after P is visible again, px RMS <= 10 over the
   frames where P is visible;
-* every scenario: max tilt <= 40 deg, altitude >= 2 m, rotor saturation < 1 %.
+* every scenario: inside the safety envelope (evaluation.SAFETY_ENVELOPE: tilt <= 38 deg, rotor
+  saturation < 1 %, altitude >= 2 m, speed <= 13.5 m/s).
 """
 import math
 
 import numpy as np
 import pytest
 
-from flatservo_sim.evaluation import evaluate
+from flatservo_sim.evaluation import evaluate, safety_violations
 from flatservo_common.scenario import load_scenario
 from flatservo_sim.simulator import SimConfig, run
 
@@ -32,10 +34,10 @@ def simulate(name, render=False):
 
 
 def envelope(m):
-    assert m["max_tilt_deg"] <= 40.0 and m["min_altitude_m"] >= 2.0 and m["rotor_saturation_fraction"] < 0.01, m
+    assert not safety_violations(m), safety_violations(m)
 
 
-@pytest.mark.parametrize("name", ["u-turns", "slalom", "gusty", "latency"])
+@pytest.mark.parametrize("name", ["u-turns", "slalom", "gusty", "latency", "fast-weave", "lane-change"])
 def test_tracked_without_loss(name):
     m, _ = simulate(name)
     envelope(m)
@@ -51,8 +53,9 @@ def test_stop_and_go_tracked_and_the_unphysical_step_recovered():
     t = f["t"]
     after_step = (t >= 55.0) & (t < 58.0)
     rest = (t >= log.meta["eval_start_s"]) & ~after_step
-    assert math.sqrt(np.mean(e[rest] ** 2)) <= 10.0
-    assert np.max(e[t >= 58.0]) <= 40.0  # back within 40 px 3 s after the step
+    assert math.sqrt(np.mean(e[rest] ** 2)) <= 3.0  # measured 1.36 px
+    assert np.max(e[t >= 58.0]) <= 10.0  # back within 10 px 3 s after the step (measured 4.5)
+    assert m["pixel_rms_px"] <= 10.0, m  # the whole run, the step included (the issue's target)
 
 
 @pytest.mark.parametrize("name, render", [("occlusion", False), ("occlusion", True), ("frame-drops", False)])
@@ -64,15 +67,17 @@ def test_losses_are_recovered_within_a_second(name, render):
 
 
 def test_a_step_to_6_mps_is_lost_and_recovered_safely(tmp_path):
-    """Twice eq. 38's step (the case that used to fly the quadrotor away): beyond what a 30-degree
-    tilt can follow at 5 m, so P leaves the image -- and is found again, inside the envelope."""
+    """Twice eq. 38's step (the case that used to fly the quadrotor away): beyond what the reference's
+    tilt limit can follow at 5 m, so P leaves the image -- once -- and is found again within a second,
+    inside the envelope."""
     (tmp_path / "step6.yaml").write_text(
         "name: step6\nmodel: dynamic\nduration: 30\naltitude: 5.0\n"
         "quad_initial: {x: 0.4, y: 0.3, z: 4.6}\ncar_initial: {x: 0.0, y: 0.0}\n"
         "motion: {table: [[0, 0, 0], [5, 0, 0], [5.001, 6, 0], [30, 6, 0]]}\nevaluation: {settle_s: 0}\n")
     m, _ = simulate(str(tmp_path / "step6.yaml"))
     envelope(m)
-    assert m["reacquired_all"] and (m["losses"] == 0 or m["reacquire_s_max"] <= 1.0), m
+    assert m["fov_fraction"] < 1.0 and m["losses"] == 1, m
+    assert m["reacquired_all"] and m["reacquire_s_max"] <= 1.0, m
     assert m["max_speed_mps"] <= 13.5
 
 
@@ -84,3 +89,15 @@ def test_paper_mode_stays_the_paper_as_published():
     assert m["time_searching_s"] == 0.0 and m["max_altitude_m"] <= 5.2, m
     assert log.meta["tracker_counts"]["gated"] == 0 and log.meta["rejections"]["partial"] == 0
     assert m["time_lost_s"] > 3.0  # the occluded stretches are counted all the same
+
+
+def test_hard_braking_is_followed_inside_the_envelope_and_closer_than_the_classic_baseline():
+    """hard-brake (8 m/s -> 0 at 7 m/s^2, faster than the reference's tilt limit can brake): P stays in
+    the image, the run stays in the envelope, and the pixel error is below the classic cascade's on the
+    same car (which leaves the envelope: its rotors saturate)."""
+    m, _ = simulate("hard-brake")
+    envelope(m)
+    assert m["fov_fraction"] == 1.0 and m["losses"] == 0, m
+    log = run(load_scenario("hard-brake"), SimConfig(mode="classic"))
+    c = evaluate(log.frames, log.ticks, log.meta)
+    assert m["pixel_rms_px"] < c["pixel_rms_px"], (m["pixel_rms_px"], c["pixel_rms_px"])

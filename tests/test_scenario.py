@@ -44,7 +44,7 @@ def test_paper_scenarios_load_and_match_the_paper():
 
 def test_user_scenario_by_path_with_a_table(tmp_path):
     s = load_scenario(str(write(tmp_path, GOOD)))
-    assert s.name == "mine" and s.wheels(2.5) == (10.0, 10.0) and s.motion_start == 5.0
+    assert s.name == "mine" and s.wheels(2.5) == (10.0, 10.0) and s.motion_start == 0.0  # the ramp from t = 0
 
 
 @pytest.mark.parametrize("mutation, key, reason", [

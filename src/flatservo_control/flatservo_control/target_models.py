@@ -143,8 +143,12 @@ class IMMTargetEstimator:
 
     Written out (numpy, all models and both axes in one array) rather than with filterpy's
     IMMEstimator: the same algorithm there made a 200 s paper-4.2 run 3.7x slower (57.7 s against
-    15.4 s, measured side by side), a per-frame cost the 200 Hz graph cannot carry; the result was the
-    same (tests/test_target_models.py compares the two).
+    15.4 s, measured side by side while developing this), a per-frame cost the 200 Hz graph cannot
+    carry. The axes are kept apart: the cross-axis terms that the mixing spread adds to filterpy's joint
+    covariance are dropped, so one axis' innovation does not correct the other's derivatives. On a
+    manoeuvring stream positions and velocities stay within 3 % of filterpy's and the model
+    probabilities within 0.03; accelerations and jerks differ more in the transient
+    (tests/test_flagship.py).
 
     Measurement noise: the nominal sigma, raised to what the innovations of the most likely model
     show (innovation covariance matching: a running mean of nu^2 - H P H', floored at the nominal), so
