@@ -3,29 +3,34 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     flatservo: '{"scenario": "golden-4.2", "controller": "paper", "duration_s": 6.0,
-      "model": "dynamic", "desired_px": [428.0, 240.0], "eval_start_s": 1.0, "motion_start_s":
-      1.0, "camera": {"width": 640, "height": 480, "distortion_model": "plumb_bob",
-      "d": [0.0, 0.0, 0.0, 0.0, 0.0], "k": [400.0, 0.0, 320.0, 0.0, 400.0, 240.0,
-      0.0, 0.0, 1.0], "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], "p": [400.0,
-      0.0, 320.0, 0.0, 0.0, 400.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]}, "hood_offset_m":
-      1.107, "hood_height_m": 0.9, "seed": 0, "wind_mps": 3.0, "pacing": "lockstep",
-      "latency_steps": 1, "occluders": [], "camera_faults": {"drop_rate": 0.0, "drop_bursts":
-      [], "seed": 0}}'
-    golden: "{\"made_by\": \"python3 scripts/make_golden_bags.py\", \"graph_command\"\
-      : \"--scenario tests/data/golden-4.2.yaml --controller paper --wind 3 --seed
-      0 --record /tmp/tmp1g9kdtfh/bag --quiet\", \"commit\": \"6e2bfdfb7f0512a14efd2cb9db6eb30e70e33ff4\"\
-      , \"image_window_s\": null, \"camera_info_added\": \"every frame's /camera/camera_info
-      added by make_golden_bags.py --add-camera-info\"}"
+      "model": "dynamic", "latency_steps": 1, "desired_px": [428.0, 240.0], "eval_start_s":
+      1.0, "motion_start_s": 1.0, "camera": {"width": 640, "height": 480, "distortion_model":
+      "plumb_bob", "d": [0.0, 0.0, 0.0, 0.0, 0.0], "k": [400.0, 0.0, 320.0, 0.0, 400.0,
+      240.0, 0.0, 0.0, 1.0], "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], "p":
+      [400.0, 0.0, 320.0, 0.0, 0.0, 400.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]}, "hood_offset_m":
+      1.107, "hood_height_m": 0.9, "occluders": [], "camera_faults": {"drop_rate":
+      0.0, "drop_bursts": [], "seed": 0}, "targets": [], "seed": 0, "wind_mps": 3.0,
+      "pacing": "lockstep"}'
+    flatservo_derived: '{"/tf": "derived by the recorder from /quad/odom and /car/odom
+      (flatservo_common.frames), one per odometry message", "/tf_static": "derived
+      by the recorder: quad/base_link -> quad/gimbal (identity)"}'
+    flatservo_published: '{"/camera/camera_info": 181, "/camera/image_raw": 181, "/car/odom":
+      1201, "/controller/command": 1201, "/ibvs/reference": 1201, "/quad/odom": 1201,
+      "/vision/status": 181, "/vision/target": 181}'
+    golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpzqkthlqo/bag
+      --quiet", "commit": "e2624bf3f5c307debdcfab92d04781ca98672ef1", "image_window_s":
+      null}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 6171
+    message_count: 8022
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 6171
+  message_count: 8022
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -33,7 +38,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 824
+  - message_count: 272
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -240,4 +245,50 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/AccelStamped
       type_description_hash: 
         RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+  - message_count: 2402
+    topic_metadata:
+      name: /tf
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+  - message_count: 1
+    topic_metadata:
+      name: /tf_static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   version: 9
