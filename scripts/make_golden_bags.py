@@ -53,10 +53,11 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
     with Reader(src) as r:
         w = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        from flatservo_sim.bag_tools import load_metadata
+        from flatservo_sim.bag_tools import PUBLISHED_KEY, load_metadata
 
         for k, v in (load_metadata(src).get("custom_data") or {}).items():
-            w.set_custom_data(k, v)
+            if k != PUBLISHED_KEY:  # the publishers' counts describe the recorded bag, not this filtered copy
+                w.set_custom_data(k, v)
         w.set_custom_data("golden", json.dumps(golden))
         w.open()
         out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,

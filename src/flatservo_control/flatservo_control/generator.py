@@ -49,8 +49,10 @@ class TrajectoryGenerator:
     the FlatReference's z, not z_d(t) alone."""
 
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
-                 latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
-        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area), pose0, latency_s)
+                 latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area, meas_sigma_px: float | None = None):
+        extra = {"meas_sigma_px": meas_sigma_px} if meas_sigma_px is not None and mode.adaptive else {}
+        self.ibvs = DynamicIBVS(camera, mode.ibvs_params(hood_height=hood_height, hood_area=hood_area, **extra), pose0,
+                                latency_s)
         self.smoother = ReferenceSmoother(mode.smoother_params())
         self.smoother.reset(*pose0)
         self.schedule = mode.smoother_schedule()   # improved: the bandwidth follows the detections' noise
@@ -94,10 +96,11 @@ class TrajectoryGenerator:
 
 
 def make_generator(camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
-                   latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area):
+                   latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area, meas_sigma_px: float | None = None):
     """Loop 2 for `mode`: a TrajectoryGenerator, or for the classic baseline a classic.ClassicLoop around
-    one (same interface: measure, step, ibvs, climb, smoother, t_meas)."""
-    gen = TrajectoryGenerator(camera, mode, pose0, hood_height, kinematic, latency_s, hood_area)
+    one (same interface: measure, step, ibvs, climb, smoother, t_meas). meas_sigma_px: the detections'
+    nominal noise (improved; None: modes.MEAS_SIGMA_PX, exact projections)."""
+    gen = TrajectoryGenerator(camera, mode, pose0, hood_height, kinematic, latency_s, hood_area, meas_sigma_px)
     if mode.variant == "classic":
         from .classic import ClassicLoop
 

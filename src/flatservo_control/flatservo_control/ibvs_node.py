@@ -66,7 +66,7 @@ from sensor_msgs.msg import CameraInfo
 from .gains import GainError
 from .generator import REFERENCE_NAMES, make_generator, pack_reference
 from .ibvs import desired_px
-from .modes import MODES, mode_config
+from .modes import DETECTOR_SIGMA_PX, MODES, mode_config
 from .target_loss import STATE_NAMES
 
 EXIT_STALL = 3
@@ -93,6 +93,8 @@ class IBVSNode(Node):
         self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
                       lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
         use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
+        self.meas_sigma = d("meas_sigma_px", DETECTOR_SIGMA_PX, "the detector's nominal noise [px, 1 sigma] (improved's "
+                            "target estimator; noisier detections are learnt from the innovations)", positive, "> 0")
         k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
         k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
         try:
@@ -186,7 +188,8 @@ class IBVSNode(Node):
             return
         pose = self.pose0
         self.gen = make_generator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
-                                       latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area)
+                                  latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area,
+                                  meas_sigma_px=self.meas_sigma)
         self.state = self.gen.ibvs.tracker.state
 
     def on_info_raw(self, data):

@@ -47,21 +47,27 @@ and no tilt beyond TILT_CAP_DEG is asked (flatness.FlatnessController.tilt_barri
 REF_TILT_DEG = 33.0
 """improved: the reference's tilt limit (atan(a_max / (g + z_dd_d))); TILT_LIMIT_DEG stays the classic
 baseline's and the safety envelope's reference (evaluation.SAFETY_ENVELOPE: TILT_LIMIT_DEG + 8)."""
-IMM_Q = (0.1, 30.0, 3000.0)
+IMM_Q = (0.1, 10.0, 1000.0)
 """improved: the target estimator's models (target_models.IMMTargetEstimator): white acceleration of the
 constant-velocity model [m^2/s^3], white jerk of the constant-acceleration model [m^2/s^5], white snap of
 the constant-jerk model [m^2/s^7]."""
 IMM_P_STAY = 0.99
 """improved: probability that the target keeps its motion model from one frame to the next."""
 MEAS_SIGMA_PX = 0.02
-"""improved: the detections' nominal noise [px, 1 sigma]; the estimator raises its own estimate from
-the innovations (noisier detections are averaged), never below this."""
+"""improved: the detections' nominal noise [px, 1 sigma] when they are exact projections of P (the
+in-process simulator without --render); the estimator raises its own estimate from the innovations
+(noisier detections are averaged), never below this."""
+DETECTOR_SIGMA_PX = 0.15
+"""improved: the nominal noise of the hood detector's centroid [px, 1 sigma] (docs/benchmarks.md 'vision':
+its error against the exact projection, median about 0.12 px): what the ibvs node and simulate.py
+--render assume. Its error is correlated from frame to frame (sub-pixel aliasing of a slowly moving
+hood), so the innovations do not show it: it has to be stated."""
 SMOOTHER_CLEAN = dict(omega=25.0, c_jerk=40.0, k_v=6.0, k_p=2.5)
 """improved: with clean detections (<= SIGMA_CLEAN_PX) the reference chain's gains (reference.
 SmootherParams: poles about -4.4 +- 3.1j and -15.6 +- 8.8j, a fast acceleration stage); with noisy ones
 (>= SIGMA_NOISY_PX) the chain of the paper mode (omega 12, k_v 4, k_p 2, critically damped acceleration
 stage) and J_MAX, S_MAX; in between, interpolated (reference.NoiseSchedule)."""
-SIGMA_CLEAN_PX, SIGMA_NOISY_PX = 0.2, 1.0
+SIGMA_CLEAN_PX, SIGMA_NOISY_PX = 0.1, 0.5
 FLATNESS_POLES = (8.0, 4.0)
 """improved: the tracking controller's error poles (x, y at -8, yaw at -4; eq. 35 with exact
 linearisation) and its disturbance observer's double pole (OBSERVER_POLE)."""

@@ -150,10 +150,10 @@ class IMMTargetEstimator:
     probabilities within 0.03; accelerations and jerks differ more in the transient
     (tests/test_flagship.py).
 
-    Measurement noise: the nominal sigma, raised to what the innovations of the most likely model
-    show (innovation covariance matching: a running mean of nu^2 - H P H', floored at the nominal), so
-    that a detector noisier than assumed is averaged rather than followed and does not look like a
-    manoeuvre."""
+    Measurement noise: the nominal sigma, raised to what the innovations of the constant-jerk model
+    show (innovation covariance matching: a running mean of nu^2 - H P H', floored at the nominal; that
+    model follows a manoeuvre, so its innovations are the noise), so that a detector noisier than
+    assumed is averaged rather than followed and does not look like a manoeuvre."""
 
     MODELS = ("cv", "ca", "cj")
     R_ALPHA = 0.02      # weight of one frame in the running measurement-noise estimate
@@ -228,7 +228,6 @@ class IMMTargetEstimator:
             self.mu = cbar
             self.t = t
         # update: a scalar measurement of p per axis and model
-        best = int(np.argmax(self.mu))
         nu = z[None, :] - self.X[:, :, 0]                            # (m, axis)
         hph = self.P[:, :, 0, 0]
         S = hph + self.r2
@@ -240,10 +239,10 @@ class IMMTargetEstimator:
         mu = np.maximum(self.mu * lik, 0.0)
         mu = np.maximum(mu / mu.sum(), self.MU_MIN)  # no model's probability dies out (it could never come back)
         self.mu = mu / mu.sum()
-        if self.adapt:  # innovation covariance matching on the most likely model (before this update), each
-            # frame's share clipped at R_CLIP times the current estimate: a manoeuvre's or a step's few large
-            # innovations (which the model switch explains) barely move it, persistent noise does
-            est = min(float(np.mean(nu[best] ** 2 - hph[best])), self.R_CLIP * self.r2)
+        if self.adapt:  # innovation covariance matching on the constant-jerk model (it fits a manoeuvre, so
+            # its innovations are the noise), each frame's share clipped at R_CLIP times the current estimate:
+            # a step's few large innovations barely move it, persistent noise does
+            est = min(float(np.mean(nu[-1] ** 2 - hph[-1])), self.R_CLIP * self.r2)
             r2 = self.r2 + self.R_ALPHA * (est - self.r2)
             self.r2 = min(max(r2, self.r2_nominal), self.r2_nominal * self.R_SCALE_MAX)
 

@@ -53,6 +53,8 @@ class SimConfig:
     point_noise_px: float = 0.0  # projection only: Gaussian noise [px, 1 sigma] on the measured image point (seeded by seed)
     measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v) or (u, v, area), NaN if not found;
     #                            default: the exact projection of P (projection only)
+    meas_sigma_px: float | None = None  # the detections' nominal noise for the improved estimator; None: exact
+    #                                     projections (modes.MEAS_SIGMA_PX), with measure_fn the hood detector's
 
     def __post_init__(self):
         if self.plant_rate <= 0 or self.control_rate <= 0 or self.camera_rate <= 0:
@@ -117,7 +119,12 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     x0, y0, z0, psi0 = scenario.quad_initial
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
     latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
-    loop2 = make_generator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic,
+    sigma = cfg.meas_sigma_px
+    if sigma is None and cfg.measure_fn is not None:  # the renderer + hood detector (or another detector)
+        from flatservo_control.modes import DETECTOR_SIGMA_PX
+
+        sigma = DETECTOR_SIGMA_PX
+    loop2 = make_generator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic, meas_sigma_px=sigma,
                            latency_s=latency_steps / cfg.control_rate, hood_area=geom.hood_area)
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
