@@ -16,18 +16,18 @@ rosbag2_bagfile_information:
       by the recorder: quad/base_link -> quad/gimbal (identity)"}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
       tests/data/golden-4.2.yaml --controller improved --wind 3 --seed 0 --record
-      /tmp/tmpqyamvoyr/bag --quiet", "commit": "e2624bf3f5c307debdcfab92d04781ca98672ef1",
+      /tmp/tmpqgwtr6km/bag --quiet", "commit": "09d9f9e4b6e09b769d437cc04f53ac31fd33b6a9",
       "image_window_s": [2.0, 3.0]}'
   duration:
     nanoseconds: 6000000000
   files:
   - duration:
       nanoseconds: 6000000000
-    message_count: 8049
+    message_count: 7958
     path: golden-4.2-improved.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 8049
+  message_count: 7958
   relative_file_paths:
   - golden-4.2-improved.mcap
   ros_distro: rosbags
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 269
+  - message_count: 178
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -56,7 +56,8 @@ rosbag2_bagfile_information:
         reliability: best_effort
       serialization_format: cdr
       type: rosgraph_msgs/msg/Clock
-      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 1201
     topic_metadata:
       name: /quad/odom
@@ -78,7 +79,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: nav_msgs/msg/Odometry
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   - message_count: 1201
     topic_metadata:
       name: /car/odom
@@ -100,7 +102,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: nav_msgs/msg/Odometry
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   - message_count: 30
     topic_metadata:
       name: /camera/image_raw
@@ -122,7 +125,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/Image
-      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
+      type_description_hash: 
+        RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
   - message_count: 181
     topic_metadata:
       name: /camera/camera_info
@@ -144,7 +148,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/CameraInfo
-      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
+      type_description_hash: 
+        RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
   - message_count: 181
     topic_metadata:
       name: /vision/target
@@ -166,7 +171,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/PointStamped
-      type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
+      type_description_hash: 
+        RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
   - message_count: 181
     topic_metadata:
       name: /vision/status
@@ -188,7 +194,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: diagnostic_msgs/msg/DiagnosticArray
-      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 1201
     topic_metadata:
       name: /ibvs/reference
@@ -210,7 +217,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: trajectory_msgs/msg/JointTrajectory
-      type_description_hash: RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
+      type_description_hash: 
+        RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
   - message_count: 1201
     topic_metadata:
       name: /controller/command
@@ -232,7 +240,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/AccelStamped
-      type_description_hash: RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+      type_description_hash: 
+        RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
   - message_count: 2402
     topic_metadata:
       name: /tf
@@ -254,7 +263,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: tf2_msgs/msg/TFMessage
-      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   - message_count: 1
     topic_metadata:
       name: /tf_static
@@ -276,5 +286,6 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: tf2_msgs/msg/TFMessage
-      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   version: 9
