@@ -408,9 +408,15 @@ def results_library(R):
     lines.append(f"* paper mode (the paper as published) on the same cars loses P in {len(lost)} of {len(pap)} scenarios ("
                  + ", ".join(f"{n} fov {fmt(pap[n]['fov_fraction'])}" for n in lost) + ").")
     if rg:
-        lines.append("* Through the graph (lockstep, bag): " + "; ".join(
-            f"{x['scenario']} {fmt(x['metrics']['pixel_rms_px'])} px, fov {fmt(x['metrics']['fov_fraction'])}"
-            for x in rg["figures"]["rows"]) + ".")
+        parts, within = [], 0
+        for x in rg["figures"]["rows"]:
+            gpx, rpx = x["metrics"]["pixel_rms_px"], g(x["scenario"])["pixel_rms_px"]
+            close = abs(gpx - rpx) <= 0.1 * rpx
+            within += close
+            parts.append(f"{x['scenario']} {fmt(gpx)} px (in-process --render {fmt(rpx)} px, {'within' if close else 'not within'} "
+                         f"10 %), fov {fmt(x['metrics']['fov_fraction'])}")
+        lines.append(f"* Through the graph (lockstep, bag; {within} of {len(parts)} within 10 % of the in-process --render run): "
+                     + "; ".join(parts) + ".")
     return (rows_table(rows, LCOLS) + "\n**Against the targets.**\n\n" + "\n".join(lines) + "\n"
             + provenance(r, *([rg] if rg else [])))
 
@@ -583,3 +589,115 @@ def sweep_library_table(rec) -> str:
                  [(r["scenario"], r["controller"], "yes" if r.get("success") else "no", fmt(r.get("fov_fraction")),
                    fmt(r.get("pixel_rms_px")), fmt(r.get("pixel_max_px")), fmt(r.get("max_tilt_deg")), fmt(r.get("min_altitude_m")),
                    fmt(r.get("losses")), pct(r.get("rotor_saturation_fraction"), 2)) for r in rows])
+
+
+def _cmd_line(rec) -> str:
+    return f"`{rec['command']}`"
+
+
+def _violations(r) -> list[str]:
+    v = r.get("safety_violations")
+    if isinstance(v, str):
+        return [x for x in v.split(";") if x.strip()] if v else []
+    return list(v or [])
+
+
+@block("sweep-compare-library", RESULTS)
+def sweep_compare_library(R):
+    """The library, one run per scenario and controller, against issue 22's rule: improved px RMS <= classic's
+    (or both <= 0.1 px), fov 1.0, inside the envelope; stop-and-go <= 10 px."""
+    rec = R["sweep-compare-library"]
+    rows = rec["figures"]["rows"]
+    by = {(r["scenario"], r["controller"]): r for r in rows}
+    verdicts, wins = [], 0
+    scen = [s for s in rec["figures"]["spec"]["scenarios"] if (s, "improved") in by and (s, "classic") in by]
+    for s in scen:
+        i, c = by[(s, "improved")], by[(s, "classic")]
+        pi, pc = i.get("pixel_rms_px"), c.get("pixel_rms_px")
+        c_ok = bool(c.get("success"))
+        tighter = pi is not None and (pc is None or not math.isfinite(pc) or pi <= pc or (pi <= 0.1 and pc <= 0.1))
+        ok = tighter and i.get("fov_fraction") == 1 and not _violations(i) and bool(i.get("success"))
+        if s == "stop-and-go":
+            ok = ok and pi <= 10
+        wins += ok
+        extra = "" if c_ok else " (classic itself unsuccessful: " + (", ".join(_violations(c)) or f"fov {fmt(c.get('fov_fraction'))}") + ")"
+        verdicts.append((s, fmt(pi), fmt(pc), fmt(i.get("fov_fraction")), fmt(i.get("max_tilt_deg")),
+                         pct(i.get("rotor_saturation_fraction"), 2), met(ok) + extra))
+    head = ("scenario", "improved px RMS", "classic px RMS", "improved fov", "improved max tilt [deg]", "improved rotor sat.",
+            "rule (improved ≤ classic or both ≤ 0.1 px; fov 1; envelope; stop-and-go ≤ 10 px)")
+    return (f"{_cmd_line(rec)}\n\n" + sweep_library_table(rec) + "\n**Against issue 22's rule** "
+            f"({wins} of {len(scen)} scenarios met):\n\n" + table(head, verdicts)
+            + "\n![pixel RMS and tilt per run](sweeps/compare-library/distributions.png)\n" + provenance(rec))
+
+
+@block("sweep-compare-wind", RESULTS)
+def sweep_compare_wind(R):
+    rec = R["sweep-compare-wind"]
+    return (f"{_cmd_line(rec)} (wind uniform 0–10 m/s with gusts; each run's wind and gusts are the same for both "
+            "controllers).\n\n" + sweep_by_wind(rec) + "\n![success rate and median pixel RMS vs wind](sweeps/compare-wind/by_wind.png)\n"
+            + provenance(rec))
+
+
+@block("sweep-compare-latency-noise", RESULTS)
+def sweep_compare_latency_noise(R):
+    rec = R["sweep-compare-latency-noise"]
+    return (f"{_cmd_line(rec)} (pixel noise: Gaussian, per frame, on the measured image point).\n\n"
+            + sweep_by_cells(rec, ("latency_steps", "pixel_noise"))
+            + "\n![success rate and pixel RMS vs pixel noise](sweeps/compare-latency-noise/by_pixel_noise.png)\n" + provenance(rec))
+
+
+@block("sweep-wind-mc", RESULTS)
+def sweep_wind_mc(R):
+    rec = R["sweep-wind-mc"]
+    rows = rec["figures"]["rows"]
+    bad = [r for r in rows if not r.get("success")]
+    spec = rec["figures"]["spec"]
+    text = (f"{_cmd_line(rec)}: {len(rows)} runs, wind axis `{spec['axes'].get('wind')}` × {spec['runs']} seed(s) per point.\n\n"
+            + sweep_by_wind(rec))
+    if bad:
+        winds = [r["wind"] for r in bad if r.get("wind") is not None]
+        tilts = [r["max_tilt_deg"] for r in bad if r.get("max_tilt_deg") is not None]
+        lost = sum(1 for r in bad if r.get("fov_fraction") != 1)
+        text += (f"\n{len(bad)} of {len(rows)} runs unsuccessful (wind {fmt(min(winds))}–{fmt(max(winds))} m/s, max tilt "
+                 f"{fmt(min(tilts))}–{fmt(max(tilts))}°; {lost} of them lost P).\n")
+    else:
+        text += f"\nAll {len(rows)} runs successful (P in the image on every frame, inside the envelope).\n"
+    return (text + "\n![success rate and pixel RMS vs wind](sweeps/wind-mc/by_wind.png)\n"
+            "![pixel RMS and max tilt over the runs](sweeps/wind-mc/distributions.png)\n" + provenance(rec))
+
+
+@block("sweep-claim", RESULTS)
+def sweep_claim(R):
+    """What the sweeps say about the paper's claim, each statement computed from the records."""
+    lib, wind, ln = R["sweep-compare-library"], R["sweep-compare-wind"], R["sweep-compare-latency-noise"]
+    from flatservo_sim.sweep_report import summarise
+
+    rows = lib["figures"]["rows"]
+    by = {(r["scenario"], r["controller"]): r for r in rows}
+    scen = [s for s in lib["figures"]["spec"]["scenarios"] if (s, "improved") in by and (s, "classic") in by]
+    def px(s, c):
+        return by[(s, c)].get("pixel_rms_px") or math.inf
+
+    tighter = [s for s in scen if px(s, "improved") <= px(s, "classic")]
+    c_out = [s for s in scen if not by[(s, "classic")].get("success")]
+    p_lost = [s for s in scen if (s, "paper") in by and by[(s, "paper")].get("fov_fraction") != 1]
+    lines = [f"* **Noise-free manoeuvres (library, one run each):** improved tracks tighter than classic on {len(tighter)} of "
+             f"{len(scen)} scenarios; classic is itself unsuccessful (out of the envelope or lost P) on "
+             f"{len(c_out)} ({', '.join(c_out) or 'none'}). Ratios classic/improved px RMS: " + ", ".join(
+                 f"{s} {by[(s, 'classic')]['pixel_rms_px'] / by[(s, 'improved')]['pixel_rms_px']:.2g}x" for s in scen
+                 if by[(s, "improved")].get("pixel_rms_px") and by[(s, "classic")].get("pixel_rms_px")) + "."]
+    wr = wind["figures"]["rows"]
+    sw = {c: summarise([r for r in wr if r["controller"] == c]) for c in wind["figures"]["spec"]["controllers"]}
+    lines.append("* **Wind (paired runs, 0–10 m/s):** " + "; ".join(
+        f"{c} median {fmt(s['px_p50'])} px RMS, success {pct(s['success_rate'])}" for c, s in sw.items()) + ".")
+    cells = {}
+    for r in ln["figures"]["rows"]:
+        cells.setdefault((r["controller"], r.get("pixel_noise")), []).append(r)
+    parts = []
+    for (c, noise), sel in sorted(cells.items(), key=lambda kv: (kv[0][0], kv[0][1] or 0)):
+        s = summarise(sel)
+        parts.append(f"{c} at {fmt(noise)} px: success {pct(s['success_rate'])}, px RMS p50 {fmt(s['px_p50'])}, max {fmt(s['px_max'])}")
+    lines.append("* **Pixel noise (all latencies, wind 0–5 m/s):** " + "; ".join(parts) + ".")
+    lines.append(f"* The paper's own controller (`paper`) loses P in {len(p_lost)} of {len(scen)} library scenarios "
+                 f"({', '.join(p_lost) or 'none'}).")
+    return "\n".join(lines) + "\n" + provenance(lib, wind, ln)

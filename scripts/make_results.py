@@ -34,8 +34,9 @@ from records import check, machine_speed, make_record, render_all, save  # noqa:
 SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "graph", "library-graph", "default-run")
 GRAPH = ("graph", "library-graph", "default-run")
 IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models")
-LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency")
-GRAPH_LIBRARY = ("u-turns", "occlusion")
+LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
+           "hard-brake")
+GRAPH_LIBRARY = ("u-turns", "slalom", "fast-weave", "occlusion")
 
 
 def _scalars(m: dict) -> dict:

@@ -54,11 +54,12 @@ def record_path(name: str, root: Path = ROOT) -> Path:
 
 
 def git_commit(root: Path = ROOT) -> tuple[str, bool]:
-    """(HEAD's sha, whether the tracked tree differs from it); ('unknown', True) outside a checkout."""
+    """(HEAD's sha, whether the tracked tree outside docs/ and README.md differs from it); ('unknown', True) outside a checkout."""
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True,
-                               text=True, check=True).stdout.strip() != ""
+        # the documents and records themselves do not change a measurement: only code, configs and data count
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs", ":!README.md"],
+                               cwd=root, capture_output=True, text=True, check=True).stdout.strip() != ""
         return sha, dirty
     except (OSError, subprocess.CalledProcessError):
         return "unknown", True
