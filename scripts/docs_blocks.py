@@ -630,6 +630,17 @@ def sweep_compare_library(R):
             + "\n![pixel RMS and tilt per run](sweeps/compare-library/distributions.png)\n" + provenance(rec))
 
 
+@block("results-px-time", RESULTS)
+def results_px_time(R):
+    rec = R["results-px-time"]
+    runs = rec["figures"]["runs"]
+    parts = "; ".join(f"{k.replace('/', ' ')} {fmt(v['pixel_rms_px'])} px RMS (max {fmt(v['pixel_max_px'])})" for k, v in runs.items())
+    return ("Image error against time, improved and classic side by side, on the two scenarios where the classic cascade "
+            f"used to win (the sweep's runs redone in-process with its seeds): {parts}.\n\n"
+            "![pixel error vs time, improved and classic, slalom and stop-and-go](sweeps/compare-library/px_vs_time.png)\n"
+            + provenance(rec))
+
+
 @block("sweep-compare-wind", RESULTS)
 def sweep_compare_wind(R):
     rec = R["sweep-compare-wind"]

@@ -31,9 +31,9 @@ import numpy as np  # noqa: E402
 
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
-SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "graph", "library-graph", "default-run")
+SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run")
 GRAPH = ("graph", "library-graph", "default-run")
-IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models")
+IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
            "hard-brake")
 GRAPH_LIBRARY = ("u-turns", "slalom", "fast-weave", "occlusion")
@@ -267,7 +267,46 @@ def section_library_graph():
     return {"rows": rows}
 
 
-RUNNERS = {"main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
+PX_TIME_FIGURE = ROOT / "docs" / "sweeps" / "compare-library" / "px_vs_time.png"
+
+
+def section_px_time():
+    """Image error vs time, improved and classic side by side, on slalom and stop-and-go: the runs of the
+    compare-library sweep (its record's seeds), redone in-process and drawn into PX_TIME_FIGURE."""
+    from flatservo_common.scenario import load_scenario
+    from flatservo_sim.evaluation import evaluate
+    from flatservo_sim.plots import _plt
+    from flatservo_sim.simulator import SimConfig, run
+    from records import Records
+
+    sweep = Records()["sweep-compare-library"]
+    seeds = {(r["scenario"], r["controller"]): r["seed"] for r in sweep["figures"]["rows"]}
+    scen, modes = ("slalom", "stop-and-go"), ("improved", "classic")
+    plt = _plt()
+    fig, axes = plt.subplots(len(scen), 1, figsize=(10, 6.5), constrained_layout=True)
+    out = {}
+    for ax, name in zip(axes, scen):
+        for mode, colour in zip(modes, ("tab:blue", "tab:orange")):
+            sc = load_scenario(name)
+            log = run(sc, SimConfig(mode=mode, seed=seeds[(name, mode)]))
+            m = evaluate(log.frames, log.ticks, log.meta)
+            t, e, _ = frame_error(log)
+            ax.plot(t, e, color=colour, lw=0.8, label=f"{mode}: {m['pixel_rms_px']:.3g} px RMS, max {m['pixel_max_px']:.3g}")
+            out[f"{name}/{mode}"] = {"seed": seeds[(name, mode)], "pixel_rms_px": m["pixel_rms_px"], "pixel_max_px": m["pixel_max_px"]}
+            print(f"  px-time {name} {mode}: {out[f'{name}/{mode}']}", flush=True)
+        ax.set_title(f"{name} (exact projection, the scenario's wind; seeds of the compare-library sweep)")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("|P - P*| [px]")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right")
+    fig.savefig(PX_TIME_FIGURE, dpi=90)
+    plt.close(fig)
+    return {"runs": out, "figure": str(PX_TIME_FIGURE.relative_to(ROOT)), "sweep_record_utc": sweep["utc"]}
+
+
+RUNNERS = {"px-time": section_px_time,
+           "main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
            "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
            "default-run": section_default_run}
 TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run"}  # their rows carry real-time factors
