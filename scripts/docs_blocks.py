@@ -657,9 +657,9 @@ def sweep_compare_latency_noise(R):
             + "\n![success rate and pixel RMS vs pixel noise](sweeps/compare-latency-noise/by_pixel_noise.png)\n" + provenance(rec))
 
 
-@block("sweep-wind-mc", RESULTS)
+@block("sweep-wind-mc-strong", RESULTS)
 def sweep_wind_mc(R):
-    rec = R["sweep-wind-mc"]
+    rec = R["sweep-wind-mc-strong"]
     rows = rec["figures"]["rows"]
     bad = [r for r in rows if not r.get("success")]
     spec = rec["figures"]["spec"]
@@ -673,8 +673,8 @@ def sweep_wind_mc(R):
                  f"{fmt(min(tilts))}–{fmt(max(tilts))}°; {lost} of them lost P).\n")
     else:
         text += f"\nAll {len(rows)} runs successful (P in the image on every frame, inside the envelope).\n"
-    return (text + "\n![success rate and pixel RMS vs wind](sweeps/wind-mc/by_wind.png)\n"
-            "![pixel RMS and max tilt over the runs](sweeps/wind-mc/distributions.png)\n" + provenance(rec))
+    return (text + "\n![success rate and pixel RMS vs wind](sweeps/wind-mc-strong/by_wind.png)\n"
+            "![pixel RMS and max tilt over the runs](sweeps/wind-mc-strong/distributions.png)\n" + provenance(rec))
 
 
 @block("sweep-claim", RESULTS)
