@@ -75,7 +75,7 @@ def test_runs_are_deterministic_for_a_seed():
 
 @pytest.mark.slow
 def test_paper_42_improved_full_run():
-    check_42_improved(metrics("paper-4.2", "improved")[0], px_bound=0.01)  # measured 0.0046 px
+    check_42_improved(metrics("paper-4.2", "improved")[0], px_bound=0.01)  # measured 0.0043 px
 
 
 @pytest.mark.slow

@@ -53,8 +53,8 @@ def test_stop_and_go_tracked_and_the_unphysical_step_recovered():
     t = f["t"]
     after_step = (t >= 55.0) & (t < 58.0)
     rest = (t >= log.meta["eval_start_s"]) & ~after_step
-    assert math.sqrt(np.mean(e[rest] ** 2)) <= 3.0  # measured 1.36 px
-    assert np.max(e[t >= 58.0]) <= 10.0  # back within 10 px 3 s after the step (measured 4.5)
+    assert math.sqrt(np.mean(e[rest] ** 2)) <= 3.0  # measured 1.37 px
+    assert np.max(e[t >= 58.0]) <= 10.0  # back within 10 px 3 s after the step (measured 4.3)
     assert m["pixel_rms_px"] <= 10.0, m  # the whole run, the step included (the target)
 
 
