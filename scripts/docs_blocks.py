@@ -596,10 +596,12 @@ def _cmd_line(rec) -> str:
 
 
 def _violations(r) -> list[str]:
+    """A run's SAFETY_ENVELOPE violations as short texts (its figures to 3 digits)."""
+    import re
+
     v = r.get("safety_violations")
-    if isinstance(v, str):
-        return [x for x in v.split(";") if x.strip()] if v else []
-    return list(v or [])
+    items = ([x for x in v.split(";") if x.strip()] if v else []) if isinstance(v, str) else list(v or [])
+    return [re.sub(r"\d+\.\d{4,}", lambda m: fmt(float(m.group(0))), x.strip()) for x in items]
 
 
 @block("sweep-compare-library", RESULTS)
@@ -652,8 +654,18 @@ def sweep_compare_wind(R):
 @block("sweep-compare-latency-noise", RESULTS)
 def sweep_compare_latency_noise(R):
     rec = R["sweep-compare-latency-noise"]
+    rows = [r for r in rec["figures"]["rows"] if r["controller"] == "improved"]
+    verdict = []
+    for noise, bound in ((1.0, 2.0), (3.0, 5.0)):
+        sel = [r for r in rows if r.get("pixel_noise") == noise]
+        if sel:
+            worst = max(r.get("pixel_rms_px") or math.inf for r in sel)
+            ok = worst <= bound and all(r.get("success") for r in sel)
+            verdict.append(f"at {fmt(noise)} px of noise px RMS ≤ {fmt(bound)} in all {len(sel)} runs, every latency, inside the envelope: "
+                           f"{met(ok)} (worst run {fmt(worst)} px)")
     return (f"{_cmd_line(rec)} (pixel noise: Gaussian, per frame, on the measured image point).\n\n"
             + sweep_by_cells(rec, ("latency_steps", "pixel_noise"))
+            + ("\n**Against issue 22's noise target**, improved: " + "; ".join(verdict) + ".\n" if verdict else "")
             + "\n![success rate and pixel RMS vs pixel noise](sweeps/compare-latency-noise/by_pixel_noise.png)\n" + provenance(rec))
 
 
