@@ -160,7 +160,7 @@ def bench_graph(R):
     cpu = f["cpu_s_total"]
     text = (table(("figure", "value", "target"), rows)
             + f"\nTracking: lockstep fov_fraction {f['fov_fraction']}, pixel RMS {f['pixel_rms_px']} px; latency 8: "
-              f"{f['latency8_pixel_rms_px']} px; realtime: fov {f['realtime_fov_fraction']}, {f['realtime_pixel_rms_px']} px. "
+              f"{f['latency8_pixel_rms_px']} px; realtime: fov {fmt(f['realtime_fov_fraction'])}, {fmt(f['realtime_pixel_rms_px'])} px. "
               f"Lockstep plant: {f['lockstep_plant']}.\n"
             + f"\n`--realtime` CPU per node: {f['realtime_cpu_s_per_node']}; frames whose detection was never used: "
               f"{f['realtime_frames_never_used']}.\n"
@@ -357,11 +357,12 @@ def results_graph(R):
     g, sim = f["graph"], f["in_process"]["metrics"]
     cols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
     n = len(f["processes"])
-    rows = [(f"graph ({n} processes: {'; '.join(f['processes'])}; bag)", g["exit"]) + tuple(fmt(g.get(c)) for c in cols),
-            ("in-process `--render`", 0) + tuple(fmt(sim.get(c)) for c in cols)]
+    rows = [(f"graph ({n} processes: {'; '.join(f['processes'])}; bag)",) + tuple(fmt(g.get(c)) for c in cols),
+            ("in-process `--render`",) + tuple(fmt(sim.get(c)) for c in cols)]
     diff = {c: abs(g[c] - sim[c]) / abs(sim[c]) * 100 for c in ("pixel_rms_px", "position_rms_m", "max_tilt_deg")}
     counts = ", ".join(f"{t} {k}" for t, k in f["topic_counts"].items())
-    return (table(("run", "exit") + cols, rows)
+    return (table(("run",) + cols, rows)
+            + "\nThe graph run exited 0 (make_results.py refuses a run that does not).\n"
             + f"\nDifferences: pixel RMS {diff['pixel_rms_px']:.1f} %, position RMS {diff['position_rms_m']:.1f} %, max tilt "
               f"{diff['max_tilt_deg']:.2f} % (requirement: within 10 %: {met(max(diff.values()) <= 10)}). Both sample the frames "
               "on the 5 ms control grid and use a detection one control step after its image; what differs is the pose's "
@@ -689,6 +690,10 @@ def sweep_wind_mc(R):
             "![pixel RMS and max tilt over the runs](sweeps/wind-mc-strong/distributions.png)\n" + provenance(rec))
 
 
+def _ratio(x: float) -> str:
+    return f"{x:.0f}x" if x >= 100 else f"{x:.3g}x"
+
+
 @block("sweep-claim", RESULTS)
 def sweep_claim(R):
     """What the sweeps say about the paper's claim, each statement computed from the records."""
@@ -707,7 +712,7 @@ def sweep_claim(R):
     lines = [f"* **Noise-free manoeuvres (library, one run each):** improved tracks tighter than classic on {len(tighter)} of "
              f"{len(scen)} scenarios; classic is itself unsuccessful (out of the envelope or lost P) on "
              f"{len(c_out)} ({', '.join(c_out) or 'none'}). Ratios classic/improved px RMS: " + ", ".join(
-                 f"{s} {by[(s, 'classic')]['pixel_rms_px'] / by[(s, 'improved')]['pixel_rms_px']:.2g}x" for s in scen
+                 f"{s} {_ratio(by[(s, 'classic')]['pixel_rms_px'] / by[(s, 'improved')]['pixel_rms_px'])}" for s in scen
                  if by[(s, "improved")].get("pixel_rms_px") and by[(s, "classic")].get("pixel_rms_px")) + "."]
     wr = wind["figures"]["rows"]
     sw = {c: summarise([r for r in wr if r["controller"] == c]) for c in wind["figures"]["spec"]["controllers"]}
