@@ -676,8 +676,14 @@ def sweep_wind_mc(R):
     rows = rec["figures"]["rows"]
     bad = [r for r in rows if not r.get("success")]
     spec = rec["figures"]["spec"]
-    text = (f"{_cmd_line(rec)}: {len(rows)} runs, wind axis `{spec['axes'].get('wind')}` × {spec['runs']} seed(s) per point.\n\n"
-            + sweep_by_wind(rec))
+    ax = spec["axes"].get("wind")
+    if isinstance(ax, dict) and "values" in ax:
+        winds = sorted(ax["values"])
+    else:
+        winds = sorted({r["wind"] for r in rows if r.get("wind") is not None})
+    lo, hi = winds[0], winds[-1]
+    text = (f"{_cmd_line(rec)}: {len(rows)} runs, {len(winds)} wind speeds from {fmt(lo)} to {fmt(hi)} m/s × {spec['runs']} "
+            "seed(s) each.\n\n" + sweep_by_wind(rec, edges=tuple(lo + (hi - lo) * k / 4 for k in range(5))))
     if bad:
         winds = [r["wind"] for r in bad if r.get("wind") is not None]
         tilts = [r["max_tilt_deg"] for r in bad if r.get("max_tilt_deg") is not None]
