@@ -37,12 +37,12 @@ def test_eq1_translational_accel_is_thrust_along_body_z():
 def test_eq2_mixer_roundtrip_hover_and_saturation():
     q = Quadrotor()
     p = q.params
-    T = q.thrusts_for((p.g, 0, 0, 0))
+    T = q.params.thrusts_for((p.g, 0, 0, 0))
     assert np.allclose(T, p.mass * p.g / 4)
     u = (11.0, 2.0, -1.0, 0.5)
     ua, Tc, sat = q.realisable(u)
     assert not sat and np.allclose(ua, u)
-    assert np.allclose(q._mix @ np.array(q.thrusts_for(u)), u)
+    assert np.allclose(q._mix @ np.array(q.params.thrusts_for(u)), u)
     ua, Tc, sat = q.realisable((p.g, 0, 0, 100.0))  # far beyond the yaw authority
     assert sat and min(Tc) >= p.thrust_min and max(Tc) <= p.thrust_max
     q.state[2] = 5

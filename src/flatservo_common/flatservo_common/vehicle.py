@@ -4,6 +4,7 @@ limit u1_max from them."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -47,6 +48,16 @@ class QuadrotorParams:
     @property
     def u1_max(self) -> float:
         return 4.0 * self.thrust_max / self.mass
+
+    @cached_property
+    def unmixer_rows(self) -> tuple:
+        """The inverse of eq. 2 as rows: T_i = row_i . u (computed once per airframe)."""
+        return tuple(tuple(float(a) for a in row) for row in np.linalg.inv(self.mixer()))
+
+    def thrusts_for(self, u) -> tuple:
+        """Inverse of eq. 2: the rotor thrusts T1..T4 that realise u = (u1, u2, u3, u4) (before clipping)."""
+        u1, u2, u3, u4 = u
+        return tuple(a * u1 + b * u2 + c * u3 + d * u4 for a, b, c, d in self.unmixer_rows)
 
     def mixer(self) -> np.ndarray:
         """eq. 2 as a matrix: u = M @ T."""

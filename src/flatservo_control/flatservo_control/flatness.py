@@ -315,15 +315,10 @@ class RotorBudget:
     MARGIN = 0.005  # of the thrust range, kept free: a command on the limit stays inside it after rounding
 
     def __init__(self, vehicle):
-        import numpy as np
-
         span = vehicle.thrust_max - vehicle.thrust_min
         self.lo, self.hi = vehicle.thrust_min + self.MARGIN * span, vehicle.thrust_max - self.MARGIN * span
-        self.rows = [tuple(float(a) for a in r) for r in np.linalg.inv(vehicle.mixer())]
+        self._thrusts = vehicle.thrusts_for  # the inverse of eq. 2, the plant's own (flatservo_common.vehicle)
         self.last_scaled = 0
-
-    def _thrusts(self, u):
-        return [sum(a * x for a, x in zip(r, u)) for r in self.rows]
 
     def _largest(self, base, full) -> float:
         """The largest k in [0, 1] with base + k (full - base) inside the limits (0 if none)."""

@@ -8,10 +8,9 @@ from typing import NamedTuple
 from flatservo_vision.camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
 
-from .flatness import FlatReference
+from .flatness import G0, FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
 from .modes import ModeConfig
-from .flatness import G0
 from .reference import ReferenceSmoother
 from .target_loss import TRACKING, AltitudeOffset
 
@@ -80,9 +79,7 @@ class TrajectoryGenerator:
         else:
             jerk, snap, psi_dd = out.jerk_ff, out.snap_ff, out.psi_dd_ff
             if self.schedule is not None:
-                sigma = self.ibvs.noise_px()
-                self.smoother.params = self.schedule.params_for(sigma)
-                w = self.schedule.feedforward_weight(sigma)
+                self.smoother.params, w = self.schedule.settings(self.ibvs.noise_px())
                 if w < 1.0:
                     jerk, snap, psi_dd = (w * jerk[0], w * jerk[1]), (w * snap[0], w * snap[1]), w * psi_dd
             a_scale = 1.0

@@ -197,3 +197,8 @@ class NoiseSchedule:
         acceleration): 1 with clean detections, 0 with noisy ones, whose third and fourth derivatives
         are noise."""
         return 1.0 - self.level(sigma_px) / 20
+
+    def settings(self, sigma_px: float) -> tuple[SmootherParams, float]:
+        """(params_for, feedforward_weight) of sigma_px, its level found once (the per-step call)."""
+        k = self.level(sigma_px)
+        return self._at(k), 1.0 - k / 20

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from flatservo_common.kinematics import QuadState
 from flatservo_common.vehicle import G, QuadrotorParams  # noqa: F401  (the plant's parameters)
@@ -40,8 +39,6 @@ class Quadrotor:
 
     def __post_init__(self) -> None:
         self._mix = self.params.mixer()
-        self._unmix = np.linalg.inv(self._mix)
-        self._unmix_rows = [tuple(float(a) for a in row) for row in self._unmix]
         self._mix_rows = [tuple(float(a) for a in row) for row in self._mix]
         self.sat = SaturationStats()
         self.last_thrusts = (0.0,) * 4
@@ -49,11 +46,6 @@ class Quadrotor:
         self._realised = None  # (command object, realisable result) of the held command
 
     # ---- eq. 2 --------------------------------------------------------------------------
-    def thrusts_for(self, u) -> tuple:
-        """Inverse of eq. 2: rotor thrusts T1..T4 that realise u (before clipping)."""
-        u1, u2, u3, u4 = u
-        return tuple(a * u1 + b * u2 + c * u3 + d * u4 for a, b, c, d in self._unmix_rows)
-
     def realisable(self, u) -> tuple[tuple, tuple, bool]:
         """Clip the thrusts for u to the rotor limits; return (u_applied, T, saturated).
         The last result is reused while the same command object is applied (zero-order hold)."""
@@ -65,7 +57,7 @@ class Quadrotor:
 
     def _realise(self, u) -> tuple[tuple, tuple, bool]:
         lo, hi = self.params.thrust_min, self.params.thrust_max
-        T = self.thrusts_for(u)
+        T = self.params.thrusts_for(u)
         Tc = tuple(lo if x < lo else hi if x > hi else x for x in T)
         if Tc == T:
             return tuple(float(a) for a in u), T, False
