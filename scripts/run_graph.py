@@ -7,7 +7,8 @@ recorder in its own; --processes for the other layouts) -- run the scenario in l
     python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
     python3 scripts/run_graph.py --duration 60 --wind 5 --summary-json out/graph.json
 
-Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments;
+Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments (also a
+parameter a node refused: named, e.g. --param ibvs.k1=-3);
 4 the bag is incomplete (a topic recorded fewer messages than its publisher reports having sent,
 named with the shortfall); 128 + N stopped by signal N.
 """
@@ -34,8 +35,9 @@ from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
 from flatservo_common.graph_table import TARGET  # noqa: E402
-from flatservo_common.ros_common import DomainLease, read_status, ros_env  # noqa: E402
+from flatservo_common.ros_common import MAX_DOMAIN_ID, DomainLease, read_status, ros_env  # noqa: E402
 from flatservo_sim.evaluation import run_metadata  # noqa: E402
+from flatservo_sim.scenario_params import camera_scenario_params, ibvs_altitude_params  # noqa: E402
 
 PROCESS_LAYOUTS = {
     # composed (default): the five nodes of the 200 Hz loop share one process (a component container,
@@ -61,6 +63,18 @@ NODES = (  # (name, module)
 )
 
 
+def domain_id(text: str) -> int:
+    """A ROS domain id, checked before anything starts: 0..232 (Fast DDS on Linux: the ports of higher ids
+    pass 65535)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= v <= MAX_DOMAIN_ID:
+        raise argparse.ArgumentTypeError(f"a ROS domain id is 0..{MAX_DOMAIN_ID}, got {v}")
+    return v
+
+
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path, dynamic scenarios (default: %(default)s)")
@@ -79,7 +93,8 @@ def build_parser():
     p.add_argument("--video", type=Path, default=None, metavar="FILE",
                    help="also write a video of the run from the bag (bag.py video: .webm, .mp4, .avi; 4x real time)")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures from the bag")
-    p.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS domain (default: a free one, leased and printed)")
+    p.add_argument("--domain-id", type=domain_id, default=None, metavar="N",
+                   help="ROS domain, 0-232 (default: a free one, leased and printed)")
     p.add_argument("--step-timeout", type=_positive, default=20.0, metavar="S",
                    help="wall seconds a node may take to answer one step before the run stops (default: %(default)s)")
     p.add_argument("--latency-steps", type=nonneg(int), default=None, metavar="N",
@@ -99,6 +114,7 @@ def build_parser():
 
 
 EXIT_INCOMPLETE_BAG = 4
+EXIT_BAD_PARAMETER = 2  # what a node exits with when it refuses a parameter (ros_common.run_nodes)
 START_ATTEMPTS = 3
 START_TIMEOUT_S = 30.0
 """A start whose graph does not connect within START_TIMEOUT_S (the plant exits 3 naming the unmatched
@@ -135,6 +151,8 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups
                 return lease, graph
             if graph.status("plant").get("phase") in ("running", "done", "idle"):
                 return lease, graph
+            if EXIT_BAD_PARAMETER in graph.poll().values():
+                return lease, graph  # a node refused its parameters: no retry (the main loop names it, exit 2)
             try:  # block on the plant's exit; between exits, look at its status file
                 status = plant.wait(timeout=0.1)
             except subprocess.TimeoutExpired:
@@ -173,7 +191,7 @@ def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
 
     published, missing = {}, []
     for topic, _, kind, pub, _ in GRAPH_TOPICS:
-        if kind == "clock" or pub not in nodes:
+        if kind in ("clock", "diagnostics") or pub not in nodes:
             continue
         counts = read_status(run_dir / f"status-{pub}.json").get("published")
         if not isinstance(counts, dict):
@@ -190,21 +208,6 @@ def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> tuple[list[str], dict
 
     published, missing = published_counts(run_dir, nodes)
     return missing + shortfall(published, recorded), published
-
-
-def camera_scenario_params(sc) -> dict:
-    """What the camera node needs of the scenario: occluders and camera faults (its parameters)."""
-    out = {}
-    if sc.occluders:
-        out["occluders"] = "[" + ", ".join(repr(float(v)) for o in sc.occluders for v in o.as_list()) + "]"
-        out["occluder_kinds"] = ",".join(o.kind for o in sc.occluders)
-    f = sc.camera_faults
-    if f.active:
-        out["drop_rate"] = float(f.drop_rate)
-        out["fault_seed"] = int(f.seed)
-        if f.bursts:
-            out["drop_bursts"] = "[" + ", ".join(repr(v) for v in f.bursts_flat()) + "]"
-    return out
 
 
 class Graph:
@@ -342,7 +345,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
                        rate=cam_rate, **camera_scenario_params(sc)),
         "detector": dict(common),
-        "ibvs": dict(common, mode=args.controller, scenario=str(sc.source), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
+        # the ibvs node knows nothing of the scenario but z_d(t), as parameters (profiles.sinsum_to_params)
+        "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
@@ -425,6 +429,13 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
                       "(ros2 topic/node/param, scripts/topic.py). Ctrl-C to stop and evaluate.", flush=True)
             if kept_alive:
                 continue
+            refusing = [n for n, st in states.items() if st == EXIT_BAD_PARAMETER]  # ros_common.run_nodes: refused at start-up
+            if refusing:
+                n = refusing[0]
+                refused = [ln for ln in graph.tail(n, 40).splitlines() if "[ERROR]" in ln and "parameter" in ln]
+                print(f"\nrun_graph.py: error: {graph.describe(n)} refused its parameters: "
+                      f"{refused[-1].replace('[ERROR] ', '') if refused else graph.tail(n)}", file=sys.stderr)
+                return 2
             if states["plant"] is not None:
                 if states["plant"] != 0:
                     print(f"\n{graph.describe('plant')} exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)

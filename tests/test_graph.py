@@ -391,7 +391,7 @@ def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
     common = {"use_sim_time": "true", "graph_nodes": nodes, "scenario": SHORT}
     procs = [NodeProcess("flatservo_sim.plant_node", env, tmp_path, dict(common, start_timeout_s=8.0, duration=2.0)),
              NodeProcess("flatservo_vision.camera_node", env, tmp_path, {"use_sim_time": "true", "graph_nodes": nodes}),
-             NodeProcess("flatservo_control.ibvs_node", env, tmp_path, dict(common, duration=2.0)),
+             NodeProcess("flatservo_control.ibvs_node", env, tmp_path, {"use_sim_time": "true", "graph_nodes": nodes, "duration": 2.0}),
              NodeProcess("flatservo_control.controller_node", env, tmp_path, {"use_sim_time": "true", "graph_nodes": nodes})]
     try:
         rc = procs[0].proc.wait(timeout=60)

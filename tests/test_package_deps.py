@@ -116,3 +116,56 @@ def test_bootstrap_installs_every_package_in_order():
     import bootstrap
 
     assert tuple(bootstrap.PACKAGES) == ORDER
+
+
+SIMULATED_WORLD = ("flatservo_common.scenario", "flatservo_common.occlusion", "flatservo_common.wind", "flatservo_sim",
+                   "flatservo_vision.scene")
+"""Modules that describe the simulated world (scenarios, camera faults and occluders, wind, the rendered
+scene): what a real camera or vehicle does not have."""
+
+
+def module_imports(path: Path) -> set[str]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            base = node.module if node.level == 0 else f"{path.parent.name}.{node.module}"
+            out |= {base} | {f"{base}.{a.name}" for a in node.names}
+    return out
+
+
+def test_the_control_side_imports_nothing_of_the_simulated_world():
+    """flatservo_control (every module) and the detector (node and core) must run behind a real camera
+    and vehicle: no scenario, camera fault, occluder, wind or scene module, directly or through a
+    flatservo module they import (followed transitively)."""
+    start = [*sorted((ROOT / "src" / "flatservo_control" / "flatservo_control").glob("*.py")),
+             ROOT / "src" / "flatservo_vision" / "flatservo_vision" / "detector_node.py",
+             ROOT / "src" / "flatservo_vision" / "flatservo_vision" / "detector.py"]
+
+    def path_of(module: str):
+        parts = module.split(".")
+        if not parts[0].startswith("flatservo_"):
+            return None
+        for n in (len(parts), len(parts) - 1):  # a module, or a name imported from one
+            if n < 2:
+                continue
+            f = ROOT / "src" / parts[0] / Path(*parts[:n]).with_suffix(".py")
+            if f.exists():
+                return f
+        return None
+
+    seen, todo, bad = set(), [(f, f.name) for f in start], []
+    while todo:
+        f, via = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        for m in module_imports(f):
+            if any(m == w or m.startswith(w + ".") for w in SIMULATED_WORLD):
+                bad.append(f"{via} imports {m}")
+            g = path_of(m)
+            if g is not None and g not in seen:
+                todo.append((g, f"{via} -> {g.name}"))
+    assert not bad, bad
+    assert len(seen) > 15  # the walk followed the imports (not an empty pass)

@@ -20,6 +20,8 @@ from pathlib import Path
 import pytest
 
 from flatservo_common.ros_conv import stamp_to_ns
+from flatservo_common.scenario import load_scenario
+from flatservo_sim.scenario_params import ibvs_altitude_params
 from ros_helpers import NodeProcess, RosTestContext
 
 pytestmark = pytest.mark.slow
@@ -113,7 +115,8 @@ def test_ibvs_and_controller_replay_match_the_recorded_streams(mode, tmp_path):
     cmds = recorded(bag, "/controller/command", AccelStamped)
     assert len(refs) == len(cmds) == 6 * 200 + 1
     params = {"use_sim_time": "true", "mode": mode}
-    got = run_replay(tmp_path, bag, [("flatservo_control.ibvs_node", dict(params, scenario=str(SCENARIO), duration=6.0)),
+    z_d = ibvs_altitude_params(load_scenario(str(SCENARIO)))  # the scenario's z_d(t), as run_graph gives it
+    got = run_replay(tmp_path, bag, [("flatservo_control.ibvs_node", dict(params, **z_d, duration=6.0)),
                            ("flatservo_control.controller_node", params)],
                      {"/ibvs/reference": JointTrajectory, "/controller/command": AccelStamped},
                      ["/quad/odom", "/vision/target", "/camera/camera_info"], ["/quad/odom=2", "/vision/target=1", "/camera/camera_info=1"],

@@ -18,10 +18,14 @@ QUAD_ODOM = "/quad/odom"
 CAR_ODOM = "/car/odom"
 IMAGE = "/camera/image_raw"
 CAMERA_INFO = "/camera/camera_info"
+FRAME_DROPPED = "/camera/frame_dropped"
 TARGET = "/vision/target"
 VISION_STATUS = "/vision/status"
 REFERENCE = "/ibvs/reference"
 COMMAND = "/controller/command"
+DIAGNOSTICS = "/diagnostics"
+ANY_NODE = "*"
+"""Publisher of /diagnostics: every node (ros_common.Diagnostics)."""
 
 GRAPH_TOPICS = (
     # topic, type, QoS kind, publisher, subscribers (besides the recorder)
@@ -30,10 +34,14 @@ GRAPH_TOPICS = (
     (CAR_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
     (IMAGE, "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
     (CAMERA_INFO, "sensor_msgs/msg/CameraInfo", "image", "camera", ("detector", "ibvs")),
+    (FRAME_DROPPED, "std_msgs/msg/Header", "state", "camera", ("ibvs",)),
     (TARGET, "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
     (VISION_STATUS, "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
     (REFERENCE, "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),
     (COMMAND, "geometry_msgs/msg/AccelStamped", "state", "controller", ("plant",)),
+    # every node's health, 1 Hz + level changes (wall clock): recorded, but monitoring -- neither in the
+    # start-up check nor in the bag's completeness check (a keep-last writer that never blocks a node)
+    (DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", "diagnostics", ANY_NODE, ()),
 )
 _BY_TOPIC = {row[0]: row for row in GRAPH_TOPICS}
 
@@ -58,7 +66,7 @@ def expected_pairs(graph_nodes) -> list[tuple[str, str, str]]:
     nodes = set(graph_nodes)
     out = []
     for topic, _, kind, pub, subs in GRAPH_TOPICS:
-        if kind == "clock" or pub not in nodes:
+        if kind in ("clock", "diagnostics") or pub not in nodes:
             continue
         for s in subs + (RECORDER,):
             if s in nodes:

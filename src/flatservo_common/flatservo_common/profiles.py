@@ -49,6 +49,30 @@ class SinusoidSum:
         return out
 
 
+PROFILE_PARAM_FIELDS = ("offset", "slope", "amp", "w", "phase")
+"""A SinusoidSum as flat parameters PREFIX_offset, PREFIX_slope [number] and PREFIX_amp, PREFIX_w,
+PREFIX_phase [arrays of one length, a term each]: how the ibvs node takes z_d(t) (eq. 3-5's reference)."""
+
+
+def sinsum_to_params(f: SinusoidSum, prefix: str) -> dict:
+    """{PREFIX_offset: ..., PREFIX_amp: [...], ...} of f (inverse: sinsum_from_params)."""
+    return {f"{prefix}_offset": float(f.offset), f"{prefix}_slope": float(f.slope),
+            f"{prefix}_amp": [float(k.amp) for k in f.terms], f"{prefix}_w": [float(k.w) for k in f.terms],
+            f"{prefix}_phase": [float(k.phase) for k in f.terms]}
+
+
+def sinsum_from_params(offset: float, slope: float, amp, w, phase) -> SinusoidSum:
+    """A SinusoidSum from sinsum_to_params' values; ValueError if the arrays differ in length or a
+    value is not finite."""
+    amp, w, phase = list(amp), list(w), list(phase)
+    if not len(amp) == len(w) == len(phase):
+        raise ValueError(f"amp, w and phase must have one value per term: got {len(amp)}, {len(w)} and {len(phase)}")
+    vals = [offset, slope, *amp, *w, *phase]
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
+        raise ValueError(f"every value must be a finite number, got {vals!r}")
+    return SinusoidSum(float(offset), tuple(SineTerm(float(a), float(b), float(c)) for a, b, c in zip(amp, w, phase)), float(slope))
+
+
 @dataclass(frozen=True)
 class Window:
     """Wheel speeds (omega1, omega2) [rad/s] on t_start <= t < t_end."""

@@ -11,6 +11,7 @@ from pathlib import Path
 
 FASTDDS_PROFILE = Path(__file__).resolve().parent / "config" / "fastdds_shm.xml"
 DOMAIN_RANGE = range(1, 102)  # ROS 2 domain ids usable on one host: 0..101 (0 left to the user)
+MAX_DOMAIN_ID = 232  # the highest id whose ports fit in 16 bits (ROS 2 docs, "The ROS_DOMAIN_ID"); 102-214 may meet ephemeral ports
 MALLOC_MMAP_THRESHOLD = 16 * 1024 * 1024
 MALLOC_TRIM_THRESHOLD = 128 * 1024 * 1024
 
@@ -100,7 +101,9 @@ def qos(kind: str):
     image   reliable, keep all — lossless; in lockstep a slow reader throttles the camera (with keep
             last 5 the recorder lost ~1 % of the images while compressing chunks);
     latched reliable, keep last 1, transient local — camera_info-like configuration;
-    clock   best effort, keep last 1 — what rclpy's TimeSource subscribes with.
+    clock   best effort, keep last 1 — what rclpy's TimeSource subscribes with;
+    diagnostics reliable, keep last 100, volatile — /diagnostics (what diagnostic_updater and the
+            aggregator use, deeper): monitoring at 1 Hz, never worth blocking a node for.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -115,6 +118,9 @@ def qos(kind: str):
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
     if kind == "clock":
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    if kind == "diagnostics":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
     raise ValueError(f"unknown QoS kind {kind!r}")
 
 
@@ -151,17 +157,46 @@ class ParameterError(ValueError):
     pass
 
 
-def declare(node, name: str, default, description: str = "", check=None, why: str = ""):
-    """Declare a parameter and validate its value; a bad value raises ParameterError naming it."""
-    from rcl_interfaces.msg import ParameterDescriptor
+ROS_TYPE_NAMES = {bool: "bool", int: "integer", float: "double", str: "string"}
 
-    value = node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
-    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+
+def declare(node, name: str, default, description: str = "", check=None, why: str = ""):
+    """Declare a parameter and validate its value; a bad value raises ParameterError naming it.
+
+    A double parameter takes an integer too (`k1:=20` on the command line, `k1: 20` in a params
+    file: YAML and rcl type a number without a decimal point as an integer, which rclpy alone refuses
+    with InvalidParameterTypeException); it is declared with dynamic typing and converted. Any other
+    wrong type is a ParameterError naming the parameter, the expected type and the value given."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    is_float = isinstance(default, float)
+    is_floats = isinstance(default, list) and bool(default) and all(isinstance(v, float) for v in default)
+    kind = "double array" if is_floats else ROS_TYPE_NAMES.get(type(default), type(default).__name__)
+    try:
+        value = node.declare_parameter(name, default, ParameterDescriptor(description=description,
+                                                                          dynamic_typing=is_float or is_floats)).value
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}: {exc}") from None
+    number = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
+    if is_floats:
+        items = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else None
+        if items is None or not all(number(v) for v in items):
+            raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
+        if not all(isinstance(v, float) for v in items):
+            from rclpy.parameter import Parameter
+
+            node.set_parameters([Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in items])])
+        value = [float(v) for v in items]
+    elif is_float and number(value) and not isinstance(value, float):
+        from rclpy.parameter import Parameter
+
         value = float(value)
+        node.set_parameters([Parameter(name, Parameter.Type.DOUBLE, value)])  # served (ros2 param get/dump) as the double it is
     if type(value) is not type(default) and not (isinstance(default, list)):
-        raise ParameterError(f"parameter '{name}' must be of type {type(default).__name__}, got {value!r}")
+        raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
     if check is not None and not check(value):
-        raise ParameterError(f"parameter '{name}' = {value!r} is refused: {why or 'invalid value'}")
+        raise ParameterError(f"{node.get_name()}: parameter '{name}' = {value!r} is refused: {why or 'invalid value'}")
     return value
 
 
@@ -187,6 +222,10 @@ class GraphReadiness:
         self.policy, self.publish_timeout = policy, timeout
         self.status = StatusFile(path, node.get_name())
         self.published, self.publish_failures = count_publishes(node, policy, timeout, self.status)
+        # after count_publishes: /diagnostics is monitoring, never blocked on (nor in the bag's completeness check)
+        self.diagnostics = Diagnostics(node, self)
+        for name, fn in getattr(node, "diagnostic_sources", lambda: [])():
+            self.diagnostics.add(name, fn)
         self.node, self.name = node, node.get_name()
         self.nodes = [n.strip() for n in raw.split(",") if n.strip()]
         self.pubs, self.subs = node_expectations(self.name, self.nodes)
@@ -228,6 +267,140 @@ class GraphReadiness:
             self.ready = True
             self.timer.cancel()
         return self.ready
+
+
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+"""diagnostic_msgs/DiagnosticStatus levels."""
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
+
+
+class Diagnostics:
+    """The node's health on /diagnostics (diagnostic_msgs/DiagnosticArray, graph_table.DIAGNOSTICS): once a
+    second and at once when a status's level changes (looked at every 0.1 s, steady clock: with
+    use_sim_time a ROS-time timer would stop with the simulation).
+
+    One status per source: `add(name, fn)`, fn() -> (level, message, {key: value}); the status is named
+    'NODE: name' (the node's fully qualified name) with hardware_id the node's namespace or 'flatservo'.
+    Stamped with the node's clock (sim time under use_sim_time), or node.diagnostics_time_ns() if the
+    node has it (the plant and the recorder, which do not run on /clock). Every node has the status
+    'publishing': messages and publish failures per topic and the publish rate
+    over the last period [wall Hz]; WARN while a publish failed in the last period."""
+
+    PERIOD_S = 1.0
+    CHECK_S = 0.1
+
+    def __init__(self, node, readiness=None):
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        from rclpy.clock import Clock, ClockType
+
+        from .graph_table import DIAGNOSTICS
+
+        self.node, self.readiness = node, readiness
+        self._types = (DiagnosticArray, DiagnosticStatus, KeyValue)
+        self.pub = publisher(node, DIAGNOSTICS)
+        self.sources = []
+        self.levels = {}
+        self.published = 0
+        self.fqn = node.get_fully_qualified_name()
+        ns = node.get_namespace().strip("/")
+        self.hardware_id = ns or "flatservo"
+        self._last_pub = -1e9
+        self._last_counts, self._last_failures, self._last_t = {}, {}, None
+        if readiness is not None:
+            self.add("publishing", self._publishing)
+        if hasattr(node, "rejected"):
+            grew = Growth()
+
+            def inputs():
+                n = node.rejected
+                if grew(n, self._period_due()):
+                    return WARN, f"{n} malformed or inconsistent inputs rejected", {"rejected": n}
+                return OK, "inputs well-formed", {"rejected": n}
+
+            self.add("inputs", inputs)
+        self.timer = node.create_timer(self.CHECK_S, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def add(self, name: str, fn) -> None:
+        self.sources.append((name, fn))
+
+    def _publishing(self):
+        import time
+
+        now = time.monotonic()
+        r = self.readiness
+        counts, failures = dict(r.published), dict(r.publish_failures)
+        dt = None if self._last_t is None else now - self._last_t
+        values = {}
+        level, msg = OK, "publishing"
+        for topic in sorted(counts):
+            values[f"{topic} messages"] = counts[topic]
+            if dt:
+                values[f"{topic} rate [Hz wall]"] = round((counts[topic] - self._last_counts.get(topic, 0)) / dt, 2)
+            if failures.get(topic):
+                values[f"{topic} publish failures"] = failures[topic]
+                if failures[topic] > self._last_failures.get(topic, 0):
+                    level, msg = WARN, f"publish failing on {topic} (a reader not keeping up)"
+        if self._period_due(now):
+            self._last_counts, self._last_failures, self._last_t = counts, failures, now
+        return level, msg, values
+
+    def _period_due(self, now=None) -> bool:
+        import time
+
+        return (time.monotonic() if now is None else now) - self._last_pub >= self.PERIOD_S
+
+    def check(self, force: bool = False) -> bool:
+        """Publish if a level changed or a period passed (or force). -> published."""
+        import time
+
+        now = time.monotonic()
+        try:
+            statuses = [(name, *fn()) for name, fn in self.sources]
+        except Exception as exc:  # a status must never take the node down
+            statuses = [("diagnostics", ERROR, f"a status failed: {exc!r}", {})]
+        changed = any(self.levels.get(name) != level for name, level, _, _ in statuses)
+        if not (force or changed or self._period_due(now)):
+            return False
+        DiagnosticArray, DiagnosticStatus, KeyValue = self._types
+        arr = DiagnosticArray()
+        t_ns = self.node.diagnostics_time_ns() if hasattr(self.node, "diagnostics_time_ns") else None
+        if t_ns is None:
+            arr.header.stamp = self.node.get_clock().now().to_msg()
+        else:  # a node off the sim clock (plant, recorder) stamps its reports in sim time too: one time line in the bag
+            arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+        for name, level, message, values in statuses:
+            st = DiagnosticStatus(level=bytes([level]), name=f"{self.fqn.lstrip('/')}: {name}", message=str(message),
+                                  hardware_id=self.hardware_id)
+            st.values = [KeyValue(key=str(k), value=_fmt(v)) for k, v in values.items()]
+            arr.status.append(st)
+            self.levels[name] = level
+        self._last_pub = now
+        try:
+            self.pub.publish(arr)
+            self.published += 1
+        except Exception:  # a context shutting down: monitoring is never worth a crash
+            return False
+        return True
+
+
+class Growth:
+    """grew(count, period_due) -> True while count has grown since the last period's end (WARN for a period
+    after a new rejection, clamp, drop ...)."""
+
+    def __init__(self):
+        self.base, self.seen = 0, 0
+
+    def __call__(self, count, period_due: bool) -> bool:
+        out = count > self.base
+        if period_due:
+            self.base = count
+        return out
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "nan" if v != v else f"{v:.6g}"
+    return str(v)
 
 
 EXIT_PUBLISH_FAILED = 5
@@ -362,17 +535,22 @@ def write_status(node, phase: str = "exited", cpu_s: float | None = None, proces
 
 def declare_double_array(node, name: str, description: str = "") -> list:
     """A double-array parameter that may be left unset (-> []). rclpy cannot type an empty default
-    (it becomes a byte array and refuses `-p name:=[1.0, 2.0]`), so it is declared by type."""
+    (it becomes a byte array and refuses `-p name:=[1.0, 2.0]`), so it is declared without one. Integers
+    in it (`[1, 2.5]` is a double array for YAML, `[1, 2]` an integer array) are taken as doubles;
+    anything else is a ParameterError naming the parameter."""
     from rcl_interfaces.msg import ParameterDescriptor
-    from rclpy.exceptions import ParameterUninitializedException
-    from rclpy.parameter import Parameter
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(description=description))
-    try:
-        value = node.get_parameter(name).value
-    except ParameterUninitializedException:
+    try:  # no default, any type: what was given is checked here
+        value = node.declare_parameter(name, None, ParameterDescriptor(description=description, dynamic_typing=True)).value
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        raise ParameterError(f"{node.get_name()}: parameter '{name}' must be an array of numbers: {exc}") from None
+    if value is None:
         return []
-    return [float(v) for v in (value or [])]
+    items = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else None
+    if items is None or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+        raise ParameterError(f"{node.get_name()}: parameter '{name}' must be an array of numbers, got {value!r}")
+    return [float(v) for v in items]
 
 
 def declare_nice(node, default: int) -> int:

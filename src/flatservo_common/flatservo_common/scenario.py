@@ -5,7 +5,8 @@ refused with a ScenarioError naming the file, the key and the reason. Schema (se
 scenarios/paper-4.2.yaml for a commented example):
 
     name: str                      model: dynamic | kinematic        duration: s (> 0)
-    altitude:   {offset: m, slope: m/s, terms: [{amp, w | w_pi, phase}]}   # z_d(t)
+    altitude:   {offset: m, slope: m/s, terms: [{amp, w | w_pi, phase}]}   # z_d(t), inside the geofence
+                                   # (geofence.py: >= 2.95 m with the default car, <= 120 m) all the run
     quad_initial: {x, y, z, psi}    car_initial: {x, y, theta}
     wheels: {windows: [{t_start, t_end, omega1: SUM, omega2: SUM}]} | {table: [[t, w1, w2], ...]}
     motion: {windows: [{t_start, t_end, v: SUM, omega: SUM}]} | {table: [[t, v, omega], ...]}
@@ -30,6 +31,7 @@ from pathlib import Path
 import yaml
 
 from .car_model import CarGeometry
+from .geofence import altitude_floor, check_profile
 from .occlusion import OCCLUDER_KINDS, CameraFaults, Occluder
 
 from .profiles import SineTerm, SinusoidSum, WheelProfile, Window
@@ -289,6 +291,9 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         r.fail("model", f"expected 'dynamic' or 'kinematic', got {model!r}")
     duration = r.number(data, "", "duration", positive=True)
     alt = r.sinsum(data["altitude"], "altitude")
+    why = check_profile(alt, duration, altitude_floor())  # the geofence's floor: the envelope's 2 m, the car's roof + clearance
+    if why:
+        r.fail("altitude", why)
     q = r.mapping(data["quad_initial"], "quad_initial", {"x", "y", "z", "psi"}, ("x", "y", "z"))
     quad0 = (r.number(q, "quad_initial", "x"), r.number(q, "quad_initial", "y"),
              r.number(q, "quad_initial", "z", nonneg=True), r.number(q, "quad_initial", "psi", 0.0))

@@ -81,6 +81,7 @@ class ClassicLoop:
     def __init__(self, generator, gains: ClassicGains, hood_height: float = CarGeometry().hood_height):
         self.inner = generator               # a TrajectoryGenerator: its ibvs, climb, smoother, t_meas
         self.ibvs, self.climb, self.smoother = generator.ibvs, generator.climb, generator.smoother
+        self.fence = generator.fence
         self.k = gains
         self.hood_height = hood_height
         self.screw = None                    # (v_x, v_y, omega_z) in the camera frame, psi of its frame
@@ -107,6 +108,7 @@ class ClassicLoop:
         off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))
         if off[0] or self.climb.active:
             zd = tuple(a + b for a, b in zip(zd, off))
+        zd = self.fence.apply(zd)  # the geofence's floor and ceiling (flatservo_common.geofence)
         self.vz_cmd = zd[1]
         state, pva, sigma = self.ibvs.tracker.step(t)  # the target-loss state and estimate (P, v_P, a_P) at t
         vxw = vyw = axw = ayw = psi_dot = 0.0

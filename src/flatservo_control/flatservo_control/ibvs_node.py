@@ -37,9 +37,17 @@ Camera: the intrinsics come from /camera/camera_info, the one source (the node w
 one before it starts the generator; later ones that differ are refused and counted; none within
 detection_timeout_s of the first odometry stops the node, exit 3); the desired image point follows
 from them (ibvs.desired_px). Detections carry the blob area (point.z) for the partial-hood check. The pipeline latency
-(latency_steps) is passed to the target-loss timeouts. In lockstep the frames the scenario's camera
-faults drop (occlusion.CameraFaults, a function of the stamp) are not waited for: the camera node
-drops the same ones.
+(latency_steps) is passed to the target-loss timeouts. A frame the camera lost (a fault) is announced
+on /camera/frame_dropped (std_msgs/Header stamped with the frame's slot): in lockstep its detection is
+not waited for; a camera that simply stops publishing is the target-loss mode's business (and, in
+lockstep, the stall watchdog's).
+
+Nothing here describes the simulated world: the desired altitude z_d(t) (eq. 3-5) is parameters
+(altitude_offset, altitude_slope, altitude_amp/w/phase: profiles.sinsum_from_params; run_graph fills
+them from the scenario), the target's geometry is parameters (target_hood_height, target_hood_area,
+target_roof_height). The altitude geofence (flatservo_common.geofence): a z_d(t) that leaves
+[altitude_floor, altitude_ceiling] during the run (unbounded: ever) is refused at declaration (exit 2),
+and every commanded altitude (z_d plus the search climb) is clamped into it at run time, counted.
 """
 from __future__ import annotations
 
@@ -48,14 +56,18 @@ import time
 from collections import deque
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAMERA_INFO, QUAD_ODOM, REFERENCE, TARGET
+from flatservo_common.geofence import (
+    MAX_ALTITUDE_M, MIN_ALTITUDE_M, ROOF_CLEARANCE_M, AltitudeFence, altitude_floor, check_profile,
+)
+from flatservo_common.graph_table import CAMERA_INFO, FRAME_DROPPED, QUAD_ODOM, REFERENCE, TARGET
 from flatservo_common.car_model import CarGeometry
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, decode_point_stamped, finite_or_nan
-from flatservo_common.occlusion import CameraFaults
-from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, nonneg, positive, run_node
+from flatservo_common.profiles import sinsum_from_params
+from flatservo_common.ros_common import (
+    publisher, subscription, ParameterError, declare, declare_double_array, nonneg, positive, run_node,
+)
 from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
-from flatservo_common.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
 from flatservo_vision.camera import FrameSchedule
 from flatservo_vision.ros_image import RepeatedMessage, camera_from_info
@@ -80,7 +92,6 @@ class IBVSNode(Node):
         super().__init__("ibvs")
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
-        name = d("scenario", "paper-4.2", "scenario (for the altitude profile z_d(t))")
         self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
         cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
         self.latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
@@ -92,22 +103,47 @@ class IBVSNode(Node):
         self.hold = None  # sync=latest: the frame stamp whose detection the held references wait for
         self.sync = d("sync", "stamps", "stamps: wait for each due detection (lockstep); latest: use what has arrived (realtime)",
                       lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
-        use_faults = d("scenario_faults", True, "lockstep: do not wait for the frames the scenario's camera faults drop")
         self.meas_sigma = d("meas_sigma_px", DETECTOR_SIGMA_PX, "the detector's nominal noise [px, 1 sigma] (improved's "
                             "target estimator; noisier detections are learnt from the innovations)", positive, "> 0")
         k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
         k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
+        # the target: what the node knows of the car it follows (its geometry; not the simulated world)
+        geom = CarGeometry()
+        self.hood_height = d("target_hood_height", geom.hood_height, "height of the tracked point (hood centre) above "
+                             "the ground [m] (the depth Z = z - this, eq. 8-12)", positive, "> 0")
+        self.hood_area = d("target_hood_area", geom.hood_area, "area of the hood [m^2] (the partial-hood check)", positive, "> 0")
+        roof = d("target_roof_height", geom.roof_height, "the car's roof height [m] (the altitude floor keeps "
+                 f"{ROOF_CLEARANCE_M:g} m above it)", nonneg, ">= 0")
+        # z_d(t) (eq. 3-5's reference): offset + slope t + sum amp_i sin(w_i t + phase_i)
+        z_off = d("altitude_offset", 5.0, "z_d(t): offset [m]", lambda v: math.isfinite(v), "finite")
+        z_slope = d("altitude_slope", 0.0, "z_d(t): slope [m/s]", lambda v: math.isfinite(v), "finite")
+        z_terms = [declare_double_array(self, f"altitude_{k}", f"z_d(t): the sinusoids' {what}, one per term")
+                   for k, what in (("amp", "amplitudes [m]"), ("w", "angular rates [rad/s]"), ("phase", "phases [rad]"))]
+        floor = d("altitude_floor", altitude_floor(roof), "geofence: no commanded altitude below this [m] "
+                  f"(default max({MIN_ALTITUDE_M:g} m, roof + {ROOF_CLEARANCE_M:g} m))", positive, "> 0")
+        ceiling = d("altitude_ceiling", MAX_ALTITUDE_M, "geofence: no commanded altitude above this [m]",
+                    lambda v: positive(v) and v > floor, "> altitude_floor")
+        if floor < altitude_floor(roof):
+            raise ParameterError(f"{self.get_name()}: parameter 'altitude_floor' = {floor!r} is refused: below the safe minimum "
+                                 f"{altitude_floor(roof):g} m (max({MIN_ALTITUDE_M:g} m, target_roof_height + {ROOF_CLEARANCE_M:g} m))")
         try:
             import dataclasses
 
             from .gains import IBVSGains
             self.mode = dataclasses.replace(mode_config(mode), ibvs_gains=IBVSGains(k1, k2))
-            sc = load_scenario(name)
-            self.alt = sc.altitude
-            self.faults = sc.camera_faults if use_faults else CameraFaults()
-        except (ScenarioError, GainError) as exc:
-            raise ParameterError(str(exc)) from None
-        self.camera, self.car = None, CarGeometry()  # the intrinsics: from /camera/camera_info (one source)
+            self.alt = sinsum_from_params(z_off, z_slope, *z_terms)
+        except (ValueError, GainError) as exc:
+            what = str(exc) if isinstance(exc, GainError) else f"parameters 'altitude_*': {exc}"
+            raise ParameterError(f"{self.get_name()}: {what}") from None
+        why = check_profile(self.alt, None if dur == -1.0 else dur, floor, ceiling)
+        if why:
+            raise ParameterError(f"{self.get_name()}: parameters 'altitude_*' are refused: {why}")
+        self.fence = AltitudeFence(floor, ceiling)
+        self.dropped_frames = set()  # stamps the camera said it lost (/camera/frame_dropped), not yet consumed
+        self.frames_dropped = 0
+        self.camera = None  # the intrinsics: from /camera/camera_info (one source)
+        self.last_odom_wall = None  # wall time of the newest odometry (/diagnostics: stale inputs)
+        self.state = 0             # the target state (target_loss), as of the newest reference
         self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
         self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
         self.schedule = FrameSchedule(cam_rate)
@@ -128,6 +164,7 @@ class IBVSNode(Node):
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
         subscription(self, TARGET, self.on_target, raw=True)
         subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)
+        subscription(self, FRAME_DROPPED, self.on_dropped, raw=True)
         self._ref_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES)
         self._info = RepeatedMessage()
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
@@ -139,10 +176,48 @@ class IBVSNode(Node):
         self.hold_timer = self.create_timer(max(self.hold_max, 1e-4), self.release_hold, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.hold_timer.cancel()
 
+    def diagnostic_sources(self):
+        """/diagnostics (ros_common.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
+        from flatservo_common.ros_common import ERROR, OK, STALE, WARN, Growth
+
+        clamps, drops = Growth(), Growth()
+
+        def target():
+            if self.gen is None:
+                return WARN, "waiting for /camera/camera_info and the first odometry", {}
+            u, v = self.last_uv
+            us, vs = self.gen.ibvs.desired_px
+            err = math.hypot(u - us, v - vs) if math.isfinite(u) else math.nan
+            name = STATE_NAMES[self.state]
+            level = {"tracking": OK, "predicting": WARN}.get(name, ERROR)
+            period = self.readiness.diagnostics._period_due()
+            lost = drops(self.frames_dropped, period)
+            return (WARN if lost and level == OK else level, f"target {name}" + (" (camera dropping frames)" if lost else ""),
+                    {"target_state": name, "pixel_error_px": err, "t_meas_s": self.gen.t_meas, "frames_dropped": self.frames_dropped,
+                     "latency_steps": self.latency, "sync": self.sync})
+
+        def fence():
+            f = self.fence
+            vals = {"floor_m": f.floor, "ceiling_m": f.ceiling, "clamped_steps": f.clamped, "last_clamped_z_m": f.last}
+            if clamps(f.clamped, self.readiness.diagnostics._period_due()):
+                return WARN, f"altitude setpoint {f.last:.2f} m clamped into [{f.floor:g}, {f.ceiling:g}] m", vals
+            return OK, "altitude setpoints inside the geofence", vals
+
+        def freshness():
+            if self.odom_since is None:
+                return OK, "no odometry yet", {}
+            age = time.monotonic() - self.last_odom_wall
+            if age > 2.0 and (self.k_max is None or self.k_sched < self.k_max):
+                return STALE, f"no /quad/odom for {age:.1f} s (wall)", {"odometry_age_s": round(age, 2)}
+            return OK, "odometry arriving", {"odometry_age_s": round(age, 3)}
+
+        return [("target", target), ("geofence", fence), ("odometry", freshness)]
+
     def grid(self, k):
         return step_stamp_ns(k, self.control_rate)
 
     def on_odom(self, data):
+        self.last_odom_wall = time.monotonic()
         try:
             t = header_stamp_ns(data)
             due = self.schedule.due(t)
@@ -154,8 +229,6 @@ class IBVSNode(Node):
         if self.pose0 is None:
             self.pose0, self.odom_since = pose, time.monotonic()
             self.start_generator()
-        if due and self.faults.dropped(t):  # the camera never publishes this frame
-            due = False
         if due:
             self.poses[t] = pose
             if self.sync == "stamps":
@@ -187,9 +260,9 @@ class IBVSNode(Node):
         if self.gen is not None or self.camera is None or self.pose0 is None:
             return
         pose = self.pose0
-        self.gen = make_generator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.car.hood_height,
-                                  latency_s=self.latency / self.control_rate, hood_area=self.car.hood_area,
-                                  meas_sigma_px=self.meas_sigma)
+        self.gen = make_generator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.hood_height,
+                                  latency_s=self.latency / self.control_rate, hood_area=self.hood_area,
+                                  meas_sigma_px=self.meas_sigma, fence=self.fence)
         self.state = self.gen.ibvs.tracker.state
 
     def on_info_raw(self, data):
@@ -228,6 +301,23 @@ class IBVSNode(Node):
                                    throttle_duration_sec=2.0)
             return False
         return True
+
+    def on_dropped(self, data):
+        """The camera lost the frame of this slot (a fault): its detection will never come."""
+        try:
+            t = header_stamp_ns(data)
+        except CdrError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f"frame_dropped rejected: {exc}", throttle_duration_sec=2.0)
+            return
+        self.frames_dropped += 1
+        if self.sync == "stamps":
+            self.dropped_frames.add(t)
+            self.process()
+        else:
+            self.poses.pop(t, None)
+            if self.hold is not None and t == self.hold:  # nothing to wait for
+                self.release_hold()
 
     def on_target(self, data):
         try:
@@ -273,6 +363,11 @@ class IBVSNode(Node):
                 self.use_arrived(tk)
             while self.frames and self.frames[0] <= tk - lat:
                 tf = self.frames[0]
+                if tf in self.dropped_frames:  # lost by the camera: no measurement (as in-process)
+                    self.dropped_frames.discard(tf)
+                    self.poses.pop(tf, None)
+                    self.frames.popleft()
+                    continue
                 if tf not in self.detections:
                     self.wait_since = self.wait_since or time.monotonic()
                     return  # wait for the detection of frame tf

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from flatservo_common.geofence import MIN_ALTITUDE_M
 from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
 from flatservo_control.target_loss import SEARCHING, TRACKING
 
@@ -22,7 +23,7 @@ SPEED_MARGIN_MPS = 1.5
 SAFETY_ENVELOPE = (  # (metric, "<=" | "<" | ">=", bound): docs/conventions.md, tests/test_safety_fuzz.py
     ("max_tilt_deg", "<=", TILT_LIMIT_DEG + TILT_MARGIN_DEG),
     ("rotor_saturation_fraction", "<", 0.01),
-    ("min_altitude_m", ">=", 2.0),
+    ("min_altitude_m", ">=", MIN_ALTITUDE_M),
     ("max_speed_mps", "<=", V_MAX_MPS + SPEED_MARGIN_MPS),
 )
 """The safety envelope: the reference's tilt limit + 8 deg (the controller's own correction and a

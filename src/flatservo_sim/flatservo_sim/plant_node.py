@@ -164,6 +164,25 @@ class PlantNode(Node):
         if self.pacing == "realtime":
             self.published_at.append(time.monotonic_ns())
 
+    def diagnostics_time_ns(self):
+        """/diagnostics stamps: the simulation's time (the plant is the clock's source, not on /clock)."""
+        return step_stamp_ns(self.k, self.control_rate)
+
+    def diagnostic_sources(self):
+        """/diagnostics: sim time and steps; realtime: deadline misses and overruns (WARN for a period after one)."""
+        from flatservo_common.ros_common import OK, WARN, Growth
+
+        late = Growth()
+
+        def stepping():
+            vals = {"step": self.k, "t_s": self.k / self.control_rate, "pacing": self.pacing, "deadline_misses": self.misses,
+                    "overruns": self.overruns, "rejected_commands": self.rejected}
+            if late(self.misses + self.overruns, self.readiness.diagnostics._period_due()):
+                return WARN, "missing control deadlines", vals
+            return OK, f"{self.pacing}, t = {self.k / self.control_rate:.2f} s", vals
+
+        return [("simulation", stepping)]
+
     def watchdog(self):
         if not self.started:
             if self.readiness.nodes:  # the graph's start-up check (graph_table.py): no grace sleep

@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, QUAD_ODOM
+from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
 from flatservo_common.msg_cdr import decode_odometry
@@ -41,10 +41,11 @@ def _rosbags_qos(kind: str):
     """The offered QoS written into metadata.yaml for a QoS kind of ros_common.qos."""
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-    keep_last = kind in ("clock", "latched")
+    keep_last = kind in ("clock", "latched", "diagnostics")
     rel = QosReliability.BEST_EFFORT if kind == "clock" else QosReliability.RELIABLE
     inf = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
-    return Qos(history=QosHistory.KEEP_LAST if keep_last else QosHistory.KEEP_ALL, depth=1 if keep_last else 0, reliability=rel,
+    depth = 100 if kind == "diagnostics" else 1 if keep_last else 0
+    return Qos(history=QosHistory.KEEP_LAST if keep_last else QosHistory.KEEP_ALL, depth=depth, reliability=rel,
                durability=QosDurability.TRANSIENT_LOCAL if kind == "latched" else QosDurability.VOLATILE,
                deadline=inf, lifespan=inf, liveliness=QosLiveliness.AUTOMATIC, liveliness_lease_duration=inf,
                avoid_ros_namespace_conventions=False)
@@ -81,6 +82,21 @@ def set_chunk_compressor(storage, kind: str, level: int) -> None:
 
 
 class RecorderNode(Node):
+    def diagnostics_time_ns(self):
+        """/diagnostics stamps: the newest recorded stamp (the recorder records /clock, it does not run on it)."""
+        return self.last_stamp_ns
+
+    def diagnostic_sources(self):
+        """/diagnostics: messages written per topic, rejected ones (WARN)."""
+        from flatservo_common.ros_common import OK, WARN
+
+        def bag():
+            vals = {f"{t} messages": n for t, n in self.counts.items()}
+            vals["rejected"] = self.rejected
+            return (WARN, f"{self.rejected} messages rejected", vals) if self.rejected else (OK, "recording", vals)
+
+        return [("bag", bag)]
+
     def __init__(self):
         super().__init__("recorder")
         bag = declare(self, "bag", "", "rosbag2 directory to create (must not exist)", lambda v: len(v) > 0, "non-empty")
@@ -110,6 +126,7 @@ class RecorderNode(Node):
         write_metadata(Path(bag), metadata_dict(f"{Path(bag).name}.mcap", [], [], 0, 0, {"flatservo": meta}))
         self._chunks = 0
         self.counts = {}
+        self.last_stamp_ns = 0
         self.rejected = 0
         for topic, msgtype, kind in GRAPH_TOPICS:
             conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
@@ -154,6 +171,8 @@ class RecorderNode(Node):
             return
         self.writer.write(conn, stamp, data)
         self.counts[topic] += 1
+        if topic != DIAGNOSTICS:
+            self.last_stamp_ns = max(self.last_stamp_ns, stamp)
         if self.tf and topic in (QUAD_ODOM, CAR_ODOM):
             self._derive_tf(topic, stamp, data)
         storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel

@@ -13,14 +13,16 @@ message is deserialised only when it is rendered.
 Scenario content the camera needs comes as parameters (run_graph fills them from the scenario):
 `occluders` (drawn over the car, occlusion.Occluder) and the camera faults `drop_rate`,
 `drop_bursts`, `fault_seed` (occlusion.CameraFaults: a dropped frame is never published; which
-frames drop depends only on the stamp, so the ibvs node knows not to wait for them).
+frames drop depends only on the stamp). A dropped frame is announced on /camera/frame_dropped
+(std_msgs/Header stamped with the frame's slot, frame_id the camera's): the ibvs node learns from the
+wire, not from the scenario, that this frame's detection will never come.
 """
 from __future__ import annotations
 
 import bisect
 from collections import deque
 
-from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, IMAGE, QUAD_ODOM
+from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
@@ -31,6 +33,7 @@ from flatservo_common.ros_conv import pose_from_odometry_tuples
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo
+from std_msgs.msg import Header
 
 from .camera import FrameSchedule, PinholeCamera
 from .ros_image import camera_info_msg
@@ -83,12 +86,29 @@ class CameraNode(Node):
         self.rejected = 0
         self.pub_img = publisher(self, IMAGE)
         self.pub_info = publisher(self, CAMERA_INFO)
+        self.pub_dropped = publisher(self, FRAME_DROPPED)
         subscription(self, CAR_ODOM, self.on_car, raw=True)
         subscription(self, QUAD_ODOM, self.on_quad, raw=True)
         info = camera_info_msg(self.cam, CameraInfo().header, CameraInfo)
         info.header.frame_id = self.frame_id
         self._info_cdr = StampPatcher(serialize_message(info))  # the same every frame but for the stamp
+        self._dropped_cdr = StampPatcher(serialize_message(Header(frame_id=self.frame_id)))
         self.get_logger().info(f"rendering {w}x{h} {self.encoding} at {self.rate:g} Hz of pose time")
+
+    def diagnostic_sources(self):
+        """/diagnostics: frames rendered and lost (WARN for a period after a drop), frames waiting for their car pose."""
+        from flatservo_common.ros_common import OK, WARN, Growth
+
+        drops = Growth()
+
+        def frames():
+            vals = {"frames": self.frames, "frames_dropped": self.frames_dropped, "waiting_for_car_pose": len(self.pending),
+                    "rate_hz": self.rate, "encoding": self.encoding}
+            if drops(self.frames_dropped, self.readiness.diagnostics._period_due()):
+                return WARN, f"dropping frames ({self.frames_dropped} so far)", vals
+            return OK, f"{self.frames} frames", vals
+
+        return [("frames", frames)]
 
     def stamp(self, data):
         try:
@@ -117,8 +137,9 @@ class CameraNode(Node):
         t = self.stamp(data)
         if t is None or not self.schedule.due(t):
             return
-        if self.faults.dropped(t):  # a camera fault: this frame never exists
+        if self.faults.dropped(t):  # a camera fault: this frame never exists -- said on the wire
             self.frames_dropped += 1
+            self.pub_dropped.publish(self._dropped_cdr.encode(t))
             return
         if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
             self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame

@@ -51,6 +51,25 @@ class DetectorNode(Node):
         self._types = (DiagnosticArray, DiagnosticStatus, KeyValue)
         self._Time = type(DiagnosticArray().header.stamp)
 
+    def diagnostic_sources(self):
+        """/diagnostics: the detection counters (as on /vision/status, per frame), WARN while the hood is
+        not visible or images are rejected, ERROR when the camera_info is refused."""
+        from flatservo_common.ros_common import ERROR, OK, WARN, Growth
+
+        rejected = Growth()
+
+        def detection():
+            vals = dict(sorted(self.counts.items()))
+            period = self.readiness.diagnostics._period_due()
+            if self.info_error:
+                return ERROR, self.info_error, vals
+            if rejected(self.counts["rejected"], period):
+                return WARN, "images rejected", vals
+            last = getattr(self, "last_status", None)
+            return (OK if last in (None, VISIBLE) else WARN), f"hood {last or 'no image yet'}", vals
+
+        return [("detection", detection)]
+
     def on_info_raw(self, data):
         if self._info.seen(data):
             return  # the same intrinsics as the last camera_info (only the stamp differs)
@@ -93,6 +112,7 @@ class DetectorNode(Node):
             d = self.det.detect(img, raw.encoding)
             status = d.status
             self.counts[status] += 1
+            self.last_status = status
             if d.visible:
                 u, v, area = d.u, d.v, d.area_px
         except ImageError as exc:

@@ -1,0 +1,34 @@
+"""What each node of the graph is told of a scenario, as its ROS parameters (strings as
+`--ros-args -p NAME:=VALUE` takes them). The simulator's side of the wall: the control and vision
+packages never read a scenario; run_graph and the tests hand them these. No ROS imports."""
+from __future__ import annotations
+
+
+def camera_scenario_params(sc) -> dict:
+    """What the camera node needs of the scenario: occluders and camera faults (its parameters)."""
+    out = {}
+    if sc.occluders:
+        out["occluders"] = "[" + ", ".join(repr(float(v)) for o in sc.occluders for v in o.as_list()) + "]"
+        out["occluder_kinds"] = ",".join(o.kind for o in sc.occluders)
+    f = sc.camera_faults
+    if f.active:
+        out["drop_rate"] = float(f.drop_rate)
+        out["fault_seed"] = int(f.seed)
+        if f.bursts:
+            out["drop_bursts"] = "[" + ", ".join(repr(v) for v in f.bursts_flat()) + "]"
+    return out
+
+
+def ibvs_altitude_params(sc) -> dict:
+    """The scenario's z_d(t) as the ibvs node's altitude_* parameters (empty arrays left out: a
+    command-line `[]` has no type for rclpy)."""
+    from flatservo_common.profiles import sinsum_to_params
+
+    out = {}
+    for k, v in sinsum_to_params(sc.altitude, "altitude").items():
+        if isinstance(v, list):
+            if v:
+                out[k] = "[" + ", ".join(repr(float(a)) for a in v) + "]"
+        else:
+            out[k] = float(v)
+    return out
