@@ -174,7 +174,11 @@ def play(a) -> int:
 
     from flatservo_common.ros_introspect import message_class
 
+    from flatservo_common.graph_table import canonical, namespace_of
+
+    ns = namespace_of(recorded)
     kinds = {t: k for t, _, k in GRAPH_TOPICS}
+    kinds.update({t: kinds.get(canonical(t, ns), "state") for t in recorded})  # /NS/quad/odom: the QoS of /quad/odom
     types = {}
     for t in topics:  # a type without typesupport here (the recorder's derived /tf: tf2_msgs) cannot be published
         try:

@@ -32,6 +32,7 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
+from flatservo_common.frames import CAMERA_OPTICAL  # noqa: E402
 from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET  # noqa: E402
 
 GOLDEN_DIR = ROOT / "tests" / "data" / "golden"
@@ -75,7 +76,7 @@ def add_camera_info(bag: Path) -> int:
     """Rewrite a golden bag made when only the image window kept /camera/camera_info: add a
     camera_info for every frame without one (the frames are the /vision/target stamps), built from
     the run's camera (metadata) exactly as the camera node builds it (ros_image.camera_info_msg,
-    frame camera_optical). The recorded streams are not touched (same messages, same log times).
+    frame camera_optical_frame). The recorded streams are not touched (same messages, same log times).
     -> messages added."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
@@ -92,7 +93,7 @@ def add_camera_info(bag: Path) -> int:
     import numpy as np
 
     def info_msg(stamp):
-        return ts.serialize_cdr(Info(header=Header(stamp=Time(sec=stamp // 10**9, nanosec=stamp % 10**9), frame_id="camera_optical"),
+        return ts.serialize_cdr(Info(header=Header(stamp=Time(sec=stamp // 10**9, nanosec=stamp % 10**9), frame_id=CAMERA_OPTICAL),
                                      height=cam["height"], width=cam["width"], distortion_model=cam["distortion_model"],
                                      d=np.array(cam["d"], float), k=np.array(cam["k"], float), r=np.array(cam["r"], float),
                                      p=np.array(cam["p"], float), binning_x=0, binning_y=0,

@@ -34,7 +34,8 @@ from flatservo_common.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
-from flatservo_common.graph_table import TARGET  # noqa: E402
+from flatservo_common.graph_table import TARGET, in_namespace  # noqa: E402
+from flatservo_common.params_file import ParamsFileError, read_params, write_params_file  # noqa: E402
 from flatservo_common.ros_common import MAX_DOMAIN_ID, DomainLease, read_status, ros_env  # noqa: E402
 from flatservo_sim.evaluation import run_metadata  # noqa: E402
 from flatservo_sim.scenario_params import camera_scenario_params, ibvs_altitude_params  # noqa: E402
@@ -75,6 +76,16 @@ def domain_id(text: str) -> int:
     return v
 
 
+def ros_namespace(text: str) -> str:
+    """A ROS namespace: segments of letters, digits and underscores, each starting with a letter (uav1, fleet/uav1)."""
+    import re
+
+    ns = text.strip("/")
+    if ns and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*", ns):
+        raise argparse.ArgumentTypeError(f"not a ROS namespace: {text!r} (segments of letters, digits, _, starting with a letter)")
+    return ns
+
+
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path, dynamic scenarios (default: %(default)s)")
@@ -106,6 +117,13 @@ def build_parser():
                         "isolated: one process per node; auto: composed in lockstep, split with --realtime (default: %(default)s)")
     p.add_argument("--keep-alive", action="store_true",
                    help="keep the graph up after the scenario ends (ros2 topic/node/param inspection) until Ctrl-C")
+    p.add_argument("--namespace", type=ros_namespace, default=None, metavar="NS",
+                   help="run every node, topic and service under /NS (e.g. uav1: /uav1/quad/odom, /uav1/ibvs); /clock, "
+                        "/tf and /diagnostics stay global (default: the root namespace)")
+    p.add_argument("--params", action="append", default=[], type=Path, metavar="FILE",
+                   help="a ROS 2 parameter file (`--params-file` YAML: NODE: {ros__parameters: {...}}, /** for every node; "
+                        "a `ros2 param dump` output is accepted) over the defaults; repeatable; --param comes last. "
+                        "The run's own parameters are in RUN_DIR/params.yaml")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
                    help="set a node's ROS parameter, e.g. recorder.compression=lz4 or plant.clock_every_steps=4 "
                         "(repeatable; docs/topics.md lists them)")
@@ -135,12 +153,12 @@ class StartError(RuntimeError):
     """The graph's start hung (run_graph exits 1)."""
 
 
-def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups=None):
+def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups=None, namespace: str = ""):
     """Start the graph and wait for the plant to start step 0 (or to fail otherwise, which the main
     loop reports); retry a start that did not connect. -> (lease, graph) of the attempt that stands."""
     for attempt in range(1, START_ATTEMPTS + 1):
         lease, env = env_for()
-        graph = Graph(env, run_dir, params, groups=groups)
+        graph = Graph(env, run_dir, params, groups=groups, namespace=namespace)
         (run_dir / "pids.json").write_text(json.dumps({n: p.pid for n, (p, _) in graph.procs.items()}))
         (run_dir / "graph.json").write_text(json.dumps({"domain_id": lease.domain_id, "attempt": attempt,
                                                         "pids": {n: p.pid for n, (p, _) in graph.procs.items()}}))
@@ -183,17 +201,18 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups
     raise AssertionError("unreachable")
 
 
-def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
+def published_counts(run_dir: Path, nodes, namespace: str = "") -> tuple[dict, list[str]]:
     """{topic: messages sent} from the `published` counts of the nodes' final status files, for the
     topics of graph_table.GRAPH_TOPICS whose publisher is in the graph (/clock is best effort: not
-    checked), and the topics whose publisher left no final status."""
-    from flatservo_common.graph_table import GRAPH_TOPICS
+    checked), and the topics whose publisher left no final status. Topics by their name in `namespace`."""
+    from flatservo_common.graph_table import GRAPH_TOPICS, in_namespace
 
     published, missing = {}, []
     for topic, _, kind, pub, _ in GRAPH_TOPICS:
         if kind in ("clock", "diagnostics") or pub not in nodes:
             continue
         counts = read_status(run_dir / f"status-{pub}.json").get("published")
+        topic = in_namespace(topic, namespace)
         if not isinstance(counts, dict):
             missing.append(f"{topic}: {pub} reported no publish count (no final status file)")
         else:
@@ -201,12 +220,12 @@ def published_counts(run_dir: Path, nodes) -> tuple[dict, list[str]]:
     return published, missing
 
 
-def bag_shortfall(run_dir: Path, nodes, recorded: dict) -> tuple[list[str], dict]:
+def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "") -> tuple[list[str], dict]:
     """Every topic's count in the bag against what its publisher says it published: (problems, [] =
     complete; the publishers' counts, which go into the bag's metadata)."""
     from flatservo_sim.bag_tools import shortfall
 
-    published, missing = published_counts(run_dir, nodes)
+    published, missing = published_counts(run_dir, nodes, namespace)
     return missing + shortfall(published, recorded), published
 
 
@@ -216,25 +235,24 @@ class Graph:
     every node to its process (nodes of one container share it); a container's log is LABEL.log and
     each of its nodes' NODE.log links to it."""
 
-    def __init__(self, env, log_dir: Path, params: dict, groups=None):
+    def __init__(self, env, log_dir: Path, params: dict, groups=None, namespace: str = ""):
         self.env, self.log_dir, self.procs, self.logs, self.labels = env, log_dir, {}, [], {}
+        ns_args = ["-r", f"__ns:=/{namespace}"] if namespace else []  # every node, topic and service under /NAMESPACE
         modules = dict(NODES)
         groups = groups or [(name, [name]) for name, _ in NODES]
+        # every node's parameters in one standard ROS 2 parameter file (what `ros2 param dump` gives back)
+        pfile = log_dir / "params.yaml"
+        write_params_file(pfile, params, namespace)
         for label, members, *nice in groups:
             members = [m for m in members if m in params]
             if not members:
                 continue
             if len(members) == 1:
                 name = members[0]
-                args = [sys.executable, "-m", modules[name], "--ros-args", "-r", f"__node:={name}"]
-                for k, v in params[name].items():
-                    args += ["-p", f"{k}:={v}"]
-            else:
+                args = [sys.executable, "-m", modules[name], "--ros-args", "-r", f"__node:={name}", *ns_args, "--params-file", str(pfile)]
+            else:  # one params file for every node: each takes its own entry (by its fully qualified name)
                 args = [sys.executable, "-m", "flatservo_common.container", *(["--nice", str(nice[0])] if nice else []),
-                        *(modules[m] for m in members), "--ros-args"]
-                for m in members:
-                    for k, v in params[m].items():
-                        args += ["-p", f"{m}:{k}:={v}"]
+                        *(modules[m] for m in members), "--ros-args", *ns_args, "--params-file", str(pfile)]
             log = open(log_dir / f"{label}.log", "w")
             self.logs.append(label)
             proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -326,6 +344,11 @@ class UsageError(ValueError):
     pass
 
 
+RUN_OWNED = ("graph_nodes", "status_file", "timing_file", "bag", "run_metadata")
+"""Parameters run_graph sets for each run (its files, its graph): a params file cannot override them (a
+`ros2 param dump` of an earlier run carries that run's paths)."""
+
+
 def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[dict, dict]:
     """-> (ROS parameters of every node, the run metadata the recorder stores). The scenario's camera
     goes to every node that needs it; --param NODE.NAME=VALUE last (UsageError if malformed)."""
@@ -361,6 +384,18 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         # lockstep: a reader that falls behind slows the graph down, nothing is dropped; realtime: never block
         p["publish_policy"] = "drop" if args.realtime else "block"
         p["publish_timeout_s"] = PUBLISH_TIMEOUT_S
+    for f in args.params:  # ROS 2 parameter files (e.g. a `ros2 param dump` of an earlier run), in order, over the defaults
+        try:
+            given = read_params(Path(f).read_text(), params, args.namespace, source=str(f))
+        except OSError as exc:
+            raise UsageError(f"--params {f}: {exc.strerror or exc}") from None
+        except ParamsFileError as exc:
+            raise UsageError(f"--params: {exc}") from None
+        for node, values in given.items():
+            for k, v in values.items():
+                if k in RUN_OWNED or k.startswith("qos_overrides.") or k == "start_type_description_service":
+                    continue  # this run's own (its files, its graph) and rclpy's read-only ones: kept
+                params[node][k] = v
     for spec in args.param:
         node, _, rest = spec.partition(".")
         key, eq, value = rest.partition("=")
@@ -500,7 +535,7 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
-    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"])
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace)
     record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(format_summary(metrics, sc.targets))
@@ -529,6 +564,7 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    args.namespace = args.namespace or ""
     pacing = "realtime" if args.realtime else "lockstep"
     try:
         sc = load_scenario(args.scenario)
@@ -553,7 +589,7 @@ def main(argv=None) -> int:
         lease = DomainLease(args.domain_id)
         print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
               f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-              f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo {TARGET}", flush=True)
+              f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo {in_namespace(TARGET, args.namespace)}", flush=True)
         return lease, ros_env(lease.domain_id)
 
     interrupted = []
@@ -568,7 +604,7 @@ def main(argv=None) -> int:
     signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
-        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[layout_of(args)])
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[layout_of(args)], args.namespace)
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 1

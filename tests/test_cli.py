@@ -94,7 +94,7 @@ def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, mo
     attempts, released = [], []
 
     class FakeGraph:
-        def __init__(self, env, log_dir, params, groups=None):
+        def __init__(self, env, log_dir, params, groups=None, namespace=""):
             n = len(attempts)
 
             class Proc:

@@ -1,5 +1,6 @@
 """The transform tree of /tf (flatservo_common.frames) against the camera model the renderer uses, and
-the /tf the recorder derives into a bag (check_bag_tf, called by the graph test that records one)."""
+the /tf the recorder derives into a bag (check_bag_tf, called by the graph test that records one).
+REP 103/105 names: base_link, camera_link, camera_optical_frame, prefixed under a namespace."""
 import math
 from pathlib import Path
 
@@ -65,14 +66,14 @@ def check_bag_tf(bag, image_stamps=5):
                 odom[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
             elif conn.topic == "/camera/image_raw":
                 images.append(t)
-    assert static == [((frames.QUAD_BASE, frames.GIMBAL), ((0.0, 0.0, 0.0), frames.IDENTITY))]
+    assert static == [((frames.GIMBAL, frames.CAMERA_OPTICAL), ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)))]  # pi about x
     assert set(odom) <= set(tf)  # every odometry stamp has its transforms
     from flatservo_common.rotations import euler_from_quaternion
 
     checked = 0
     for s in images[:: max(1, len(images) // image_stamps)]:
         links = dict(tf[s])
-        links[(frames.QUAD_BASE, frames.GIMBAL)] = static[0][1]
+        links[(frames.GIMBAL, frames.CAMERA_OPTICAL)] = static[0][1]
         chain = [links[(frames.WORLD, frames.QUAD_BASE)], links[(frames.QUAD_BASE, frames.GIMBAL)],
                  links[(frames.GIMBAL, frames.CAMERA_OPTICAL)]]
         t, q = compose(chain)
@@ -99,3 +100,16 @@ def test_the_foxglove_layout_names_real_topics_and_fields():
     assert used and used <= topics, used - topics
     assert layout["configById"]["3D!scene"]["followTf"] == frames.QUAD_BASE
     assert "/ibvs/reference.points[0].positions[%d]" % REFERENCE_NAMES.index("z") in text
+
+
+def test_frame_names_follow_rep_105_and_take_the_namespace():
+    assert (frames.QUAD_BASE, frames.GIMBAL, frames.CAMERA_OPTICAL) == ("base_link", "camera_link", "camera_optical_frame")
+    assert frames.named(frames.QUAD_BASE, "/uav1") == "uav1/base_link" and frames.named(frames.WORLD, "uav1") == "world"
+    assert frames.named(frames.CAMERA_OPTICAL, "") == "camera_optical_frame"
+    tf = frames.quad_transforms((1.0, 2.0, 5.0), frames.IDENTITY, "uav2") + frames.static_transforms("uav2")
+    assert [(a, b) for a, b, _, _ in tf] == [("world", "uav2/base_link"), ("uav2/base_link", "uav2/camera_link"),
+                                           ("uav2/camera_link", "uav2/camera_optical_frame")]
+    # the optical frame: z along the optical axis (down), x along the heading (image right)
+    q = frames.camera_in_world(frames.IDENTITY)
+    assert np.allclose(frames.rotate(q, (0.0, 0.0, 1.0)), (0.0, 0.0, -1.0))
+    assert np.allclose(frames.rotate(q, (1.0, 0.0, 0.0)), (1.0, 0.0, 0.0))

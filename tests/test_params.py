@@ -60,3 +60,76 @@ def run_graph(*args):
 def test_run_graph_exits_2_naming_a_refused_parameter(args, needle, tmp_path):
     r = run_graph("--duration", "1", "--no-record", *args)
     assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, r.stdout + r.stderr
+
+
+def test_params_file_reading_and_writing(tmp_path):
+    from flatservo_common.params_file import ParamsFileError, dump_params, read_params, typed
+
+    assert typed("true") is True and typed("[1.0, 2.0]") == [1.0, 2.0] and typed("20") == 20 and typed("1e-3") == 0.001
+    assert typed("paper") == "paper" and typed("") == "" and typed('"{\\"a\\": 1}"') == '{"a": 1}' and typed("nan") == "nan"
+    text = dump_params({"ibvs": {"k1": "20", "mode": "paper"}, "controller": {"kx": "[4.0, 6.0, 4.0, 1.0]"}}, "uav1")
+    assert text.startswith("/uav1/ibvs:\n  ros__parameters:\n    k1: 20\n")
+    back = read_params(text, ["ibvs", "controller"], "uav1")
+    assert back == {"ibvs": {"k1": 20, "mode": "paper"}, "controller": {"kx": [4.0, 6.0, 4.0, 1.0]}}
+    nested = ("/**:\n  ros__parameters:\n    use_sim_time: true\n"
+              "/ibvs:\n  ros__parameters:\n    qos_overrides:\n      /clock: {subscription: {depth: 1}}\n")
+    got = read_params(nested, ["ibvs", "plant"])
+    assert got == {"ibvs": {"use_sim_time": True, "qos_overrides./clock.subscription.depth": 1}, "plant": {"use_sim_time": True}}
+    for bad, needle in (("/nobody:\n  ros__parameters: {a: 1}\n", "'/nobody' is not a node of this graph"),
+                        ("/ibvs: {k1: 2}\n", "expected {ros__parameters"), ("[1, 2]", "expected a mapping"),
+                        (": :\n  - [", "not valid YAML")):
+        with pytest.raises(ParamsFileError, match=needle.replace("[", r"\[").replace("{", r"\{")):
+            read_params(bad, ["ibvs"], source="f.yaml")
+
+
+def param_dump(ros, node_name: str) -> str:
+    """What `ros2 param dump NODE` prints (ros2param: list, get, the dotted names nested), from a running node."""
+    import yaml
+    from rclpy.parameter import parameter_value_to_python
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(ros.node, node_name)
+    assert client.wait_for_services(timeout_sec=30), f"{node_name}: no parameter services"
+    fut = client.list_parameters()
+    assert ros.spin_until(fut.done, 30)
+    names = sorted(fut.result().result.names)
+    fut = client.get_parameters(names)
+    assert ros.spin_until(fut.done, 30)
+    tree = {}
+    for name, value in zip(names, fut.result().values):
+        d = tree
+        *path, leaf = name.split(".")
+        for p in path:
+            d = d.setdefault(p, {})
+        d[leaf] = parameter_value_to_python(value)
+    return yaml.dump({f"/{node_name}": {"ros__parameters": tree}}, default_flow_style=False)
+
+
+def test_run_graph_takes_back_what_ros2_param_dump_prints(tmp_path):
+    """Dump a running ibvs node's parameters (as ros2 param dump does), edit one (an integer for a double),
+    hand the file to run_graph --params: the run goes (exit 0) with the edited value in its params.yaml."""
+    import yaml
+
+    from ros_helpers import NodeProcess, RosTestContext
+
+    ros = RosTestContext()
+    node = NodeProcess("flatservo_control.ibvs_node", ros.env, tmp_path, {"mode": "improved"})
+    try:
+        dump = param_dump(ros, "ibvs")
+    finally:
+        node.stop()
+        ros.close()
+    doc = yaml.safe_load(dump)
+    assert doc["/ibvs"]["ros__parameters"]["k1"] == 28.0 and "altitude_offset" in doc["/ibvs"]["ros__parameters"]
+    doc["/ibvs"]["ros__parameters"]["k2"] = 26
+    f = tmp_path / "ibvs.yaml"
+    f.write_text(yaml.safe_dump(doc))
+    run = tmp_path / "run"
+    r = run_graph("--duration", "1", "--record", str(run / "bag"), "--params", str(f), "--quiet")
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    used = yaml.safe_load((run / "params.yaml").read_text())["/ibvs"]["ros__parameters"]
+    assert used["k2"] == 26 and used["k1"] == 28.0 and used["status_file"] == str(run / "status-ibvs.json")  # the run's own kept
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/nobody:\n  ros__parameters: {a: 1}\n")
+    r = run_graph("--duration", "1", "--no-record", "--params", str(bad))
+    assert r.returncode == 2 and "'/nobody' is not a node of this graph" in r.stderr, r.stderr

@@ -97,7 +97,7 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
         # image and camera_info carry the pose's stamp, the same frame_id, and the intrinsics
         assert ros.spin_until(lambda: len(img_stamps) >= 12 and len(info_stamps) >= 12, 10.0), (img_stamps, info_stamps)
         assert [s[0] for s in img_stamps[:12]] == [s[0] for s in info_stamps[:12]] == [k * period for k in range(1, 13)]
-        assert {s[1] for s in img_stamps} == {s[1] for s in info_stamps} == {"camera_optical"}
+        assert {s[1] for s in img_stamps} == {s[1] for s in info_stamps} == {"camera_optical_frame"}
         assert img_stamps[0][2:] == ("rgb8", 1920) and info_stamps[0][2] == (400.0, 0.0, 320.0, 0.0, 400.0, 240.0, 0.0, 0.0, 1.0)
 
         # a malformed image: rows shorter than width * 3

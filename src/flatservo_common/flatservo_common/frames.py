@@ -1,11 +1,19 @@
-"""The coordinate frames of a run as a transform tree (docs/conventions.md), for /tf in the bag. No ROS.
+"""The coordinate frames of a run as a transform tree (docs/conventions.md, REP 103/105), for /tf in the
+bag. No ROS.
 
-    world -> quad/base_link          the quadrotor's odometry pose (ENU, R = Rz(psi) Ry(theta) Rx(phi))
-    quad/base_link -> quad/gimbal    static, identity (the gimbal's mount; /tf_static)
-    quad/gimbal -> camera_optical    the gimbal: it cancels roll and pitch, so camera_optical is x along the
-                                     heading, y to its right, z down, at the quadrotor's position -- the camera
-                                     pose the renderer and eq. 8 use (camera.PinholeCamera.world_to_camera)
-    world -> car/base_link           the car's odometry pose
+    world -> base_link                  the quadrotor's odometry pose (world: the fixed ENU frame, z up,
+                                        the scenario's origin; R = Rz(psi) Ry(theta) Rx(phi))
+    base_link -> camera_link            the gimbal: it cancels roll and pitch, so camera_link is level,
+                                        x along the heading, y left, z up, at the quadrotor's position
+    camera_link -> camera_optical_frame static (/tf_static): pi about x -- REP 103's optical frame of the
+                                        facing-down camera: z forward along the optical axis (down), x right
+                                        in the image (along the heading), y down in the image (to the right
+                                        of the heading); the camera pose the renderer and eq. 8 use
+                                        (camera.PinholeCamera.world_to_camera)
+    world -> car/base_link              the car's odometry pose
+
+Under a namespace (run_graph --namespace uav1) every frame but world is prefixed: uav1/base_link,
+uav1/camera_link, uav1/camera_optical_frame, uav1/car/base_link (named(frame, namespace)).
 
 Quaternions are (x, y, z, w), as geometry_msgs.
 """
@@ -15,7 +23,16 @@ import math
 
 from .rotations import euler_from_quaternion
 
-WORLD, QUAD_BASE, GIMBAL, CAMERA_OPTICAL, CAR_BASE = "world", "quad/base_link", "quad/gimbal", "camera_optical", "car/base_link"
+WORLD, QUAD_BASE, GIMBAL, CAMERA_OPTICAL, CAR_BASE = "world", "base_link", "camera_link", "camera_optical_frame", "car/base_link"
+"""(QUAD_BASE is REP 105's base_link; GIMBAL the camera_link the gimbal stabilises.)"""
+
+
+def named(frame: str, namespace: str = "") -> str:
+    """The frame's id in a namespaced graph: prefixed by the namespace (tf_prefix style), world shared."""
+    ns = namespace.strip("/")
+    return frame if not ns or frame == WORLD else f"{ns}/{frame}"
+
+
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 _FLIP_X = (1.0, 0.0, 0.0, 0.0)  # pi about x: a level frame with z down, y to the right
 
@@ -38,25 +55,31 @@ def rotate(q, v):
 
 
 def camera_in_world(q_body):
-    """Orientation of camera_optical in world: yaw of the body, then z down (the gimbal cancels roll, pitch)."""
+    """Orientation of camera_optical_frame in world: yaw of the body, then z down (the gimbal cancels roll, pitch)."""
+    return quat_mul(level_in_world(q_body), _FLIP_X)
+
+
+def level_in_world(q_body):
+    """Orientation of camera_link in world: the body's yaw alone."""
     yaw = euler_from_quaternion(*q_body)[2]
-    return quat_mul((0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)), _FLIP_X)
+    return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
 
 
 def gimbal_rotation(q_body):
-    """quad/gimbal -> camera_optical: the rotation that takes the body's attitude to the camera's."""
-    return quat_mul(quat_conj(q_body), camera_in_world(q_body))
+    """base_link -> camera_link: the rotation that takes the body's attitude to the level, heading-aligned frame."""
+    return quat_mul(quat_conj(q_body), level_in_world(q_body))
 
 
-def static_transforms():
+def static_transforms(namespace: str = ""):
     """(parent, child, translation, rotation) of /tf_static."""
-    return [(QUAD_BASE, GIMBAL, (0.0, 0.0, 0.0), IDENTITY)]
+    return [(named(GIMBAL, namespace), named(CAMERA_OPTICAL, namespace), (0.0, 0.0, 0.0), _FLIP_X)]
 
 
-def quad_transforms(position, q_body):
+def quad_transforms(position, q_body, namespace: str = ""):
     """(parent, child, translation, rotation) of /tf for one quadrotor odometry sample."""
-    return [(WORLD, QUAD_BASE, tuple(position), tuple(q_body)), (GIMBAL, CAMERA_OPTICAL, (0.0, 0.0, 0.0), gimbal_rotation(q_body))]
+    base = named(QUAD_BASE, namespace)
+    return [(WORLD, base, tuple(position), tuple(q_body)), (base, named(GIMBAL, namespace), (0.0, 0.0, 0.0), gimbal_rotation(q_body))]
 
 
-def car_transforms(position, q):
-    return [(WORLD, CAR_BASE, tuple(position), tuple(q))]
+def car_transforms(position, q, namespace: str = ""):
+    return [(WORLD, named(CAR_BASE, namespace), tuple(position), tuple(q))]

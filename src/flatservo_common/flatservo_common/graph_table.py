@@ -55,9 +55,45 @@ def topic_spec(topic: str) -> tuple[str, str]:
     return msgtype, kind
 
 
+TF, TF_STATIC = "/tf", "/tf_static"
+GLOBAL_TOPICS = (CLOCK, DIAGNOSTICS, TF, TF_STATIC)
+"""Topics that stay global under a namespace (REP 105 / ROS conventions: one clock, one /tf tree with
+prefixed frames, one /diagnostics whose statuses name their node). Every other name of the table is
+the canonical (root-namespace) form of a relative name: `run_graph.py --namespace uav1` puts
+/quad/odom at /uav1/quad/odom."""
+
+
+def relative(topic: str) -> str:
+    """The name a node creates its endpoint with: relative (resolved in the node's namespace) unless global."""
+    return topic if topic in GLOBAL_TOPICS else topic.lstrip("/")
+
+
+def in_namespace(topic: str, namespace: str = "") -> str:
+    """The fully qualified name of a table topic in `namespace` ('' or '/': the root)."""
+    ns = namespace.strip("/")
+    return topic if not ns or topic in GLOBAL_TOPICS else f"/{ns}{topic}"
+
+
+def namespace_of(topics) -> str:
+    """The namespace a bag's topics were recorded in ('' = root), from its odometry topic (QUAD_ODOM)."""
+    for t in topics:
+        if t == QUAD_ODOM:
+            return ""
+        if t.endswith(QUAD_ODOM):
+            return t[: -len(QUAD_ODOM)].strip("/")
+    return ""
+
+
+def canonical(topic: str, namespace: str = "") -> str:
+    """Inverse of in_namespace: /uav1/quad/odom -> /quad/odom (a topic outside the namespace unchanged)."""
+    ns = namespace.strip("/")
+    prefix = f"/{ns}/"
+    return topic[len(prefix) - 1:] if ns and topic.startswith(prefix) else topic
+
+
 READY_TOPIC = "/flatservo/ready"
 """std_msgs/String, reliable + transient local: each node's start-up status ("NAME ready" or
-"NAME waiting: pair, pair ..."), which the plant waits on."""
+"NAME waiting: pair, pair ..."), which the plant waits on (relative: one per namespaced graph)."""
 
 
 def expected_pairs(graph_nodes) -> list[tuple[str, str, str]]:

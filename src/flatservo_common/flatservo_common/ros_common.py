@@ -127,7 +127,7 @@ def qos(kind: str):
 # ---- parameters ----------------------------------------------------------------------------------
 def publisher(node, topic: str):
     """node's publisher of a topic of the table (graph_table.GRAPH_TOPICS): type and QoS from the table."""
-    from .graph_table import topic_spec
+    from .graph_table import relative, topic_spec
     from .ros_introspect import message_class
 
     from rclpy.event_handler import PublisherEventCallbacks
@@ -136,20 +136,20 @@ def publisher(node, topic: str):
     # no QoS-event handlers (rclpy's default: an incompatible-QoS warning): the table fixes every graph
     # pair's QoS, a foreign endpoint with an incompatible QoS is warned about on its own side, and each
     # handler is an entity every wake-up of the executor has to look at (~3 us a handler in Python)
-    return node.create_publisher(message_class(msgtype), topic, qos(kind),
+    return node.create_publisher(message_class(msgtype), relative(topic), qos(kind),
                                  event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
 def subscription(node, topic: str, callback, raw: bool = False):
     """node's subscription to a topic of the table: type and QoS from the table; raw=True hands the
     callback the CDR bytes (deserialise only what is used)."""
-    from .graph_table import topic_spec
+    from .graph_table import relative, topic_spec
     from .ros_introspect import message_class
 
     from rclpy.event_handler import SubscriptionEventCallbacks
 
     msgtype, kind = topic_spec(topic)
-    return node.create_subscription(message_class(msgtype), topic, callback, qos(kind), raw=raw,
+    return node.create_subscription(message_class(msgtype), relative(topic), callback, qos(kind), raw=raw,
                                     event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
@@ -211,7 +211,7 @@ class GraphReadiness:
     def __init__(self, node):
         from std_msgs.msg import String
 
-        from .graph_table import READY_TOPIC, node_expectations
+        from .graph_table import READY_TOPIC, node_expectations, relative
 
         raw = declare(node, "graph_nodes", "", "comma-separated nodes of this graph (start-up check; '' = none)")
         path = declare(node, "status_file", "", "JSON status file for run_graph: phase, progress, publish counts at exit ('' = none)")
@@ -235,20 +235,24 @@ class GraphReadiness:
         if self.nodes:
             from rclpy.clock import Clock, ClockType
 
-            self.pub = node.create_publisher(String, READY_TOPIC, qos("latched"))
+            self.pub = node.create_publisher(String, relative(READY_TOPIC), qos("latched"))
             self.timer = node.create_timer(0.05, self.check, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def missing(self) -> list[str]:
         """The pairs of this node not matched yet, as 'topic publisher -> subscriber (have/need)'."""
+        from .graph_table import relative
+
         out = []
         for topic, need in self.pubs.items():
-            have = max((p.get_subscription_count() for p in self.node.publishers if p.topic_name == topic), default=0)
+            full = self.node.resolve_topic_name(relative(topic))  # in the node's namespace
+            have = max((p.get_subscription_count() for p in self.node.publishers if p.topic_name == full), default=0)
             if have < need:
-                out.append(f"{topic}: {self.name} -> subscribers matched {have}/{need}")
+                out.append(f"{full}: {self.name} -> subscribers matched {have}/{need}")
         for topic, need in self.subs.items():
-            have = max((s.get_publisher_count() for s in self.node.subscriptions if s.topic_name == topic), default=0)
+            full = self.node.resolve_topic_name(relative(topic))
+            have = max((s.get_publisher_count() for s in self.node.subscriptions if s.topic_name == full), default=0)
             if have < need:
-                out.append(f"{topic}: publisher -> {self.name} not matched")
+                out.append(f"{full}: publisher -> {self.name} not matched")
         return out
 
     def check(self) -> bool:
@@ -688,6 +692,8 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
         names = ",".join(n.get_name() for n in nodes)
         for node in nodes:
             r = getattr(node, "readiness", None)
+            if r is not None and getattr(r, "diagnostics", None) is not None:
+                r.diagnostics.check(force=True)  # the final report: what the node saw, up to its last message
             # lockstep (block): the run is not over until every reader has every message
             late = deliver(node, r.publish_timeout if r is not None and r.policy == "block" else 5.0)
             if late and r is not None:

@@ -42,7 +42,7 @@ from .target_loss import TRACKING
 def interaction_matrix(x_m: float, y_m: float, depth: float):
     """Eq. 10's columns (v_x, v_y, v_z, omega_z) for the image point (x_m, y_m) at depth Z [m]:
     d(x_m, y_m)/dt = L @ (v_x, v_y, v_z, omega_z) for a still point and a camera moving with that screw
-    (camera_optical frame: x forward, y right, z down)."""
+    (camera_optical_frame: x along the heading, y to its right, z down)."""
     iz = 1.0 / depth
     return ((-iz, 0.0, x_m * iz, y_m),
             (0.0, -iz, y_m * iz, -x_m))

@@ -59,7 +59,8 @@ class ControllerNode(Node):
         # raw both ways, CDR by hand (flatservo_common.msg_cdr): no generic conversion per step
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
         subscription(self, REFERENCE, self.on_ref, raw=True)
-        self._ref_cdr, self._cmd_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES), Vector6Codec(frames.QUAD_BASE)
+        self._ref_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES)
+        self._cmd_cdr = Vector6Codec(frames.named(frames.QUAD_BASE, self.get_namespace()))
 
     def reject(self, what: str, why) -> None:
         self.rejected += 1

@@ -16,7 +16,7 @@ import numpy as np
 from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
 from flatservo_vision.camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
-from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET
+from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of
 from flatservo_common.occlusion import Occluder
 from flatservo_common.rotations import euler_from_quaternion
 
@@ -45,25 +45,27 @@ def _collect(reader, bag):
     quad, car, ref, cmd, target = {}, {}, {}, {}, {}
     counts = {}
     psi_prev = None
+    ns = namespace_of(c.topic for c in reader.connections)  # a namespaced graph (run_graph --namespace): /NS/quad/odom ...
     for conn, t, raw in reader.messages():
         counts[conn.topic] = counts.get(conn.topic, 0) + 1
-        if conn.topic not in (QUAD_ODOM, CAR_ODOM, REFERENCE, COMMAND, TARGET):
+        topic = canonical(conn.topic, ns)
+        if topic not in (QUAD_ODOM, CAR_ODOM, REFERENCE, COMMAND, TARGET):
             continue
         m = reader.deserialize(raw, conn.msgtype)
         stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-        if conn.topic == QUAD_ODOM:
+        if topic == QUAD_ODOM:
             p, o, v, w = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear, m.twist.twist.angular
             s = odometry_to_state((p.x, p.y, p.z), (o.x, o.y, o.z, o.w), (v.x, v.y, v.z), (w.x, w.y, w.z), psi_prev)
             psi_prev = s.psi
             quad[stamp] = s
-        elif conn.topic == CAR_ODOM:
+        elif topic == CAR_ODOM:
             o = m.pose.pose.orientation
             car[stamp] = (m.pose.pose.position.x, m.pose.pose.position.y, euler_from_quaternion(o.x, o.y, o.z, o.w)[2])
-        elif conn.topic == REFERENCE:
+        elif topic == REFERENCE:
             if list(m.joint_names) != list(REFERENCE_NAMES):
                 raise BagError(f"{bag}: {REFERENCE} has unexpected joint_names")
             ref[stamp] = unpack_reference(m.points[0].positions)
-        elif conn.topic == COMMAND:
+        elif topic == COMMAND:
             a = m.accel
             cmd[stamp] = command_from_accel(a)
         else:

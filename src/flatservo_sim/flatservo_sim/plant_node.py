@@ -100,14 +100,15 @@ class PlantNode(Node):
         self.pub_car = publisher(self, CAR_ODOM)
         # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
         self.sub_cmd = subscription(self, COMMAND, self.on_command, raw=True)
-        self._quad_cdr, self._car_cdr = OdometryCodec(frames.WORLD, frames.QUAD_BASE), OdometryCodec(frames.WORLD, frames.CAR_BASE)
+        self._quad_cdr, self._car_cdr = (OdometryCodec(frames.WORLD, frames.named(frames.QUAD_BASE, self.get_namespace())),
+                                          OdometryCodec(frames.WORLD, frames.named(frames.CAR_BASE, self.get_namespace())))
         self.rejected = 0
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
         from rclpy.clock import ClockType
         self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        from flatservo_common.graph_table import READY_TOPIC
+        from flatservo_common.graph_table import READY_TOPIC, relative
         from std_msgs.msg import String
         self.readiness = GraphReadiness(self)
         self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
@@ -120,7 +121,7 @@ class PlantNode(Node):
 
             ready_qos = qos("latched")
             ready_qos.history, ready_qos.depth = HistoryPolicy.KEEP_LAST, 100
-            self.create_subscription(String, READY_TOPIC, self.on_ready, ready_qos)
+            self.create_subscription(String, relative(READY_TOPIC), self.on_ready, ready_qos)
         self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
                                f"{self.pacing}")
 

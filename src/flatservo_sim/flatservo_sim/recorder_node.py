@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM
+from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, relative
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
 from flatservo_common.msg_cdr import decode_odometry
@@ -128,10 +128,12 @@ class RecorderNode(Node):
         self.counts = {}
         self.last_stamp_ns = 0
         self.rejected = 0
+        self.names = {}  # table topic -> its name in this graph's namespace (what the bag records)
         for topic, msgtype, kind in GRAPH_TOPICS:
-            conn = self.writer.add_connection(topic, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
-            self.counts[topic] = 0
-            self.create_subscription(message_class(msgtype), topic, lambda data, c=conn, t=topic: self.write(c, t, data),
+            full = self.names[topic] = self.resolve_topic_name(relative(topic))
+            conn = self.writer.add_connection(full, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
+            self.counts[full] = 0
+            self.create_subscription(message_class(msgtype), relative(topic), lambda data, c=conn, t=topic: self.write(c, t, data),
                                      qos(kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         if self.tf:
             self._tf_setup(ts)
@@ -153,12 +155,12 @@ class RecorderNode(Node):
             return
         if topic == QUAD_ODOM:
             if not self._static_done:
-                self.writer.write(self.tf_static_conn, stamp, encode_tf_message(stamp, frames.static_transforms()))
+                self.writer.write(self.tf_static_conn, stamp, encode_tf_message(stamp, frames.static_transforms(self.get_namespace())))
                 self.counts["/tf_static"] += 1
                 self._static_done = True
-            tfs = frames.quad_transforms(pos, q)
+            tfs = frames.quad_transforms(pos, q, self.get_namespace())
         else:
-            tfs = frames.car_transforms(pos, q)
+            tfs = frames.car_transforms(pos, q, self.get_namespace())
         self.writer.write(self.tf_conn, stamp, encode_tf_message(stamp, tfs))
         self.counts["/tf"] += 1
 
@@ -170,7 +172,7 @@ class RecorderNode(Node):
             self.get_logger().warn(f"{topic}: message rejected, not CDR with a header stamp", throttle_duration_sec=2.0)
             return
         self.writer.write(conn, stamp, data)
-        self.counts[topic] += 1
+        self.counts[self.names[topic]] += 1
         if topic != DIAGNOSTICS:
             self.last_stamp_ns = max(self.last_stamp_ns, stamp)
         if self.tf and topic in (QUAD_ODOM, CAR_ODOM):

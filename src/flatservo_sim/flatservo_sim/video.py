@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flatservo_common.graph_table import CAR_ODOM, IMAGE, QUAD_ODOM, REFERENCE, TARGET
+from flatservo_common.graph_table import CAR_ODOM, IMAGE, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of
 from flatservo_common.image_cdr import CdrError, decode_image, header_stamp_ns
 from flatservo_common.rotations import euler_from_quaternion
 
@@ -268,7 +268,8 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
     frames = 0
     t_last = 0
     topics = {QUAD_ODOM, CAR_ODOM, IMAGE, TARGET, REFERENCE}
-    conns = [c for c in reader.connections if c.topic in topics]
+    ns = namespace_of(c.topic for c in reader.connections)  # run_graph --namespace: /NS/quad/odom ...
+    conns = [c for c in reader.connections if canonical(c.topic, ns) in topics]
     total_ns = max(1, reader.end_time - reader.start_time)
 
     def emit(t_ns):
@@ -286,7 +287,8 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
     try:
         try:
             for conn, _, raw in reader.messages(connections=conns):
-                if conn.topic == IMAGE:
+                topic = canonical(conn.topic, ns)
+                if topic == IMAGE:
                     t = header_stamp_ns(raw)  # deserialised only when a video frame shows it
                 else:
                     m = reader.deserialize(raw, conn.msgtype)
@@ -304,15 +306,15 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
                 if end_ns is not None and t > end_ns:
                     break
                 t_last = t
-                if conn.topic == QUAD_ODOM:
+                if topic == QUAD_ODOM:
                     run.on_quad(m, t)
-                elif conn.topic == CAR_ODOM:
+                elif topic == CAR_ODOM:
                     run.on_car(m, t)
-                elif conn.topic == TARGET:
+                elif topic == TARGET:
                     run.on_target(m, t)
-                elif conn.topic == IMAGE:
+                elif topic == IMAGE:
                     run.image = (t, raw)
-                elif conn.topic == REFERENCE:
+                elif topic == REFERENCE:
                     try:
                         run.state = int(m.points[0].positions[list(m.joint_names).index("target_state")])
                     except (ValueError, IndexError):

@@ -22,6 +22,7 @@ from __future__ import annotations
 import bisect
 from collections import deque
 
+from flatservo_common import frames
 from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry
@@ -63,7 +64,8 @@ class CameraNode(Node):
 
         cv2.setNumThreads(threads)
         declare_nice(self, 5)
-        self.frame_id = d("frame_id", "camera_optical", "frame of the images (optical: x fwd, y right, z down)",
+        self.frame_id = d("frame_id", frames.named(frames.CAMERA_OPTICAL, self.get_namespace()),
+                          "frame of the images (REP 103 optical: z along the optical axis (down), x right, y down in the image)",
                           lambda v: len(v) > 0, "non-empty")
         occ = declare_double_array(self, "occluders", "occluders, 6 numbers each: x, y, length, width, height [m], yaw [rad]")
         kinds = d("occluder_kinds", "", "comma-separated kinds of the occluders (bridge, gantry, trees; default bridge)")
