@@ -16,18 +16,18 @@ rosbag2_bagfile_information:
       by the recorder: quad/base_link -> quad/gimbal (identity)"}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
       tests/data/golden-4.2.yaml --controller improved --wind 3 --seed 0 --record
-      /tmp/tmpqgwtr6km/bag --quiet", "commit": "09d9f9e4b6e09b769d437cc04f53ac31fd33b6a9",
+      /tmp/tmp7jwyktoy/bag --quiet", "commit": "61b7c97fcc21e975c34f8e92c70ff5cca5076799",
       "image_window_s": [2.0, 3.0]}'
   duration:
-    nanoseconds: 6000000000
+    nanoseconds: 6005000000
   files:
   - duration:
-      nanoseconds: 6000000000
-    message_count: 7958
+      nanoseconds: 6005000000
+    message_count: 8028
     path: golden-4.2-improved.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 7958
+  message_count: 8028
   relative_file_paths:
   - golden-4.2-improved.mcap
   ros_distro: rosbags
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 178
+  - message_count: 222
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -150,6 +150,29 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/CameraInfo
       type_description_hash: 
         RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
+  - message_count: 0
+    topic_metadata:
+      name: /camera/frame_dropped
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/Header
+      type_description_hash: 
+        RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01
   - message_count: 181
     topic_metadata:
       name: /vision/target
@@ -242,6 +265,29 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/AccelStamped
       type_description_hash: 
         RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+  - message_count: 26
+    topic_metadata:
+      name: /diagnostics
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: diagnostic_msgs/msg/DiagnosticArray
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 2402
     topic_metadata:
       name: /tf

@@ -15,19 +15,19 @@ rosbag2_bagfile_information:
       (flatservo_common.frames), one per odometry message", "/tf_static": "derived
       by the recorder: quad/base_link -> quad/gimbal (identity)"}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpzqkthlqo/bag
-      --quiet", "commit": "e2624bf3f5c307debdcfab92d04781ca98672ef1", "image_window_s":
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpj3410x9v/bag
+      --quiet", "commit": "61b7c97fcc21e975c34f8e92c70ff5cca5076799", "image_window_s":
       null}'
   duration:
-    nanoseconds: 6000000000
+    nanoseconds: 6005000000
   files:
   - duration:
-      nanoseconds: 6000000000
-    message_count: 8022
+      nanoseconds: 6005000000
+    message_count: 8017
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 8022
+  message_count: 8017
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 272
+  - message_count: 248
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -56,7 +56,8 @@ rosbag2_bagfile_information:
         reliability: best_effort
       serialization_format: cdr
       type: rosgraph_msgs/msg/Clock
-      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+      type_description_hash: 
+        RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
   - message_count: 1201
     topic_metadata:
       name: /quad/odom
@@ -78,7 +79,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: nav_msgs/msg/Odometry
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   - message_count: 1201
     topic_metadata:
       name: /car/odom
@@ -100,7 +102,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: nav_msgs/msg/Odometry
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   - message_count: 0
     topic_metadata:
       name: /camera/image_raw
@@ -122,7 +125,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/Image
-      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
+      type_description_hash: 
+        RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
   - message_count: 181
     topic_metadata:
       name: /camera/camera_info
@@ -144,7 +148,31 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/CameraInfo
-      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
+      type_description_hash: 
+        RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
+  - message_count: 0
+    topic_metadata:
+      name: /camera/frame_dropped
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/Header
+      type_description_hash: 
+        RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01
   - message_count: 181
     topic_metadata:
       name: /vision/target
@@ -166,7 +194,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/PointStamped
-      type_description_hash: RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
+      type_description_hash: 
+        RIHS01_4c0296af86e01e562e9e0405d138a01537247580076c58ea38d7923ac1045897
   - message_count: 181
     topic_metadata:
       name: /vision/status
@@ -188,7 +217,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: diagnostic_msgs/msg/DiagnosticArray
-      type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 1201
     topic_metadata:
       name: /ibvs/reference
@@ -210,7 +240,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: trajectory_msgs/msg/JointTrajectory
-      type_description_hash: RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
+      type_description_hash: 
+        RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e
   - message_count: 1201
     topic_metadata:
       name: /controller/command
@@ -232,7 +263,31 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/AccelStamped
-      type_description_hash: RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+      type_description_hash: 
+        RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
+  - message_count: 19
+    topic_metadata:
+      name: /diagnostics
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 100
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: diagnostic_msgs/msg/DiagnosticArray
+      type_description_hash: 
+        RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
   - message_count: 2402
     topic_metadata:
       name: /tf
@@ -254,7 +309,8 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: tf2_msgs/msg/TFMessage
-      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   - message_count: 1
     topic_metadata:
       name: /tf_static
@@ -276,5 +332,6 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: tf2_msgs/msg/TFMessage
-      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   version: 9
