@@ -89,3 +89,48 @@ def test_lost_frames_on_the_wire_and_diagnostics_in_the_bag(tmp_path):
     assert last_target["target_state"] == "tracking" and int(last_target["frames_dropped"]) == len(lost), last_target
     fence = statuses["ibvs: geofence"][-1]
     assert fence[0] == 0 and float(fence[2]["floor_m"]) == pytest.approx(2.95) and fence[2]["clamped_steps"] == "0"
+
+
+def test_a_namespaced_graph_is_the_same_run_under_its_namespace(tmp_path):
+    """run_graph --namespace uav1: every topic of the table under /uav1 (but /clock, /tf, /diagnostics),
+    frames prefixed (uav1/base_link ...), parameters under /uav1/NODE in params.yaml, statuses named
+    'uav1/NODE: ...' -- and the lockstep run is the root-namespace run, to the last bit."""
+    import yaml
+    from rosbags.highlevel import AnyReader
+
+    from flatservo_common.graph_table import GRAPH_TOPICS, in_namespace
+
+    short = str(ROOT / "tests" / "data" / "graph-short.yaml")
+    out = {}
+    for ns in ("", "uav1"):
+        d = tmp_path / (ns or "root")
+        cmd = [sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", short, "--duration", "4",
+               "--record", str(d / "bag"), "--summary-json", str(d / "m.json"), "--quiet"] + (["--namespace", ns] if ns else [])
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+        out[ns] = json.loads((d / "m.json").read_text())
+    root, ns = out[""], out["uav1"]
+    for k in ("pixel_rms_px", "pixel_max_px", "position_rms_m", "frames", "fov_fraction"):
+        assert ns[k] == root[k], (k, ns[k], root[k])
+    for topic, _, kind, *_ in GRAPH_TOPICS:
+        if topic in root["topic_counts"] and kind not in ("clock", "diagnostics"):  # (best effort; wall-clock paced)
+            assert ns["topic_counts"][in_namespace(topic, "uav1")] == root["topic_counts"][topic], topic
+    assert "/uav1/quad/odom" in ns["topic_counts"] and "/clock" in ns["topic_counts"] and "/tf" in ns["topic_counts"]
+    assert ns["bag_complete"]
+    params = yaml.safe_load((tmp_path / "uav1" / "params.yaml").read_text())
+    assert "/uav1/ibvs" in params and params["/uav1/ibvs"]["ros__parameters"]["mode"] == "improved"
+    frames_seen, hw = set(), set()
+    with AnyReader([tmp_path / "uav1" / "bag"]) as r:
+        conns = [c for c in r.connections if c.topic in ("/uav1/quad/odom", "/tf_static", "/diagnostics", "/uav1/camera/image_raw")]
+        for c, _, raw in r.messages(connections=conns):
+            if c.topic == "/uav1/camera/image_raw":
+                continue
+            m = r.deserialize(raw, c.msgtype)
+            if c.topic == "/uav1/quad/odom":
+                frames_seen.add((m.header.frame_id, m.child_frame_id))
+            elif c.topic == "/tf_static":
+                frames_seen |= {(t.header.frame_id, t.child_frame_id) for t in m.transforms}
+            else:
+                hw |= {(s.hardware_id, s.name.split(":")[0]) for s in m.status}
+    assert frames_seen == {("world", "uav1/base_link"), ("uav1/camera_link", "uav1/camera_optical_frame")}, frames_seen
+    assert ("uav1", "uav1/ibvs") in hw and ("uav1", "uav1/plant") in hw, hw
