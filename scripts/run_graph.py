@@ -574,6 +574,11 @@ def main(argv=None) -> int:
     if sc.model != "dynamic":
         print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
         return 2
+    if sc.vehicles:  # one plant for several namespaced stacks is not built yet: refuse rather than fly one vehicle
+        print(f"run_graph.py: error: {sc.name} has {len(sc.vehicles)} vehicles; the graph runs one vehicle per run so far "
+              "(simulate.py runs every vehicle in-process; one vehicle of it: --namespace with a single-vehicle copy)",
+              file=sys.stderr)
+        return 2
     duration = args.duration or sc.duration
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)

@@ -75,6 +75,8 @@ def main(argv=None) -> int:
         params["pixel_noise"] = args.pixel_noise
     if args.latency_steps is not None:
         params["latency_steps"] = args.latency_steps
+    if scenario.vehicles:
+        return run_vehicles(args, scenario, params)
     try:
         scenario, cfg = configure(scenario, args.controller, params, args.seed, args.duration, args.render)
     except ValueError as exc:
@@ -111,6 +113,51 @@ def main(argv=None) -> int:
 
         for f in write_figures(log.frames, log.ticks, log.meta, args.plots):
             print(f"figure: {f}")
+    return 0
+
+
+def run_vehicles(args, scenario, params) -> int:
+    """A multi-vehicle scenario (scenario.py `vehicles`): each vehicle's flight (its quadrotor, car,
+    camera and controller; the file's wind, each with its own gusts: seed + index), its metrics, and the
+    closest approach of the quadrotors (flatservo_sim.evaluation.closest_approach)."""
+    from flatservo_control.modes import MODES
+    from flatservo_sim.evaluation import closest_approach
+    from flatservo_sim.sweep import configure
+
+    logs, out = {}, {"scenario": scenario.name, "vehicles": {}}
+    for i, (name, sc, controller) in enumerate(scenario.vehicles):
+        mode = controller or args.controller
+        if mode not in MODES:
+            print(f"simulate.py: error: {scenario.source}: vehicle {name}: controller {mode!r} is not one of {', '.join(MODES)}",
+                  file=sys.stderr)
+            return 2
+        try:
+            sc, cfg = configure(sc, mode, params, args.seed + i, args.duration, args.render)
+        except ValueError as exc:
+            print(f"simulate.py: error: {exc}", file=sys.stderr)
+            return 2
+        if not args.quiet:
+            print(f"  {name}: {mode}", file=sys.stderr, flush=True)
+        log = run(sc, cfg)
+        m = evaluate(log.frames, log.ticks, log.meta)
+        m["measurement"] = "render+detect" if args.render else "projection"
+        logs[name], out["vehicles"][name] = log, m
+        print(f"== vehicle {name} ==")
+        print(format_summary(m, sc.targets))
+    d, t, pair = closest_approach({n: (lg.ticks["t"], lg.ticks["state"]) for n, lg in logs.items()})
+    out["min_vehicle_distance_m"], out["min_vehicle_distance_t_s"], out["min_vehicle_distance_pair"] = d, t, list(pair)
+    print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)")
+    print(f"scenario file: {scenario.source}")
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(out, indent=2, allow_nan=True) + "\n")
+        print(f"summary: {args.summary_json}")
+    if args.plots:
+        from flatservo_sim.plots import write_figures
+
+        for name, log in logs.items():
+            for f in write_figures(log.frames, log.ticks, log.meta, args.plots / name):
+                print(f"figure: {f}")
     return 0
 
 

@@ -17,6 +17,9 @@ scenarios/paper-4.2.yaml for a commented example):
     camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed},
              width, height, fx, fy, cx, cy [px], rate [Hz]}                   # optional
     evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
+    vehicles: [{name, quad_initial, car_initial, wheels | motion, altitude, camera, controller}, ...]
+                                   # optional, >= 2: several quadrotors, each following its own car; each
+                                   # vehicle is the file with its own entries (scenarios/two-vehicles.yaml)
 
 SUM is a number or {offset, slope, terms: [{amp, w | w_pi, phase}]} (profiles.SinusoidSum).
 camera.latency_s is the image pipeline latency (rounded to control steps; simulate.py and
@@ -72,6 +75,8 @@ class Scenario:
     latency_s: float | None = None                              # None: the default pipeline latency
     targets: tuple = ()                                         # ((metric, "<=" | ">=", bound), ...): summary verdict
     camera_model: tuple = ()                                    # ((key, value), ...) of CAMERA_KEYS: the camera of the run
+    vehicles: tuple = ()                                        # ((name, Scenario, controller or None), ...): several vehicles
+    vehicle: str = ""                                           # this scenario's vehicle name in a multi-vehicle file
 
     def camera_params(self) -> dict:
         """The scenario's camera (width, height, fx, fy, cx, cy [px], rate [Hz]); {} = the defaults
@@ -276,11 +281,21 @@ class _Reader:
         return latency, faults, model
 
 
-TOP_KEYS = {"name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
+VEHICLE_KEYS = {"name", "quad_initial", "car_initial", "wheels", "motion", "altitude", "camera", "controller"}
+"""What a `vehicles:` entry may set for its quadrotor (and the car it follows); the rest is the file's."""
+VEHICLE_NAME = r"[A-Za-z][A-Za-z0-9_]*"
+
+TOP_KEYS = {"vehicles", "name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
             "wheels", "motion", "wind", "occluders", "camera", "evaluation"}
 
 
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
+    """A scenario file's content -> Scenario. With `vehicles: [{name, quad_initial, car_initial, wheels |
+    motion, altitude, camera, controller}, ...]` (at least two, names unique, ROS names): each vehicle is
+    the file's scenario with its own entries, in `vehicles` ((name, Scenario, controller or None), ...),
+    and the returned Scenario is the first vehicle's."""
+    if isinstance(data, dict) and data.get("vehicles") is not None:
+        return _parse_vehicles(data, source)
     r = _Reader(source)
     r.mapping(data, "", TOP_KEYS, ("name", "model", "duration", "altitude", "quad_initial", "car_initial"))
     name = data["name"]
@@ -331,6 +346,38 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
     desc = data.get("description", "")
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
                     occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())))
+
+
+def _parse_vehicles(data: dict, source: str) -> Scenario:
+    import re
+
+    r = _Reader(source)
+    entries = data["vehicles"]
+    if not isinstance(entries, list) or len(entries) < 2:
+        r.fail("vehicles", "expected a list of at least two vehicles (one vehicle: leave 'vehicles' out)")
+    base = {k: v for k, v in data.items() if k != "vehicles"}
+    out, names = [], set()
+    for i, e in enumerate(entries):
+        key = f"vehicles[{i}]"
+        r.mapping(e, key, VEHICLE_KEYS, ("name",))
+        name = e["name"]
+        if not isinstance(name, str) or not re.fullmatch(VEHICLE_NAME, name):
+            r.fail(f"{key}.name", f"expected a ROS name (letters, digits, _; a letter first), got {name!r}")
+        if name in names:
+            r.fail(f"{key}.name", f"{name!r} is used twice")
+        names.add(name)
+        controller = e.get("controller")
+        if controller is not None and not isinstance(controller, str):
+            r.fail(f"{key}.controller", f"expected a controller mode name, got {controller!r}")
+        d = dict(base)
+        if "wheels" in e or "motion" in e:
+            d.pop("wheels", None)
+            d.pop("motion", None)
+        d.update({k: v for k, v in e.items() if k not in ("name", "controller")})
+        sc = parse_scenario(d, f"{source}: {key} ({name})")
+        out.append((name, replace(sc, vehicle=name, source=source), controller))
+    first = out[0][1]
+    return replace(first, vehicles=tuple(out))
 
 
 def list_scenarios() -> list[str]:

@@ -215,3 +215,23 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
         if k in meta:
             out[k] = meta[k]
     return out
+
+
+def closest_approach(tracks: dict) -> tuple[float, float, tuple]:
+    """Several vehicles' flights {name: (t [s], states [x, y, z, ...] per step)} on one time grid ->
+    (the smallest distance between two quadrotors [m], its time [s], the pair). Steps in common only."""
+    names = sorted(tracks)
+    best = (math.inf, math.nan, ())
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            ta, sa = tracks[a]
+            tb, sb = tracks[b]
+            n = min(len(ta), len(tb))
+            if n == 0:
+                continue
+            pa, pb = np.asarray(sa, float)[:n, :3], np.asarray(sb, float)[:n, :3]
+            d = np.linalg.norm(pa - pb, axis=1)
+            k = int(np.argmin(d))
+            if d[k] < best[0]:
+                best = (float(d[k]), float(np.asarray(ta)[k]), (a, b))
+    return best
