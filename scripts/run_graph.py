@@ -124,6 +124,10 @@ def build_parser():
                    help="a ROS 2 parameter file (`--params-file` YAML: NODE: {ros__parameters: {...}}, /** for every node; "
                         "a `ros2 param dump` output is accepted) over the defaults; repeatable; --param comes last. "
                         "The run's own parameters are in RUN_DIR/params.yaml")
+    p.add_argument("--print-params", action="store_true",
+                   help="print the parameters run_graph sets on every node for these options (the others keep their "
+                        "defaults, docs/topics.md; `ros2 param dump` of a running node prints all) as a ROS 2 parameter file "
+                        "and exit; edit it, pass it back with --params (the run's own paths, RUN_DIR/..., are set by each run)")
     p.add_argument("--param", action="append", default=[], metavar="NODE.NAME=VALUE",
                    help="set a node's ROS parameter, e.g. recorder.compression=lz4 or plant.clock_every_steps=4 "
                         "(repeatable; docs/topics.md lists them)")
@@ -386,7 +390,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         p["publish_timeout_s"] = PUBLISH_TIMEOUT_S
     for f in args.params:  # ROS 2 parameter files (e.g. a `ros2 param dump` of an earlier run), in order, over the defaults
         try:
-            given = read_params(Path(f).read_text(), params, args.namespace, source=str(f))
+            given = read_params(Path(f).read_text(), params, args.namespace, source=str(f), known=[n for n, _ in NODES])
         except OSError as exc:
             raise UsageError(f"--params {f}: {exc.strerror or exc}") from None
         except ParamsFileError as exc:
@@ -582,13 +586,21 @@ def main(argv=None) -> int:
     duration = args.duration or sc.duration
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    if args.print_params:  # nothing starts, nothing is created: the parameter file of this run, to edit and pass back
+        run_dir = Path("RUN_DIR")
+    else:
+        run_dir.mkdir(parents=True, exist_ok=True)
     bag = None if args.no_record else (args.record or run_dir / "bag")
     try:
         params, _ = node_params(args, sc, duration, pacing, run_dir, bag)
     except UsageError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 2
+    if args.print_params:
+        from flatservo_common.params_file import dump_params
+
+        print(dump_params(params, args.namespace), end="")
+        return 0
 
     def env_for():
         lease = DomainLease(args.domain_id)

@@ -133,3 +133,18 @@ def test_run_graph_takes_back_what_ros2_param_dump_prints(tmp_path):
     bad.write_text("/nobody:\n  ros__parameters: {a: 1}\n")
     r = run_graph("--duration", "1", "--no-record", "--params", str(bad))
     assert r.returncode == 2 and "'/nobody' is not a node of this graph" in r.stderr, r.stderr
+
+
+def test_print_params_is_a_file_run_graph_takes_back(tmp_path):
+    import yaml
+
+    r = run_graph("--print-params", "--namespace", "uav1", "--param", "ibvs.k1=20")
+    assert r.returncode == 0, r.stderr
+    doc = yaml.safe_load(r.stdout)
+    assert doc["/uav1/ibvs"]["ros__parameters"]["k1"] == 20 and doc["/uav1/ibvs"]["ros__parameters"]["altitude_offset"] == 5.0
+    assert not Path("RUN_DIR").exists()  # nothing created
+    doc["/uav1/ibvs"]["ros__parameters"]["k1"] = -1.0
+    f = tmp_path / "p.yaml"
+    f.write_text(yaml.safe_dump(doc))
+    r = run_graph("--duration", "1", "--no-record", "--namespace", "uav1", "--params", str(f))
+    assert r.returncode == 2 and "parameter 'k1' = -1.0 is refused" in r.stderr, r.stderr

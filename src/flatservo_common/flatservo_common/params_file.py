@@ -72,9 +72,10 @@ def write_params_file(path, params: dict, namespace: str = "") -> None:
         f.write(dump_params(params, namespace))
 
 
-def read_params(text: str, nodes, namespace: str = "", source: str = "<params>") -> dict:
+def read_params(text: str, nodes, namespace: str = "", source: str = "<params>", known=()) -> dict:
     """A params file's text -> {node: {name: value}} for the nodes named (by bare name, by fully qualified
-    name in `namespace`, or /** for all); ParamsFileError naming the file and the entry otherwise."""
+    name in `namespace`, or /** for all); an entry for a node of `known` that is not in `nodes` (the
+    recorder of a run without a bag) is skipped; ParamsFileError naming the file and the entry otherwise."""
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -82,6 +83,10 @@ def read_params(text: str, nodes, namespace: str = "", source: str = "<params>")
     if not isinstance(doc, dict):
         raise ParamsFileError(f"{source}: expected a mapping of node names to {{{ROS_PARAMETERS}: ...}}")
     nodes = list(nodes)
+    absent = set()
+    for n in known:
+        if n not in nodes:
+            absent |= {n, fqn(n, namespace), fqn(n, namespace).lstrip("/")}
     by_name = {}
     for n in nodes:
         by_name[n] = n
@@ -94,6 +99,8 @@ def read_params(text: str, nodes, namespace: str = "", source: str = "<params>")
             targets = nodes
         elif key in by_name:
             targets = [by_name[key]]
+        elif key in absent:
+            continue
         else:
             raise ParamsFileError(f"{source}: '{key}' is not a node of this graph ({', '.join(fqn(n, namespace) for n in nodes)}, "
                                   f"{WILDCARD})")
