@@ -104,16 +104,21 @@ def main(argv=None) -> int:
         metrics["detector_status_counts"] = measure.status_counts
     print(format_summary(metrics, scenario.targets))
     print(f"scenario file: {scenario.source}")
-    if args.summary_json:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(metrics, indent=2, allow_nan=True) + "\n")
-        print(f"summary: {args.summary_json}")
+    write_summary(args.summary_json, metrics)
     if args.plots:
         from flatservo_sim.plots import write_figures
 
         for f in write_figures(log.frames, log.ticks, log.meta, args.plots):
             print(f"figure: {f}")
     return 0
+
+
+def write_summary(path, metrics: dict) -> None:
+    """--summary-json: every metric as JSON (None: not asked for)."""
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(metrics, indent=2, allow_nan=True) + "\n")
+        print(f"summary: {path}")
 
 
 def run_vehicles(args, scenario, params) -> int:
@@ -148,10 +153,7 @@ def run_vehicles(args, scenario, params) -> int:
     out["min_vehicle_distance_m"], out["min_vehicle_distance_t_s"], out["min_vehicle_distance_pair"] = d, t, list(pair)
     print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)")
     print(f"scenario file: {scenario.source}")
-    if args.summary_json:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(out, indent=2, allow_nan=True) + "\n")
-        print(f"summary: {args.summary_json}")
+    write_summary(args.summary_json, out)
     if args.plots:
         from flatservo_sim.plots import write_figures
 
