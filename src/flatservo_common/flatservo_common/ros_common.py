@@ -358,10 +358,12 @@ class Diagnostics:
         import time
 
         now = time.monotonic()
-        try:
-            statuses = [(name, *fn()) for name, fn in self.sources]
-        except Exception as exc:  # a status must never take the node down
-            statuses = [("diagnostics", ERROR, f"a status failed: {exc!r}", {})]
+        statuses = []
+        for name, fn in self.sources:
+            try:
+                statuses.append((name, *fn()))
+            except Exception as exc:  # a status must never take the node down: it is reported instead
+                statuses.append(("diagnostics", ERROR, f"status '{name}' failed: {exc!r}", {}))
         changed = any(self.levels.get(name) != level for name, level, _, _ in statuses)
         if not (force or changed or self._period_due(now)):
             return False
