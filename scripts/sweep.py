@@ -101,9 +101,12 @@ def spec_from_args(args) -> SweepSpec:
             raise SweepError(f"unknown controller {c!r}; choose from {', '.join(MODES)}")
     for s in spec.scenarios:
         try:
-            load_scenario(s)
+            sc = load_scenario(s)
         except ScenarioError as exc:
             raise SweepError(str(exc)) from None
+        if sc.vehicles:  # a sweep row is one vehicle's flight: refuse rather than sweep the first vehicle alone
+            raise SweepError(f"{s}: a scenario with {len(sc.vehicles)} vehicles cannot be swept (one flight per row); "
+                             "simulate.py runs it")
     if args.graph:
         bad = [a for a in spec.axes if a not in ("wind", "latency_steps")]
         if bad or spec.render:

@@ -71,3 +71,9 @@ def test_run_graph_refuses_a_multi_vehicle_scenario_rather_than_fly_one():
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", "two-vehicles"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 2 and "has 2 vehicles" in r.stderr, r.stderr
+
+
+def test_sweep_refuses_a_multi_vehicle_scenario(tmp_path):
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scenario", "two-vehicles", "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "2 vehicles cannot be swept" in r.stderr, r.stdout + r.stderr
