@@ -77,3 +77,12 @@ def test_sweep_refuses_a_multi_vehicle_scenario(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scenario", "two-vehicles", "--out", str(tmp_path / "o")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "2 vehicles cannot be swept" in r.stderr, r.stdout + r.stderr
+
+
+def test_the_plant_node_refuses_a_multi_vehicle_scenario():
+    from flatservo_common.ros_common import DomainLease, ros_env
+
+    with DomainLease() as lease:
+        r = subprocess.run([sys.executable, "-m", "flatservo_sim.plant_node", "--ros-args", "-p", "scenario:=two-vehicles"],
+                           env=ros_env(lease.domain_id), capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "has 2 vehicles" in r.stderr, r.stdout + r.stderr

@@ -74,6 +74,8 @@ class PlantNode(Node):
             raise ParameterError(f"parameter 'scenario': {exc}") from None
         if sc.model != "dynamic":
             raise ParameterError(f"parameter 'scenario': {sc.name} is kinematic; the graph runs dynamic scenarios")
+        if sc.vehicles:
+            raise ParameterError(f"parameter 'scenario': {sc.name} has {len(sc.vehicles)} vehicles; the plant node simulates one so far")
         if wind >= 0:
             sc = sc.with_wind(wind)
         self.sc = sc
