@@ -317,7 +317,7 @@ class Diagnostics:
 
             def inputs():
                 n = node.rejected
-                if grew(n, self._period_due()):
+                if grew(n, self.period_due()):
                     return WARN, f"{n} malformed or inconsistent inputs rejected", {"rejected": n}
                 return OK, "inputs well-formed", {"rejected": n}
 
@@ -344,11 +344,11 @@ class Diagnostics:
                 values[f"{topic} publish failures"] = failures[topic]
                 if failures[topic] > self._last_failures.get(topic, 0):
                     level, msg = WARN, f"publish failing on {topic} (a reader not keeping up)"
-        if self._period_due(now):
+        if self.period_due(now):
             self._last_counts, self._last_failures, self._last_t = counts, failures, now
         return level, msg, values
 
-    def _period_due(self, now=None) -> bool:
+    def period_due(self, now=None) -> bool:
         import time
 
         return (time.monotonic() if now is None else now) - self._last_pub >= self.PERIOD_S
@@ -365,7 +365,7 @@ class Diagnostics:
             except Exception as exc:  # a status must never take the node down: it is reported instead
                 statuses.append(("diagnostics", ERROR, f"status '{name}' failed: {exc!r}", {}))
         changed = any(self.levels.get(name) != level for name, level, _, _ in statuses)
-        if not (force or changed or self._period_due(now)):
+        if not (force or changed or self.period_due(now)):
             return False
         DiagnosticArray, DiagnosticStatus, KeyValue = self._types
         arr = DiagnosticArray()

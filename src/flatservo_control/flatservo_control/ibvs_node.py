@@ -190,7 +190,7 @@ class IBVSNode(Node):
             err = math.hypot(u - us, v - vs) if math.isfinite(u) else math.nan
             name = STATE_NAMES[self.state]
             level = {"tracking": OK, "predicting": WARN}.get(name, ERROR)
-            period = self.readiness.diagnostics._period_due()
+            period = self.readiness.diagnostics.period_due()
             lost = drops(self.frames_dropped, period)
             return (WARN if lost and level == OK else level, f"target {name}" + (" (camera dropping frames)" if lost else ""),
                     {"target_state": name, "pixel_error_px": err, "t_meas_s": self.gen.t_meas, "frames_dropped": self.frames_dropped,
@@ -199,7 +199,7 @@ class IBVSNode(Node):
         def fence():
             f = self.fence
             vals = {"floor_m": f.floor, "ceiling_m": f.ceiling, "clamped_steps": f.clamped, "last_clamped_z_m": f.last}
-            if clamps(f.clamped, self.readiness.diagnostics._period_due()):
+            if clamps(f.clamped, self.readiness.diagnostics.period_due()):
                 return WARN, f"altitude setpoint {f.last:.2f} m clamped into [{f.floor:g}, {f.ceiling:g}] m", vals
             return OK, "altitude setpoints inside the geofence", vals
 
@@ -377,6 +377,8 @@ class IBVSNode(Node):
                 self.frames.popleft()
             self.pending.popleft()
             self.wait_since = None
+            if self.dropped_frames and min(self.dropped_frames) < tk - UNMATCHED_RETENTION_NS:  # (slots never scheduled here:
+                self.dropped_frames = {s for s in self.dropped_frames if s >= tk - UNMATCHED_RETENTION_NS}  # camera_rate differs)
             t = tk / 1e9
             ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
             self.pub.publish(self._ref_cdr.encode(tk, finite_or_nan(pack_reference(ref, out, self.gen.t_meas))))

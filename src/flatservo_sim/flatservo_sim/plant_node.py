@@ -180,7 +180,7 @@ class PlantNode(Node):
         def stepping():
             vals = {"step": self.k, "t_s": self.k / self.control_rate, "pacing": self.pacing, "deadline_misses": self.misses,
                     "overruns": self.overruns, "rejected_commands": self.rejected}
-            if late(self.misses + self.overruns, self.readiness.diagnostics._period_due()):
+            if late(self.misses + self.overruns, self.readiness.diagnostics.period_due()):
                 return WARN, "missing control deadlines", vals
             return OK, f"{self.pacing}, t = {self.k / self.control_rate:.2f} s", vals
 

@@ -106,7 +106,7 @@ class CameraNode(Node):
         def frames():
             vals = {"frames": self.frames, "frames_dropped": self.frames_dropped, "waiting_for_car_pose": len(self.pending),
                     "rate_hz": self.rate, "encoding": self.encoding}
-            if drops(self.frames_dropped, self.readiness.diagnostics._period_due()):
+            if drops(self.frames_dropped, self.readiness.diagnostics.period_due()):
                 return WARN, f"dropping frames ({self.frames_dropped} so far)", vals
             return OK, f"{self.frames} frames", vals
 

@@ -60,7 +60,7 @@ class DetectorNode(Node):
 
         def detection():
             vals = dict(sorted(self.counts.items()))
-            period = self.readiness.diagnostics._period_due()
+            period = self.readiness.diagnostics.period_due()
             if self.info_error:
                 return ERROR, self.info_error, vals
             if rejected(self.counts["rejected"], period):
