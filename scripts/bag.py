@@ -33,6 +33,8 @@ def main(argv=None) -> int:
     pl.add_argument("bag", type=Path, help="rosbag2 directory recorded by run_graph.py")
     pl.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the PNG figures")
     pl.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="also write the metrics as JSON")
+    pl.add_argument("--vehicle", default=None, metavar="NAME",
+                    help="a multi-vehicle bag: this vehicle only (default: every vehicle, figures in DIR/NAME)")
     py = sub.add_parser("play", help="republish the recorded messages with their original timing")
     py.add_argument("bag", type=Path, help="rosbag2 directory to play")
     py.add_argument("--topics", nargs="+", default=None, help="play only these topics (default: all)")
@@ -58,6 +60,8 @@ def main(argv=None) -> int:
     vd.add_argument("--end", type=float, default=None, metavar="S", help="up to S sim seconds after the bag's start")
     vd.add_argument("--size", default="1280x560", metavar="WxH", help="video size (default: %(default)s)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
+    vd.add_argument("--vehicle", default=None, metavar="NAME",
+                    help="a multi-vehicle bag: this vehicle only (default: a video per vehicle, FILE with -NAME before the suffix)")
     a = p.parse_args(argv)
     try:
         if a.cmd == "video":
@@ -84,19 +88,37 @@ def main(argv=None) -> int:
         from flatservo_sim.summary import format_summary
         from flatservo_sim.plots import write_figures
 
-        frames, ticks, meta = read_run(a.bag)
-        meta.setdefault("wall_s", float("nan"))
-        m = evaluate(frames, ticks, meta)
-        print(format_summary(m, [tuple(t) for t in meta.get("targets") or ()]))
+        names = bag_vehicles(a.bag) if a.vehicle is None else [a.vehicle]
+        out = {}
+        for name in names or [None]:
+            frames, ticks, meta = read_run(a.bag, namespace=name)
+            meta.setdefault("wall_s", float("nan"))
+            m = evaluate(frames, ticks, meta)
+            if name is not None:
+                print(f"== vehicle {name} ==")
+            print(format_summary(m, [tuple(t) for t in meta.get("targets") or ()]))
+            out[name] = m
+            for f in write_figures(frames, ticks, meta, a.out / name if names and a.vehicle is None else a.out):
+                print(f"figure: {f}")
         if a.summary_json:
             a.summary_json.parent.mkdir(parents=True, exist_ok=True)
-            a.summary_json.write_text(json.dumps(m, indent=2) + "\n")
-        for f in write_figures(frames, ticks, meta, a.out):
-            print(f"figure: {f}")
+            a.summary_json.write_text(json.dumps(out[None] if None in out else {"vehicles": out}, indent=2) + "\n")
         return 0
     except BagError as exc:
         print(f"bag.py: error: {exc}", file=sys.stderr)
         return 2
+
+
+def bag_vehicles(bag) -> list:
+    """The vehicles of a multi-vehicle bag (its run metadata), [] for a single-vehicle one."""
+    from flatservo_sim.bag_tools import load_metadata
+
+    custom = load_metadata(bag).get("custom_data") or {}
+    try:
+        meta = json.loads(custom.get("flatservo", "{}"))
+    except ValueError:
+        return []
+    return list(meta.get("vehicles", {}))
 
 
 def video(a) -> int:
@@ -124,7 +146,14 @@ def video(a) -> int:
 
     t0 = time.perf_counter()
     try:
-        r = write_video(a.bag, a.out, speed=a.speed, fps=a.fps, start=a.start, end=a.end, size=(w, h), progress=progress)
+        try:
+            names = bag_vehicles(a.bag) if a.vehicle is None else [a.vehicle]
+        except BagError as exc:
+            raise VideoError(str(exc)) from None
+        for name in names or [None]:
+            out = a.out.with_name(f"{a.out.stem}-{name}{a.out.suffix}") if names and a.vehicle is None else a.out
+            r = write_video(a.bag, out, speed=a.speed, fps=a.fps, start=a.start, end=a.end, size=(w, h), progress=progress,
+                            vehicle=name)
     except VideoError as exc:
         print(f"bag.py: error: {exc}", file=sys.stderr)
         return 1

@@ -212,15 +212,21 @@ def published_counts(run_dir: Path, nodes, namespace: str = "") -> tuple[dict, l
     from flatservo_common.graph_table import GRAPH_TOPICS, in_namespace
 
     published, missing = {}, []
+    vehicles = sorted({n.rpartition("/")[0] for n in nodes if "/" in n})  # a multi-vehicle graph's stacks: NAME/ibvs ...
     for topic, _, kind, pub, _ in GRAPH_TOPICS:
-        if kind in ("clock", "diagnostics") or pub not in nodes:
+        if kind in ("clock", "diagnostics"):
             continue
-        counts = read_status(run_dir / f"status-{pub}.json").get("published")
-        topic = in_namespace(topic, namespace)
-        if not isinstance(counts, dict):
-            missing.append(f"{topic}: {pub} reported no publish count (no final status file)")
-        else:
-            published[topic] = counts.get(topic, 0)
+        # (label of the publishing node, the topic's name) for each vehicle, or the one of a single-vehicle graph
+        where = ([(pub if pub == "plant" else f"{v}/{pub}", in_namespace(topic, v)) for v in vehicles] if vehicles
+                 else [(pub, in_namespace(topic, namespace))])
+        for label, full in where:
+            if label not in nodes:
+                continue
+            counts = read_status(run_dir / f"status-{label.replace('/', '-')}.json").get("published")
+            if not isinstance(counts, dict):
+                missing.append(f"{full}: {label} reported no publish count (no final status file)")
+            else:
+                published[full] = counts.get(full, 0)
     return published, missing
 
 
@@ -251,21 +257,24 @@ class Graph:
             members = [m for m in members if m in params]
             if not members:
                 continue
+            own_ns = {m.rpartition("/")[0] for m in members}.pop()  # a vehicle's stack: all under /NAME
+            margs = ["-r", f"__ns:=/{own_ns}"] if own_ns else ns_args
             if len(members) == 1:
                 name = members[0]
-                args = [sys.executable, "-m", modules[name], "--ros-args", "-r", f"__node:={name}", *ns_args, "--params-file", str(pfile)]
+                node = name.split("/")[-1]
+                args = [sys.executable, "-m", modules[node], "--ros-args", "-r", f"__node:={node}", *margs, "--params-file", str(pfile)]
             else:  # one params file for every node: each takes its own entry (by its fully qualified name)
                 args = [sys.executable, "-m", "flatservo_common.container", *(["--nice", str(nice[0])] if nice else []),
-                        *(modules[m] for m in members), "--ros-args", *ns_args, "--params-file", str(pfile)]
+                        *(modules[m.split("/")[-1]] for m in members), "--ros-args", *margs, "--params-file", str(pfile)]
             log = open(log_dir / f"{label}.log", "w")
             self.logs.append(label)
             proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
             for m in members:
                 if m != label:
-                    link = log_dir / f"{m}.log"
+                    link = log_dir / f"{label_file(m)}.log"
                     link.unlink(missing_ok=True)
                     link.symlink_to(f"{label}.log")
-                    self.logs.append(m)
+                    self.logs.append(label_file(m))
                 self.procs[m], self.labels[m] = (proc, log), label
         self.pidfds = {}
         for name, (proc, _) in self.procs.items():  # readable when the process exits (Linux >= 5.3)
@@ -284,11 +293,11 @@ class Graph:
 
     def status(self, name) -> dict:
         """The node's status file (ros_common.StatusFile): phase, progress, at exit its publish counts."""
-        return read_status(self.log_dir / f"status-{name}.json")
+        return read_status(self.log_dir / f"status-{label_file(name)}.json")
 
     def progress(self):
         """(sim t, pixel error or None, target visible) from the ibvs node's status, or None."""
-        st = self.status("ibvs")
+        st = self.status(next((n for n in self.procs if n.split("/")[-1] == "ibvs"), "ibvs"))  # (the first vehicle's)
         return (st["t"], st.get("pixel_error_px"), bool(st.get("visible"))) if "t" in st else None
 
     def wait_any(self, timeout: float, wake_fd: int) -> None:
@@ -305,7 +314,7 @@ class Graph:
 
     def tail(self, name, n=12):
         try:
-            return "".join((self.log_dir / f"{name}.log").read_text().splitlines(True)[-n:])
+            return "".join((self.log_dir / f"{label_file(name)}.log").read_text().splitlines(True)[-n:])
         except OSError:
             return ""
 
@@ -377,14 +386,34 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
+    if sc.vehicles:  # one plant for every vehicle; per vehicle a stack (camera, detector, ibvs, controller) under /NAME
+        stack = {k: params.pop(k) for k in ("camera", "detector", "ibvs", "controller")}
+        metas = {}
+        for i, (name, vsc, ctrl) in enumerate(sc.vehicles):  # vehicle i: seed + i (its gusts, its camera), as simulate.py
+            vcam = PinholeCamera.from_params(vsc.camera_params())
+            vrate = float(vsc.camera_params().get("rate", 30.0))
+            vlat = vsc.latency_steps(200, LATENCY_STEPS) if args.latency_steps is None else args.latency_steps
+            mode = ctrl or args.controller
+            metas[name] = run_metadata(vsc, mode, duration, vcam, desired_px(vcam), geom, vlat, args.seed + i,
+                                       wind_mps=args.wind, pacing=pacing)
+            params[f"{name}/camera"] = dict(stack["camera"], seed=args.seed + i, width=vcam.width, height=vcam.height,
+                                            fx=vcam.fx, fy=vcam.fy,
+                                            cx=vcam.cx, cy=vcam.cy, rate=vrate, **camera_scenario_params(vsc))
+            params[f"{name}/detector"] = dict(stack["detector"])
+            params[f"{name}/ibvs"] = dict(stack["ibvs"], mode=mode, **ibvs_altitude_params(vsc), camera_rate=vrate,
+                                          latency_steps=vlat)
+            params[f"{name}/controller"] = dict(stack["controller"], mode=mode)
+        meta = {"vehicles": metas}
     if bag is not None:
         # --realtime: the recorder at nice 19 (not 10): it compresses each image just when the control loop
         # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
         params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag),
-                                  run_metadata=json.dumps(json.dumps(meta)))
+                                  run_metadata=json.dumps(json.dumps(meta)),
+                                  **({"namespaces": ",".join(n for n, _, _ in sc.vehicles)} if sc.vehicles else {}))
+    bare = sorted({n.split("/")[-1] for n in params}, key=[m for m, _ in NODES].index)
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
-        p["graph_nodes"] = ",".join(params)
-        p["status_file"] = str(run_dir / f"status-{name}.json")  # phase, progress; at exit what it published
+        p["graph_nodes"] = ",".join(bare)
+        p["status_file"] = str(run_dir / f"status-{label_file(name)}.json")  # phase, progress; at exit what it published
         # lockstep: a reader that falls behind slows the graph down, nothing is dropped; realtime: never block
         p["publish_policy"] = "drop" if args.realtime else "block"
         p["publish_timeout_s"] = PUBLISH_TIMEOUT_S
@@ -407,6 +436,17 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
             raise UsageError(f"--param {spec!r}: expected NODE.NAME=VALUE with NODE one of {', '.join(params)}")
         params[node][key] = value
     return params, meta
+
+
+def label_file(label: str) -> str:
+    """A node's label (plant, uav1/ibvs) as a file name part (plant, uav1-ibvs)."""
+    return label.replace("/", "-")
+
+
+def vehicle_groups(sc):
+    """The processes of a multi-vehicle graph: the plant, a container per vehicle (its stack, under /NAME), the recorder."""
+    return [("sim", ["plant"])] + [(name, [f"{name}/{n}" for n in ("camera", "detector", "ibvs", "controller")])
+                                   for name, _, _ in sc.vehicles] + [("recorder", ["recorder"])]
 
 
 class Progress:
@@ -505,6 +545,8 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     statuses = {n: graph.status(n) for n in graph.procs}
     plant_summary = statuses.get("plant", {}).get("summary")
     sim_wall = plant_summary.get("flight_wall_s") if plant_summary else None
+    if sc.vehicles:
+        return evaluate_vehicles(args, sc, pacing, run_dir, bag, graph, wall)
     try:
         frames, ticks, bmeta = read_run(bag)
     except BagError as exc:
@@ -566,6 +608,46 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 
+def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
+    """A multi-vehicle run: each vehicle's metrics from its namespace in the bag, the quadrotors' closest
+    approach, the completeness check over every vehicle's topics."""
+    from flatservo_sim.bag_eval import BagError, read_run
+    from flatservo_sim.bag_tools import record_published
+    from flatservo_sim.evaluation import closest_approach, evaluate
+    from flatservo_sim.summary import format_summary
+
+    out, tracks, counts = {"scenario": sc.name, "vehicles": {}}, {}, None
+    for name, vsc, _ in sc.vehicles:
+        try:
+            frames, ticks, bmeta = read_run(bag, namespace=name)
+        except BagError as exc:
+            print(f"run_graph.py: error: {exc}", file=sys.stderr)
+            return 1
+        bmeta["wall_s"] = wall
+        m = evaluate(frames, ticks, bmeta)
+        m["measurement"] = f"graph (render+detect, {pacing})"
+        counts = bmeta["topic_counts"]
+        out["vehicles"][name] = m
+        tracks[name] = (ticks["t"], ticks["state"])
+        print(f"== vehicle {name} ==")
+        print(format_summary(m, vsc.targets, diagnostics=False))
+    d, t, pair = closest_approach(tracks)
+    out["min_vehicle_distance_m"], out["min_vehicle_distance_t_s"], out["min_vehicle_distance_pair"] = d, t, list(pair)
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), counts)
+    record_published(bag, published)
+    out["topic_counts"], out["bag_complete"] = counts, not shortfall
+    out["plant_summary"] = graph.status("plant").get("summary")
+    print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)\n"
+          f"  every published message in the bag          {'yes' if not shortfall else 'NO'}")
+    print(f"bag: {bag}")
+    if shortfall:
+        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(out, indent=2) + "\n")
+    return EXIT_INCOMPLETE_BAG if shortfall else 0
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     args.namespace = args.namespace or ""
@@ -578,10 +660,9 @@ def main(argv=None) -> int:
     if sc.model != "dynamic":
         print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
         return 2
-    if sc.vehicles:  # one plant for several namespaced stacks is not built yet: refuse rather than fly one vehicle
-        print(f"run_graph.py: error: {sc.name} has {len(sc.vehicles)} vehicles; the graph runs one vehicle per run so far "
-              "(simulate.py runs every vehicle in-process; one vehicle of it: --namespace with a single-vehicle copy)",
-              file=sys.stderr)
+    if sc.vehicles and args.namespace:
+        print(f"run_graph.py: error: {sc.name} has {len(sc.vehicles)} vehicles, each under its own name; --namespace is "
+              "for a single-vehicle graph", file=sys.stderr)
         return 2
     duration = args.duration or sc.duration
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -621,7 +702,8 @@ def main(argv=None) -> int:
     signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
-        lease, graph = connect(env_for, params, run_dir, bag, interrupted, PROCESS_LAYOUTS[layout_of(args)], args.namespace)
+        groups = vehicle_groups(sc) if sc.vehicles else PROCESS_LAYOUTS[layout_of(args)]
+        lease, graph = connect(env_for, params, run_dir, bag, interrupted, groups, args.namespace)
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 1

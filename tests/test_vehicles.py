@@ -1,5 +1,6 @@
 """Several vehicles in one scenario (scenario.py `vehicles`): the schema, and simulate.py flying each
-vehicle with the closest approach of the quadrotors (fast: in-process)."""
+vehicle with the closest approach of the quadrotors (fast: in-process). Through the graph:
+tests/test_graph_vehicles.py (slow)."""
 import copy
 import json
 import subprocess
@@ -67,22 +68,7 @@ def test_closest_approach():
     assert d == pytest.approx(1.0) and tt == 2.0 and pair == ("a", "b")
 
 
-def test_run_graph_refuses_a_multi_vehicle_scenario_rather_than_fly_one():
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", "two-vehicles"], capture_output=True,
-                       text=True, timeout=120)
-    assert r.returncode == 2 and "has 2 vehicles" in r.stderr, r.stderr
-
-
 def test_sweep_refuses_a_multi_vehicle_scenario(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "sweep.py"), "--scenario", "two-vehicles", "--out", str(tmp_path / "o")],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "2 vehicles cannot be swept" in r.stderr, r.stdout + r.stderr
-
-
-def test_the_plant_node_refuses_a_multi_vehicle_scenario():
-    from flatservo_common.ros_common import DomainLease, ros_env
-
-    with DomainLease() as lease:
-        r = subprocess.run([sys.executable, "-m", "flatservo_sim.plant_node", "--ros-args", "-p", "scenario:=two-vehicles"],
-                           env=ros_env(lease.domain_id), capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "has 2 vehicles" in r.stderr, r.stdout + r.stderr

@@ -125,9 +125,10 @@ def qos(kind: str):
 
 
 # ---- parameters ----------------------------------------------------------------------------------
-def publisher(node, topic: str):
-    """node's publisher of a topic of the table (graph_table.GRAPH_TOPICS): type and QoS from the table."""
-    from .graph_table import relative, topic_spec
+def publisher(node, topic: str, namespace: str | None = None):
+    """node's publisher of a topic of the table (graph_table.GRAPH_TOPICS): type and QoS from the table;
+    in the node's namespace, or in `namespace` (the plant and the recorder serving several vehicles)."""
+    from .graph_table import in_namespace, relative, topic_spec
     from .ros_introspect import message_class
 
     from rclpy.event_handler import PublisherEventCallbacks
@@ -136,20 +137,22 @@ def publisher(node, topic: str):
     # no QoS-event handlers (rclpy's default: an incompatible-QoS warning): the table fixes every graph
     # pair's QoS, a foreign endpoint with an incompatible QoS is warned about on its own side, and each
     # handler is an entity every wake-up of the executor has to look at (~3 us a handler in Python)
-    return node.create_publisher(message_class(msgtype), relative(topic), qos(kind),
+    name = relative(topic) if namespace is None else in_namespace(topic, namespace)
+    return node.create_publisher(message_class(msgtype), name, qos(kind),
                                  event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
-def subscription(node, topic: str, callback, raw: bool = False):
+def subscription(node, topic: str, callback, raw: bool = False, namespace: str | None = None):
     """node's subscription to a topic of the table: type and QoS from the table; raw=True hands the
-    callback the CDR bytes (deserialise only what is used)."""
-    from .graph_table import relative, topic_spec
+    callback the CDR bytes (deserialise only what is used); in `namespace` as publisher()."""
+    from .graph_table import in_namespace, relative, topic_spec
     from .ros_introspect import message_class
 
     from rclpy.event_handler import SubscriptionEventCallbacks
 
     msgtype, kind = topic_spec(topic)
-    return node.create_subscription(message_class(msgtype), relative(topic), callback, qos(kind), raw=raw,
+    name = relative(topic) if namespace is None else in_namespace(topic, namespace)
+    return node.create_subscription(message_class(msgtype), name, callback, qos(kind), raw=raw,
                                     event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
@@ -208,10 +211,12 @@ class GraphReadiness:
     starts step 0 when it and every other node of the graph are ready. Parameter `graph_nodes`
     (comma-separated node names, set by run_graph): empty = standalone node, no check."""
 
-    def __init__(self, node):
+    def __init__(self, node, namespaces=None):
         from std_msgs.msg import String
 
         from .graph_table import READY_TOPIC, node_expectations, relative
+
+        self.namespaces = namespaces  # None: the node's own; else the vehicles' (the plant, the recorder of several)
 
         raw = declare(node, "graph_nodes", "", "comma-separated nodes of this graph (start-up check; '' = none)")
         path = declare(node, "status_file", "", "JSON status file for run_graph: phase, progress, publish counts at exit ('' = none)")
@@ -242,17 +247,24 @@ class GraphReadiness:
         """The pairs of this node not matched yet, as 'topic publisher -> subscriber (have/need)'."""
         from .graph_table import relative
 
+        from .graph_table import in_namespace
+
+        def names(topic):
+            if self.namespaces is None:
+                return [self.node.resolve_topic_name(relative(topic))]  # in the node's namespace
+            return sorted({in_namespace(topic, ns) for ns in self.namespaces})
+
         out = []
         for topic, need in self.pubs.items():
-            full = self.node.resolve_topic_name(relative(topic))  # in the node's namespace
-            have = max((p.get_subscription_count() for p in self.node.publishers if p.topic_name == full), default=0)
-            if have < need:
-                out.append(f"{full}: {self.name} -> subscribers matched {have}/{need}")
+            for full in names(topic):
+                have = max((p.get_subscription_count() for p in self.node.publishers if p.topic_name == full), default=0)
+                if have < need:
+                    out.append(f"{full}: {self.name} -> subscribers matched {have}/{need}")
         for topic, need in self.subs.items():
-            full = self.node.resolve_topic_name(relative(topic))
-            have = max((s.get_publisher_count() for s in self.node.subscriptions if s.topic_name == full), default=0)
-            if have < need:
-                out.append(f"{full}: publisher -> {self.name} not matched")
+            for full in names(topic):
+                have = max((s.get_publisher_count() for s in self.node.subscriptions if s.topic_name == full), default=0)
+                if have < need:
+                    out.append(f"{full}: publisher -> {self.name} not matched")
         return out
 
     def check(self) -> bool:
@@ -659,7 +671,7 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
                 node = make_node()
                 nodes.append(node)
                 if not hasattr(node, "readiness"):  # the plant makes its own (it waits on the others)
-                    node.readiness = GraphReadiness(node)
+                    node.readiness = GraphReadiness(node, getattr(node, "readiness_namespaces", None))
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2

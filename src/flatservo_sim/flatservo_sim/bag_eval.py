@@ -40,12 +40,12 @@ def camera_of(meta: dict) -> PinholeCamera:
     return PinholeCamera(width=int(c["width"]), height=int(c["height"]), fx=float(k[0]), fy=float(k[4]), cx=float(k[2]), cy=float(k[5]))
 
 
-def _collect(reader, bag):
-    """The topics the evaluation needs, by stamp."""
+def _collect(reader, bag, namespace=None):
+    """The topics the evaluation needs, by stamp (in `namespace`; None: the bag's own, found)."""
     quad, car, ref, cmd, target = {}, {}, {}, {}, {}
     counts = {}
     psi_prev = None
-    ns = namespace_of(c.topic for c in reader.connections)  # a namespaced graph (run_graph --namespace): /NS/quad/odom ...
+    ns = namespace_of(c.topic for c in reader.connections) if namespace is None else namespace  # /NS/quad/odom ...
     for conn, t, raw in reader.messages():
         counts[conn.topic] = counts.get(conn.topic, 0) + 1
         topic = canonical(conn.topic, ns)
@@ -73,8 +73,9 @@ def _collect(reader, bag):
     return quad, car, ref, cmd, target, counts
 
 
-def read_run(bag: Path):
-    """-> (frames, ticks, meta) for evaluation.evaluate, plus per-topic counts in meta['topic_counts']."""
+def read_run(bag: Path, namespace: str | None = None):
+    """-> (frames, ticks, meta) for evaluation.evaluate, plus per-topic counts in meta['topic_counts'].
+    namespace: the vehicle of a multi-vehicle bag (its topics under /NAME, its run metadata)."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -86,7 +87,7 @@ def read_run(bag: Path):
         raise BagError(f"{bag}: cannot open the bag: {exc} (if its recorder was killed: `bag.py reindex {bag}`)") from None
     try:
         try:
-            quad, car, ref, cmd, target, counts = _collect(reader, bag)
+            quad, car, ref, cmd, target, counts = _collect(reader, bag, namespace)
         except BagError:
             raise
         except Exception as exc:  # truncated or corrupted data: a clear error, not a traceback
@@ -103,6 +104,10 @@ def read_run(bag: Path):
         raise BagError(f"{bag}: unreadable metadata.yaml: {exc}") from None
     if not meta:
         raise BagError(f"{bag}: no flatservo run metadata (custom_data) in metadata.yaml")
+    if "vehicles" in meta:  # a multi-vehicle run: each vehicle's own
+        if namespace not in meta["vehicles"]:
+            raise BagError(f"{bag}: a bag of vehicles {', '.join(meta['vehicles'])}: name one (namespace), got {namespace!r}")
+        meta = meta["vehicles"][namespace]
     stamps = sorted(set(quad) & set(ref) & set(cmd) & set(car))
     if not stamps:
         raise BagError(f"{bag}: no control step with odometry, reference and command")

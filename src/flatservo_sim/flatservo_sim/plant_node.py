@@ -44,6 +44,48 @@ Measured (60 s paper-4.2 lockstep graph): every 20 steps instead of every step s
 and 10 % of the flight's wall time; 4 (a 50 Hz /clock, 20 ms of ROS-time resolution) keeps most of it."""
 
 
+class _Vehicle:
+    """One quadrotor, the car it follows and the wind on it, with their topics: in the plant's own
+    namespace (ns None: a single vehicle, relative names) or in /ns (one of a scenario's vehicles)."""
+
+    def __init__(self, node, ns, sc, seed: int, on_command):
+        x0, y0, z0, psi0 = sc.quad_initial
+        self.ns = ns
+        self.quad = Quadrotor(QuadrotorParams())
+        self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self.car = Car(sc.wheels, pose=sc.car_initial)
+        self.wind = Wind(sc.wind, seed=seed)
+        self.pub_quad = publisher(node, QUAD_ODOM, ns)
+        self.pub_car = publisher(node, CAR_ODOM, ns)
+        # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
+        self.sub_cmd = subscription(node, COMMAND, lambda data: on_command(self, data), raw=True, namespace=ns)
+        prefix = node.get_namespace() if ns is None else ns
+        self._quad_cdr = OdometryCodec(frames.WORLD, frames.named(frames.QUAD_BASE, prefix))
+        self._car_cdr = OdometryCodec(frames.WORLD, frames.named(frames.CAR_BASE, prefix))
+        self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
+        self.latest_t = -1
+        self.cmd = None  # lockstep: this step's command, once it is in
+
+    def publish(self, t_ns: int):
+        """Odometry of the quad first (it is on the critical path: controller), then the car (camera)."""
+        pos, q, vb, wb = state_to_odometry(self.quad.state)
+        self.pub_quad.publish(self._quad_cdr.encode(t_ns, pos, q, vb, wb))
+        t = t_ns / 1e9
+        self.car.advance_to(t)
+        v, w = self.car.velocities(t)
+        x, y, yaw = self.car.pose
+        self.pub_car.publish(self._car_cdr.encode(t_ns, (x, y, 0.0), quaternion_from_euler(0.0, 0.0, yaw), (v, 0.0, 0.0),
+                                                  (0.0, 0.0, w)))
+
+    def step(self, u, dt: float, sub_steps: int):
+        if self.wind.active:
+            for _ in range(sub_steps):
+                s = self.quad.state
+                self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
+        else:
+            self.quad.step(u, dt, steps=sub_steps)
+
+
 class PlantNode(Node):
     def __init__(self):
         super().__init__("plant")
@@ -74,17 +116,10 @@ class PlantNode(Node):
             raise ParameterError(f"parameter 'scenario': {exc}") from None
         if sc.model != "dynamic":
             raise ParameterError(f"parameter 'scenario': {sc.name} is kinematic; the graph runs dynamic scenarios")
-        if sc.vehicles:
-            raise ParameterError(f"parameter 'scenario': {sc.name} has {len(sc.vehicles)} vehicles; the plant node simulates one so far")
         if wind >= 0:
             sc = sc.with_wind(wind)
         self.sc = sc
         self.duration = sc.duration if dur == -1.0 else dur
-        x0, y0, z0, psi0 = sc.quad_initial
-        self.quad = Quadrotor(QuadrotorParams())
-        self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-        self.car = Car(sc.wheels, pose=sc.car_initial)
-        self.wind = Wind(sc.wind, seed=self.seed)
         self.k = 0
         self.n_steps = int(round(self.duration * self.control_rate))
         self.sub_steps = self.plant_rate // self.control_rate
@@ -93,17 +128,20 @@ class PlantNode(Node):
         self.last_progress = time.monotonic()
         self.round_trips = []      # wall seconds from publishing step k to its command (lockstep)
         self.published_at, self.command_at = [], {}   # realtime: steady ns per step / per command stamp
-        self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
-        self.latest_t = -1
         self.misses = self.overruns = 0
         self.t0 = None
         self.pub_clock = publisher(self, CLOCK)
-        self.pub_quad = publisher(self, QUAD_ODOM)
-        self.pub_car = publisher(self, CAR_ODOM)
-        # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
-        self.sub_cmd = subscription(self, COMMAND, self.on_command, raw=True)
-        self._quad_cdr, self._car_cdr = (OdometryCodec(frames.WORLD, frames.named(frames.QUAD_BASE, self.get_namespace())),
-                                          OdometryCodec(frames.WORLD, frames.named(frames.CAR_BASE, self.get_namespace())))
+        # the vehicles: one in the node's namespace, or each of the scenario's in its own (/uav1, /uav2, ...;
+        # the gusts of vehicle i seeded seed + i, as simulate.py)
+        if sc.vehicles:
+            self.vehicles = [_Vehicle(self, name, vsc, self.seed + i, self.on_command)
+                             for i, (name, vsc, _) in enumerate(sc.vehicles)]
+        else:
+            self.vehicles = [_Vehicle(self, None, sc, self.seed, self.on_command)]
+        self.namespaces = [v.ns for v in self.vehicles] if sc.vehicles else None
+        v0 = self.vehicles[0]
+        self.quad, self.car, self.wind = v0.quad, v0.car, v0.wind  # (the single vehicle's, as before)
+        self.pub_quad, self.pub_car, self.sub_cmd = v0.pub_quad, v0.pub_car, v0.sub_cmd
         self.rejected = 0
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
@@ -112,7 +150,7 @@ class PlantNode(Node):
         self.create_timer(0.05, self.watchdog, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         from flatservo_common.graph_table import READY_TOPIC, relative
         from std_msgs.msg import String
-        self.readiness = GraphReadiness(self)
+        self.readiness = GraphReadiness(self, self.namespaces)
         self.status = self.readiness.status  # StatusFile: run_graph reads phase, t and the summary from it
         self.statuses = {}  # node -> its last start-up status (graph_table.READY_TOPIC)
         self.created_at = time.monotonic()
@@ -123,19 +161,23 @@ class PlantNode(Node):
 
             ready_qos = qos("latched")
             ready_qos.history, ready_qos.depth = HistoryPolicy.KEEP_LAST, 100
-            self.create_subscription(String, relative(READY_TOPIC), self.on_ready, ready_qos)
+            for ns in (self.namespaces or []) + [None]:  # each vehicle's stack reports in its namespace; the recorder in ours
+                name = relative(READY_TOPIC) if ns is None else f"/{ns}{READY_TOPIC}"
+                self.create_subscription(String, name, lambda m, ns=ns: self.on_ready(m, ns), ready_qos)
         self.get_logger().info(f"{sc.name}: {self.duration:g} s, plant {self.plant_rate} Hz, control {self.control_rate} Hz, "
                                f"{self.pacing}")
 
-    def on_ready(self, msg):
+    def on_ready(self, msg, ns=None):
         name = msg.data.split(" ", 1)[0]
-        self.statuses[name] = msg.data
+        self.statuses[name if ns is None else f"{ns}/{name}"] = msg.data.replace(name, f"{ns}/{name}", 1) if ns else msg.data
 
     def graph_connected(self) -> bool:
         """Every pair of the graph matched: this node's (checked here) and every other node's
         (their READY_TOPIC status). After start_timeout_s: exit 3 naming what is missing."""
         own = self.readiness.missing()
         others = [n for n in self.readiness.nodes if n != self.get_name()]
+        if self.namespaces:  # every vehicle's stack (NS/camera, ...) and the recorder
+            others = [f"{ns}/{n}" for ns in self.namespaces for n in others if n != "recorder"] + [n for n in others if n == "recorder"]
         waiting = [n for n in others if self.statuses.get(n, "") != f"{n} ready"]
         if not own and not waiting:
             return True
@@ -150,17 +192,10 @@ class PlantNode(Node):
         return step_stamp_ns(k, self.control_rate)
 
     def publish_step(self):
-        """Odometry of the quad first (it is on the critical path: controller), then the car
-        (camera), then /clock."""
+        """Every vehicle's odometry (quad first, then its car), then /clock."""
         t_ns = self.t_ns(self.k)
-        pos, q, vb, wb = state_to_odometry(self.quad.state)
-        self.pub_quad.publish(self._quad_cdr.encode(t_ns, pos, q, vb, wb))
-        t = t_ns / 1e9
-        self.car.advance_to(t)
-        v, w = self.car.velocities(t)
-        x, y, yaw = self.car.pose
-        self.pub_car.publish(self._car_cdr.encode(t_ns, (x, y, 0.0), quaternion_from_euler(0.0, 0.0, yaw), (v, 0.0, 0.0),
-                                                  (0.0, 0.0, w)))
+        for v in self.vehicles:
+            v.publish(t_ns)
         if self.k % self.clock_every == 0 or self.k >= self.n_steps:
             self.pub_clock.publish(encode_clock(t_ns))
         self.last_progress = time.monotonic()
@@ -219,7 +254,7 @@ class PlantNode(Node):
             self.status.update("failed", reason="stalled", detail=why)
             raise SystemExit(EXIT_STALL)
 
-    def on_command(self, data):
+    def on_command(self, vehicle, data):
         if self.finished:
             return
         try:
@@ -230,15 +265,21 @@ class PlantNode(Node):
             return
         u = command_from_vectors(lin, ang)  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
         if self.pacing == "realtime":
-            if self.started and t not in self.command_at:
+            if self.started and vehicle is self.vehicles[0] and t not in self.command_at:
                 self.command_at[t] = time.monotonic_ns()
-            if t > self.latest_t:
-                self.latest_t, self.latest_u = t, u
+            if t > vehicle.latest_t:
+                vehicle.latest_t, vehicle.latest_u = t, u
             return
         if not self.started or t != self.t_ns(self.k):
             return  # a stale or foreign command: ignored (counted by the recorder)
+        vehicle.cmd = u
+        if any(v.cmd is None for v in self.vehicles):
+            return  # lockstep: the step goes when every vehicle's command is in
         self.round_trips.append(time.monotonic() - self.last_progress)
-        self.advance(u)
+        us = [v.cmd for v in self.vehicles]
+        for v in self.vehicles:
+            v.cmd = None
+        self.advance(us)
 
     def tick(self):
         """realtime: integrate and publish every step that is due by the wall clock."""
@@ -247,20 +288,16 @@ class PlantNode(Node):
         while self.k < due and not self.finished:
             if not first:
                 self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
-            elif self.latest_t != self.t_ns(self.k):
+            elif any(v.latest_t != self.t_ns(self.k) for v in self.vehicles):
                 self.misses += 1  # the command for the step published on time is not in: hold the newest
             first = False
-            self.advance(self.latest_u)
+            self.advance([v.latest_u for v in self.vehicles])
 
-    def advance(self, u):
-        """Apply u for one control period, move to the next step, publish it (or finish)."""
+    def advance(self, us):
+        """Apply each vehicle's command for one control period, move to the next step, publish it (or finish)."""
         dt = 1.0 / self.plant_rate
-        if self.wind.active:
-            for _ in range(self.sub_steps):
-                s = self.quad.state
-                self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
-        else:
-            self.quad.step(u, dt, steps=self.sub_steps)
+        for v, u in zip(self.vehicles, us):
+            v.step(u, dt, self.sub_steps)
         self.k += 1
         if self.k % 20 == 0:
             self.status.update(t=self.k / self.control_rate)  # (written at most every 0.5 s)
@@ -269,7 +306,9 @@ class PlantNode(Node):
         if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
             wall = time.monotonic() - self.started_at
             summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
-                       "rotor_saturation": self.quad.sat.fraction, "steps": self.n_steps}
+                       "rotor_saturation": max(v.quad.sat.fraction for v in self.vehicles), "steps": self.n_steps}
+            if self.namespaces:
+                summary["rotor_saturation_per_vehicle"] = {v.ns: v.quad.sat.fraction for v in self.vehicles}
             if self.pacing == "realtime":
                 summary.update(deadline_misses=self.misses, overruns=self.overruns)
                 timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"

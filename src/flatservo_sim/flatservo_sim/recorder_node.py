@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, relative
+from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, in_namespace, relative
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
 from flatservo_common.msg_cdr import decode_odometry
@@ -107,6 +107,8 @@ class RecorderNode(Node):
         level = declare(self, "compression_level", ZSTD_LEVEL, "zstd level (1 fastest .. 19; negative: faster still)",
                         lambda v: -7 <= v <= 19 and v != 0, "-7..19, not 0")
         self.tf = declare(self, "tf", True, "derive /tf and /tf_static from the odometry into the bag")
+        nss = declare(self, "namespaces", "", "several vehicles: their namespaces, comma-separated (every topic recorded in "
+                      "each); '' = the node's own")
 
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
@@ -128,16 +130,24 @@ class RecorderNode(Node):
         self.counts = {}
         self.last_stamp_ns = 0
         self.rejected = 0
-        self.names = {}  # table topic -> its name in this graph's namespace (what the bag records)
-        for topic, msgtype, kind in GRAPH_TOPICS:
-            full = self.names[topic] = self.resolve_topic_name(relative(topic))
-            conn = self.writer.add_connection(full, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
-            self.counts[full] = 0
-            self.create_subscription(message_class(msgtype), relative(topic), lambda data, c=conn, t=topic: self.write(c, t, data),
-                                     qos(kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        # the topics in this node's namespace, or (several vehicles: `namespaces`) in each vehicle's; global ones once
+        self.namespaces = [n.strip().strip("/") for n in nss.split(",") if n.strip()] or [None]
+        self.readiness_namespaces = None if self.namespaces == [None] else self.namespaces  # (the start-up check's)
+        subscribed = set()
+        for ns in self.namespaces:
+            for topic, msgtype, kind in GRAPH_TOPICS:
+                full = self.resolve_topic_name(relative(topic)) if ns is None else in_namespace(topic, ns)
+                if full in subscribed:
+                    continue
+                subscribed.add(full)
+                conn = self.writer.add_connection(full, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
+                self.counts[full] = 0
+                self.create_subscription(message_class(msgtype), full,
+                                         lambda data, c=conn, t=topic, f=full, n=ns: self.write(c, t, data, f, n),
+                                         qos(kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         if self.tf:
             self._tf_setup(ts)
-        self.get_logger().info(f"recording {len(GRAPH_TOPICS)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))
+        self.get_logger().info(f"recording {len(subscribed)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))
 
     def _tf_setup(self, ts):
         self.tf_conn = self.writer.add_connection("/tf", "tf2_msgs/msg/TFMessage", typestore=ts,
@@ -145,26 +155,27 @@ class RecorderNode(Node):
         self.tf_static_conn = self.writer.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=ts,
                                                          offered_qos_profiles=[_rosbags_qos("latched")])
         self.counts["/tf"] = self.counts["/tf_static"] = 0
-        self._static_done = False
+        self._static_done = set()  # the namespaces whose /tf_static is written
 
-    def _derive_tf(self, topic, stamp, data):
+    def _derive_tf(self, topic, stamp, data, ns=None):
         # by hand from the CDR bytes (image_cdr): ~10x cheaper than deserialising and rosbags' serialiser
         try:
             _, pos, q, _, _ = decode_odometry(data)
         except CdrError:  # malformed: written raw as it came; no transform from it
             return
+        prefix = self.get_namespace() if ns is None else ns
         if topic == QUAD_ODOM:
-            if not self._static_done:
-                self.writer.write(self.tf_static_conn, stamp, encode_tf_message(stamp, frames.static_transforms(self.get_namespace())))
+            if prefix not in self._static_done:
+                self.writer.write(self.tf_static_conn, stamp, encode_tf_message(stamp, frames.static_transforms(prefix)))
                 self.counts["/tf_static"] += 1
-                self._static_done = True
-            tfs = frames.quad_transforms(pos, q, self.get_namespace())
+                self._static_done.add(prefix)
+            tfs = frames.quad_transforms(pos, q, prefix)
         else:
-            tfs = frames.car_transforms(pos, q, self.get_namespace())
+            tfs = frames.car_transforms(pos, q, prefix)
         self.writer.write(self.tf_conn, stamp, encode_tf_message(stamp, tfs))
         self.counts["/tf"] += 1
 
-    def write(self, conn, topic, data: bytes):
+    def write(self, conn, topic, data: bytes, full: str, ns=None):
         try:
             stamp = header_stamp_ns(data)
         except CdrError:  # not a CDR message with a stamp: not written (the bag stays readable)
@@ -172,11 +183,11 @@ class RecorderNode(Node):
             self.get_logger().warn(f"{topic}: message rejected, not CDR with a header stamp", throttle_duration_sec=2.0)
             return
         self.writer.write(conn, stamp, data)
-        self.counts[self.names[topic]] += 1
+        self.counts[full] += 1
         if topic != DIAGNOSTICS:
             self.last_stamp_ns = max(self.last_stamp_ns, stamp)
         if self.tf and topic in (QUAD_ODOM, CAR_ODOM):
-            self._derive_tf(topic, stamp, data)
+            self._derive_tf(topic, stamp, data, ns)
         storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
         if len(storage.chunks) != self._chunks:
             self._chunks = len(storage.chunks)

@@ -220,9 +220,10 @@ class _Animation:
 
 
 def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 0.0, end: float | None = None,
-                size: tuple = (1280, 560), progress=None) -> dict:
+                size: tuple = (1280, 560), progress=None, vehicle: str | None = None) -> dict:
     """Render the bag's run to `out` -> {'frames', 'size', 'codec', 'sim_s'}. Raises VideoError with a
-    clear message for an unreadable bag, an unknown container or a writer that cannot open."""
+    clear message for an unreadable bag, an unknown container or a writer that cannot open. vehicle: the
+    one to show of a multi-vehicle bag (its topics under /NAME)."""
     import cv2
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
@@ -249,6 +250,11 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
         reader.open()
     except Exception as exc:  # rosbags and yaml raise several types for damaged bags
         raise VideoError(f"{bag}: cannot open the bag: {exc} (if its recorder was killed: `bag.py reindex {bag}`)") from None
+    if "vehicles" in run_meta:
+        if vehicle not in run_meta["vehicles"]:
+            reader.close()
+            raise VideoError(f"{bag}: a bag of vehicles {', '.join(run_meta['vehicles'])}: name one (--vehicle), got {vehicle!r}")
+        run_meta = run_meta["vehicles"][vehicle]
     strip_h = 40
     body_h = H - strip_h
     cam_w = W // 2
@@ -268,7 +274,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
     frames = 0
     t_last = 0
     topics = {QUAD_ODOM, CAR_ODOM, IMAGE, TARGET, REFERENCE}
-    ns = namespace_of(c.topic for c in reader.connections)  # run_graph --namespace: /NS/quad/odom ...
+    ns = namespace_of(c.topic for c in reader.connections) if vehicle is None else vehicle  # /NS/quad/odom ...
     conns = [c for c in reader.connections if canonical(c.topic, ns) in topics]
     total_ns = max(1, reader.end_time - reader.start_time)
 
