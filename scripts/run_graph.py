@@ -6,6 +6,8 @@ recorder in its own; --processes for the other layouts) -- run the scenario in l
 
     python3 scripts/run_graph.py                                  # paper-4.2, improved, lockstep
     python3 scripts/run_graph.py --duration 60 --wind 5 --summary-json out/graph.json
+    python3 scripts/run_graph.py --namespace uav1                 # every node and topic under /uav1
+    python3 scripts/run_graph.py --scenario two-vehicles          # one plant, a stack per vehicle (/uav1, /uav2)
 
 Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments (also a
 parameter a node refused: named, e.g. --param ibvs.k1=-3);
