@@ -539,9 +539,8 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
 
 def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
     """The metrics from the bag (plus the nodes' own accounts), the completeness check, figures."""
-    from flatservo_sim.bag_eval import BagError, read_run
+    from flatservo_sim.bag_eval import BagError
     from flatservo_sim.bag_tools import record_published
-    from flatservo_sim.evaluation import evaluate
     from flatservo_sim.summary import format_summary
 
     statuses = {n: graph.status(n) for n in graph.procs}
@@ -550,13 +549,10 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     if sc.vehicles:
         return evaluate_vehicles(args, sc, pacing, run_dir, bag, graph, wall)
     try:
-        frames, ticks, bmeta = read_run(bag)
+        metrics, frames, ticks, bmeta = bag_metrics(bag, None, wall, pacing)
     except BagError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 1
-    bmeta["wall_s"] = wall
-    metrics = evaluate(frames, ticks, bmeta)
-    metrics["measurement"] = f"graph (render+detect, {pacing})"
     if args.realtime:
         import numpy as np
 
@@ -587,12 +583,7 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(format_summary(metrics, sc.targets))
-    print(f"bag: {bag}")
-    if shortfall:
-        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
-    if args.summary_json:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(metrics, indent=2) + "\n")
+    report_end(args, bag, shortfall, metrics)
     if args.plots:
         from flatservo_sim.plots import write_figures
 
@@ -610,24 +601,43 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 
+def report_end(args, bag: Path, shortfall: list, summary: dict) -> None:
+    """The bag's path, its completeness (an error naming what is missing), --summary-json."""
+    print(f"bag: {bag}")
+    if shortfall:
+        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(summary, indent=2) + "\n")
+
+
+def bag_metrics(bag: Path, namespace, wall: float, pacing: str):
+    """-> (metrics, frames, ticks, bag metadata) of one vehicle of the bag (namespace None: the only one); BagError."""
+    from flatservo_sim.bag_eval import read_run
+    from flatservo_sim.evaluation import evaluate
+
+    frames, ticks, bmeta = read_run(bag, namespace=namespace)
+    bmeta["wall_s"] = wall
+    metrics = evaluate(frames, ticks, bmeta)
+    metrics["measurement"] = f"graph (render+detect, {pacing})"
+    return metrics, frames, ticks, bmeta
+
+
 def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
     """A multi-vehicle run: each vehicle's metrics from its namespace in the bag, the quadrotors' closest
     approach, the completeness check over every vehicle's topics."""
-    from flatservo_sim.bag_eval import BagError, read_run
+    from flatservo_sim.bag_eval import BagError
     from flatservo_sim.bag_tools import record_published
-    from flatservo_sim.evaluation import closest_approach, evaluate
+    from flatservo_sim.evaluation import closest_approach
     from flatservo_sim.summary import format_summary
 
     out, tracks, counts = {"scenario": sc.name, "vehicles": {}}, {}, None
     for name, vsc, _ in sc.vehicles:
         try:
-            frames, ticks, bmeta = read_run(bag, namespace=name)
+            m, _, ticks, bmeta = bag_metrics(bag, name, wall, pacing)
         except BagError as exc:
             print(f"run_graph.py: error: {exc}", file=sys.stderr)
             return 1
-        bmeta["wall_s"] = wall
-        m = evaluate(frames, ticks, bmeta)
-        m["measurement"] = f"graph (render+detect, {pacing})"
         counts = bmeta["topic_counts"]
         out["vehicles"][name] = m
         tracks[name] = (ticks["t"], ticks["state"])
@@ -641,12 +651,7 @@ def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wa
     out["plant_summary"] = graph.status("plant").get("summary")
     print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)\n"
           f"  every published message in the bag          {'yes' if not shortfall else 'NO'}")
-    print(f"bag: {bag}")
-    if shortfall:
-        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
-    if args.summary_json:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(out, indent=2) + "\n")
+    report_end(args, bag, shortfall, out)
     return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 
