@@ -84,6 +84,8 @@ def test_lost_frames_on_the_wire_and_diagnostics_in_the_bag(tmp_path):
                  "controller: publishing", "recorder: bag", "plant: publishing", "ibvs: inputs"):
         assert name in statuses, sorted(statuses)
     assert all(0 <= lvl <= 3 for v in statuses.values() for lvl, _, _ in v)
+    assert not [n for n in statuses if n.endswith(": diagnostics")], "a status failed (reported instead of its values)"
+    assert float(statuses["plant: simulation"][-1][2]["rotor_saturation"]) < 0.01
     assert any(lvl == 1 and "dropping frames" in msg for lvl, msg, _ in statuses["camera: frames"])
     last_target = statuses["ibvs: target"][-1][2]
     assert last_target["target_state"] == "tracking" and int(last_target["frames_dropped"]) == len(lost), last_target

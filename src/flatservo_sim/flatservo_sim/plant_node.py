@@ -215,6 +215,8 @@ class PlantNode(Node):
         def stepping():
             vals = {"step": self.k, "t_s": self.k / self.control_rate, "pacing": self.pacing, "deadline_misses": self.misses,
                     "overruns": self.overruns, "rejected_commands": self.rejected}
+            for v in self.vehicles:  # the fraction of steps a rotor was at its limit (eq. 2)
+                vals["rotor_saturation" + (f" {v.ns}" if v.ns else "")] = v.quad.sat.fraction
             if late(self.misses + self.overruns, self.readiness.diagnostics.period_due()):
                 return WARN, "missing control deadlines", vals
             return OK, f"{self.pacing}, t = {self.k / self.control_rate:.2f} s", vals
