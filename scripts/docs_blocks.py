@@ -670,9 +670,8 @@ def sweep_compare_latency_noise(R):
             + "\n![success rate and pixel RMS vs pixel noise](sweeps/compare-latency-noise/by_pixel_noise.png)\n" + provenance(rec))
 
 
-@block("sweep-wind-mc-strong", RESULTS)
-def sweep_wind_mc(R):
-    rec = R["sweep-wind-mc-strong"]
+def _wind_mc(rec, report: str, bins: int) -> str:
+    """A wind Monte Carlo's block: runs, speeds and seeds, the by-wind table in `bins` bands, the unsuccessful runs."""
     rows = rec["figures"]["rows"]
     bad = [r for r in rows if not r.get("success")]
     spec = rec["figures"]["spec"]
@@ -683,17 +682,37 @@ def sweep_wind_mc(R):
         winds = sorted({r["wind"] for r in rows if r.get("wind") is not None})
     lo, hi = winds[0], winds[-1]
     text = (f"{_cmd_line(rec)}: {len(rows)} runs, {len(winds)} wind speeds from {fmt(lo)} to {fmt(hi)} m/s × {spec['runs']} "
-            "seed(s) each.\n\n" + sweep_by_wind(rec, edges=tuple(lo + (hi - lo) * k / 4 for k in range(5))))
+            "seed(s) each.\n\n" + sweep_by_wind(rec, edges=tuple(lo + (hi - lo) * k / bins for k in range(bins + 1))))
     if bad:
         winds = [r["wind"] for r in bad if r.get("wind") is not None]
         tilts = [r["max_tilt_deg"] for r in bad if r.get("max_tilt_deg") is not None]
         lost = sum(1 for r in bad if r.get("fov_fraction") != 1)
         text += (f"\n{len(bad)} of {len(rows)} runs unsuccessful (wind {fmt(min(winds))}–{fmt(max(winds))} m/s, max tilt "
-                 f"{fmt(min(tilts))}–{fmt(max(tilts))}°; {lost} of them lost P).\n")
+                 f"{fmt(min(tilts)) if tilts else '-'}–{fmt(max(tilts)) if tilts else '-'}°; {lost} of them lost P).\n")
     else:
         text += f"\nAll {len(rows)} runs successful (P in the image on every frame, inside the envelope).\n"
-    return (text + "\n![success rate and pixel RMS vs wind](sweeps/wind-mc-strong/by_wind.png)\n"
-            "![pixel RMS and max tilt over the runs](sweeps/wind-mc-strong/distributions.png)\n" + provenance(rec))
+    return (text + f"\n![success rate and pixel RMS vs wind](sweeps/{report}/by_wind.png)\n"
+            f"![pixel RMS and max tilt over the runs](sweeps/{report}/distributions.png)\n" + provenance(rec))
+
+
+@block("sweep-wind-mc-strong", RESULTS)
+def sweep_wind_mc_strong(R):
+    return _wind_mc(R["sweep-wind-mc-strong"], "wind-mc-strong", 4)
+
+
+@block("sweep-wind-mc", RESULTS)
+def sweep_wind_mc(R):
+    from flatservo_sim.sweep_report import rate_text, summarise
+
+    rec = R["sweep-wind-mc"]
+    rows = rec["figures"]["rows"]
+    ok = sum(1 for r in rows if r.get("success"))
+    fov_all = all(r.get("fov_fraction") == 1 for r in rows)
+    verdict = (f"**Against issue 22's wind target** (at least 99.9 % of the 1,000 runs successful, i.e. at most one outside "
+               f"the envelope, and fov 1.0 in all): {ok} of {len(rows)} successful, {rate_text(summarise(rows))} (Wilson 95 %); "
+               f"fov 1.0 in {sum(1 for r in rows if r.get('fov_fraction') == 1)} of {len(rows)}: "
+               f"{met(len(rows) >= 1000 and len(rows) - ok <= len(rows) // 1000 and fov_all)}.\n\n")
+    return verdict + _wind_mc(rec, "wind-mc", 5)
 
 
 def _ratio(x: float) -> str:
