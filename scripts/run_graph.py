@@ -268,6 +268,7 @@ class Graph:
             else:  # one params file for every node: each takes its own entry (by its fully qualified name)
                 args = [sys.executable, "-m", "flatservo_common.container", *(["--nice", str(nice[0])] if nice else []),
                         *(modules[m.split("/")[-1]] for m in members), "--ros-args", *margs, "--params-file", str(pfile)]
+            (log_dir / f"{label}.log").unlink(missing_ok=True)  # never through a link left by an earlier run in this directory
             log = open(log_dir / f"{label}.log", "w")
             self.logs.append(label)
             proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -676,8 +677,17 @@ def main(argv=None) -> int:
     run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
     if args.print_params:  # nothing starts, nothing is created: the parameter file of this run, to edit and pass back
         run_dir = Path("RUN_DIR")
-    else:
+    elif args.record:
         run_dir.mkdir(parents=True, exist_ok=True)
+    else:  # runs/<time>, and -2, -3 ... for runs started within the same second (seen: two runs' logs mixed)
+        for i in range(1, 1000):
+            d = run_dir if i == 1 else run_dir.with_name(f"{stamp}-{i}")
+            try:
+                d.mkdir(parents=True)
+                run_dir = d
+                break
+            except FileExistsError:
+                continue
     bag = None if args.no_record else (args.record or run_dir / "bag")
     try:
         params, _ = node_params(args, sc, duration, pacing, run_dir, bag)
