@@ -406,7 +406,7 @@ class Growth:
     after a new rejection, clamp, drop ...)."""
 
     def __init__(self):
-        self.base, self.seen = 0, 0
+        self.base = 0
 
     def __call__(self, count, period_due: bool) -> bool:
         out = count > self.base

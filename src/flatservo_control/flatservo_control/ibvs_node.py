@@ -312,7 +312,8 @@ class IBVSNode(Node):
             return
         self.frames_dropped += 1
         if self.sync == "stamps":
-            self.dropped_frames.add(t)
+            # (notices for slots never scheduled here -- a camera_rate that differs -- go after the retention window)
+            self.dropped_frames = {s for s in self.dropped_frames if s >= t - UNMATCHED_RETENTION_NS} | {t}
             self.process()
         else:
             self.poses.pop(t, None)
@@ -377,8 +378,6 @@ class IBVSNode(Node):
                 self.frames.popleft()
             self.pending.popleft()
             self.wait_since = None
-            if self.dropped_frames and min(self.dropped_frames) < tk - UNMATCHED_RETENTION_NS:  # (slots never scheduled here:
-                self.dropped_frames = {s for s in self.dropped_frames if s >= tk - UNMATCHED_RETENTION_NS}  # camera_rate differs)
             t = tk / 1e9
             ref, out = self.gen.step(t, self.dt, self.alt.derivatives(t, 4))
             self.pub.publish(self._ref_cdr.encode(tk, finite_or_nan(pack_reference(ref, out, self.gen.t_meas))))
