@@ -225,6 +225,7 @@ class FlatnessController:
     vehicle: object = None  # a flatservo_common.vehicle.QuadrotorParams: with it, commands are desaturated
     tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (tilt_barrier)
     barrier_rate: float = 12.0      # [1/s] of the tilt barrier
+    tilt_guard_deg: float = math.inf  # improved: from this tilt on the barrier accounts for G's motion (tilt_barrier)
 
     def __post_init__(self):
         if self.variant not in ("paper", "exact"):
@@ -233,7 +234,9 @@ class FlatnessController:
         self.u1_clipped = 0
         self.desaturated = 0
         self.tilt_limited = 0
+        self.tilt_bound_active = 0  # steps in which the tilt barrier was the tighter (tilt_barrier)
         self._tan_cap = math.tan(math.radians(self.tilt_cap_deg)) if self.tilt_cap_deg < 90 else math.inf
+        self._tan_guard = math.tan(math.radians(self.tilt_guard_deg)) if self.tilt_guard_deg < 90 else math.inf
         self._desat = RotorBudget(self.vehicle) if self.vehicle is not None else None
 
     def compute(self, state, ref: FlatReference, dt: float):
@@ -270,7 +273,7 @@ class FlatnessController:
         if self.variant == "exact":
             snap = (ref.x[4] + corr[0], ref.y[4] + corr[1])
             if self._tan_cap < math.inf:
-                snap = self.tilt_barrier(acc_thrust, jerk, snap, G)
+                snap = self.tilt_barrier(acc_thrust, jerk, snap, G, nu_z_d, nu_z_dd)
             u2, u3 = angle_accels_for_snap(th, ph, ps, wth, wph, wps, u4, G, nu_z_d, nu_z_dd, snap)
         else:
             _, (_, u2d, u3d, _) = flat_map(ref, g)                     # eq. 31 (sin fixed)
@@ -283,19 +286,40 @@ class FlatnessController:
         self._last_u1 = u1
         return u1, u2, u3, u4
 
-    def tilt_barrier(self, r, rd, snap, G: float):
-        """The tilt never beyond tilt_cap_deg, whatever the reference or the wind asks (improved mode):
+    def tilt_barrier(self, r, rd, snap, G: float, G_d: float = 0.0, G_dd: float = 0.0):
+        """The tilt never beyond tilt_cap_deg, whatever the reference or the wind asks (improved mode).
         r = G M w is the thrust's horizontal acceleration (eq. 28 without the disturbance), rd its
-        derivative, and tan(tilt) = |r| / G. With h = A^2 - |r|^2 (A = G tan(cap)), a second-order
-        control barrier function keeps h >= 0: the snap's component along r is cut so that
-        h'' + 2 l h' + l^2 h >= 0, i.e. r . s <= l^2 h / 2 - |rd|^2 - 2 l r . rd (l = barrier_rate).
+        derivative, snap its second derivative as commanded, G = u1 cos(theta) cos(phi) with its
+        derivatives G_d, G_dd along the closed altitude loop (eq. 5); tan(tilt) = |r| / G. Two
+        second-order control barrier functions (h'' + 2 l h' + l^2 h >= 0, l = barrier_rate), both met by
+        cutting the snap's component along r (they bound the same scalar r . s; the tighter one acts):
+        * horizontal acceleration, h = A^2 - |r|^2 with A = G tan(cap) at the present G (held constant):
+          r . s <= l^2 h / 2 - |rd|^2 - 2 l r . rd. While G rises (a climb) it also keeps |r| from
+          following G up at once.
+        * from tilt_guard_deg on, the tilt itself, h = T^2 - |q|^2 with q = r / G, |q| = tan(tilt), T = tan(cap):
+          q' = (r' - q G') / G, q'' = (s - 2 q' G' - q G'') / G, hence
+          q . s <= G (l^2 h / 2 - |q'|^2 - 2 l q . q') + 2 (q . q') G' + |q|^2 G''.
+          Without it the tilt passed the cap whenever G fell near it -- thrust easing off after a climb
+          in strong wind: 39.5 deg in the wind Monte Carlo (wind 9.7 m/s, seed 1715426881). Only near the
+          cap: lower down, in a fast altitude transient (G' = -24 m/s^3 at start-up), it cut the
+          horizontal acceleration at 7 deg of tilt, for no safety the first barrier did not already give.
         What is cut is tracking: the quadrotor gives up position (and pixels) before tilt."""
-        A = G * self._tan_cap
         rr = r[0] * r[0] + r[1] * r[1]
-        if rr <= 1e-12:
+        if rr <= 1e-12 or G <= 1e-6:
             return snap
         lam = self.barrier_rate
+        A = G * self._tan_cap
         bound = lam * lam * (A * A - rr) / 2 - (rd[0] * rd[0] + rd[1] * rd[1]) - 2 * lam * (r[0] * rd[0] + r[1] * rd[1])
+        qq = rr / (G * G)
+        if qq >= self._tan_guard * self._tan_guard:
+            q0, q1 = r[0] / G, r[1] / G
+            qd0, qd1 = (rd[0] - q0 * G_d) / G, (rd[1] - q1 * G_d) / G
+            q_qd = q0 * qd0 + q1 * qd1
+            h = self._tan_cap * self._tan_cap - qq
+            bound_q = G * (G * (lam * lam * h / 2 - (qd0 * qd0 + qd1 * qd1) - 2 * lam * q_qd) + 2 * q_qd * G_d + qq * G_dd)
+            if bound_q < bound:
+                bound = bound_q
+                self.tilt_bound_active += 1
         rs = r[0] * snap[0] + r[1] * snap[1]
         if rs <= bound:
             return snap

@@ -76,6 +76,10 @@ TILT_CAP_DEG = 36.0
 """improved: the tracking controller never asks for more tilt than this (flatness.FlatnessController.
 tilt_barrier): a gust or a transient that needs more costs position, not the safety envelope's tilt
 bound (evaluation.SAFETY_ENVELOPE: 38 deg)."""
+TILT_GUARD_DEG = 35.5
+"""improved: from this tilt up to TILT_CAP_DEG the tilt barrier also allows for the motion of the vertical
+thrust G (flatness.FlatnessController.tilt_barrier), which a thrust easing off after a climb in strong
+wind otherwise turns into tilt past the cap."""
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
@@ -150,6 +154,7 @@ class ModeConfig:
             g=g, u1_max=u1_max, observer=DisturbanceObserver(omega=OBSERVER_POLE if self.adaptive else 20.0)
             if self.observer else None, vehicle=vehicle if self.adaptive else None,
             tilt_cap_deg=TILT_CAP_DEG if self.adaptive else math.inf,
+            tilt_guard_deg=TILT_GUARD_DEG if self.adaptive else math.inf,
         )
 
 
