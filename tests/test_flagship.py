@@ -236,3 +236,42 @@ def test_tilt_barrier_keeps_the_tilt_under_its_cap_against_an_impossible_referen
     import dataclasses
     uncapped = fly(dataclasses.replace(mode_config("improved"), adaptive=False).controller(u1_max=p.u1_max, g=p.g))
     assert capped <= TILT_CAP_DEG + 1.0 < uncapped, (capped, uncapped)
+
+
+def test_tilt_barrier_holds_the_cap_while_the_vertical_thrust_eases_off():
+    """The same impossible sideways demand (9 m/s^2) under an altitude reference that climbs and brakes
+    (z_dd swinging +-2.5 m/s^2, so the vertical thrust G rises and falls): the barrier on |r| alone lets
+    the tilt pass the cap as G falls (past the safety envelope's 38 deg); with the guard band
+    (modes.TILT_GUARD_DEG: the barrier on the tilt itself, allowing for G's motion) it stays within
+    0.5 deg of the cap."""
+    import dataclasses
+
+    from flatservo_control.modes import TILT_CAP_DEG
+    from flatservo_sim.evaluation import SAFETY_ENVELOPE
+    from flatservo_sim.quadrotor import Quadrotor
+
+    w, amp = 2 * math.pi / 4.0, 1.0
+
+    def fly(ctrl):
+        quad = Quadrotor(QuadrotorParams())
+        quad.state = [0.0, 0.0, 5.0] + [0.0] * 9
+        worst = 0.0
+        for k in range(800):
+            t = k * 0.005
+            a = 9.0 * min(1.0, t / 0.5)
+            s, c = math.sin(w * t), math.cos(w * t)
+            z = (5.0 + amp * s, amp * w * c, -amp * w ** 2 * s, -amp * w ** 3 * c, amp * w ** 4 * s)
+            ref = FlatReference((0.0,) * 5, (a * t * t / 2, a * t, a, 0.0, 0.0), z, (0.0, 0.0, 0.0))
+            u = ctrl.compute(quad.state, ref, 0.005)
+            quad.step(quad.realisable(u)[0], 0.001, steps=5)
+            st = quad.state
+            worst = max(worst, math.degrees(math.acos(math.cos(st[3]) * math.cos(st[4]))))
+        return worst, ctrl
+
+    p = QuadrotorParams()
+    guarded, ctrl = fly(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p))
+    unguarded, _ = fly(dataclasses.replace(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p),
+                                           tilt_guard_deg=math.inf))
+    envelope = next(b for m, _, b in SAFETY_ENVELOPE if m == "max_tilt_deg")
+    assert ctrl.tilt_bound_active > 0
+    assert guarded <= TILT_CAP_DEG + 0.5 < envelope < unguarded, (guarded, unguarded)

@@ -226,6 +226,7 @@ class FlatnessController:
     tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (tilt_barrier)
     barrier_rate: float = 12.0      # [1/s] of the tilt barrier
     tilt_guard_deg: float = math.inf  # improved: from this tilt on the barrier accounts for G's motion (tilt_barrier)
+    guard_rate: float = 12.0          # [1/s] of the tilt barrier above tilt_guard_deg
 
     def __post_init__(self):
         if self.variant not in ("paper", "exact"):
@@ -316,7 +317,8 @@ class FlatnessController:
             qd0, qd1 = (rd[0] - q0 * G_d) / G, (rd[1] - q1 * G_d) / G
             q_qd = q0 * qd0 + q1 * qd1
             h = self._tan_cap * self._tan_cap - qq
-            bound_q = G * (G * (lam * lam * h / 2 - (qd0 * qd0 + qd1 * qd1) - 2 * lam * q_qd) + 2 * q_qd * G_d + qq * G_dd)
+            lq = self.guard_rate
+            bound_q = G * (G * (lq * lq * h / 2 - (qd0 * qd0 + qd1 * qd1) - 2 * lq * q_qd) + 2 * q_qd * G_d + qq * G_dd)
             if bound_q < bound:
                 bound = bound_q
                 self.tilt_bound_active += 1

@@ -79,7 +79,10 @@ bound (evaluation.SAFETY_ENVELOPE: 38 deg)."""
 TILT_GUARD_DEG = 35.5
 """improved: from this tilt up to TILT_CAP_DEG the tilt barrier also allows for the motion of the vertical
 thrust G (flatness.FlatnessController.tilt_barrier), which a thrust easing off after a climb in strong
-wind otherwise turns into tilt past the cap."""
+wind otherwise turns into tilt past the cap; with its own rate TILT_GUARD_RATE [1/s], stiffer than the
+first barrier's 12 /s because it starts only 0.5 deg below the cap (a climb's thrust swinging by
++-2.5 m/s^2 under an impossible sideways demand: 37.4 deg at 12 /s, 36.5 deg at 30 /s; tests/test_flagship.py)."""
+TILT_GUARD_RATE = 30.0
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
@@ -154,7 +157,7 @@ class ModeConfig:
             g=g, u1_max=u1_max, observer=DisturbanceObserver(omega=OBSERVER_POLE if self.adaptive else 20.0)
             if self.observer else None, vehicle=vehicle if self.adaptive else None,
             tilt_cap_deg=TILT_CAP_DEG if self.adaptive else math.inf,
-            tilt_guard_deg=TILT_GUARD_DEG if self.adaptive else math.inf,
+            tilt_guard_deg=TILT_GUARD_DEG if self.adaptive else math.inf, guard_rate=TILT_GUARD_RATE,
         )
 
 
