@@ -86,7 +86,7 @@ def test_image_fields_validation_and_padded_rows(renderer):
     view = image_from_fields(h, w, "rgb8", w * 3 + 16, padded.tobytes())
     assert np.array_equal(view, img)
     assert HoodDetector().detect(view).u == HoodDetector().detect(img).u
-    for args, needle in [((h, w, "yuv422", w * 3, b""), "unsupported encoding"),
+    for args, needle in [((h, w, "bayer_rggb8", w * 3, b""), "unsupported encoding"),
                          ((0, w, "rgb8", w * 3, b""), "zero-size"),
                          ((h, w, "rgb8", w * 3 - 1, bytes(h * (w * 3 - 1))), "step"),
                          ((h, w, "rgb8", w * 3, bytes(10)), "data length")]:

@@ -1,4 +1,4 @@
-"""sensor_msgs/Image <-> CDR bytes by hand, for the image hot path. No ROS imports.
+"""sensor_msgs/Image and sensor_msgs/CompressedImage <-> CDR bytes by hand, for the image hot path. No ROS imports.
 
 rclpy's generic conversion (Python message -> C struct -> CDR and back) costs about 0.7 ms to
 serialise and 0.5 ms to deserialise a 640x480 rgb8 image here; publishing pre-serialised bytes
@@ -100,9 +100,65 @@ def decode_image(buf) -> RawImage:
         off += 8
     except struct.error:
         raise CdrError("truncated sensor_msgs/Image") from None
+    except UnicodeDecodeError:
+        raise CdrError("sensor_msgs/Image: a string is not UTF-8") from None
     if off + n > len(body):
         raise CdrError(f"data length {n} exceeds the message ({len(body) - off} bytes left)")
     return RawImage(sec, nanosec, frame_id, height, width, encoding, is_be, step, body[off:off + n])
+
+
+def encode_compressed_image(sec: int, nanosec: int, frame_id: str, fmt: str, data) -> bytes:
+    """CDR bytes of a sensor_msgs/CompressedImage: int32 sec, uint32 nanosec, string frame_id, string format,
+    uint32 len(data), uint8 data[len] (byte-identical to the typesupport's, tests/test_encodings.py)."""
+    mv = memoryview(data).cast("B")
+    parts, off = [struct.pack("<iI", sec, nanosec)], 8
+    for text in (frame_id, fmt):
+        b, off = _string(text, off)
+        parts.append(b)
+    parts.append(b"\x00" * _pad(off, 4) + struct.pack("<I", len(mv)))
+    return b"".join([ENCAPSULATION_LE] + parts + [mv])
+
+
+@dataclass
+class RawCompressedImage:
+    sec: int
+    nanosec: int
+    frame_id: str
+    format: str
+    data: memoryview  # zero-copy view into the received buffer
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.sec * 1_000_000_000 + self.nanosec
+
+
+def decode_compressed_image(buf) -> RawCompressedImage:
+    """Parse CDR bytes of a sensor_msgs/CompressedImage; the data field is a view (no copy)."""
+    mv = memoryview(buf).cast("B")
+    if len(mv) < 4 or bytes(mv[:2]) != b"\x00\x01":
+        raise CdrError("not a little-endian CDR sensor_msgs/CompressedImage (bad encapsulation header)")
+    body = mv[4:]
+    try:
+        sec, nanosec = struct.unpack_from("<iI", body, 0)
+        off, texts = 8, []
+        for _ in range(2):
+            off += _pad(off, 4)
+            (n,) = struct.unpack_from("<I", body, off)
+            off += 4
+            if n == 0 or off + n > len(body):
+                raise CdrError("string length out of range")
+            texts.append(bytes(body[off:off + n - 1]).decode())
+            off += n
+        off += _pad(off, 4)
+        (n,) = struct.unpack_from("<I", body, off)
+        off += 4
+    except struct.error:
+        raise CdrError("truncated sensor_msgs/CompressedImage") from None
+    except UnicodeDecodeError:
+        raise CdrError("sensor_msgs/CompressedImage: a string is not UTF-8") from None
+    if off + n > len(body):
+        raise CdrError(f"data length {n} exceeds the message ({len(body) - off} bytes left)")
+    return RawCompressedImage(sec, nanosec, texts[0], texts[1], body[off:off + n])
 
 
 def header_stamp_ns(buf) -> int:

@@ -15,8 +15,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .encodings import BYTES_PER_PIXEL, EncodingError, colour_image
+
 VISIBLE, PARTIAL, NOT_VISIBLE = "visible", "partial", "not_visible"
-CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
+CHANNELS = BYTES_PER_PIXEL
 
 
 class ImageError(ValueError):
@@ -44,7 +46,8 @@ NONE = Detection(math.nan, math.nan, 0.0, NOT_VISIBLE)
 
 
 def image_from_fields(height: int, width: int, encoding: str, step: int, data) -> np.ndarray:
-    """sensor_msgs/Image fields -> HxW(xC) uint8 array view (zero-copy; padded rows allowed).
+    """sensor_msgs/Image fields -> HxW(xC) uint8 array view (zero-copy; padded rows allowed; C = the
+    encoding's bytes per pixel, encodings.BYTES_PER_PIXEL: 2 for the YUV 4:2:2 encodings).
 
     Raises ImageError naming the problem for: unsupported encoding, zero size, step smaller
     than width * channels, or data length different from height * step.
@@ -73,14 +76,15 @@ class HoodDetector:
     coarse: int = 4
 
     def detect(self, img: np.ndarray, encoding: str = "rgb8") -> Detection:
-        if encoding == "mono8" or img.ndim != 3:
-            raise ImageError("encoding", "the hood detector segments colour: mono8 images are not supported")
-        if encoding == "bgr8":
-            lo, hi = self.lo_rgb[::-1], self.hi_rgb[::-1]
-        elif encoding == "rgb8":
-            lo, hi = self.lo_rgb, self.hi_rgb
-        else:
-            raise ImageError("encoding", f"unsupported encoding {encoding!r}")
+        """The hood point in an image of `encoding` (encodings.py: rgb8, bgr8, the YUV 4:2:2 ones; ImageError
+        'encoding' for mono8 or an unknown one)."""
+        try:
+            img, order = colour_image(img, encoding)
+        except EncodingError as exc:
+            raise ImageError("encoding", str(exc)) from None
+        if img.ndim != 3 or img.shape[2] != 3:
+            raise ImageError("encoding", f"a {encoding} image of shape {img.shape} is not 3-channel")
+        lo, hi = (self.lo_rgb[::-1], self.hi_rgb[::-1]) if order == "bgr8" else (self.lo_rgb, self.hi_rgb)
         h, w = img.shape[:2]
         c = self.coarse
         small = cv2.inRange(np.ascontiguousarray(img[::c, ::c]), lo, hi)
