@@ -185,7 +185,7 @@ def suite_startup(args):
     import tempfile
     import time
 
-    from flatservo_common.graph_table import COMMAND, IMAGE, QUAD_ODOM
+    from flatservo_common.graph_table import COMMAND, IMAGE_COMPRESSED, QUAD_ODOM
 
     n, results = args.starts, []
     with tempfile.TemporaryDirectory() as tmp:
@@ -201,7 +201,7 @@ def suite_startup(args):
             why = ""
             if ok:
                 c = json.loads((d / "m.json").read_text())["topic_counts"]
-                ok = c.get(QUAD_ODOM) == c.get(COMMAND) == 401 and c.get(IMAGE) == 61
+                ok = c.get(QUAD_ODOM) == c.get(COMMAND) == 401 and c.get(IMAGE_COMPRESSED) == 61
                 why = "" if ok else f"counts {c}"
             else:
                 why = f"exit {r.returncode}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ''}"

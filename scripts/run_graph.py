@@ -102,6 +102,13 @@ def build_parser():
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
     rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
+    p.add_argument("--image-transport", choices=("raw", "compressed"), default="raw",
+                   help="the images the detector takes: raw (sensor_msgs/Image over shared memory) or compressed "
+                        "(JPEG sensor_msgs/CompressedImage on /camera/image_raw/compressed, quality camera.jpeg_quality) "
+                        "(default: %(default)s)")
+    p.add_argument("--record-raw", action="store_true",
+                   help="record the raw image stream too (~27 MB/s at 640x480 rgb8; by default the bag holds the "
+                        "compressed images only)")
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write every metric as JSON")
     p.add_argument("--video", type=Path, default=None, metavar="FILE",
                    help="also write a video of the run from the bag (bag.py video: .webm, .mp4, .avi; 4x real time)")
@@ -207,16 +214,18 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups
     raise AssertionError("unreachable")
 
 
-def published_counts(run_dir: Path, nodes, namespace: str = "") -> tuple[dict, list[str]]:
+def published_counts(run_dir: Path, nodes, namespace: str = "", streams=None) -> tuple[dict, list[str]]:
     """{topic: messages sent} from the `published` counts of the nodes' final status files, for the
-    topics of graph_table.GRAPH_TOPICS whose publisher is in the graph (/clock is best effort: not
-    checked), and the topics whose publisher left no final status. Topics by their name in `namespace`."""
-    from flatservo_common.graph_table import GRAPH_TOPICS, in_namespace
+    topics of graph_table.GRAPH_TOPICS whose publisher is in the graph and that the recorder records
+    (streams: graph_table.ImageStreams; /clock is best effort: not checked), and the topics whose
+    publisher left no final status. Topics by their name in `namespace`."""
+    from flatservo_common.graph_table import GRAPH_TOPICS, ImageStreams, in_namespace
 
+    streams = streams or ImageStreams()
     published, missing = {}, []
     vehicles = sorted({n.rpartition("/")[0] for n in nodes if "/" in n})  # a multi-vehicle graph's stacks: NAME/ibvs ...
     for topic, _, kind, pub, _ in GRAPH_TOPICS:
-        if kind in ("clock", "diagnostics"):
+        if kind in ("clock", "diagnostics") or not streams.recorded(topic):
             continue
         # (label of the publishing node, the topic's name) for each vehicle, or the one of a single-vehicle graph
         where = ([(pub if pub == "plant" else f"{v}/{pub}", in_namespace(topic, v)) for v in vehicles] if vehicles
@@ -232,12 +241,19 @@ def published_counts(run_dir: Path, nodes, namespace: str = "") -> tuple[dict, l
     return published, missing
 
 
-def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "") -> tuple[list[str], dict]:
-    """Every topic's count in the bag against what its publisher says it published: (problems, [] =
+def image_streams(args):
+    """The run's image streams (graph_table.ImageStreams) from --image-transport and --record-raw."""
+    from flatservo_common.graph_table import ImageStreams
+
+    return ImageStreams(args.image_transport, args.record_raw)
+
+
+def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "", streams=None) -> tuple[list[str], dict]:
+    """Every recorded topic's count in the bag against what its publisher says it published: (problems, [] =
     complete; the publishers' counts, which go into the bag's metadata)."""
     from flatservo_sim.bag_tools import shortfall
 
-    published, missing = published_counts(run_dir, nodes, namespace)
+    published, missing = published_counts(run_dir, nodes, namespace, streams)
     return missing + shortfall(published, recorded), published
 
 
@@ -360,8 +376,9 @@ class UsageError(ValueError):
     pass
 
 
-RUN_OWNED = ("graph_nodes", "status_file", "timing_file", "bag", "run_metadata")
-"""Parameters run_graph sets for each run (its files, its graph): a params file cannot override them (a
+RUN_OWNED = ("graph_nodes", "status_file", "timing_file", "bag", "run_metadata", "image_transport", "record_raw")
+"""Parameters run_graph sets for each run (its files, its graph -- the image streams with --image-transport
+and --record-raw, the same on every node that handles images): a params file cannot override them (a
 `ros2 param dump` of an earlier run carries that run's paths)."""
 
 
@@ -374,6 +391,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
     meta = run_metadata(sc, args.controller, duration, cam, desired_px(cam), geom, latency, args.seed,
                         wind_mps=args.wind, pacing=pacing)
     common = {"use_sim_time": "true"}
+    streams = {"image_transport": args.image_transport, "record_raw": bool(args.record_raw)}  # graph_table.ImageStreams
     params = {
         # the plant is the clock's source and the recorder records /clock as data: neither runs on it
         "plant": dict(common, use_sim_time="false", scenario=str(sc.source), seed=args.seed, duration=float(duration),
@@ -382,8 +400,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
                       timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
-                       rate=cam_rate, **camera_scenario_params(sc)),
-        "detector": dict(common),
+                       rate=cam_rate, **camera_scenario_params(sc), **streams),
+        "detector": dict(common, **streams),
         # the ibvs node knows nothing of the scenario but z_d(t), as parameters (profiles.sinsum_to_params)
         "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
@@ -410,7 +428,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
     if bag is not None:
         # --realtime: the recorder at nice 19 (not 10): it compresses each image just when the control loop
         # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
-        params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag),
+        params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag), **streams,
                                   run_metadata=json.dumps(json.dumps(meta)),
                                   **({"namespaces": ",".join(n for n, _, _ in sc.vehicles)} if sc.vehicles else {}))
     bare = sorted({n.split("/")[-1] for n in params}, key=[m for m, _ in NODES].index)
@@ -580,7 +598,7 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
-    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace)
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace, image_streams(args))
     record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
     print(format_summary(metrics, sc.targets))
@@ -646,7 +664,7 @@ def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wa
         print(format_summary(m, vsc.targets, diagnostics=False))
     d, t, pair = closest_approach(tracks)
     out["min_vehicle_distance_m"], out["min_vehicle_distance_t_s"], out["min_vehicle_distance_pair"] = d, t, list(pair)
-    shortfall, published = bag_shortfall(run_dir, list(graph.procs), counts)
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), counts, streams=image_streams(args))
     record_published(bag, published)
     out["topic_counts"], out["bag_complete"] = counts, not shortfall
     out["plant_summary"] = graph.status("plant").get("summary")

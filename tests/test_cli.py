@@ -67,7 +67,8 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
     rg = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(rg)
     nodes = ["plant", "camera", "detector", "ibvs", "controller", "recorder"]
-    sent = {"plant": {"/clock": 500, "/quad/odom": 401, "/car/odom": 401}, "camera": {"/camera/image_raw": 61, "/camera/camera_info": 61},
+    sent = {"plant": {"/clock": 500, "/quad/odom": 401, "/car/odom": 401},
+            "camera": {"/camera/image_raw": 61, "/camera/image_raw/compressed": 61, "/camera/camera_info": 61},
             "detector": {"/vision/target": 61, "/vision/status": 61}, "ibvs": {"/ibvs/reference": 401},
             "controller": {"/controller/command": 401}}
     for n, c in sent.items():
@@ -75,8 +76,16 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
     complete = {t: c for d in sent.values() for t, c in d.items()}
     complete["/clock"] = 120  # best effort: not checked
     assert rg.bag_shortfall(tmp_path, nodes, complete)[0] == []
-    short = dict(complete, **{"/camera/image_raw": 19})
-    assert rg.bag_shortfall(tmp_path, nodes, short)[0] == ["/camera/image_raw: 19 of 61 published messages recorded (short by 42)"]
+    short = dict(complete, **{"/camera/image_raw/compressed": 19})
+    assert rg.bag_shortfall(tmp_path, nodes, short)[0] == [
+        "/camera/image_raw/compressed: 19 of 61 published messages recorded (short by 42)"]
+    # the raw images go to the detector, not into the bag unless --record-raw (graph_table.ImageStreams)
+    from flatservo_common.graph_table import ImageStreams
+
+    no_raw = {t: c for t, c in complete.items() if t != "/camera/image_raw"}
+    assert rg.bag_shortfall(tmp_path, nodes, no_raw)[0] == []
+    assert rg.bag_shortfall(tmp_path, nodes, no_raw, streams=ImageStreams("raw", record_raw=True))[0] == [
+        "/camera/image_raw: 0 of 61 published messages recorded (short by 61)"]
     (tmp_path / "status-ibvs.json").write_text(_json.dumps({"node": "ibvs", "phase": "running"}))  # died: no final status
     assert rg.bag_shortfall(tmp_path, nodes, complete)[0] == ["/ibvs/reference: ibvs reported no publish count (no final status file)"]
 

@@ -64,7 +64,7 @@ def check_bag_tf(bag, image_stamps=5):
                 m = r.deserialize(raw, conn.msgtype)
                 p, o = m.pose.pose.position, m.pose.pose.orientation
                 odom[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
-            elif conn.topic == "/camera/image_raw":
+            elif conn.topic in ("/camera/image_raw", "/camera/image_raw/compressed"):  # (golden bags: raw)
                 images.append(t)
     assert static == [((frames.GIMBAL, frames.CAMERA_OPTICAL), ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)))]  # pi about x
     assert set(odom) <= set(tf)  # every odometry stamp has its transforms

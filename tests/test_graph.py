@@ -70,7 +70,8 @@ def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):
     counts = m["topic_counts"]
     steps = 30 * 200 + 1
     assert counts["/quad/odom"] == counts["/car/odom"] == counts["/ibvs/reference"] == counts["/controller/command"] == steps
-    assert counts["/camera/image_raw"] == counts["/camera/camera_info"] == counts["/vision/target"] == 30 * 30 + 1
+    assert counts["/camera/image_raw/compressed"] == counts["/camera/camera_info"] == counts["/vision/target"] == 30 * 30 + 1
+    assert "/camera/image_raw" not in counts  # the raw stream goes to the detector only (--record-raw records it)
     assert 0 < counts["/clock"] <= steps // 4 + 2  # every plant.clock_every_steps = 4 steps (best effort)
     # the bag is a rosbag2 directory readable by rosbags and by the mcap reader
     from mcap.reader import make_reader
@@ -253,10 +254,10 @@ def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
     with DomainLease() as lease:
         env = dict(os.environ)
         play = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "bag.py"), "play", str(tmp_path / "bag"),
-                                 "--topics", "/camera/image_raw", "--clock", "--domain-id", str(lease.domain_id)],
+                                 "--topics", "/camera/image_raw/compressed", "--clock", "--domain-id", str(lease.domain_id)],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         r = subprocess.run([sys.executable, str(ROOT / "scripts" / "topic.py"), "--domain-id", str(lease.domain_id),
-                            "hz", "/camera/image_raw", "--duration", "5"], env=env, capture_output=True, text=True, timeout=60)
+                            "hz", "/camera/image_raw/compressed", "--duration", "5"], env=env, capture_output=True, text=True, timeout=60)
         p_out, p_err = play.communicate(timeout=60)
     assert play.returncode == 0, p_err
     rates = [float(line.split(":")[1]) for line in r.stdout.splitlines() if line.startswith("average rate")]
@@ -376,7 +377,7 @@ def test_five_starts_in_a_row_all_connect_and_lose_nothing(tmp_path):
         assert rc == 0, f"start {i}: " + out + err
         counts = json.loads((d / "m.json").read_text())["topic_counts"]
         assert counts["/quad/odom"] == counts["/controller/command"] == counts["/ibvs/reference"] == 2 * 200 + 1, (i, counts)
-        assert counts["/camera/image_raw"] == counts["/vision/target"] == 2 * 30 + 1, (i, counts)
+        assert counts["/camera/image_raw/compressed"] == counts["/vision/target"] == 2 * 30 + 1, (i, counts)
 
 
 def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
@@ -435,7 +436,7 @@ def test_a_paused_recorder_slows_the_graph_and_loses_nothing(tmp_path):
     counts = json.loads((tmp_path / "m.json").read_text())["topic_counts"]
     sent = published_counts(tmp_path)
     assert sent["/quad/odom"] == 30 * 200 + 1
-    for topic in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/camera/image_raw",
+    for topic in ("/quad/odom", "/car/odom", "/ibvs/reference", "/controller/command", "/camera/image_raw/compressed",
                   "/camera/camera_info", "/vision/target", "/vision/status"):
         assert counts[topic] == sent[topic], (topic, counts[topic], sent[topic])
     assert_no_orphans(tmp_path)
@@ -462,7 +463,7 @@ def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
     assert p.returncode == 0, out + err
     counts = json.loads((tmp_path / "m.json").read_text())["topic_counts"]
     assert counts["/quad/odom"] == counts["/controller/command"] == 6 * 200 + 1
-    assert counts["/camera/image_raw"] == 6 * 30 + 1
+    assert counts["/camera/image_raw/compressed"] == 6 * 30 + 1
     received = json.loads(got.read_text())
     assert received["/camera/image_raw"] > 0 and received["/quad/odom"] > 0, (received, extra_out)
     assert_no_orphans(tmp_path)

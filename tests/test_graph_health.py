@@ -59,7 +59,7 @@ def test_lost_frames_on_the_wire_and_diagnostics_in_the_bag(tmp_path):
         for conn, _, raw in r.messages():
             by_topic.setdefault(conn.topic, []).append(bytes(raw))
     dropped = [header_stamp_ns(m) for m in by_topic["/camera/frame_dropped"]]
-    images = [header_stamp_ns(m) for m in by_topic["/camera/image_raw"]]
+    images = [header_stamp_ns(m) for m in by_topic["/camera/image_raw/compressed"]]
     assert dropped == lost and sorted(images + dropped) == slots
     assert g["topic_counts"]["/ibvs/reference"] == int(DURATION * 200) + 1 and g["bag_complete"]
 
@@ -123,9 +123,10 @@ def test_a_namespaced_graph_is_the_same_run_under_its_namespace(tmp_path):
     assert "/uav1/ibvs" in params and params["/uav1/ibvs"]["ros__parameters"]["mode"] == "improved"
     frames_seen, hw = set(), set()
     with AnyReader([tmp_path / "uav1" / "bag"]) as r:
-        conns = [c for c in r.connections if c.topic in ("/uav1/quad/odom", "/tf_static", "/diagnostics", "/uav1/camera/image_raw")]
+        wanted = ("/uav1/quad/odom", "/tf_static", "/diagnostics", "/uav1/camera/image_raw/compressed")
+        conns = [c for c in r.connections if c.topic in wanted]
         for c, _, raw in r.messages(connections=conns):
-            if c.topic == "/uav1/camera/image_raw":
+            if c.topic == "/uav1/camera/image_raw/compressed":
                 continue
             m = r.deserialize(raw, c.msgtype)
             if c.topic == "/uav1/quad/odom":

@@ -17,6 +17,7 @@ CLOCK = "/clock"
 QUAD_ODOM = "/quad/odom"
 CAR_ODOM = "/car/odom"
 IMAGE = "/camera/image_raw"
+IMAGE_COMPRESSED = "/camera/image_raw/compressed"
 CAMERA_INFO = "/camera/camera_info"
 FRAME_DROPPED = "/camera/frame_dropped"
 TARGET = "/vision/target"
@@ -32,7 +33,9 @@ GRAPH_TOPICS = (
     (CLOCK, "rosgraph_msgs/msg/Clock", "clock", "plant", ()),
     (QUAD_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
     (CAR_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
+    # the two image streams: who takes which is the graph's ImageStreams (below), not this table's subscribers
     (IMAGE, "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
+    (IMAGE_COMPRESSED, "sensor_msgs/msg/CompressedImage", "image", "camera", ("detector",)),
     (CAMERA_INFO, "sensor_msgs/msg/CameraInfo", "image", "camera", ("detector", "ibvs")),
     (FRAME_DROPPED, "std_msgs/msg/Header", "state", "camera", ("ibvs",)),
     (TARGET, "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
@@ -96,25 +99,65 @@ READY_TOPIC = "/flatservo/ready"
 "NAME waiting: pair, pair ..."), which the plant waits on (relative: one per namespaced graph)."""
 
 
-def expected_pairs(graph_nodes) -> list[tuple[str, str, str]]:
+IMAGE_TRANSPORTS = ("raw", "compressed")
+IMAGE_TOPICS = (IMAGE, IMAGE_COMPRESSED)
+
+
+class ImageStreams:
+    """Which image stream goes where (docs/topics.md 'Images'): the detector takes `transport` (raw
+    sensor_msgs/Image on IMAGE over shared memory, or JPEG sensor_msgs/CompressedImage on IMAGE_COMPRESSED,
+    as image_transport's `compressed` plugin names it); the recorder records the compressed stream, and the
+    raw one too only with `record_raw` (a 640x480 rgb8 stream is ~27 MB/s). The camera publishes a stream
+    when someone of the graph takes it. Every node that handles images gets both settings (parameters
+    `image_transport`, `record_raw`: run_graph sets them), so that all agree on the start-up check's pairs."""
+
+    def __init__(self, transport: str = "raw", record_raw: bool = False):
+        if transport not in IMAGE_TRANSPORTS:
+            raise ValueError(f"image transport must be one of {', '.join(IMAGE_TRANSPORTS)}, got {transport!r}")
+        self.transport, self.record_raw = transport, bool(record_raw)
+
+    def __repr__(self):
+        return f"ImageStreams({self.transport!r}, record_raw={self.record_raw})"
+
+    def __eq__(self, other):
+        return isinstance(other, ImageStreams) and (self.transport, self.record_raw) == (other.transport, other.record_raw)
+
+    @property
+    def detector_topic(self) -> str:
+        return IMAGE if self.transport == "raw" else IMAGE_COMPRESSED
+
+    def subscribers(self, topic: str, table_subs: tuple) -> tuple:
+        """The subscribers of `topic` in the graph, the recorder included (every topic but the raw images
+        unless record_raw is recorded)."""
+        if topic not in IMAGE_TOPICS:
+            return table_subs + (RECORDER,)
+        out = ("detector",) if topic == self.detector_topic else ()
+        return out + ((RECORDER,) if topic == IMAGE_COMPRESSED or self.record_raw else ())
+
+    def recorded(self, topic: str) -> bool:
+        return topic != IMAGE or self.record_raw
+
+
+def expected_pairs(graph_nodes, streams: ImageStreams | None = None) -> list[tuple[str, str, str]]:
     """(topic, publisher node, subscriber node) of every pair that must be matched before the start,
-    for the nodes of this graph (a node not in graph_nodes has no pairs)."""
+    for the nodes of this graph (a node not in graph_nodes has no pairs) and its image streams."""
     nodes = set(graph_nodes)
+    streams = streams or ImageStreams()
     out = []
     for topic, _, kind, pub, subs in GRAPH_TOPICS:
         if kind in ("clock", "diagnostics") or pub not in nodes:
             continue
-        for s in subs + (RECORDER,):
+        for s in streams.subscribers(topic, subs):
             if s in nodes:
                 out.append((topic, pub, s))
     return out
 
 
-def node_expectations(name: str, graph_nodes) -> tuple[dict, dict]:
+def node_expectations(name: str, graph_nodes, streams: ImageStreams | None = None) -> tuple[dict, dict]:
     """For node `name`: ({topic: subscribers its publisher must have matched}, {topic: publishers its
     subscription must have matched})."""
     pubs, subs = {}, {}
-    for topic, pub, sub in expected_pairs(graph_nodes):
+    for topic, pub, sub in expected_pairs(graph_nodes, streams):
         if pub == name:
             pubs[topic] = pubs.get(topic, 0) + 1
         if sub == name:

@@ -203,6 +203,19 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
     return value
 
 
+def declare_image_streams(node):
+    """The graph's image streams (graph_table.ImageStreams) from the parameters `image_transport` (raw |
+    compressed: what the detector takes) and `record_raw` (the recorder records the raw images too),
+    which run_graph sets on every node that handles images (camera, detector, recorder)."""
+    from .graph_table import IMAGE_TRANSPORTS, ImageStreams
+
+    transport = declare(node, "image_transport", "raw", "the images the detector takes: raw (sensor_msgs/Image, shared "
+                        "memory) or compressed (sensor_msgs/CompressedImage JPEG on <image>/compressed)",
+                        lambda v: v in IMAGE_TRANSPORTS, " or ".join(IMAGE_TRANSPORTS))
+    record_raw = declare(node, "record_raw", False, "the recorder records the raw image stream as well as the compressed one")
+    return ImageStreams(transport, record_raw)
+
+
 class GraphReadiness:
     """Start-up check of one node of the graph (graph_table.py): every pair of the topic table this
     node is part of must be matched -- its publishers by all their subscribers in the graph, its
@@ -211,7 +224,7 @@ class GraphReadiness:
     starts step 0 when it and every other node of the graph are ready. Parameter `graph_nodes`
     (comma-separated node names, set by run_graph): empty = standalone node, no check."""
 
-    def __init__(self, node, namespaces=None):
+    def __init__(self, node, namespaces=None, streams=None):
         from std_msgs.msg import String
 
         from .graph_table import READY_TOPIC, node_expectations, relative
@@ -233,7 +246,7 @@ class GraphReadiness:
             self.diagnostics.add(name, fn)
         self.node, self.name = node, node.get_name()
         self.nodes = [n.strip() for n in raw.split(",") if n.strip()]
-        self.pubs, self.subs = node_expectations(self.name, self.nodes)
+        self.pubs, self.subs = node_expectations(self.name, self.nodes, streams)  # streams: graph_table.ImageStreams
         self.ready = not self.nodes
         self.last = None
         self._String = String
@@ -671,7 +684,8 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
                 node = make_node()
                 nodes.append(node)
                 if not hasattr(node, "readiness"):  # the plant makes its own (it waits on the others)
-                    node.readiness = GraphReadiness(node, getattr(node, "readiness_namespaces", None))
+                    node.readiness = GraphReadiness(node, getattr(node, "readiness_namespaces", None),
+                                                    getattr(node, "image_streams", None))
         except ParameterError as exc:
             print(f"[ERROR] {exc}", file=sys.stderr, flush=True)
             return 2

@@ -1,4 +1,6 @@
-"""recorder node: subscribes every graph topic serialized (raw=True, no re-encoding) and writes a
+"""recorder node: subscribes every graph topic serialized (raw=True, no re-encoding) -- the images as the
+compressed stream (/camera/image_raw/compressed), the raw one too only with parameter record_raw
+(graph_table.ImageStreams) -- and writes a
 rosbag2 directory: metadata.yaml (version 9, storage mcap, topics with types, counts and offered
 QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, chunks compressed with COMPRESSION,
 lz4, by default; parameter `compression`), written with `rosbags`. The log time of a message is its
@@ -27,7 +29,7 @@ from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, in_na
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
 from flatservo_common.msg_cdr import decode_odometry
-from flatservo_common.ros_common import ParameterError, declare, declare_nice, qos, run_node
+from flatservo_common.ros_common import ParameterError, declare, declare_image_streams, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -109,6 +111,7 @@ class RecorderNode(Node):
         self.tf = declare(self, "tf", True, "derive /tf and /tf_static from the odometry into the bag")
         nss = declare(self, "namespaces", "", "several vehicles: their namespaces, comma-separated (every topic recorded in "
                       "each); '' = the node's own")
+        self.image_streams = declare_image_streams(self)  # the raw images only with record_raw
 
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
@@ -137,7 +140,7 @@ class RecorderNode(Node):
         for ns in self.namespaces:
             for topic, msgtype, kind in GRAPH_TOPICS:
                 full = self.resolve_topic_name(relative(topic)) if ns is None else in_namespace(topic, ns)
-                if full in subscribed:
+                if full in subscribed or not self.image_streams.recorded(topic):
                     continue
                 subscribed.add(full)
                 conn = self.writer.add_connection(full, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])

@@ -20,8 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from flatservo_common.graph_table import CAR_ODOM, IMAGE, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of
-from flatservo_common.image_cdr import CdrError, decode_image, header_stamp_ns
+from flatservo_common.graph_table import (
+    CAR_ODOM, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of,
+)
+from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.rotations import euler_from_quaternion
 
 CODECS = {".webm": "VP90", ".mp4": "mp4v", ".avi": "MJPG"}
@@ -54,7 +56,7 @@ class _Run:
         self.meta = meta
         self.quad = None            # (x, y, z, psi, tilt_deg)
         self.car = None             # (x, y, theta)
-        self.image = None           # (stamp, CDR bytes) of the newest image, decoded lazily
+        self.image = None           # (stamp, CDR bytes, compressed?) of the newest image, decoded lazily
         self.target = None          # (stamp, u, v)
         self.track = deque()        # (stamp, u, v) of the last TRACK_S s
         self.state = None
@@ -87,23 +89,22 @@ class _Run:
             self.track.popleft()
 
 
-def _image_bgr(raw):
-    """BGR array of an Image's CDR bytes, by the detector's own path (image_cdr.decode_image, a zero-copy
-    view validated by ros_image.image_view); None when it cannot be read."""
+def _image_bgr(raw, compressed: bool = False):
+    """BGR array of an Image's (or a CompressedImage's) CDR bytes, by the detector's own path
+    (ros_image.decode_frame); None when it cannot be read."""
     import cv2
     from flatservo_vision.detector import ImageError
-    from flatservo_vision.ros_image import image_view
+    from flatservo_vision.encodings import EncodingError, colour_image
+    from flatservo_vision.ros_image import decode_frame
 
     try:
-        raw_img = decode_image(raw)
-        a = image_view(raw_img)
-    except (CdrError, ImageError):
+        _, _, a, encoding = decode_frame(raw, compressed)
+        if encoding == "mono8":
+            return cv2.cvtColor(a, cv2.COLOR_GRAY2BGR)
+        a, order = colour_image(a, encoding)
+    except (CdrError, ImageError, EncodingError):
         return None
-    if raw_img.encoding == "rgb8":
-        return cv2.cvtColor(a, cv2.COLOR_RGB2BGR)
-    if raw_img.encoding == "mono8":
-        return cv2.cvtColor(a, cv2.COLOR_GRAY2BGR)
-    return a.copy()
+    return cv2.cvtColor(a, cv2.COLOR_RGB2BGR) if order == "rgb8" else a.copy()
 
 
 def _camera_panel(run: _Run, img, h: int, w: int):
@@ -273,8 +274,10 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
     end_ns = None
     frames = 0
     t_last = 0
-    topics = {QUAD_ODOM, CAR_ODOM, IMAGE, TARGET, REFERENCE}
     ns = namespace_of(c.topic for c in reader.connections) if vehicle is None else vehicle  # /NS/quad/odom ...
+    recorded = {canonical(c.topic, ns) for c in reader.connections}
+    image_topic = IMAGE if IMAGE in recorded else IMAGE_COMPRESSED  # the raw frames if the bag has them (--record-raw)
+    topics = {QUAD_ODOM, CAR_ODOM, image_topic, TARGET, REFERENCE}
     conns = [c for c in reader.connections if canonical(c.topic, ns) in topics]
     total_ns = max(1, reader.end_time - reader.start_time)
 
@@ -282,7 +285,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
         nonlocal frames
         img = None
         if run.image is not None and t_ns - run.image[0] <= STALE_IMAGE_NS:
-            img = _image_bgr(run.image[1])
+            img = _image_bgr(run.image[1], run.image[2])
         frame = np.empty((H, W, 3), np.uint8)
         frame[:body_h, :cam_w] = _camera_panel(run, img, body_h, cam_w)
         frame[:body_h, cam_w:] = _map_panel(run, body_h, W - cam_w)
@@ -294,7 +297,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
         try:
             for conn, _, raw in reader.messages(connections=conns):
                 topic = canonical(conn.topic, ns)
-                if topic == IMAGE:
+                if topic == image_topic:
                     t = header_stamp_ns(raw)  # deserialised only when a video frame shows it
                 else:
                     m = reader.deserialize(raw, conn.msgtype)
@@ -318,8 +321,8 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
                     run.on_car(m, t)
                 elif topic == TARGET:
                     run.on_target(m, t)
-                elif topic == IMAGE:
-                    run.image = (t, raw)
+                elif topic == image_topic:
+                    run.image = (t, raw, topic == IMAGE_COMPRESSED)
                 elif topic == REFERENCE:
                     try:
                         run.state = int(m.points[0].positions[list(m.joint_names).index("target_state")])

@@ -1,6 +1,13 @@
 """camera node: renders what the gimbaled down-camera sees and publishes sensor_msgs/Image and
 sensor_msgs/CameraInfo with identical stamps (the pose's sim time). Thin wrapper over scene.py.
 
+Two image streams, as a real driver with image_transport offers them: /camera/image_raw
+(sensor_msgs/Image) and /camera/image_raw/compressed (sensor_msgs/CompressedImage: JPEG of quality
+`jpeg_quality`, or PNG with `compressed_format` = png; format "rgb8; jpeg compressed bgr8"). Each is
+published only while it has a subscriber (the start-up check matches the graph's before step 0, so a
+lockstep run is still deterministic): the raw one for a detector over shared memory, the compressed one
+for the recorder, a ground station or a detector with image_transport = compressed.
+
 Subscribes /quad/odom and /car/odom (nav_msgs/Odometry). A frame is due every 1/rate seconds of
 the poses' time stamps: the first /quad/odom whose stamp reaches the next frame time is rendered
 with the car pose of the same stamp (or the latest earlier one), and both messages carry that
@@ -23,12 +30,13 @@ import bisect
 from collections import deque
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, QUAD_ODOM
-from flatservo_common.image_cdr import CdrError, encode_image, header_stamp_ns
+from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM
+from flatservo_common.image_cdr import CdrError, encode_compressed_image, encode_image, header_stamp_ns
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros_common import (
-    publisher, subscription, ParameterError, declare, declare_double_array, declare_nice, nonneg, positive, run_node,
+    publisher, subscription, ParameterError, declare, declare_double_array, declare_image_streams, declare_nice, nonneg,
+    positive, run_node,
 )
 from flatservo_common.ros_conv import pose_from_odometry_tuples
 from rclpy.node import Node
@@ -37,10 +45,9 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
 from .camera import FrameSchedule, PinholeCamera
+from .encodings import BYTES_PER_PIXEL, COMPRESSED_FORMATS, encode_compressed
 from .ros_image import camera_info_msg
 from .scene import ENCODINGS, RenderParams, SceneRenderer
-
-CHANNELS = {"rgb8": 3, "bgr8": 3, "mono8": 1}
 
 
 class CameraNode(Node):
@@ -72,6 +79,11 @@ class CameraNode(Node):
         drop_rate = d("drop_rate", 0.0, "fraction of frames dropped at random", lambda v: 0.0 <= v < 1.0, "in [0, 1)")
         bursts = declare_double_array(self, "drop_bursts", "[t_start, t_end, ...] [s]: every frame in these intervals is dropped")
         fseed = d("fault_seed", 0, "seed of the random frame drops", lambda v: v >= 0, "must be >= 0")
+        self.jpeg_quality = d("jpeg_quality", 90, "JPEG quality of /camera/image_raw/compressed (1..100)",
+                              lambda v: 1 <= v <= 100, "in 1..100")
+        self.compressed_format = d("compressed_format", "jpeg", "format of /camera/image_raw/compressed: jpeg or png",
+                                   lambda v: v in COMPRESSED_FORMATS, " or ".join(COMPRESSED_FORMATS))
+        self.image_streams = declare_image_streams(self)  # (the start-up check's pairs: who takes which stream)
         try:
             self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
             self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
@@ -87,6 +99,7 @@ class CameraNode(Node):
         self.frames = 0
         self.rejected = 0
         self.pub_img = publisher(self, IMAGE)
+        self.pub_compressed = publisher(self, IMAGE_COMPRESSED)
         self.pub_info = publisher(self, CAMERA_INFO)
         self.pub_dropped = publisher(self, FRAME_DROPPED)
         subscription(self, CAR_ODOM, self.on_car, raw=True)
@@ -158,12 +171,17 @@ class CameraNode(Node):
             self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
             return
         x, y, _, yaw = pose_from_odometry_tuples(cp, co)
-        ch = CHANNELS[self.encoding]
+        ch = BYTES_PER_PIXEL[self.encoding]
         pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw))
         sec, nanosec = divmod(t, 1_000_000_000)
         # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py, msg_cdr.py)
-        self.pub_img.publish(encode_image(sec, nanosec, self.frame_id, self.cam.height, self.cam.width,
-                                          self.encoding, self.cam.width * ch, pixels))
+        if self.pub_img.get_subscription_count():
+            self.pub_img.publish(encode_image(sec, nanosec, self.frame_id, self.cam.height, self.cam.width,
+                                              self.encoding, self.cam.width * ch, pixels))
+        if self.pub_compressed.get_subscription_count():
+            img = pixels.reshape(self.cam.height, self.cam.width, ch) if ch > 1 else pixels.reshape(self.cam.height, self.cam.width)
+            fmt, payload = encode_compressed(img, self.encoding, self.compressed_format, self.jpeg_quality)
+            self.pub_compressed.publish(encode_compressed_image(sec, nanosec, self.frame_id, fmt, payload))
         self.pub_info.publish(self._info_cdr.encode(t))
         self.frames += 1
 

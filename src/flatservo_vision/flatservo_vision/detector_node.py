@@ -1,6 +1,8 @@
 """detector node: one hood-point answer per image. Thin wrapper over detector.py.
 
-Subscribes /camera/image_raw (sensor_msgs/Image) and /camera/camera_info; publishes, stamped with
+Subscribes /camera/image_raw (sensor_msgs/Image: rgb8, bgr8, yuv422_yuy2, yuv422) or, with parameter
+image_transport = compressed, /camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG:
+flatservo_vision.encodings), and /camera/camera_info; publishes, stamped with
 the image's header, /vision/target (geometry_msgs/PointStamped: point.x = u, point.y = v [px],
 point.z = blob area [px]; all NaN when the hood is not visible or the image was rejected) and
 /vision/status (diagnostic_msgs/DiagnosticArray: the detection status and the running counters).
@@ -14,17 +16,19 @@ import math
 from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET, VISION_STATUS
-from flatservo_common.image_cdr import CdrError, decode_image
+from flatservo_common.graph_table import CAMERA_INFO, TARGET, VISION_STATUS
+from flatservo_common.image_cdr import CdrError
 from flatservo_common.msg_cdr import PointStampedCodec
-from flatservo_common.ros_common import publisher, subscription, declare, declare_nice, positive, run_node
+from flatservo_common.ros_common import (
+    publisher, subscription, declare, declare_image_streams, declare_nice, positive, run_node,
+)
 from flatservo_common.ros_conv import ns_to_stamp
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
-from .ros_image import RepeatedMessage, camera_from_info, image_view
+from .ros_image import RepeatedMessage, camera_from_info, decode_frame
 
 
 def rgb_triplet(v):
@@ -39,6 +43,8 @@ class DetectorNode(Node):
         hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
         area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")
         self.det = HoodDetector(tuple(lo), tuple(hi), area)
+        self.image_streams = declare_image_streams(self)  # which image topic it takes (and the start-up check's pairs)
+        self._compressed = self.image_streams.transport == "compressed"
         self.counts = Counter()
         self.info_error = None
         self.pub = publisher(self, TARGET)
@@ -46,8 +52,8 @@ class DetectorNode(Node):
         subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)  # deserialised only when its bytes change
         self._info = RepeatedMessage()
         self._target_cdr = PointStampedCodec()
-        # raw=True: the callback gets the CDR bytes, decoded by hand into a zero-copy view
-        subscription(self, IMAGE, self.on_image, raw=True)
+        # raw=True: the callback gets the CDR bytes, decoded by hand (a raw Image into a zero-copy view)
+        subscription(self, self.image_streams.detector_topic, self.on_image, raw=True)
         self._types = (DiagnosticArray, DiagnosticStatus, KeyValue)
         self._Time = type(DiagnosticArray().header.stamp)
 
@@ -100,16 +106,19 @@ class DetectorNode(Node):
         u = v = area = math.nan
         status, text = "rejected", ""
         try:
-            raw = decode_image(data)
-        except CdrError as exc:
+            stamp_ns, frame_id, img, encoding = decode_frame(data, self._compressed)
+        except CdrError as exc:  # not the message: no stamp to answer under
             self.reject(str(exc), "cdr")
             return
-        stamp, frame_id = ns_to_stamp(raw.stamp_ns, self._Time), raw.frame_id
+        except ImageError as exc:  # the header was read: the frame is answered (NaN) under its stamp
+            stamp_ns, frame_id, img, encoding = exc.stamp_ns, exc.frame_id, exc, None
+        stamp = ns_to_stamp(stamp_ns, self._Time)
         try:
+            if isinstance(img, ImageError):
+                raise img
             if self.info_error:
                 raise ImageError("intrinsics", self.info_error)
-            img = image_view(raw)
-            d = self.det.detect(img, raw.encoding)
+            d = self.det.detect(img, encoding)
             status = d.status
             self.counts[status] += 1
             self.last_status = status
@@ -118,7 +127,7 @@ class DetectorNode(Node):
         except ImageError as exc:
             text = str(exc)
             self.reject(text, exc.kind)
-        self.pub.publish(self._target_cdr.encode(raw.stamp_ns, frame_id, (float(u), float(v), float(area))))
+        self.pub.publish(self._target_cdr.encode(stamp_ns, frame_id, (float(u), float(v), float(area))))
         st = DiagnosticStatus()
         st.name, st.hardware_id = "flatservo/hood_detector", frame_id
         st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,

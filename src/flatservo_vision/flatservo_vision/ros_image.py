@@ -64,3 +64,27 @@ def image_view(raw) -> np.ndarray:
     from .detector import image_from_fields
 
     return image_from_fields(raw.height, raw.width, raw.encoding, raw.step, raw.data)
+
+
+def decode_frame(data, compressed: bool):
+    """CDR bytes of a sensor_msgs/Image (compressed=False) or CompressedImage -> (stamp_ns, frame_id, pixels,
+    encoding): the one path from the wire to pixels (the detector node, the video). Raises
+    image_cdr.CdrError for bytes that are not the message, detector.ImageError ('encoding', 'size', 'step',
+    'length') for an image that cannot be used -- with the header it did read (exc.stamp_ns, exc.frame_id)."""
+    from flatservo_common.image_cdr import decode_compressed_image, decode_image
+
+    from .detector import ImageError
+    from .encodings import EncodingError, decode_compressed
+
+    msg = decode_compressed_image(data) if compressed else decode_image(data)
+    try:
+        if not compressed:
+            return msg.stamp_ns, msg.frame_id, image_view(msg), msg.encoding
+        try:
+            img, encoding = decode_compressed(msg.format, msg.data)
+        except EncodingError as exc:
+            raise ImageError("encoding", str(exc)) from None
+        return msg.stamp_ns, msg.frame_id, img, encoding
+    except ImageError as exc:
+        exc.stamp_ns, exc.frame_id = msg.stamp_ns, msg.frame_id
+        raise
