@@ -109,6 +109,10 @@ def build_parser():
     p.add_argument("--record-raw", action="store_true",
                    help="record the raw image stream too (~27 MB/s at 640x480 rgb8; by default the bag holds the "
                         "compressed images only)")
+    p.add_argument("--external-camera", action="store_true",
+                   help="no camera node: an outside source (a real camera driver, a bag replay) publishes "
+                        "/camera/image_raw (or .../compressed) and /camera/camera_info for the detector and the ibvs node "
+                        "(docs/topics.md 'An external camera'); needs --realtime")
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write every metric as JSON")
     p.add_argument("--video", type=Path, default=None, metavar="FILE",
                    help="also write a video of the run from the bag (bag.py video: .webm, .mp4, .avi; 4x real time)")
@@ -396,7 +400,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         # the plant is the clock's source and the recorder records /clock as data: neither runs on it
         "plant": dict(common, use_sim_time="false", scenario=str(sc.source), seed=args.seed, duration=float(duration),
                       wind=float(args.wind if args.wind is not None else -1.0),
-                      expected_subscribers=3 if bag is None else 4, expected_car_subscribers=1 if bag is None else 2,
+                      expected_subscribers=(2 if args.external_camera else 3) + (bag is not None),
+                      expected_car_subscribers=(0 if args.external_camera else 1) + (bag is not None),
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
                       timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
@@ -407,6 +412,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
+    if args.external_camera:  # the images come from outside the graph (docs/topics.md)
+        del params["camera"]
     if sc.vehicles:  # one plant for every vehicle; per vehicle a stack (camera, detector, ibvs, controller) under /NAME
         stack = {k: params.pop(k) for k in ("camera", "detector", "ibvs", "controller")}
         metas = {}
@@ -685,6 +692,14 @@ def main(argv=None) -> int:
         return 2
     if sc.model != "dynamic":
         print(f"run_graph.py: error: {sc.name} is a kinematic scenario; the graph runs dynamic ones", file=sys.stderr)
+        return 2
+    if args.external_camera and not args.realtime:
+        print("run_graph.py: error: --external-camera needs --realtime (in lockstep the plant steps when the detection of "
+              "every frame slot of its camera is in; an outside camera is not on the plant's clock)", file=sys.stderr)
+        return 2
+    if args.external_camera and sc.vehicles:
+        print(f"run_graph.py: error: --external-camera is for a single-vehicle graph ({sc.name} has {len(sc.vehicles)})",
+              file=sys.stderr)
         return 2
     if sc.vehicles and args.namespace:
         print(f"run_graph.py: error: {sc.name} has {len(sc.vehicles)} vehicles, each under its own name; --namespace is "

@@ -28,7 +28,7 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
     ros = RosTestContext()
     bag = tmp_path / "bag"
     rec = NodeProcess("flatservo_sim.recorder_node", ros.env, tmp_path,
-                      {"bag": str(bag), "run_metadata": json.dumps(json.dumps({"seed": 11}))})
+                      {"bag": str(bag), "run_metadata": json.dumps(json.dumps({"seed": 11})), "record_raw": "true"})
     try:
         odom_pub = ros.node.create_publisher(Odometry, "/quad/odom", qos("state"))
         img_pub = ros.node.create_publisher(Image, "/camera/image_raw", qos("image"))
