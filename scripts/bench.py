@@ -63,6 +63,16 @@ def suite_vision(args):
     print(f"  render {figures['render_ms_median']} ms, detect {figures['detect_ms_median']} ms (median, {m['n']} frames)")
     print(f"  accuracy median {figures['accuracy_median_px']} px, max {figures['accuracy_max_px']} px; "
           f"with noise sigma 8: median {figures['noise8_accuracy_median_px']} px, max {figures['noise8_accuracy_max_px']} px")
+    from flatservo_vision.accuracy import measure_compressed
+
+    figures["compressed"] = {}
+    for kind, quality in (("jpeg", 90), ("jpeg", 75), ("png", 0)):  # the camera's default, a thinner one, lossless
+        c = measure_compressed(SceneRenderer(params=RenderParams(seed=0)), HoodDetector(), 300, seed=3, kind=kind, quality=quality)
+        label = f"{kind}{quality or ''}"
+        figures["compressed"][label] = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in c.items()}
+        print(f"  {label}: encode {c['encode_ms_median']:.2f} ms, decode {c['decode_ms_median']:.2f} ms, "
+              f"{c['bytes_median'] / 1e3:.1f} kB a frame (raw {c['raw_bytes'] / 1e3:.0f} kB); accuracy median "
+              f"{c['median_px']:.4f} px, max {c['max_px']:.4f} px ({c['n']} views)")
     return figures
 
 

@@ -107,7 +107,16 @@ def bench_vision(R):
              f"<= 0.3 / 1.5 px ({met(f['accuracy_median_px'] <= 0.3 and f['accuracy_max_px'] <= 1.5)})"),
             ("same, pixel noise sigma = 8 (300 views)", f"{f['noise8_accuracy_median_px']} / {f['noise8_accuracy_max_px']} px", "report"),
             ("render with noise (median)", f"{f['noise8_render_ms_median']} ms", "-")]
-    return table(("figure", "value", "target"), rows) + provenance(r)
+    out = table(("figure", "value", "target"), rows)
+    comp = f.get("compressed")
+    if comp:  # the compressed stream (camera_node: encode; detector_node: decode)
+        crow = [(k, f"{c['encode_ms_median']} ms", f"{c['decode_ms_median']} ms", f"{c['bytes_median'] / 1e3:.1f} kB",
+                 f"{c['raw_bytes'] / c['bytes_median']:.1f}x", f"{c['median_px']} / {c['max_px']} px", c["n"]) for k, c in comp.items()]
+        out += ("\nThrough the compressed image stream (`flatservo_vision.encodings`: the camera node's encode, the detector "
+                "node's decode, then the same detector), random views as above:\n\n"
+                + table(("format", "encode (median)", "decode (median)", "bytes a frame (median)", "vs raw rgb8",
+                         "centroid vs P, median / max", "views"), crow))
+    return out + provenance(r)
 
 
 @block("bench-transport", BENCH)

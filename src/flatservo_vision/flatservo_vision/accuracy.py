@@ -51,3 +51,31 @@ def measure(renderer: SceneRenderer, detector: HoodDetector, n: int, seed: int) 
             "p99_px": float(np.percentile(e, 99)), "render_ms_median": float(np.median(t_render)),
             "detect_ms_median": float(np.median(t_detect)), "all_visible": statuses.get(VISIBLE, 0) == e.size,
             "statuses": statuses}
+
+
+def measure_compressed(renderer: SceneRenderer, detector: HoodDetector, n: int, seed: int, kind: str = "jpeg",
+                       quality: int = 90) -> dict:
+    """As measure(), through the compressed image stream: render, encode (encodings.encode_compressed, as
+    the camera node), decode (as the detector node), detect. Errors [px] against the exact projection,
+    encode / decode timings [ms] and payload bytes per frame."""
+    from .encodings import decode_compressed, encode_compressed
+
+    errs, t_enc, t_dec, sizes = [], [], [], []
+    for pose, cp, P in random_views(renderer, n, seed):
+        img = renderer.render(pose, cp)
+        t0 = time.perf_counter()
+        fmt, payload = encode_compressed(img, renderer.p.encoding, kind, quality)
+        t1 = time.perf_counter()
+        back, enc = decode_compressed(fmt, payload)
+        t2 = time.perf_counter()
+        d = detector.detect(back, enc)
+        t_enc.append(1e3 * (t1 - t0))
+        t_dec.append(1e3 * (t2 - t1))
+        sizes.append(len(payload))
+        u, v, _ = renderer.camera.project(P, pose)
+        errs.append(math.hypot(d.u - u, d.v - v) if d.visible else math.inf)
+    e = np.array(errs)
+    return {"n": int(e.size), "median_px": float(np.median(e)), "max_px": float(np.max(e)),
+            "encode_ms_median": float(np.median(t_enc)), "decode_ms_median": float(np.median(t_dec)),
+            "bytes_median": int(np.median(sizes)), "bytes_max": int(np.max(sizes)),
+            "raw_bytes": int(img.nbytes)}
