@@ -379,8 +379,35 @@ def results_graph(R):
               f"into a different sequence of sub-pixel measurement errors. Flight alone: {fmt(g.get('flight_wall_s'))} s "
               f"({fmt(g.get('flight_realtime_factor'))}x real time; docs/benchmarks.md 'graph' measures the graph's speed "
               f"alone). Recorded per topic: {counts} (/clock is best effort, as rclpy subscribes it; every other count "
-              f"equals what was published). The bag is {f['bag_bytes'] / 2**30:.2f} GiB ({f['compression']} chunks; the "
-              "images dominate).\n" + provenance(r))
+              f"equals what was published). The bag is {_size(f['bag_bytes'])} ({f['compression']} chunks; the "
+              f"images dominate: {f.get('recorded_images', '/camera/image_raw')}).\n" + _graph_transport(f) + provenance(r))
+
+
+def _size(n: int) -> str:
+    return f"{n / 2**30:.2f} GiB" if n >= 2**30 else f"{n / 2**20:.0f} MiB"
+
+
+def _graph_transport(f) -> str:
+    """results-graph: the detector on the JPEG stream, and the recording against the record this one replaced."""
+    out = ""
+    c = f.get("compressed_transport")
+    if c:
+        gc, g = c["graph"], f["graph"]
+        ok = gc["fov_fraction"] == 1 and gc["pixel_rms_px"] <= 1
+        out += (f"\n**The detector on the JPEG stream** (`{c['command']}`, camera quality 90): fov {fmt(gc['fov_fraction'])}, "
+                f"pixel RMS {fmt(gc['pixel_rms_px'])} px (raw stream: {fmt(g['pixel_rms_px'])}), max {fmt(gc['pixel_max_px'])} px, "
+                f"flight {fmt(gc['flight_realtime_factor'])}x real time; issue 24's target fov 1.0 and ≤ 1 px RMS: {met(ok)}.\n")
+    b = f.get("before")
+    if b:
+        g, bg = f["graph"], b["graph"]
+        d_rtf = (g["flight_realtime_factor"] - bg["flight_realtime_factor"]) / bg["flight_realtime_factor"] * 100
+        same = g["pixel_rms_px"] == bg["pixel_rms_px"] and g["pixel_max_px"] == bg["pixel_max_px"]
+        out += (f"\n**Recording the JPEG stream instead of the raw one** (against the record this one replaced, commit "
+                f"{b['commit'][:10]}, which recorded {b['recorded_images']}): bag {_size(b['bag_bytes'])} → {_size(f['bag_bytes'])}; "
+                f"tracking figures {'identical' if same else 'changed'} (pixel RMS {fmt(bg['pixel_rms_px'])} → "
+                f"{fmt(g['pixel_rms_px'])} px); flight {fmt(bg['flight_realtime_factor'])}x → "
+                f"{fmt(g['flight_realtime_factor'])}x real time ({d_rtf:+.1f} %; issue 24: within 10 %: {met(abs(d_rtf) <= 10)}).\n")
+    return out
 
 
 @block("results-library", RESULTS)
@@ -503,11 +530,14 @@ def readme_default_run(R):
     f = r["figures"]
     s = f["summary"]
     setup = f" (plus {_minutes(tests['figures']['setup_s'])} for the first set-up)" if tests else ""
+    images = ("mostly the JPEG images; `--record-raw` adds the raw ones" if "/camera/image_raw/compressed" in s.get("topic_counts", {})
+              else "the raw images")
     return ("What you will see at the end of the default run (the excerpt below is rendered from a real one, with the code that "
             "prints it; the full key set goes to `--summary-json FILE`):\n\n```text\n"
             + summary_excerpt(s, f["targets"]) + "\nbag: runs/<time>/bag\n```\n\n"
-            + f"It takes {_minutes(f['command_wall_s'])} on 2 cores{setup}; the bag ({f['bag_bytes'] / 2**30:.1f} GiB for "
-              f"the 200 s: the images), the nodes' logs and status files are in `runs/<time>/` (`--plots DIR` adds the "
+            + f"It takes {_minutes(f['command_wall_s'])} on 2 cores{setup}; the bag ({_size(f['bag_bytes'])} for "
+              f"the 200 s, {images}), the nodes' logs and status files "
+              f"are in `runs/<time>/` (`--plots DIR` adds the "
               f"paper-style figures). `python3 scripts/simulate.py` gives the same summary in-process in "
               f"{_minutes(core['figures']['runs']['improved']['wall_s'])}.\n" + provenance(r, core, *([tests] if tests else [])))
 

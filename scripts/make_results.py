@@ -229,18 +229,31 @@ def _graph(args, *extra):
 
 
 def section_graph():
-    """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed."""
+    """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed; the same
+    graph with the detector on the JPEG stream (--image-transport compressed); and, for the recording's
+    cost, the figures of the record this one replaces (`before`: its commit, bag size, flight speed)."""
     from flatservo_sim.recorder_node import COMPRESSION
     from flatservo_vision.scene import RenderParams
+    from records import Records
 
+    try:
+        old = Records()["results-graph"]
+        before = {"commit": old["commit"], "utc": old["utc"], "bag_bytes": old["figures"]["bag_bytes"],
+                  "graph": old["figures"]["graph"], "recorded_images": old["figures"].get("recorded_images", "/camera/image_raw")}
+    except KeyError:
+        before = None
     g = _graph(None, "--duration", "200")
+    gc = _graph(None, "--duration", "200", "--image-transport", "compressed")
     sim = row("in-process `--render`", "paper-4.2", "improved", render=RenderParams(seed=0))
     keep = ("exit", "fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor",
             "flight_wall_s", "flight_realtime_factor")
     graph = {k: g.get(k) for k in keep}
     return {"graph": graph, "in_process": sim, "topic_counts": g["topic_counts"], "bag_bytes": g["bag_bytes"],
             "compression": COMPRESSION, "processes": list((g.get("cpu_s_per_process") or {}).keys()),
-            "command": "python3 scripts/run_graph.py --duration 200"}
+            "recorded_images": "/camera/image_raw/compressed",
+            "compressed_transport": {"graph": {k: gc.get(k) for k in keep}, "bag_bytes": gc["bag_bytes"],
+                                     "command": "python3 scripts/run_graph.py --duration 200 --image-transport compressed"},
+            "before": before, "command": "python3 scripts/run_graph.py --duration 200"}
 
 
 def section_default_run():
