@@ -40,7 +40,9 @@ from flatservo_common.graph_table import TARGET, in_namespace  # noqa: E402
 from flatservo_common.params_file import ParamsFileError, read_params, write_params_file  # noqa: E402
 from flatservo_common.ros_common import MAX_DOMAIN_ID, DomainLease, read_status, ros_env  # noqa: E402
 from flatservo_sim.evaluation import run_metadata  # noqa: E402
-from flatservo_sim.scenario_params import camera_scenario_params, ibvs_altitude_params  # noqa: E402
+from flatservo_sim.scenario_params import (  # noqa: E402
+    camera_scenario_params, detector_target_params, ibvs_altitude_params, ibvs_target_params,
+)
 
 PROCESS_LAYOUTS = {
     # composed (default): the five nodes of the 200 Hz loop share one process (a component container,
@@ -91,6 +93,9 @@ def ros_namespace(text: str) -> str:
 def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", default="paper-4.2", help="scenario name or YAML path, dynamic scenarios (default: %(default)s)")
+    p.add_argument("--target", choices=("hood", "marker"), default=None,
+                   help="what marks P: the orange hood or an AprilTag 36h11 on it (default: the scenario's target:, "
+                        "else the hood; docs/conventions.md)")
     p.add_argument("--controller", choices=MODES, default=DEFAULT_MODE, help="controller mode (default: %(default)s)")
     p.add_argument("--duration", type=_positive, default=None, metavar="S", help="simulated seconds (default: the scenario's)")
     p.add_argument("--wind", type=nonneg(float), default=None, metavar="MPS",
@@ -406,9 +411,10 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                       timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
                        rate=cam_rate, **camera_scenario_params(sc), **streams),
-        "detector": dict(common, **streams),
+        "detector": dict(common, **streams, **detector_target_params(sc)),
         # the ibvs node knows nothing of the scenario but z_d(t), as parameters (profiles.sinsum_to_params)
-        "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
+        "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), **ibvs_target_params(sc),
+                     detection_timeout_s=args.step_timeout, camera_rate=cam_rate,
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
@@ -686,7 +692,7 @@ def main(argv=None) -> int:
     args.namespace = args.namespace or ""
     pacing = "realtime" if args.realtime else "lockstep"
     try:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(args.scenario).with_target(args.target)
     except ScenarioError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 2

@@ -35,6 +35,9 @@ def build_parser():
     p.add_argument("--duration", type=_positive, default=None, metavar="S", help="simulated seconds (default: the scenario's)")
     p.add_argument("--summary-json", type=Path, default=None, metavar="FILE", help="write the metrics as JSON")
     p.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write paper-style PNG figures")
+    p.add_argument("--target", choices=("hood", "marker"), default=None,
+                   help="what marks P: the orange hood or an AprilTag 36h11 on it (default: the scenario's target:, "
+                        "else the hood; docs/conventions.md)")
     p.add_argument("--render", action="store_true",
                    help="close the loop through the renderer and the hood detector (real pixels) instead of "
                         "the exact projection of P")
@@ -53,7 +56,7 @@ def build_parser():
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario).with_target(args.target)
     except ScenarioError as exc:
         print(f"simulate.py: error: {exc}", file=sys.stderr)
         return 2

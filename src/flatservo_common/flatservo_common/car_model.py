@@ -62,3 +62,47 @@ class CarGeometry:
         xy = self.body_to_world(pose, np.array([[self.hood_start, -hw], [self.hood_end, -hw],
                                                 [self.hood_end, hw], [self.hood_start, hw]]))
         return np.column_stack([xy, np.full(4, self.hood_height)])
+
+
+TARGET_KINDS = ("hood", "marker")
+MARKER_ID_MAX = 586  # AprilTag 36h11 has 587 codes (cv2.aruco.DICT_APRILTAG_36h11)
+MARKER_SIZE_MAX_M = 0.8  # the tag and its one-cell white quiet zone (10/8 of the tag) fit the 1.0 m long hood
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    """What marks the target car's point P (the hood centre) for the camera.
+
+    kind "hood": the orange hood (HOOD_RGB), found by colour (flatservo_vision.detector.HoodDetector).
+    kind "marker": an AprilTag 36h11 of id `marker_id` and side `size_m` [m] (the black square; a white quiet
+    zone of one cell around it) lying on the hood, centred on P and aligned with the car (the tag's top edge
+    towards the car's front), the hood painted the body's colour: P is the tag's centre, so the point the
+    paper tracks, the desired image and the controller are those of the hood
+    (flatservo_vision.detector.MarkerDetector). The scenario key `target:` sets it."""
+
+    kind: str = "hood"
+    marker_id: int = 0
+    size_m: float = 0.6
+
+    def __post_init__(self):
+        if self.kind not in TARGET_KINDS:
+            raise ValueError(f"target kind must be one of {', '.join(TARGET_KINDS)}, got {self.kind!r}")
+        if isinstance(self.marker_id, bool) or not isinstance(self.marker_id, int) or not 0 <= self.marker_id <= MARKER_ID_MAX:
+            raise ValueError(f"marker id must be an integer in 0..{MARKER_ID_MAX} (AprilTag 36h11), got {self.marker_id!r}")
+        if not (math.isfinite(self.size_m) and 0.1 <= self.size_m <= MARKER_SIZE_MAX_M):
+            raise ValueError(f"marker size_m must be in [0.1, {MARKER_SIZE_MAX_M}] m (it lies on the 1.0 m hood with its "
+                             f"quiet zone), got {self.size_m!r}")
+
+    def area_m2(self, geom: "CarGeometry") -> float:
+        """The area [m^2] whose image the detector reports as its blob area: the hood's, or the tag's square."""
+        return geom.hood_area if self.kind == "hood" else self.size_m ** 2
+
+    def corners(self, geom: "CarGeometry", pose, side_m: float | None = None) -> np.ndarray:
+        """(4, 3) world corners of the tag (its black square; side_m: a concentric square of that side, e.g.
+        the quiet zone's) in the order the AprilTag detector reports them (top-left, top-right, bottom-right,
+        bottom-left of the tag image; top = the car's front)."""
+        h = (self.size_m if side_m is None else side_m) / 2
+        c = geom.hood_offset
+        # tag image: x right, y down; on the car (seen from above, front up): right = -y_car, down = -x_car
+        body = np.array([[c + h, h], [c + h, -h], [c - h, -h], [c - h, h]])
+        return np.column_stack([geom.body_to_world(pose, body), np.full(4, geom.hood_height)])

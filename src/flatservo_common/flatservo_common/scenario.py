@@ -17,6 +17,8 @@ scenarios/paper-4.2.yaml for a commented example):
     camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed},
              width, height, fx, fy, cx, cy [px], rate [Hz]}                   # optional
     evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
+    target: {kind: hood | marker, id: 0..586, size_m: 0.1..0.8}         # optional: what marks P (car_model.TargetSpec;
+                                   # marker: an AprilTag 36h11 on the hood, centred on P)
     vehicles: [{name, quad_initial, car_initial, wheels | motion, altitude, camera, controller}, ...]
                                    # optional, >= 2: several quadrotors, each following its own car; each
                                    # vehicle is the file with its own entries (scenarios/two-vehicles.yaml)
@@ -33,7 +35,7 @@ from pathlib import Path
 
 import yaml
 
-from .car_model import CarGeometry
+from .car_model import CarGeometry, TargetSpec
 from .geofence import altitude_floor, check_profile
 from .occlusion import OCCLUDER_KINDS, CameraFaults, Occluder
 
@@ -77,6 +79,7 @@ class Scenario:
     camera_model: tuple = ()                                    # ((key, value), ...) of CAMERA_KEYS: the camera of the run
     vehicles: tuple = ()                                        # ((name, Scenario, controller or None), ...): several vehicles
     vehicle: str = ""                                           # this scenario's vehicle name in a multi-vehicle file
+    target: TargetSpec = field(default_factory=TargetSpec)      # what marks P: the orange hood or an AprilTag
 
     def camera_params(self) -> dict:
         """The scenario's camera (width, height, fx, fy, cx, cy [px], rate [Hz]); {} = the defaults
@@ -95,6 +98,13 @@ class Scenario:
     def eval_start(self) -> float:
         """Metrics window start: settle_s after the car starts moving."""
         return self.motion_start + self.settle_s
+
+    def with_target(self, kind: str | None) -> "Scenario":
+        """This scenario with P marked by `kind` ("hood" or "marker"; None: as the file says): a file's own
+        marker (its id and size) is kept, else the default tag (car_model.TargetSpec)."""
+        if kind is None or kind == self.target.kind:
+            return self
+        return replace(self, target=TargetSpec(kind))
 
     def with_wind(self, speed: float, seed_gusts: bool = True, direction_deg: float | None = None) -> "Scenario":
         """This scenario with a mean wind of `speed` [m/s] (gusts on) blowing towards direction_deg
@@ -280,13 +290,27 @@ class _Reader:
             faults = CameraFaults(rate, tuple(bl), seed)
         return latency, faults, model
 
+    def target(self, data, key) -> TargetSpec:
+        self.mapping(data, key, {"kind", "id", "size_m"}, ("kind",))
+        kind = data["kind"]
+        if kind not in ("hood", "marker"):
+            self.fail(f"{key}.kind", f"expected 'hood' or 'marker', got {kind!r}")
+        mid = data.get("id", 0)
+        if isinstance(mid, bool) or not isinstance(mid, int):
+            self.fail(f"{key}.id", f"expected an integer, got {mid!r}")
+        size = self.number(data, key, "size_m", TargetSpec.size_m, positive=True)
+        try:
+            return TargetSpec(kind, mid, size)
+        except ValueError as exc:
+            self.fail(key, str(exc))
+
 
 VEHICLE_KEYS = {"name", "quad_initial", "car_initial", "wheels", "motion", "altitude", "camera", "controller"}
 """What a `vehicles:` entry may set for its quadrotor (and the car it follows); the rest is the file's."""
 VEHICLE_NAME = r"[A-Za-z][A-Za-z0-9_]*"
 
 TOP_KEYS = {"vehicles", "name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
-            "wheels", "motion", "wind", "occluders", "camera", "evaluation"}
+            "wheels", "motion", "wind", "occluders", "camera", "evaluation", "target"}
 
 
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
@@ -344,8 +368,9 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
                 r.fail(f"evaluation.targets.{metric}", f'expected "<= NUMBER" or ">= NUMBER", got {text!r}')
             targets.append((str(metric), op, bound))
     desc = data.get("description", "")
+    target = r.target(data["target"], "target") if data.get("target") is not None else TargetSpec()
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
-                    occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())))
+                    occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())), target=target)
 
 
 def _parse_vehicles(data: dict, source: str) -> Scenario:

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 
 def camera_scenario_params(sc) -> dict:
-    """What the camera node needs of the scenario: occluders and camera faults (its parameters)."""
+    """What the camera node needs of the scenario: occluders, camera faults and a marker target (its parameters)."""
     out = {}
+    if sc.target.kind == "marker":
+        out.update(target="marker", marker_id=int(sc.target.marker_id), marker_size_m=float(sc.target.size_m))
     if sc.occluders:
         out["occluders"] = "[" + ", ".join(repr(float(v)) for o in sc.occluders for v in o.as_list()) + "]"
         out["occluder_kinds"] = ",".join(o.kind for o in sc.occluders)
@@ -32,3 +34,15 @@ def ibvs_altitude_params(sc) -> dict:
         else:
             out[k] = float(v)
     return out
+
+
+def detector_target_params(sc) -> dict:
+    """The detector node's target mode: the hood's colour (default) or the scenario's AprilTag."""
+    return {"target": "marker", "marker_id": int(sc.target.marker_id)} if sc.target.kind == "marker" else {}
+
+
+def ibvs_target_params(sc) -> dict:
+    """The ibvs node's expected blob area for the partial-view check: the tag's square for a marker target."""
+    from flatservo_common.car_model import CarGeometry
+
+    return {"target_hood_area": float(sc.target.area_m2(CarGeometry()))} if sc.target.kind == "marker" else {}

@@ -125,7 +125,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
 
         sigma = DETECTOR_SIGMA_PX
     loop2 = make_generator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic, meas_sigma_px=sigma,
-                           latency_s=latency_steps / cfg.control_rate, hood_area=geom.hood_area)
+                           latency_s=latency_steps / cfg.control_rate, hood_area=scenario.target.area_m2(geom))
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

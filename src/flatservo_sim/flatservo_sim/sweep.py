@@ -204,7 +204,7 @@ def configure(scenario, controller: str, params: dict, seed: int, duration=None,
         from flatservo_vision.scene import RenderParams
 
         cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=noise, seed=seed),
-                                             occluders=scenario.occluders)
+                                             occluders=scenario.occluders, target=scenario.target)
     else:
         cfg.point_noise_px = noise
     return scenario, cfg

@@ -30,6 +30,7 @@ import bisect
 from collections import deque
 
 from flatservo_common import frames
+from flatservo_common.car_model import MARKER_ID_MAX, MARKER_SIZE_MAX_M, TARGET_KINDS, TargetSpec
 from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM
 from flatservo_common.image_cdr import CdrError, encode_compressed_image, encode_image, header_stamp_ns
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry
@@ -84,12 +85,18 @@ class CameraNode(Node):
         self.compressed_format = d("compressed_format", "jpeg", "format of /camera/image_raw/compressed: jpeg or png",
                                    lambda v: v in COMPRESSED_FORMATS, " or ".join(COMPRESSED_FORMATS))
         self.image_streams = declare_image_streams(self)  # (the start-up check's pairs: who takes which stream)
+        kind = d("target", "hood", "what marks P on the car: hood (orange) or marker (an AprilTag 36h11 on the hood)",
+                 lambda v: v in TARGET_KINDS, " or ".join(TARGET_KINDS))
+        mid = d("marker_id", 0, f"marker target: the AprilTag 36h11 id (0..{MARKER_ID_MAX})", lambda v: 0 <= v <= MARKER_ID_MAX,
+                f"in 0..{MARKER_ID_MAX}")
+        msize = d("marker_size_m", TargetSpec.size_m, "marker target: the tag's side [m] (its black square)",
+                  lambda v: 0.1 <= v <= MARKER_SIZE_MAX_M, f"in [0.1, {MARKER_SIZE_MAX_M}]")
         try:
             self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
             self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
             self.renderer = SceneRenderer(self.cam, params=RenderParams(
                 encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed),
-                occluders=occluders_from_flat(occ, kinds))
+                occluders=occluders_from_flat(occ, kinds), target=TargetSpec(kind, mid, msize))
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         self.frames_dropped = 0

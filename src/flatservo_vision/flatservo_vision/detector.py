@@ -109,3 +109,71 @@ class HoodDetector:
         bx, by, bw2, bh2 = (int(a) for a in st2[k2, :4])
         touches = X0 + bx <= 0 or Y0 + by <= 0 or X0 + bx + bw2 >= w or Y0 + by + bh2 >= h
         return Detection(float(u), float(v), area, PARTIAL if touches else VISIBLE)
+
+
+@dataclass
+class MarkerDetector:
+    """The image point P of a marker target (flatservo_common.car_model.TargetSpec kind "marker"): the AprilTag
+    36h11 of id `marker_id` found by OpenCV's ArucoDetector (cv2.aruco, corners refined on the tag's contour), P the
+    intersection of the tag's diagonals -- the projection of its centre under any perspective, not only the
+    gimbal's similarity. area_px: the tag's image area (its corners' polygon); the ibvs node compares it with
+    the tag's expected area as it does the hood's blob. Other tags in view are ignored. Works on grey images
+    (mono8) and any colour encoding (encodings.grey_image). Status: VISIBLE, PARTIAL (a corner within
+    `border_px` of the image edge) or NOT_VISIBLE. `last_corners`: the (4, 2) corners of the last detection
+    (top-left, top-right, bottom-right, bottom-left of the tag; top = the car's front) -- the car's heading
+    in the image is the direction from the bottom edge to the top edge."""
+
+    marker_id: int = 0
+    border_px: float = 2.0
+
+    def __post_init__(self):
+        d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+        p = cv2.aruco.DetectorParameters()
+        p.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR  # measured best of NONE, SUBPIX, CONTOUR, APRILTAG
+        self._det = cv2.aruco.ArucoDetector(d, p)
+        self.last_corners = None
+
+    def detect(self, img: np.ndarray, encoding: str = "rgb8") -> Detection:
+        from .encodings import grey_image
+
+        try:
+            grey = grey_image(img, encoding)
+        except EncodingError as exc:
+            raise ImageError("encoding", str(exc)) from None
+        corners, ids, _ = self._det.detectMarkers(np.ascontiguousarray(grey))
+        self.last_corners = None
+        if ids is None:
+            return NONE
+        for c, i in zip(corners, ids.ravel()):
+            if int(i) != self.marker_id:
+                continue
+            q = c.reshape(4, 2).astype(float)
+            self.last_corners = q
+            u, v = _diagonals_cross(q)
+            x, y = q[:, 0], q[:, 1]
+            area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+            h, w = grey.shape[:2]
+            b = self.border_px
+            edge = (x <= b).any() or (y <= b).any() or (x >= w - 1 - b).any() or (y >= h - 1 - b).any()
+            return Detection(float(u), float(v), area, PARTIAL if edge else VISIBLE)
+        return NONE
+
+
+def _diagonals_cross(q: np.ndarray) -> tuple[float, float]:
+    """Intersection of the diagonals q0-q2 and q1-q3 of a quadrilateral (the image of a square's centre)."""
+    p, r = q[0], q[2] - q[0]
+    s0, s = q[1], q[3] - q[1]
+    den = r[0] * s[1] - r[1] * s[0]
+    if abs(den) < 1e-12:
+        return float(q[:, 0].mean()), float(q[:, 1].mean())
+    t = ((s0[0] - p[0]) * s[1] - (s0[1] - p[1]) * s[0]) / den
+    return float(p[0] + t * r[0]), float(p[1] + t * r[1])
+
+
+def make_detector(kind: str = "hood", marker_id: int = 0, **hood):
+    """The detector of a target kind (car_model.TargetSpec.kind): HoodDetector(**hood) or MarkerDetector."""
+    if kind == "hood":
+        return HoodDetector(**hood)
+    if kind == "marker":
+        return MarkerDetector(marker_id)
+    raise ValueError(f"unknown target kind {kind!r} (hood or marker)")

@@ -16,6 +16,7 @@ import math
 from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from flatservo_common.car_model import MARKER_ID_MAX, TARGET_KINDS
 from flatservo_common.graph_table import CAMERA_INFO, TARGET, VISION_STATUS
 from flatservo_common.image_cdr import CdrError
 from flatservo_common.msg_cdr import PointStampedCodec
@@ -27,7 +28,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
-from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError
+from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector
 from .ros_image import RepeatedMessage, camera_from_info, decode_frame
 
 
@@ -42,7 +43,12 @@ class DetectorNode(Node):
         lo = declare(self, "hood_rgb_min", [170, 40, 0], "lower RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
         hi = declare(self, "hood_rgb_max", [255, 160, 90], "upper RGB bound of the hood colour", rgb_triplet, "three ints 0..255")
         area = declare(self, "min_area_px", 30.0, "smallest blob accepted [px]", positive, "must be > 0")
-        self.det = HoodDetector(tuple(lo), tuple(hi), area)
+        kind = declare(self, "target", "hood", "what marks P: hood (its colour) or marker (an AprilTag 36h11: P its centre)",
+                       lambda v: v in TARGET_KINDS, " or ".join(TARGET_KINDS))
+        mid = declare(self, "marker_id", 0, f"marker target: the AprilTag 36h11 id to follow (0..{MARKER_ID_MAX}; others ignored)",
+                      lambda v: 0 <= v <= MARKER_ID_MAX, f"in 0..{MARKER_ID_MAX}")
+        self.target = kind
+        self.det = HoodDetector(tuple(lo), tuple(hi), area) if kind == "hood" else MarkerDetector(mid)
         self.image_streams = declare_image_streams(self)  # which image topic it takes (and the start-up check's pairs)
         self._compressed = self.image_streams.transport == "compressed"
         self.counts = Counter()
@@ -129,7 +135,7 @@ class DetectorNode(Node):
             self.reject(text, exc.kind)
         self.pub.publish(self._target_cdr.encode(stamp_ns, frame_id, (float(u), float(v), float(area))))
         st = DiagnosticStatus()
-        st.name, st.hardware_id = "flatservo/hood_detector", frame_id
+        st.name, st.hardware_id = f"flatservo/{self.target}_detector", frame_id
         st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
                     NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
         st.message = status if not text else f"{status}: {text}"

@@ -6,7 +6,7 @@ import math
 
 from .camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
-from .detector import HoodDetector
+from .detector import HoodDetector, make_detector
 from .scene import RenderParams, SceneRenderer
 
 
@@ -17,9 +17,12 @@ class RenderedMeasurement:
     """
 
     def __init__(self, camera: PinholeCamera, car: CarGeometry, params: RenderParams | None = None,
-                 detector: HoodDetector | None = None, occluders=()):
-        self.renderer = SceneRenderer(camera, car, params or RenderParams(), occluders)
-        self.detector = detector or HoodDetector()
+                 detector: HoodDetector | None = None, occluders=(), target=None):
+        """target: what marks P (car_model.TargetSpec: the orange hood by default, or an AprilTag, with the
+        detector of its kind unless `detector` is given)."""
+        self.renderer = SceneRenderer(camera, car, params or RenderParams(), occluders, target)
+        t = self.renderer.target
+        self.detector = detector or make_detector(t.kind, t.marker_id)
         self.status_counts = {}
 
     def __call__(self, t, quad_pose, car_pose):

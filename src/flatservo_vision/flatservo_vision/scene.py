@@ -9,6 +9,9 @@ Faces are drawn in painter's order (lower first), with 1/16-px sub-pixel, anti-a
 
 The hood has a colour used nowhere else in the scene (HOOD_RGB), and the centroid of its
 projection is exactly the projection of its centre P (similarity: centroids map to centroids).
+With a marker target (car_model.TargetSpec kind "marker") the hood is the body's colour and an AprilTag
+36h11 with a one-cell white quiet zone lies on it, centred on P: the tag's image (cv2.aruco's own
+pattern) is warped onto its projected square by the same similarity, with anti-aliased edges.
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ import cv2
 import numpy as np
 
 from .camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.car_model import CarGeometry, TargetSpec
 from flatservo_common.occlusion import OCCLUDER_KINDS
 
 HOOD_RGB = (235, 95, 15)       # orange: not used by anything else in the scene
@@ -97,12 +100,30 @@ def ground_texture(tile_px: int, m_per_px: float, seed: int) -> np.ndarray:
     return out
 
 
+MARKER_CELLS, MARKER_CELLS_QUIET, MARKER_PX_PER_CELL = 8, 10, 8
+"""AprilTag 36h11: 6 x 6 data cells in a black border, 8 cells a side; with its white quiet zone, 10."""
+
+
+@functools.lru_cache(maxsize=8)
+def marker_texture(marker_id: int) -> np.ndarray:
+    """The tag `marker_id` of cv2.aruco's DICT_APRILTAG_36h11 with a one-cell white quiet zone, RGB,
+    MARKER_PX_PER_CELL pixels a cell (read-only, cached)."""
+    d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+    k = MARKER_PX_PER_CELL
+    tag = cv2.aruco.generateImageMarker(d, int(marker_id), MARKER_CELLS * k)
+    full = cv2.copyMakeBorder(tag, k, k, k, k, cv2.BORDER_CONSTANT, value=255)
+    out = np.ascontiguousarray(np.repeat(full[:, :, None], 3, axis=2))
+    out.setflags(write=False)
+    return out
+
+
 class SceneRenderer:
     """render(quad_pose (x, y, z, psi), car_pose (x_v, y_v, theta_v)) -> HxWxC uint8 image."""
 
     def __init__(self, camera: PinholeCamera | None = None, car: CarGeometry | None = None,
-                 params: RenderParams | None = None, occluders=()):
+                 params: RenderParams | None = None, occluders=(), target: TargetSpec | None = None):
         self.camera = camera or PinholeCamera()
+        self.target = target or TargetSpec()
         self.occluders = tuple(occluders)  # occlusion.Occluder: drawn over the car
         self.car = car or CarGeometry()
         self.p = params or RenderParams()
@@ -123,6 +144,9 @@ class SceneRenderer:
         ends = np.cumsum([len(f[1]) for f in self._faces])
         self._spans = list(zip(np.r_[0, ends[:-1]], ends))
         self._colours = [f[0] for f in self._faces]
+        self._tag = marker_texture(self.target.marker_id) if self.target.kind == "marker" else None
+        if self._tag is not None:  # no orange hood on a car that carries a tag
+            self._colours[3] = BODY_RGB
 
     # ---- car model --------------------------------------------------------------------------
     def _car_faces(self):
@@ -218,8 +242,10 @@ class SceneRenderer:
             uv = self.camera.project_many(self._world(car_pose, self._all_pts), quad_pose)[:, :2]
             if np.all(np.isfinite(uv)) and np.max(np.abs(uv)) < 2 ** 22:
                 fixed = np.round(uv * 16).astype(np.int32)
-                for colour, (i0, i1) in zip(self._colours, self._spans):
+                for k, (colour, (i0, i1)) in enumerate(zip(self._colours, self._spans)):
                     cv2.fillPoly(out, [fixed[i0:i1]], colour, lineType=cv2.LINE_AA, shift=4)
+                    if k == 3 and self._tag is not None:  # the tag lies on the hood, under the glass faces
+                        self._draw_tag(out, quad_pose, car_pose)
         for o in self.occluders:  # horizontal rectangles above the car, below the camera
             if o.height < z - 0.05:
                 uv = self.camera.project_many(o.corners(), quad_pose)[:, :2]
@@ -237,6 +263,31 @@ class SceneRenderer:
         if self.p.encoding == "mono8":
             return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
         return img
+
+    def marker_corners_px(self, quad_pose, car_pose) -> np.ndarray:
+        """(4, 2) exact image corners of the tag's black square (TargetSpec.corners' order)."""
+        return self.camera.project_many(self.target.corners(self.car, car_pose), quad_pose)[:, :2]
+
+    def _draw_tag(self, out, quad_pose, car_pose):
+        tex = self._tag
+        n = tex.shape[0]
+        side = self.target.size_m * MARKER_CELLS_QUIET / MARKER_CELLS
+        dst = self.camera.project_many(self.target.corners(self.car, car_pose, side), quad_pose)[:, :2].astype(np.float32)
+        h, w = out.shape[:2]
+        x0, y0 = np.floor(dst.min(axis=0)).astype(int) - 1
+        x1, y1 = np.ceil(dst.max(axis=0)).astype(int) + 2
+        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
+        if x1 <= x0 or y1 <= y0:
+            return
+        # texture corners (continuous) -> OpenCV's pixel-centre coordinates: -0.5 and n - 0.5
+        src = np.float32([[-0.5, -0.5], [n - 0.5, -0.5], [n - 0.5, n - 0.5]])
+        M = cv2.getAffineTransform(src, dst[:3] - np.float32([x0, y0]))
+        size = (int(x1 - x0), int(y1 - y0))
+        pix = cv2.warpAffine(tex, M, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
+        alpha = cv2.warpAffine(np.ones((n, n), np.float32), M, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                               borderValue=0.0)[..., None]
+        roi = out[y0:y1, x0:x1]
+        roi[:] = np.clip(roi * (1.0 - alpha) + pix * alpha + 0.5, 0, 255).astype(np.uint8)
 
     def _add_noise(self, img):
         h, w = img.shape[:2]
