@@ -63,7 +63,22 @@ def suite_vision(args):
     print(f"  render {figures['render_ms_median']} ms, detect {figures['detect_ms_median']} ms (median, {m['n']} frames)")
     print(f"  accuracy median {figures['accuracy_median_px']} px, max {figures['accuracy_max_px']} px; "
           f"with noise sigma 8: median {figures['noise8_accuracy_median_px']} px, max {figures['noise8_accuracy_max_px']} px")
+    from flatservo_common.car_model import TargetSpec
     from flatservo_vision.accuracy import measure_compressed
+    from flatservo_vision.detector import MarkerDetector
+
+    figures["marker"] = {}
+    tag = TargetSpec("marker", 0, 0.6)
+    for label, rp in (("clean", RenderParams(seed=0)), ("noise8", RenderParams(seed=0, noise_sigma=8.0)),
+                      ("blur3", RenderParams(seed=0, motion_blur_px=3.0)),
+                      ("noise8_blur3", RenderParams(seed=0, noise_sigma=8.0, motion_blur_px=3.0))):
+        mk = measure(SceneRenderer(params=rp, target=tag), MarkerDetector(0), 300, seed=5)
+        figures["marker"][label] = {"median_px": round(mk["median_px"], 4), "max_px": round(mk["max_px"], 4),
+                                    "detect_ms_median": round(mk["detect_ms_median"], 3), "views": mk["n"],
+                                    "all_visible": mk["all_visible"]}
+        print(f"  marker ({label}): median {mk['median_px']:.4f} px, max {mk['max_px']:.4f} px, detect "
+              f"{mk['detect_ms_median']:.2f} ms, all found: {mk['all_visible']}")
+    figures["marker_size_m"] = tag.size_m
 
     figures["compressed"] = {}
     for kind, quality in (("jpeg", 90), ("jpeg", 75), ("png", 0)):  # the camera's default, a thinner one, lossless

@@ -116,6 +116,14 @@ def bench_vision(R):
                 "node's decode, then the same detector), random views as above:\n\n"
                 + table(("format", "encode (median)", "decode (median)", "bytes a frame (median)", "vs raw rgb8",
                          "centroid vs P, median / max", "views"), crow))
+    mk = f.get("marker")
+    if mk:
+        mrow = [(k, f"{m['median_px']} / {m['max_px']} px", f"{m['detect_ms_median']} ms", m["views"], "yes" if m["all_visible"] else "NO")
+                for k, m in mk.items()]
+        out += (f"\nThe marker target (an AprilTag 36h11 of {f['marker_size_m']} m on the hood, `detector.MarkerDetector`; "
+                "P = the crossing of the tag's diagonals) against the exact projection of P, random views as above, "
+                "grey-level noise sigma 8 and a 3 px motion blur:\n\n"
+                + table(("rendering", "P vs exact, median / max", "detect (median)", "views", "tag found in all"), mrow))
     return out + provenance(r)
 
 
@@ -408,6 +416,19 @@ def _graph_transport(f) -> str:
                 f"{fmt(g['pixel_rms_px'])} px); flight {fmt(bg['flight_realtime_factor'])}x → "
                 f"{fmt(g['flight_realtime_factor'])}x real time ({d_rtf:+.1f} %; issue 24: within 10 %: {met(abs(d_rtf) <= 10)}).\n")
     return out
+
+
+@block("results-marker", RESULTS)
+def results_marker(R):
+    r = R["results-marker"]
+    rows = r["figures"]["rows"]
+    cols = ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "losses")
+    body = [(x["label"],) + tuple(fmt(x["metrics"].get(c)) for c in cols) for x in rows]
+    graph = [x for x in rows if "graph" in x["label"]]
+    ok = all(x["metrics"]["fov_fraction"] == 1 for x in graph)
+    return (table(("run",) + cols, body)
+            + f"\nIssue 24's target for the marker through the graph (paper-4.2 and u-turns, fov 1.0): {met(ok)}.\n"
+            + provenance(r))
 
 
 @block("results-library", RESULTS)

@@ -31,8 +31,9 @@ import numpy as np  # noqa: E402
 
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
-SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run")
-GRAPH = ("graph", "library-graph", "default-run")
+SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run",
+            "marker")
+GRAPH = ("graph", "library-graph", "default-run", "marker")
 IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
            "hard-brake")
@@ -44,25 +45,25 @@ def _scalars(m: dict) -> dict:
     return {k: v for k, v in m.items() if v is None or isinstance(v, (bool, int, float, str))}
 
 
-def _run(sc_name, mode, seed=0, wind=None, render=None):
+def _run(sc_name, mode, seed=0, wind=None, render=None, target=None):
     from flatservo_common.scenario import load_scenario
     from flatservo_sim.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
 
-    sc = load_scenario(sc_name)
+    sc = load_scenario(sc_name).with_target(target)
     if wind is not None:
         sc = sc.with_wind(wind)
     cfg = SimConfig(mode=mode, seed=seed)
     if render is not None:  # RenderParams: close the loop through the renderer and the detector
         from flatservo_vision.pipeline import RenderedMeasurement
 
-        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render, occluders=sc.occluders)
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, render, occluders=sc.occluders, target=sc.target)
     log = run(sc, cfg)
     return log, evaluate(log.frames, log.ticks, log.meta), sc
 
 
-def row(label, sc_name, mode, wind=None, seed=0, render=None, keep_log=False):
-    log, m, sc = _run(sc_name, mode, seed, wind, render)
+def row(label, sc_name, mode, wind=None, seed=0, render=None, keep_log=False, target=None):
+    log, m, sc = _run(sc_name, mode, seed, wind, render, target)
     print(f"  {label:45s} fov={m['fov_fraction']:.3f} pix_rms={m['pixel_rms_px']:.3g}", flush=True)
     out = {"label": label, "scenario": sc_name, "mode": mode if isinstance(mode, str) else mode.name, "wind": wind, "seed": seed,
            "render": render is not None, "metrics": _scalars(m)}
@@ -270,6 +271,25 @@ def section_default_run():
             "bag_bytes": g["bag_bytes"], "targets": [list(t) for t in load_scenario("paper-4.2").targets]}
 
 
+MARKER_GRAPH = ("paper-4.2", "u-turns")
+
+
+def section_marker():
+    """The marker target (an AprilTag on the hood) through the graph, render + detect, lockstep: paper-4.2 and
+    u-turns with `--target marker`, next to the in-process `--render --target marker` runs."""
+    from flatservo_vision.scene import RenderParams
+
+    rows = []
+    for name in MARKER_GRAPH:
+        g = _graph(None, "--scenario", name, "--target", "marker")
+        print(f"  marker {name} graph: fov={g['fov_fraction']:.3f} pix_rms={g['pixel_rms_px']:.3g}", flush=True)
+        rows.append({"label": f"{name}, marker, graph (lockstep, bag)", "scenario": name, "metrics": _scalars(g),
+                     "command": f"python3 scripts/run_graph.py --scenario {name} --target marker"})
+        r = row(f"{name}, marker, in-process `--render`", name, "improved", render=RenderParams(seed=0), target="marker")
+        rows.append(dict(r, command=f"python3 scripts/simulate.py --scenario {name} --render --target marker"))
+    return {"rows": rows}
+
+
 def section_library_graph():
     rows = []
     for name in GRAPH_LIBRARY:
@@ -321,8 +341,8 @@ def section_px_time():
 RUNNERS = {"px-time": section_px_time,
            "main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
            "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
-           "default-run": section_default_run}
-TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run"}  # their rows carry real-time factors
+           "default-run": section_default_run, "marker": section_marker}
+TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run", "marker"}  # their rows carry real-time factors
 
 
 def main(argv=None) -> int:
