@@ -211,30 +211,35 @@ def test_rotor_budget_gives_up_yaw_first_then_tilt_acceleration():
         assert min(T) >= p.thrust_min and max(T) <= p.thrust_max
 
 
+def _fly_sideways(ctrl, steps: int, z_ref=None) -> float:
+    """The worst tilt [deg] of a quadrotor under `ctrl` whose reference asks for 9 m/s^2 sideways (ramped in
+    over 0.5 s) -- impossible within the tilt cap -- at 5 m, or at the altitude z_ref(t) -> (z, 4 derivatives)."""
+    from flatservo_sim.quadrotor import Quadrotor
+
+    quad = Quadrotor(QuadrotorParams())
+    quad.state = [0.0, 0.0, 5.0] + [0.0] * 9
+    worst = 0.0
+    for k in range(steps):
+        t = k * 0.005
+        a = 9.0 * min(1.0, t / 0.5)
+        z = (5.0, 0.0, 0.0, 0.0, 0.0) if z_ref is None else z_ref(t)
+        ref = FlatReference((0.0,) * 5, (a * t * t / 2, a * t, a, 0.0, 0.0), z, (0.0, 0.0, 0.0))
+        u = ctrl.compute(quad.state, ref, 0.005)
+        quad.step(quad.realisable(u)[0], 0.001, steps=5)
+        s = quad.state
+        worst = max(worst, math.degrees(math.acos(math.cos(s[3]) * math.cos(s[4]))))
+    return worst
+
+
 def test_tilt_barrier_keeps_the_tilt_under_its_cap_against_an_impossible_reference():
     """A reference that asks for 9 m/s^2 sideways (42.5 deg): the improved controller tilts to its cap
     (modes.TILT_CAP_DEG, + 1 deg for the discrete steps), not beyond; without the cap it goes past it."""
     from flatservo_control.modes import TILT_CAP_DEG
-    from flatservo_sim.quadrotor import Quadrotor
-
-    def fly(ctrl):
-        quad = Quadrotor(QuadrotorParams())
-        quad.state = [0.0, 0.0, 5.0] + [0.0] * 9
-        worst = 0.0
-        for k in range(400):
-            t = k * 0.005
-            a = 9.0 * min(1.0, t / 0.5)
-            ref = FlatReference((0.0,) * 5, (a * t * t / 2, a * t, a, 0.0, 0.0), (5.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-            u = ctrl.compute(quad.state, ref, 0.005)
-            quad.step(quad.realisable(u)[0], 0.001, steps=5)
-            s = quad.state
-            worst = max(worst, math.degrees(math.acos(math.cos(s[3]) * math.cos(s[4]))))
-        return worst
 
     p = QuadrotorParams()
-    capped = fly(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p))
+    capped = _fly_sideways(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p), 400)
     import dataclasses
-    uncapped = fly(dataclasses.replace(mode_config("improved"), adaptive=False).controller(u1_max=p.u1_max, g=p.g))
+    uncapped = _fly_sideways(dataclasses.replace(mode_config("improved"), adaptive=False).controller(u1_max=p.u1_max, g=p.g), 400)
     assert capped <= TILT_CAP_DEG + 1.0 < uncapped, (capped, uncapped)
 
 
@@ -248,30 +253,18 @@ def test_tilt_barrier_holds_the_cap_while_the_vertical_thrust_eases_off():
 
     from flatservo_control.modes import TILT_CAP_DEG
     from flatservo_sim.evaluation import SAFETY_ENVELOPE
-    from flatservo_sim.quadrotor import Quadrotor
 
     w, amp = 2 * math.pi / 4.0, 1.0
 
-    def fly(ctrl):
-        quad = Quadrotor(QuadrotorParams())
-        quad.state = [0.0, 0.0, 5.0] + [0.0] * 9
-        worst = 0.0
-        for k in range(800):
-            t = k * 0.005
-            a = 9.0 * min(1.0, t / 0.5)
-            s, c = math.sin(w * t), math.cos(w * t)
-            z = (5.0 + amp * s, amp * w * c, -amp * w ** 2 * s, -amp * w ** 3 * c, amp * w ** 4 * s)
-            ref = FlatReference((0.0,) * 5, (a * t * t / 2, a * t, a, 0.0, 0.0), z, (0.0, 0.0, 0.0))
-            u = ctrl.compute(quad.state, ref, 0.005)
-            quad.step(quad.realisable(u)[0], 0.001, steps=5)
-            st = quad.state
-            worst = max(worst, math.degrees(math.acos(math.cos(st[3]) * math.cos(st[4]))))
-        return worst, ctrl
+    def climb_and_brake(t):
+        s, c = math.sin(w * t), math.cos(w * t)
+        return 5.0 + amp * s, amp * w * c, -amp * w ** 2 * s, -amp * w ** 3 * c, amp * w ** 4 * s
 
     p = QuadrotorParams()
-    guarded, ctrl = fly(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p))
-    unguarded, _ = fly(dataclasses.replace(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p),
-                                           tilt_guard_deg=math.inf))
+    ctrl = mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p)
+    guarded = _fly_sideways(ctrl, 800, climb_and_brake)
+    unguarded = _fly_sideways(dataclasses.replace(mode_config("improved").controller(u1_max=p.u1_max, g=p.g, vehicle=p),
+                                                  tilt_guard_deg=math.inf), 800, climb_and_brake)
     envelope = next(b for m, _, b in SAFETY_ENVELOPE if m == "max_tilt_deg")
     assert ctrl.tilt_bound_active > 0
     assert guarded <= TILT_CAP_DEG + 0.5 < envelope < unguarded, (guarded, unguarded)

@@ -54,9 +54,17 @@ def encode_image(sec: int, nanosec: int, frame_id: str, height: int, width: int,
 
 
 @dataclass
-class RawImage:
+class _Stamped:
     sec: int
     nanosec: int
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.sec * 1_000_000_000 + self.nanosec
+
+
+@dataclass
+class RawImage(_Stamped):
     frame_id: str
     height: int
     width: int
@@ -64,10 +72,6 @@ class RawImage:
     is_bigendian: int
     step: int
     data: memoryview  # zero-copy view into the received buffer
-
-    @property
-    def stamp_ns(self) -> int:
-        return self.sec * 1_000_000_000 + self.nanosec
 
 
 def decode_image(buf) -> RawImage:
@@ -120,16 +124,10 @@ def encode_compressed_image(sec: int, nanosec: int, frame_id: str, fmt: str, dat
 
 
 @dataclass
-class RawCompressedImage:
-    sec: int
-    nanosec: int
+class RawCompressedImage(_Stamped):
     frame_id: str
     format: str
     data: memoryview  # zero-copy view into the received buffer
-
-    @property
-    def stamp_ns(self) -> int:
-        return self.sec * 1_000_000_000 + self.nanosec
 
 
 def decode_compressed_image(buf) -> RawCompressedImage:
