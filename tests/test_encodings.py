@@ -133,3 +133,19 @@ def test_compressed_image_cdr_both_ways():
             decode_compressed_image(bad)
     with pytest.raises(CdrError):  # a string that is not UTF-8
         decode_compressed_image(good[:12] + b"\xff" + good[13:])
+
+
+def test_the_video_shows_raw_and_compressed_frames_alike(frame):
+    """bag.py video's camera panel (video._image_bgr) takes either stream of a bag, by the detector's path."""
+    from flatservo_common.image_cdr import encode_image
+    from flatservo_sim.video import _image_bgr
+
+    rgb, _ = frame
+    h, w = rgb.shape[:2]
+    raw = encode_image(3, 0, "camera_optical_frame", h, w, "rgb8", w * 3, rgb)
+    fmt, payload = encode_compressed(rgb, "rgb8", "jpeg", 90)
+    jpeg = encode_compressed_image(3, 0, "camera_optical_frame", fmt, payload)
+    a, b = _image_bgr(raw), _image_bgr(jpeg, compressed=True)
+    assert np.array_equal(a, rgb[..., ::-1])
+    assert b.shape == a.shape and np.abs(b.astype(int) - a).mean() < 3.0
+    assert _image_bgr(jpeg[:40], compressed=True) is None and _image_bgr(raw, compressed=True) is None
