@@ -26,3 +26,12 @@ python3-backports-zstd-pip:
   ubuntu:
     pip:
       packages: [backports.zstd]
+# stonesoup (flatservo_vision.identity), added 2026-12-18 without a look at rosdistro (not reachable from
+# here): if rosdistro has a key for it, use that one instead.
+python3-stonesoup-pip:
+  debian:
+    pip:
+      packages: [stonesoup]
+  ubuntu:
+    pip:
+      packages: [stonesoup]
