@@ -103,3 +103,22 @@ def test_acquisition_refuses_two_candidates_and_parameters_are_checked():
         TargetLock().update(0.1, [])
     with pytest.raises(ValueError, match="gate_sigma"):
         LockParams(gate_sigma=0.0)
+
+
+def test_the_detector_reports_every_hood_blob():
+    import cv2
+
+    from flatservo_vision.detector import HoodDetector, hood_candidates
+    from flatservo_vision.scene import HOOD_RGB
+
+    img = np.full((480, 640, 3), 90, np.uint8)
+    cv2.rectangle(img, (100, 200), (236, 297), HOOD_RGB, -1)     # 137 x 98 px: a hood from 5 m
+    cv2.rectangle(img, (400, 150), (535, 246), HOOD_RGB, -1)     # a look-alike, a little smaller
+    cv2.rectangle(img, (600, 10), (603, 13), HOOD_RGB, -1)       # a speck below min_area_px
+    c = hood_candidates(img)
+    assert len(c) == 2 and c[0].area > c[1].area
+    assert (c[0].u, c[0].v) == pytest.approx((168.0, 248.5)) and (c[1].u, c[1].v) == pytest.approx((467.5, 198.0))
+    assert c[0].length == pytest.approx(137, abs=1.5) and c[0].width == pytest.approx(98, abs=1.5)
+    best = HoodDetector().detect(img)  # the single-target detector: the largest blob, the same point
+    assert (best.u, best.v) == pytest.approx((c[0].u, c[0].v))
+    assert hood_candidates(np.full((48, 64, 3), 90, np.uint8)) == []

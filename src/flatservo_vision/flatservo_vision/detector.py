@@ -111,6 +111,34 @@ class HoodDetector:
         return Detection(float(u), float(v), area, PARTIAL if touches else VISIBLE)
 
 
+def hood_candidates(img: np.ndarray, encoding: str = "rgb8", lo_rgb=(170, 40, 0), hi_rgb=(255, 160, 90),
+                    min_area_px: float = 30.0):
+    """Every hood-coloured blob of at least min_area_px in the image (look-alike cars included), as
+    identity.Candidate (centroid u, v [px], area [px^2], length and width of its minimum-area rectangle),
+    largest first -- what the target lock chooses from. Full-resolution segmentation (HoodDetector.detect's
+    coarse-to-fine path follows the largest blob only)."""
+    from .identity import Candidate
+
+    try:
+        img, order = colour_image(img, encoding)
+    except EncodingError as exc:
+        raise ImageError("encoding", str(exc)) from None
+    lo, hi = (tuple(lo_rgb)[::-1], tuple(hi_rgb)[::-1]) if order == "bgr8" else (tuple(lo_rgb), tuple(hi_rgb))
+    mask = cv2.inRange(img, lo, hi)
+    n, lab, stats, cent = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    out = []
+    for k in range(1, n):
+        area = float(stats[k, cv2.CC_STAT_AREA])
+        if area < min_area_px:
+            continue
+        x, y, w, h = (int(a) for a in stats[k, :4])
+        contours, _ = cv2.findContours((lab[y:y + h, x:x + w] == k).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        (_, _), (a, b), _ = cv2.minAreaRect(np.vstack(contours).reshape(-1, 2).astype(np.float32))
+        out.append(Candidate(float(cent[k, 0]), float(cent[k, 1]), area, float(max(a, b)), float(min(a, b))))
+    out.sort(key=lambda c: -c.area)
+    return out
+
+
 @dataclass
 class MarkerDetector:
     """The image point P of a marker target (flatservo_common.car_model.TargetSpec kind "marker"): the AprilTag
