@@ -418,6 +418,19 @@ def _graph_transport(f) -> str:
     return out
 
 
+@block("results-guard-rows", RESULTS)
+def results_guard_rows(R):
+    r = R["results-guard-rows"]
+    f = r["figures"]
+    body = [(f"`{x['command']}`", f"{fmt(x['before']['pixel_rms_px'])} → {fmt(x['now']['pixel_rms_px'])}",
+             f"{fmt(x['before']['pixel_max_px'])} → {fmt(x['now']['pixel_max_px'])}",
+             f"{x['before']['max_tilt_deg']:.2f} → {x['now']['max_tilt_deg']:.2f}",
+             f"{fmt(x['before']['fov_fraction'])} → {fmt(x['now']['fov_fraction'])}") for x in f["rows"]]
+    return (f"{len(f['rows'])} of the {f['improved_rows']} improved rows reached {f['guard_deg']:g}° (the sweep's record: commit "
+            f"{f['sweep_record']['commit'][:10]}, {f['sweep_record']['utc']}):\n\n"
+            + table(("row", "px RMS", "px max", "max tilt [deg]", "fov"), body) + provenance(r))
+
+
 @block("results-marker", RESULTS)
 def results_marker(R):
     r = R["results-marker"]

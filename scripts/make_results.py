@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
 SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run",
-            "marker")
+            "marker", "guard-rows")
 GRAPH = ("graph", "library-graph", "default-run", "marker")
 IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
@@ -271,6 +271,32 @@ def section_default_run():
             "bag_bytes": g["bag_bytes"], "targets": [list(t) for t in load_scenario("paper-4.2").targets]}
 
 
+def section_guard_rows():
+    """The rows of the compare-wind sweep's record that the tilt guard band can have changed (improved, max tilt
+    >= modes.TILT_GUARD_DEG): each rerun in-process with the row's own command (scenario, seed, wind)."""
+    from flatservo_common.scenario import load_scenario
+    from flatservo_control.modes import TILT_GUARD_DEG
+    from flatservo_sim.sweep import configure
+    from flatservo_sim.evaluation import evaluate
+    from flatservo_sim.simulator import run
+    from records import Records
+
+    rec = Records()["sweep-compare-wind"]
+    out = []
+    for r in rec["figures"]["rows"]:
+        if r["controller"] != "improved" or r["max_tilt_deg"] < TILT_GUARD_DEG - 0.01:
+            continue
+        sc, cfg = configure(load_scenario(r["scenario"]), "improved", {"wind": r["wind"]}, r["seed"], None, False)
+        log = run(sc, cfg)
+        m = evaluate(log.frames, log.ticks, log.meta)
+        new = {k: m[k] for k in ("fov_fraction", "pixel_rms_px", "pixel_max_px", "max_tilt_deg")}
+        out.append({"command": r["command"], "wind": r["wind"], "seed": r["seed"], "before": {k: r[k] for k in new}, "now": new})
+        print(f"  guard row {r['command']}: {r['pixel_rms_px']:.4g} -> {new['pixel_rms_px']:.4g} px, tilt "
+              f"{r['max_tilt_deg']:.3f} -> {new['max_tilt_deg']:.3f}", flush=True)
+    return {"sweep_record": {"commit": rec["commit"], "utc": rec["utc"]}, "guard_deg": TILT_GUARD_DEG,
+            "improved_rows": sum(1 for r in rec["figures"]["rows"] if r["controller"] == "improved"), "rows": out}
+
+
 MARKER_GRAPH = ("paper-4.2", "u-turns")
 
 
@@ -341,7 +367,7 @@ def section_px_time():
 RUNNERS = {"px-time": section_px_time,
            "main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
            "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
-           "default-run": section_default_run, "marker": section_marker}
+           "default-run": section_default_run, "marker": section_marker, "guard-rows": section_guard_rows}
 TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run", "marker"}  # their rows carry real-time factors
 
 
