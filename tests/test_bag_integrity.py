@@ -4,7 +4,6 @@ import json
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -32,6 +31,16 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
     try:
         odom_pub = ros.node.create_publisher(Odometry, "/quad/odom", qos("state"))
         img_pub = ros.node.create_publisher(Image, "/camera/image_raw", qos("image"))
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        written = {}  # the recorder's own count of what it wrote, from its /diagnostics 'bag' status
+
+        def on_diag(msg):
+            for st in msg.status:
+                if st.name.endswith(": bag"):
+                    written.update({kv.key: kv.value for kv in st.values})
+
+        ros.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos("diagnostics"))
         assert ros.spin_until(lambda: odom_pub.get_subscription_count() and img_pub.get_subscription_count(), 60), rec.text()
         rng = np.random.default_rng(0)
         sent = {"/quad/odom": [], "/camera/image_raw": []}
@@ -52,7 +61,10 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
                 img_pub.publish(im)
                 sent["/camera/image_raw"].append(im)
         assert odom_pub.wait_for_all_acked(Duration(seconds=30)) and img_pub.wait_for_all_acked(Duration(seconds=30))
-        time.sleep(2.0)  # acked = in the recorder's DDS reader; give its callbacks time to write them
+        # acked = in the recorder's DDS reader: wait until its callbacks have written them (its 1 Hz status says)
+        done = lambda: (written.get("/quad/odom messages") == str(len(sent["/quad/odom"]))  # noqa: E731
+                        and written.get("/camera/image_raw messages") == str(len(sent["/camera/image_raw"])))
+        assert ros.spin_until(done, 60), ("the recorder writing every message sent", written, rec.text())
         assert rec.proc.poll() is None, rec.text()
         rec.stop(signal.SIGKILL)
     finally:
