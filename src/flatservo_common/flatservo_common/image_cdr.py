@@ -36,6 +36,16 @@ def _string(s: str, offset: int) -> tuple[bytes, int]:
     return out, offset + len(out)
 
 
+def _read_string(body, off: int) -> tuple[str, int]:
+    """A CDR string at body offset `off` (4-aligned length with the NUL, the bytes): (text, offset after)."""
+    off += _pad(off, 4)
+    (n,) = struct.unpack_from("<I", body, off)
+    off += 4
+    if n == 0 or off + n > len(body):
+        raise CdrError("string length out of range")
+    return bytes(body[off:off + n - 1]).decode(), off + n
+
+
 def encode_image(sec: int, nanosec: int, frame_id: str, height: int, width: int, encoding: str,
                  step: int, data) -> bytes:
     """CDR bytes of a sensor_msgs/Image (data: any buffer of height*step bytes)."""
@@ -84,19 +94,11 @@ def decode_image(buf) -> RawImage:
         sec, nanosec = struct.unpack_from("<iI", body, 0)
         off = 8
 
-        def string(off):
-            off += _pad(off, 4)
-            (n,) = struct.unpack_from("<I", body, off)
-            off += 4
-            if n == 0 or off + n > len(body):
-                raise CdrError("string length out of range")
-            return bytes(body[off:off + n - 1]).decode(), off + n
-
-        frame_id, off = string(off)
+        frame_id, off = _read_string(body, off)
         off += _pad(off, 4)
         height, width = struct.unpack_from("<II", body, off)
         off += 8
-        encoding, off = string(off)
+        encoding, off = _read_string(body, off)
         is_be = body[off]
         off += 1
         off += _pad(off, 4)
@@ -138,15 +140,8 @@ def decode_compressed_image(buf) -> RawCompressedImage:
     body = mv[4:]
     try:
         sec, nanosec = struct.unpack_from("<iI", body, 0)
-        off, texts = 8, []
-        for _ in range(2):
-            off += _pad(off, 4)
-            (n,) = struct.unpack_from("<I", body, off)
-            off += 4
-            if n == 0 or off + n > len(body):
-                raise CdrError("string length out of range")
-            texts.append(bytes(body[off:off + n - 1]).decode())
-            off += n
+        frame_id, off = _read_string(body, 8)
+        fmt, off = _read_string(body, off)
         off += _pad(off, 4)
         (n,) = struct.unpack_from("<I", body, off)
         off += 4
@@ -156,7 +151,7 @@ def decode_compressed_image(buf) -> RawCompressedImage:
         raise CdrError("sensor_msgs/CompressedImage: a string is not UTF-8") from None
     if off + n > len(body):
         raise CdrError(f"data length {n} exceeds the message ({len(body) - off} bytes left)")
-    return RawCompressedImage(sec, nanosec, texts[0], texts[1], body[off:off + n])
+    return RawCompressedImage(sec, nanosec, frame_id, fmt, body[off:off + n])
 
 
 def header_stamp_ns(buf) -> int:

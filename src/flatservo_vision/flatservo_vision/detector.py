@@ -78,13 +78,7 @@ class HoodDetector:
     def detect(self, img: np.ndarray, encoding: str = "rgb8") -> Detection:
         """The hood point in an image of `encoding` (encodings.py: rgb8, bgr8, the YUV 4:2:2 ones; ImageError
         'encoding' for mono8 or an unknown one)."""
-        try:
-            img, order = colour_image(img, encoding)
-        except EncodingError as exc:
-            raise ImageError("encoding", str(exc)) from None
-        if img.ndim != 3 or img.shape[2] != 3:
-            raise ImageError("encoding", f"a {encoding} image of shape {img.shape} is not 3-channel")
-        lo, hi = (self.lo_rgb[::-1], self.hi_rgb[::-1]) if order == "bgr8" else (self.lo_rgb, self.hi_rgb)
+        img, lo, hi = _colour_bounds(img, encoding, self.lo_rgb, self.hi_rgb)
         h, w = img.shape[:2]
         c = self.coarse
         small = cv2.inRange(np.ascontiguousarray(img[::c, ::c]), lo, hi)
@@ -111,6 +105,19 @@ class HoodDetector:
         return Detection(float(u), float(v), area, PARTIAL if touches else VISIBLE)
 
 
+def _colour_bounds(img: np.ndarray, encoding: str, lo_rgb, hi_rgb):
+    """(3-channel image, lower, upper bound) for segmenting an RGB colour box in an image of `encoding`: the
+    bounds swapped for bgr8 rather than the pixels (ImageError 'encoding' for one without colour)."""
+    try:
+        img, order = colour_image(img, encoding)
+    except EncodingError as exc:
+        raise ImageError("encoding", str(exc)) from None
+    if img.ndim != 3 or img.shape[2] != 3:
+        raise ImageError("encoding", f"a {encoding} image of shape {img.shape} is not 3-channel")
+    lo, hi = tuple(lo_rgb), tuple(hi_rgb)
+    return (img, lo[::-1], hi[::-1]) if order == "bgr8" else (img, lo, hi)
+
+
 def hood_candidates(img: np.ndarray, encoding: str = "rgb8", lo_rgb=(170, 40, 0), hi_rgb=(255, 160, 90),
                     min_area_px: float = 30.0):
     """Every hood-coloured blob of at least min_area_px in the image (look-alike cars included), as
@@ -119,11 +126,7 @@ def hood_candidates(img: np.ndarray, encoding: str = "rgb8", lo_rgb=(170, 40, 0)
     coarse-to-fine path follows the largest blob only)."""
     from .identity import Candidate
 
-    try:
-        img, order = colour_image(img, encoding)
-    except EncodingError as exc:
-        raise ImageError("encoding", str(exc)) from None
-    lo, hi = (tuple(lo_rgb)[::-1], tuple(hi_rgb)[::-1]) if order == "bgr8" else (tuple(lo_rgb), tuple(hi_rgb))
+    img, lo, hi = _colour_bounds(img, encoding, lo_rgb, hi_rgb)
     mask = cv2.inRange(img, lo, hi)
     n, lab, stats, cent = cv2.connectedComponentsWithStats(mask, connectivity=8)
     out = []
