@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from test_graph import SHORT, run_graph, until
+from test_graph import SHORT, plant_phase, run_graph, until
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,7 +31,9 @@ def targets(bag):
 def test_an_outside_camera_drives_the_detector(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "20", "--realtime", "--external-camera",
                   "--summary-json", str(tmp_path / "m.json"), wait=False)
-    until(p, (tmp_path / "graph.json").exists, 120, "run_graph writing graph.json")
+    # a camera that starts before the graph is up loses its first frames (the detector answers none before it
+    # is ready): replay once the plant steps, i.e. every node, the recorder included, matched its pairs
+    until(p, lambda: plant_phase(tmp_path).get("phase") in ("running", "done"), 120, "the graph running (the plant stepping)")
     from flatservo_common.ros_common import ros_env
 
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]

@@ -108,6 +108,14 @@ class DetectorNode(Node):
 
     def on_image(self, data: bytes):
         DiagnosticArray, DiagnosticStatus, KeyValue = self._types
+        r = getattr(self, "readiness", None)
+        if r is not None and not r.check():
+            # a camera outside the graph (--external-camera) streams before the graph is up: a frame answered
+            # before the ibvs node and the recorder matched /vision/target would be lost to them (and the bag
+            # reported incomplete), so it is not answered, only counted
+            self.counts["before_ready"] += 1
+            self.get_logger().info("image before the graph is ready: not answered", throttle_duration_sec=2.0)
+            return
         self.counts["frames"] += 1
         u = v = area = math.nan
         status, text = "rejected", ""
