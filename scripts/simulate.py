@@ -41,6 +41,10 @@ def build_parser():
     p.add_argument("--render", action="store_true",
                    help="close the loop through the renderer and the hood detector (real pixels) instead of "
                         "the exact projection of P")
+    p.add_argument("--identity", choices=("lock", "nearest", "largest"), default="lock",
+                   help="look-alike traffic: how the target's blob is chosen among the candidates -- lock (the identity "
+                        "lock, flatservo_vision.identity.TargetLock; default) or a rival to compare it with: nearest "
+                        "(nearest the last point, no gate) or largest (the largest blob)")
     p.add_argument("--pixel-noise", type=_nonneg(float), default=None, metavar="SIGMA",
                    help="Gaussian noise on the measured image point [px]; with --render: pixel noise std [grey levels]")
     p.add_argument("--latency-steps", type=_nonneg(int), default=None, metavar="N",
@@ -81,7 +85,7 @@ def main(argv=None) -> int:
     if scenario.vehicles:
         return run_vehicles(args, scenario, params)
     try:
-        scenario, cfg = configure(scenario, args.controller, params, args.seed, args.duration, args.render)
+        scenario, cfg = configure(scenario, args.controller, params, args.seed, args.duration, args.render, args.identity)
     except ValueError as exc:
         print(f"simulate.py: error: {exc}", file=sys.stderr)
         return 2

@@ -108,6 +108,15 @@ class WheelProfile:
                 return w.omega1.value(t), w.omega2.value(t)
         return 0.0, 0.0
 
+    def scaled(self, k: float) -> "WheelProfile":
+        """Both wheel speeds times k at every instant (speed and yaw rate times k: the same path, k times faster)."""
+        def sc(f: SinusoidSum) -> SinusoidSum:
+            return SinusoidSum(k * f.offset, tuple(SineTerm(k * a.amp, a.w, a.phase) for a in f.terms), k * f.slope)
+
+        if self.table:
+            return WheelProfile(table=tuple((t, k * a, k * b) for t, a, b in self.table))
+        return WheelProfile(windows=tuple(Window(w.t_start, w.t_end, sc(w.omega1), sc(w.omega2)) for w in self.windows))
+
     def first_motion_time(self) -> float:
         """Earliest time at which a wheel turns (start of the evaluation clock)."""
         if self.table:  # the samples are interpolated: a wheel turns from the still sample before the first moving one

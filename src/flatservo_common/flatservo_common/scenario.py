@@ -19,6 +19,9 @@ scenarios/paper-4.2.yaml for a commented example):
     evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
     target: {kind: hood | marker, id: 0..586, size_m: 0.1..0.8}         # optional: what marks P (car_model.TargetSpec;
                                    # marker: an AprilTag 36h11 on the hood, centred on P)
+    traffic: [{name, car_initial: {x, y, theta}, wheels | motion}, ...]   # optional: look-alike cars, identical
+                                   # to the target (same body, same hood colour; with a marker target each
+                                   # carries another tag, id + 1 + i), each with its own motion
     vehicles: [{name, quad_initial, car_initial, wheels | motion, altitude, camera, controller}, ...]
                                    # optional, >= 2: several quadrotors, each following its own car; each
                                    # vehicle is the file with its own entries (scenarios/two-vehicles.yaml)
@@ -60,6 +63,16 @@ class ScenarioError(ValueError):
 
 
 @dataclass(frozen=True)
+class TrafficCar:
+    """A look-alike car of a scenario's `traffic:` (the target's twin: same CarGeometry, same colours):
+    its name (a ROS name: its /tf frame `traffic/NAME`), initial pose (x_v, y_v, theta_v) and wheel profile."""
+
+    name: str
+    initial: tuple
+    wheels: WheelProfile
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     model: str
@@ -80,6 +93,13 @@ class Scenario:
     vehicles: tuple = ()                                        # ((name, Scenario, controller or None), ...): several vehicles
     vehicle: str = ""                                           # this scenario's vehicle name in a multi-vehicle file
     target: TargetSpec = field(default_factory=TargetSpec)      # what marks P: the orange hood or an AprilTag
+    traffic: tuple = ()                                         # TrafficCar: look-alike cars (identity lock)
+
+    def traffic_marker_ids(self) -> tuple:
+        """With a marker target: the tag id each look-alike carries (the target's id + 1 + i, mod 587)."""
+        from .car_model import MARKER_ID_MAX
+
+        return tuple((self.target.marker_id + 1 + i) % (MARKER_ID_MAX + 1) for i in range(len(self.traffic)))
 
     def camera_params(self) -> dict:
         """The scenario's camera (width, height, fx, fy, cx, cy [px], rate [Hz]); {} = the defaults
@@ -105,6 +125,18 @@ class Scenario:
         if kind is None or kind == self.target.kind:
             return self
         return replace(self, target=TargetSpec(kind))
+
+    def with_traffic_moved(self, dx: float = 0.0, dy: float = 0.0, speed: float = 1.0) -> "Scenario":
+        """This scenario with every look-alike moved dx [m] along its initial heading and dy [m] to its left, and
+        its wheel speeds times `speed` (> 0: the same path, driven faster or slower)."""
+        if not (math.isfinite(speed) and speed > 0):
+            raise ValueError(f"traffic speed factor must be > 0, got {speed!r}")
+        out = []
+        for tc in self.traffic:
+            x, y, th = tc.initial
+            c, s = math.cos(th), math.sin(th)
+            out.append(replace(tc, initial=(x + dx * c - dy * s, y + dx * s + dy * c, th), wheels=tc.wheels.scaled(speed)))
+        return replace(self, traffic=tuple(out))
 
     def with_wind(self, speed: float, seed_gusts: bool = True, direction_deg: float | None = None) -> "Scenario":
         """This scenario with a mean wind of `speed` [m/s] (gusts on) blowing towards direction_deg
@@ -290,6 +322,30 @@ class _Reader:
             faults = CameraFaults(rate, tuple(bl), seed)
         return latency, faults, model
 
+    def traffic(self, data, key) -> tuple:
+        import re
+
+        if not isinstance(data, list):
+            self.fail(key, "expected a list of {name, car_initial, wheels | motion}")
+        out, names = [], set()
+        for i, e in enumerate(data):
+            k = f"{key}[{i}]"
+            self.mapping(e, k, {"name", "car_initial", "wheels", "motion"}, ("car_initial",))
+            name = e.get("name", f"car{i + 1}")
+            if not isinstance(name, str) or not re.fullmatch(VEHICLE_NAME, name):
+                self.fail(f"{k}.name", f"expected a ROS name (letters, digits, _; a letter first), got {name!r}")
+            if name in names:
+                self.fail(f"{k}.name", f"{name!r} is used twice")
+            names.add(name)
+            c = self.mapping(e["car_initial"], f"{k}.car_initial", {"x", "y", "theta"}, ("x", "y"))
+            pose = (self.number(c, f"{k}.car_initial", "x"), self.number(c, f"{k}.car_initial", "y"),
+                    self.number(c, f"{k}.car_initial", "theta", 0.0))
+            if ("wheels" in e) == ("motion" in e):
+                self.fail(f"{k}.wheels", "give exactly one of 'wheels' (wheel speeds) or 'motion' (speed and yaw rate)")
+            wheels = self.wheels(e["wheels"], f"{k}.wheels") if "wheels" in e else self.motion(e["motion"], f"{k}.motion")
+            out.append(TrafficCar(name, pose, wheels))
+        return tuple(out)
+
     def target(self, data, key) -> TargetSpec:
         self.mapping(data, key, {"kind", "id", "size_m"}, ("kind",))
         kind = data["kind"]
@@ -310,7 +366,7 @@ VEHICLE_KEYS = {"name", "quad_initial", "car_initial", "wheels", "motion", "alti
 VEHICLE_NAME = r"[A-Za-z][A-Za-z0-9_]*"
 
 TOP_KEYS = {"vehicles", "name", "description", "model", "duration", "altitude", "quad_initial", "car_initial",
-            "wheels", "motion", "wind", "occluders", "camera", "evaluation", "target"}
+            "wheels", "motion", "wind", "occluders", "camera", "evaluation", "target", "traffic"}
 
 
 def parse_scenario(data, source: str = "<scenario>") -> Scenario:
@@ -369,8 +425,10 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
             targets.append((str(metric), op, bound))
     desc = data.get("description", "")
     target = r.target(data["target"], "target") if data.get("target") is not None else TargetSpec()
+    traffic = r.traffic(data["traffic"], "traffic") if data.get("traffic") is not None else ()
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
-                    occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())), target=target)
+                    occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())), target=target,
+                    traffic=traffic)
 
 
 def _parse_vehicles(data: dict, source: str) -> Scenario:
@@ -380,6 +438,8 @@ def _parse_vehicles(data: dict, source: str) -> Scenario:
     entries = data["vehicles"]
     if not isinstance(entries, list) or len(entries) < 2:
         r.fail("vehicles", "expected a list of at least two vehicles (one vehicle: leave 'vehicles' out)")
+    if data.get("traffic") is not None:
+        r.fail("traffic", "look-alike traffic is for a single-vehicle scenario (leave out 'vehicles' or 'traffic')")
     base = {k: v for k, v in data.items() if k != "vehicles"}
     out, names = [], set()
     for i, e in enumerate(entries):

@@ -43,8 +43,54 @@ def safety_violations(metrics: dict) -> list[str]:
 
 
 def success(metrics: dict) -> bool:
-    """A run succeeded when P stayed in the image on every frame and the quadrotor in its safety envelope."""
-    return metrics.get("fov_fraction") == 1.0 and not safety_violations(metrics)
+    """A run succeeded when P stayed in the image on every frame, the quadrotor in its safety envelope and no
+    measurement came from a look-alike car (wrong_target_frames = 0)."""
+    return (metrics.get("fov_fraction") == 1.0 and not safety_violations(metrics)
+            and not metrics.get("wrong_target_frames"))
+
+
+IDENTITY_KEYS = ("wrong_target_frames", "id_switches", "time_on_wrong_target_s", "ambiguous_s", "lock_coasting_s")
+
+
+def identity_metrics(frames: dict) -> dict:
+    """Whose P the measurements were (look-alike traffic; docs/results.md 'Look-alike cars'), from the frames'
+    ground truth: the target's image point (u, v) and every look-alike's (traffic_u, traffic_v; NaN off the
+    image; a P hidden under an occluder counts: part of its hood may show). A measured frame is on the car whose
+    true P is nearest the measured point.
+
+    wrong_target_frames: measured frames on a look-alike; id_switches: changes of that car between consecutive
+    measured frames; time_on_wrong_target_s: wrong frames times the frame period; ambiguous_s and
+    lock_coasting_s: frames the identity lock held (two plausible candidates) or coasted (none in its gate)
+    times the frame period. Without traffic all are zero."""
+    from flatservo_vision.identity import AMBIGUOUS, COASTING, STATUS_CODES
+
+    out = dict.fromkeys(IDENTITY_KEYS, 0)
+    out.update(time_on_wrong_target_s=0.0, ambiguous_s=0.0, lock_coasting_s=0.0)
+    ft = frames["t"]
+    if ft.size < 2:
+        return out
+    period = float(np.median(np.diff(ft)))
+    lock = frames.get("lock")
+    if lock is not None and lock.size == ft.size:
+        out["ambiguous_s"] = float(np.count_nonzero(lock == STATUS_CODES[AMBIGUOUS]) * period)
+        out["lock_coasting_s"] = float(np.count_nonzero(lock == STATUS_CODES[COASTING]) * period)
+    tu, tv = frames.get("traffic_u"), frames.get("traffic_v")
+    if tu is None or tu.ndim != 2 or tu.shape[1] == 0 or tu.shape[0] != ft.size:
+        return out
+    um, vm = frames["u_meas"], frames["v_meas"]
+    measured = np.isfinite(um) & np.isfinite(vm)
+    d_target = np.hypot(um - frames["u"], vm - frames["v"])
+    d_target = np.where(np.isfinite(d_target), d_target, np.inf)
+    d_other = np.hypot(um[:, None] - tu, vm[:, None] - tv)
+    d_other = np.where(np.isfinite(d_other), d_other, np.inf)
+    nearest = np.argmin(d_other, axis=1)
+    d_near = d_other[np.arange(ft.size), nearest]
+    wrong = measured & (d_near < d_target)
+    ids = np.where(wrong, nearest + 1, 0)[measured]
+    out["wrong_target_frames"] = int(np.count_nonzero(wrong))
+    out["id_switches"] = int(np.count_nonzero(np.diff(ids))) if ids.size > 1 else 0
+    out["time_on_wrong_target_s"] = float(out["wrong_target_frames"] * period)
+    return out
 
 
 def run_metadata(scenario, controller: str, duration: float, camera, desired_px, geometry, latency_steps: int, seed: int,
@@ -62,6 +108,7 @@ def run_metadata(scenario, controller: str, duration: float, camera, desired_px,
         "occluders": [o.as_list() + [o.kind] for o in scenario.occluders],
         "camera_faults": {"drop_rate": faults.drop_rate, "drop_bursts": faults.bursts_flat(), "seed": faults.seed},
         "targets": [list(t) for t in scenario.targets], "seed": seed,
+        "traffic": [tc.name for tc in scenario.traffic],
     }
     meta.update(extra)
     return meta
@@ -210,6 +257,8 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
         out["measurement_error_rms_px"] = _rms(de)
         out["frames_without_measurement"] = int(np.count_nonzero(~np.isfinite(frames["u_meas"])))
     out.update(loss_metrics(frames, ticks))
+    if meta.get("traffic"):  # look-alike cars: whose P the measurements were
+        out.update(identity_metrics(frames))
     for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "rejections", "eq14_guard_hits",
               "reference_limited_steps"):
         if k in meta:

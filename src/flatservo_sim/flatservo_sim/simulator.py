@@ -28,6 +28,7 @@ from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
 from flatservo_common.occlusion import hidden
+from flatservo_vision.identity import STATUS_CODES
 
 from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
@@ -53,6 +54,7 @@ class SimConfig:
     point_noise_px: float = 0.0  # projection only: Gaussian noise [px, 1 sigma] on the measured image point (seeded by seed)
     measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v) or (u, v, area), NaN if not found;
     #                            default: the exact projection of P (projection only)
+    identity: str = "lock"  # look-alike traffic: how the target's blob is chosen (flatservo_vision.identity.IDENTITY_MODES)
     meas_sigma_px: float | None = None  # the detections' nominal noise for the improved estimator; None: exact
     #                                     projections (modes.MEAS_SIGMA_PX), with measure_fn the hood detector's
 
@@ -90,10 +92,21 @@ def frame_visibility(camera: PinholeCamera, geom: CarGeometry, occluders, quad_p
     return u, v, depth, seen, vis
 
 
+def projected_candidate(camera: PinholeCamera, geom: CarGeometry, area_m2: float, u: float, v: float, depth: float):
+    """The projection-only model's blob of a car whose P is visible at (u, v) from `depth` [m]: the hood's image
+    under the gimbal's similarity (area area_m2 (f/Z)^2, length and width the hood's times f/Z), as
+    identity.Candidate."""
+    from flatservo_vision.identity import Candidate
+
+    k = math.sqrt(camera.fx * camera.fy) / depth
+    a, b = geom.hood_end - geom.hood_start, geom.hood_width
+    return Candidate(u, v, area_m2 * k * k, max(a, b) * k, min(a, b) * k)
+
+
 class _Recorder:
     def __init__(self):
         self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x",
-                                       "car_y", "car_theta")}
+                                       "car_y", "car_theta", "lock", "traffic_u", "traffic_v")}
         self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
                                       "u_applied", "car", "target_state", "target_sigma")}
 
@@ -118,6 +131,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
 
     x0, y0, z0, psi0 = scenario.quad_initial
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
+    traffic = [Car(tc.wheels, geom, pose=tc.initial) for tc in scenario.traffic]  # look-alikes (scenario.TrafficCar)
     latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
     sigma = cfg.meas_sigma_px
     if sigma is None and cfg.measure_fn is not None:  # the renderer + hood detector (or another detector)
@@ -139,6 +153,14 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     schedule = FrameSchedule(cfg.camera_rate)
     faults = scenario.camera_faults
     noise_rng = np.random.default_rng([cfg.seed, 0x9E3779B9]) if cfg.point_noise_px > 0 else None  # own stream (not the gusts')
+    # look-alikes and the hood target: every visible car's blob is a candidate, the identity lock picks one (the
+    # detector node's flatservo_vision.identity.TargetLock); a marker target is told by its tag id
+    lock = None
+    if traffic and cfg.measure_fn is None and scenario.target.kind == "hood":
+        from flatservo_vision.identity import make_selector
+
+        lock = make_selector(cfg.identity)
+    area_m2 = scenario.target.area_m2(geom)
     measurements = deque()  # (tick at which it may be used, t_f, u, v, pose at t_f)
     wall0 = time.perf_counter()
 
@@ -154,17 +176,34 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         if (n % ctrl_every == 0 and schedule.due(t_ns := step_stamp_ns(n // ctrl_every, cfg.control_rate))
                 and not faults.dropped(t_ns)):  # a dropped frame is never seen (as the camera node)
             car.advance_to(t)
+            poses = [c.advance_to(t) for c in traffic]
             pose = camera_pose()
             u, v, depth, seen, vis = frame_visibility(cam, geom, scenario.occluders, pose, car.pose)  # ground truth
-            area = math.nan
+            others = [frame_visibility(cam, geom, scenario.occluders, pose, cp) for cp in poses]
+            area, code = math.nan, 0
             if cfg.measure_fn is None:
                 um, vm = (u, v) if vis else (math.nan, math.nan)
                 if noise_rng is not None and vis:
                     du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
                     um, vm = um + du, vm + dv
+                if lock is not None:  # the target first, then the look-alikes: each visible one a blob
+                    cands = [projected_candidate(cam, geom, area_m2, um, vm, depth)] if vis else []
+                    for ou, ov, od, _, ovis in others:
+                        if ovis:
+                            if noise_rng is not None:
+                                du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
+                                ou, ov = ou + du, ov + dv
+                            cands.append(projected_candidate(cam, geom, area_m2, ou, ov, od))
+                    sel = lock.select(t, cands, gen.desired_px)
+                    code = STATUS_CODES[sel.status]
+                    um, vm = (cands[sel.index].u, cands[sel.index].v) if sel.index is not None else (math.nan, math.nan)
             else:
-                um, vm, *rest = cfg.measure_fn(t, pose, car.pose)
+                um, vm, *rest = cfg.measure_fn(t, pose, car.pose, poses) if traffic else cfg.measure_fn(t, pose, car.pose)
                 area = rest[0] if rest else math.nan
+                code = int(rest[1]) if len(rest) > 1 else 0
+            fr["lock"].append(code)
+            fr["traffic_u"].append([o[0] for o in others])  # in the image (NaN off it), hidden or not, as u, v
+            fr["traffic_v"].append([o[1] for o in others])
             fr["t"].append(t); fr["u"].append(u); fr["v"].append(v)
             fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
             fr["u_meas"].append(um); fr["v_meas"].append(vm)
@@ -214,6 +253,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         frames_rejected_by_generator=gen.rejected, rejections=dict(gen.rejections),
         tracker_counts=dict(gen.tracker.counts), eq14_guard_hits=gen.guard_hits,
         target_transitions=[[round(a, 6), b, c] for a, b, c in gen.tracker.transitions],
+        lock_counts=dict(lk.counts) if (lk := lock or getattr(cfg.measure_fn, "lock", None)) is not None else None,
         reference_limited_steps=loop2.smoother.limited_steps,
         rates_hz={"plant": cfg.plant_rate if not kinematic else None, "control": cfg.control_rate, "camera": cfg.camera_rate},
         wind_mean_mps=list(scenario.wind.mean), wind_gusts=scenario.wind.gusts)

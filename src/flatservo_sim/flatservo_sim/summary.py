@@ -24,6 +24,13 @@ GROUPS = (
         ("time_lost_s", "time not tracking", "s", 1.0),
         ("reacquire_s_max", "re-acquisition, longest", "s", 1.0),
     )),
+    ("identity (look-alike cars)", (
+        ("wrong_target_frames", "frames on a look-alike", "", 1.0),
+        ("id_switches", "identity switches", "", 1.0),
+        ("time_on_wrong_target_s", "time on a look-alike", "s", 1.0),
+        ("ambiguous_s", "lock holding (two plausible)", "s", 1.0),
+        ("lock_coasting_s", "lock coasting (none in the gate)", "s", 1.0),
+    )),
     ("safety", (
         ("max_tilt_deg", "tilt, max", "deg", 1.0),
         ("rotor_saturation_fraction", "rotor saturation", "% of steps", 100.0),

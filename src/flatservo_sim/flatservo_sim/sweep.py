@@ -34,6 +34,9 @@ AXES = {
     "drop_rate": "fraction of camera frames dropped at random",
     "offset_x": "initial quadrotor offset along x [m]",
     "offset_y": "initial quadrotor offset along y [m]",
+    "traffic_dx": "look-alike cars: initial offset along their own heading [m]",
+    "traffic_dy": "look-alike cars: initial offset to the left of their heading [m]",
+    "traffic_speed": "look-alike cars: factor on their wheel speeds (the same paths, driven faster or slower)",
 }
 IBVS_GAINS = ("k1", "k2")
 CLASSIC_GAINS = ("lam", "kv", "w_att", "zeta_att", "k_psi")
@@ -158,7 +161,8 @@ def point_key(p: dict) -> str:
     return hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def configure(scenario, controller: str, params: dict, seed: int, duration=None, render: bool = False):
+def configure(scenario, controller: str, params: dict, seed: int, duration=None, render: bool = False,
+              identity: str = "lock"):
     """(scenario, SimConfig) of one run: the scenario with the point's wind, faults and initial offset,
     the config with its controller (and gains), latency, noise and seed. The one place simulate.py and
     the sweep turn parameters into a run. Raises ValueError (GainError, SweepError) on a bad value."""
@@ -180,6 +184,10 @@ def configure(scenario, controller: str, params: dict, seed: int, duration=None,
     if "offset_x" in p or "offset_y" in p:
         x, y, z, psi = scenario.quad_initial
         scenario = dataclasses.replace(scenario, quad_initial=(x + p.get("offset_x", 0.0), y + p.get("offset_y", 0.0), z, psi))
+    if any(k in p for k in ("traffic_dx", "traffic_dy", "traffic_speed")):
+        if not scenario.traffic:
+            raise SweepError(f"traffic_dx, traffic_dy, traffic_speed: {scenario.name} has no look-alike traffic")
+        scenario = scenario.with_traffic_moved(p.get("traffic_dx", 0.0), p.get("traffic_dy", 0.0), p.get("traffic_speed", 1.0))
     mode = mode_config(controller)
     ibvs = {n: p["gain." + n] for n in IBVS_GAINS if "gain." + n in p}
     if ibvs:
@@ -203,10 +211,13 @@ def configure(scenario, controller: str, params: dict, seed: int, duration=None,
         from flatservo_vision.pipeline import RenderedMeasurement
         from flatservo_vision.scene import RenderParams
 
-        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, RenderParams(noise_sigma=noise, seed=seed),
-                                             occluders=scenario.occluders, target=scenario.target)
+        from flatservo_control.ibvs import desired_px
+
+        cfg.measure_fn = RenderedMeasurement.for_scenario(scenario, cfg.camera, cfg.car, RenderParams(noise_sigma=noise, seed=seed),
+                                                          acquire_at=desired_px(cfg.camera), identity=identity)
     else:
         cfg.point_noise_px = noise
+    cfg.identity = identity
     return scenario, cfg
 
 

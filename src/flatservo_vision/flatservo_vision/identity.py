@@ -34,6 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 LOCKED, AMBIGUOUS, COASTING, UNLOCKED = "locked", "ambiguous", "coasting", "unlocked"
+STATUS_CODES = {None: 0, LOCKED: 1, AMBIGUOUS: 2, COASTING: 3, UNLOCKED: 4}
+"""A frame's lock status as a number (the simulator's frames["lock"], the detector's /vision/status `lock_code`):
+0 = no lock in use (a single car: the largest blob)."""
 _EPOCH = datetime.datetime(2000, 1, 1)
 
 
@@ -71,14 +74,20 @@ class LockParams:
     gate_sigma: float = 3.5       # Mahalanobis gate [sigma] (chi^2, 2 dof: 3.5 sigma ~ 99.8 %)
     ambiguity_margin: float = 2.0  # a second candidate within this many sigma of the best: ambiguous
     size_tolerance: float = 0.35  # relative area / aspect change accepted from one frame to the next
+    reacquire_tolerance: float = 0.12  # after a coast or a hold: only a whole blob (area and aspect within 12 %
+    #                                    of the track's) re-locks -- not a hood half out from under a bridge
+    reacquire_after: int = 3      # frames without an update after which a re-lock restarts the track's velocity
     max_gate_px: float = 12.0     # the coasting track's position sigma never beyond this [px]: the gate stays within
     #                               ~42 px of the prediction, a fraction of the ~250 px between cars in adjacent
     #                               lanes at 5 m (a hood is ~100 x 140 px there)
-    acquire_px: float = 60.0      # the first lock: the one candidate within this of the expected point
+    acquire_px: float = 200.0     # the first lock: the nearest candidate within this of the expected point (the
+    #                               library starts with P 50-140 px from the desired point) ...
+    acquire_margin_px: float = 60.0  # ... and clearly the nearest: the second at least this much farther (a car
+    #                                  in the next lane, 3 m aside, is ~170 px away at 8 m altitude, ~290 px at 5 m)
 
     def __post_init__(self):
         for name in ("accel_px", "meas_sigma_px", "gate_sigma", "ambiguity_margin", "size_tolerance", "max_gate_px",
-                     "acquire_px"):
+                     "acquire_px", "acquire_margin_px", "reacquire_tolerance", "reacquire_after"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"TargetLock parameter {name} must be > 0, got {v!r}")
@@ -100,6 +109,7 @@ class TargetLock:
         self._upd = KalmanUpdater(self._meas)
         self._hyp = DistanceHypothesiser(self._pred, self._upd, measure=Mahalanobis(), missed_distance=self.p.gate_sigma)
         self.track = None
+        self.missed = 0  # frames since the last update (coasting, holding)
         self.area = self.aspect = math.nan
         self.status = UNLOCKED
         self.counts = {LOCKED: 0, AMBIGUOUS: 0, COASTING: 0, UNLOCKED: 0}
@@ -117,8 +127,9 @@ class TargetLock:
                 for i, c in enumerate(candidates)]
 
     def _looks_alike(self, c: Candidate) -> bool:
-        """The candidate's area and shape against the track's (unknown values pass)."""
-        tol = 1.0 + self.p.size_tolerance
+        """The candidate's area and shape against the track's (unknown values pass); after reacquire_after frames
+        without an update, within the tighter reacquire_tolerance."""
+        tol = 1.0 + (self.p.reacquire_tolerance if self.missed >= self.p.reacquire_after else self.p.size_tolerance)
         for mine, theirs in ((self.area, c.area), (self.aspect, c.aspect)):
             if math.isfinite(mine) and math.isfinite(theirs) and mine > 0 and theirs > 0:
                 if not 1.0 / tol <= theirs / mine <= tol:
@@ -132,23 +143,33 @@ class TargetLock:
             self.aspect = c.aspect if not math.isfinite(self.aspect) else (1 - k) * self.aspect + k * c.aspect
 
     def acquire(self, t: float, candidates, near) -> Selection:
-        """The first lock: the one candidate within acquire_px of `near` (u, v); none or several: no lock."""
+        """The first lock: the candidate nearest `near` (u, v), within acquire_px of it and the second-nearest at
+        least acquire_margin_px farther; none in reach: UNLOCKED, no clear nearest: AMBIGUOUS (no lock)."""
         from stonesoup.types.array import StateVector
         from stonesoup.types.state import GaussianState
         from stonesoup.types.track import Track
 
-        close = [i for i, c in enumerate(candidates) if math.hypot(c.u - near[0], c.v - near[1]) <= self.p.acquire_px]
-        if len(close) != 1:
+        d = sorted((math.hypot(c.u - near[0], c.v - near[1]), i) for i, c in enumerate(candidates))
+        close = tuple(i for di, i in d if di <= self.p.acquire_px)
+        if not close or (len(d) > 1 and d[1][0] - d[0][0] < self.p.acquire_margin_px):
             self._count(AMBIGUOUS if close else UNLOCKED)
-            return Selection(None, self.status, tuple(near), tuple(close))
+            return Selection(None, self.status, tuple(near), close)
+        close = close[:1]
         c = candidates[close[0]]
-        s2 = self.p.meas_sigma_px ** 2
-        self.track = Track([GaussianState(StateVector([c.u, 0.0, c.v, 0.0]), np.diag([s2, 400.0, s2, 400.0]),
-                                          timestamp=self._stamp(t))])
+        self.track = Track([self._fresh(t, c)])
+        self.missed = 0
         self.area = self.aspect = math.nan
         self._learn(c, 1.0)
         self._count(LOCKED)
         return Selection(close[0], LOCKED, (c.u, c.v), tuple(close))
+
+    def _fresh(self, t, c: Candidate):
+        """A track state at the candidate, its velocity unknown (0 +- 20 px/s)."""
+        from stonesoup.types.array import StateVector
+        from stonesoup.types.state import GaussianState
+
+        s2 = self.p.meas_sigma_px ** 2
+        return GaussianState(StateVector([c.u, 0.0, c.v, 0.0]), np.diag([s2, 400.0, s2, 400.0]), timestamp=self._stamp(t))
 
     def update(self, t: float, candidates) -> Selection:
         """The selected candidate of the frame at t (after acquire)."""
@@ -164,17 +185,37 @@ class TargetLock:
         idx = tuple(h.measurement.metadata["i"] for h in gated)
         if not gated:
             self.track.append(self._capped(prediction))
+            self.missed += 1
             self._count(COASTING)
             return Selection(None, COASTING, (pu, pv), ())
         if len(gated) > 1 and float(gated[1].distance) - float(gated[0].distance) < self.p.ambiguity_margin:
             self.track.append(self._capped(prediction))  # hold: predict until only one is plausible
+            self.missed += 1
             self._count(AMBIGUOUS)
             return Selection(None, AMBIGUOUS, (pu, pv), idx)
         best = gated[0]
-        self.track.append(self._upd.update(best))
+        if self.missed >= self.p.reacquire_after:
+            # re-locked after a coast or a hold: the velocity the prediction carried is stale (the camera kept
+            # moving on the flight's own estimate); restart it at the candidate, as a first lock
+            self.track.append(self._fresh(t, cands[idx[0]]))
+        else:
+            self.track.append(self._upd.update(best))
+        self.missed = 0
         self._learn(cands[idx[0]])
         self._count(LOCKED)
         return Selection(idx[0], LOCKED, (pu, pv), idx)
+
+    def select(self, t: float, candidates, near) -> Selection:
+        """One frame: acquire (the candidate near `near`, the expected image point) until locked, then update.
+        Time going backwards (a bag looping, a restart) starts over."""
+        if self.track is not None and t < self._t_last:
+            self.track = None
+        self._t_last = t
+        if self.track is None:
+            return self.acquire(t, candidates, near)
+        return self.update(t, candidates)
+
+    _t_last = -math.inf
 
     def _capped(self, state):
         """A coasting prediction whose position uncertainty is capped at max_gate_px (1 sigma)."""
@@ -192,3 +233,54 @@ class TargetLock:
     def _count(self, status: str):
         self.status = status
         self.counts[status] += 1
+
+
+IDENTITY_MODES = ("lock", "nearest", "largest")
+"""How a frame's point is chosen among look-alike candidates: `lock` (TargetLock), or, as rivals to measure it
+against, `nearest` (the candidate nearest the last selected point: nearest-neighbour without a gate) and
+`largest` (the largest blob, what the single-car detector does)."""
+
+
+class NearestNeighbour:
+    """The rival without a gate or an identity: the candidate nearest the last selected point (the first: nearest
+    `near`). Same select() as TargetLock."""
+
+    def __init__(self):
+        self.last = None
+        self.counts = {LOCKED: 0, UNLOCKED: 0}
+
+    def select(self, t: float, candidates, near) -> Selection:
+        ref = self.last or tuple(near)
+        if not candidates:
+            self.counts[UNLOCKED] += 1
+            return Selection(None, UNLOCKED, ref)
+        i = min(range(len(candidates)), key=lambda k: math.hypot(candidates[k].u - ref[0], candidates[k].v - ref[1]))
+        self.last = (candidates[i].u, candidates[i].v)
+        self.counts[LOCKED] += 1
+        return Selection(i, LOCKED, ref, (i,))
+
+
+class Largest:
+    """The rival of the single-car detector: the largest candidate."""
+
+    def __init__(self):
+        self.counts = {LOCKED: 0, UNLOCKED: 0}
+
+    def select(self, t: float, candidates, near) -> Selection:
+        if not candidates:
+            self.counts[UNLOCKED] += 1
+            return Selection(None, UNLOCKED, tuple(near))
+        i = max(range(len(candidates)), key=lambda k: candidates[k].area)
+        self.counts[LOCKED] += 1
+        return Selection(i, LOCKED, tuple(near), (i,))
+
+
+def make_selector(mode: str = "lock", params: LockParams | None = None):
+    """The selector of `mode` (IDENTITY_MODES)."""
+    if mode == "lock":
+        return TargetLock(params)
+    if mode == "nearest":
+        return NearestNeighbour()
+    if mode == "largest":
+        return Largest()
+    raise ValueError(f"identity mode must be one of {', '.join(IDENTITY_MODES)}, got {mode!r}")

@@ -6,28 +6,56 @@ import math
 
 from .camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
-from .detector import HoodDetector, make_detector
+from .detector import HoodDetector, hood_candidates, make_detector
+from .identity import STATUS_CODES, TargetLock, make_selector
 from .scene import RenderParams, SceneRenderer
 
 
 class RenderedMeasurement:
-    """Callable (t, quad_pose, car_pose) -> detected (u, v, blob area [px]) of P, NaN when not visible.
+    """Callable (t, quad_pose, car_pose[, traffic poses]) -> detected (u, v, blob area [px], lock code) of P,
+    NaN when not visible (or, among look-alikes, when the lock selects none).
 
-    Counts frames by detector status in `.status_counts`.
+    With look-alike traffic and the hood target, every hood blob is a candidate and `lock`
+    (identity.TargetLock, acquiring at `acquire_at`, the expected image point) selects the target's, as the
+    detector node does; a marker target is told from the look-alikes by its tag id. Counts frames by
+    detector status in `.status_counts`.
     """
 
     def __init__(self, camera: PinholeCamera, car: CarGeometry, params: RenderParams | None = None,
-                 detector: HoodDetector | None = None, occluders=(), target=None):
+                 detector: HoodDetector | None = None, occluders=(), target=None, traffic_marker_ids=(),
+                 lock: TargetLock | None = None, acquire_at=None):  # lock: any identity selector
         """target: what marks P (car_model.TargetSpec: the orange hood by default, or an AprilTag, with the
-        detector of its kind unless `detector` is given)."""
-        self.renderer = SceneRenderer(camera, car, params or RenderParams(), occluders, target)
+        detector of its kind unless `detector` is given); traffic_marker_ids: the tags of the look-alikes."""
+        self.renderer = SceneRenderer(camera, car, params or RenderParams(), occluders, target, traffic_marker_ids)
         t = self.renderer.target
         self.detector = detector or make_detector(t.kind, t.marker_id)
+        self.lock = lock if t.kind == "hood" else None
+        self.acquire_at = tuple(acquire_at) if acquire_at is not None else (camera.cx, camera.cy)
         self.status_counts = {}
 
-    def __call__(self, t, quad_pose, car_pose):
-        img = self.renderer.render(quad_pose, car_pose)
-        det = self.detector.detect(img, self.renderer.p.encoding)
+    @classmethod
+    def for_scenario(cls, scenario, camera: PinholeCamera, car: CarGeometry, params: RenderParams | None = None,
+                     acquire_at=None, identity: str = "lock"):
+        """The scenario's scene: its occluders, target and look-alike traffic (with look-alikes, the candidates'
+        selector of `identity`: identity.IDENTITY_MODES)."""
+        return cls(camera, car, params, occluders=scenario.occluders, target=scenario.target,
+                   traffic_marker_ids=scenario.traffic_marker_ids(),
+                   lock=make_selector(identity) if scenario.traffic else None, acquire_at=acquire_at)
+
+    def __call__(self, t, quad_pose, car_pose, traffic=()):
+        img = self.renderer.render(quad_pose, car_pose, traffic)
+        enc = self.renderer.p.encoding
+        if self.lock is not None:
+            cands = hood_candidates(img, enc, self.detector.lo_rgb, self.detector.hi_rgb, self.detector.min_area_px)
+            sel = self.lock.select(t, cands, self.acquire_at)
+            status = "visible" if sel.index is not None else sel.status
+            self.status_counts[status] = self.status_counts.get(status, 0) + 1
+            code = STATUS_CODES[sel.status]
+            if sel.index is None:
+                return math.nan, math.nan, math.nan, code
+            c = cands[sel.index]
+            return c.u, c.v, c.area, code
+        det = self.detector.detect(img, enc)
         self.status_counts[det.status] = self.status_counts.get(det.status, 0) + 1
         if not det.visible:
             return math.nan, math.nan, math.nan

@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from .camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry, TargetSpec
+from flatservo_common.car_model import MARKER_ID_MAX, CarGeometry, TargetSpec
 from flatservo_common.occlusion import OCCLUDER_KINDS
 
 HOOD_RGB = (235, 95, 15)       # orange: not used by anything else in the scene
@@ -121,8 +121,11 @@ class SceneRenderer:
     """render(quad_pose (x, y, z, psi), car_pose (x_v, y_v, theta_v)) -> HxWxC uint8 image."""
 
     def __init__(self, camera: PinholeCamera | None = None, car: CarGeometry | None = None,
-                 params: RenderParams | None = None, occluders=(), target: TargetSpec | None = None):
+                 params: RenderParams | None = None, occluders=(), target: TargetSpec | None = None,
+                 traffic_marker_ids=()):
+        """traffic_marker_ids: with a marker target, the tag of each look-alike car (render's `traffic`, in order)."""
         self.camera = camera or PinholeCamera()
+        self.traffic_marker_ids = tuple(int(i) for i in traffic_marker_ids)
         self.target = target or TargetSpec()
         self.occluders = tuple(occluders)  # occlusion.Occluder: drawn over the car
         self.car = car or CarGeometry()
@@ -231,21 +234,23 @@ class SceneRenderer:
             cv2.warpAffine(self.texture, M, (cam.width, cam.height), dst=out,
                            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_WRAP)
 
-    def render(self, quad_pose, car_pose) -> np.ndarray:
-        """Image seen from quad_pose of the car at car_pose, in the configured encoding.
+    def render(self, quad_pose, car_pose, traffic=()) -> np.ndarray:
+        """Image seen from quad_pose of the car at car_pose (and of the look-alike cars at the poses `traffic`,
+        drawn first, the same car: a marker target's look-alikes carry the tags traffic_marker_ids), in the
+        configured encoding.
 
         Returns a new array each call (safe to hand to a publisher)."""
         out = np.empty((self.camera.height, self.camera.width, 3), np.uint8)
         self._ground(quad_pose, out)
         z = quad_pose[2]
         if self._all_pts[:, 2].max() < z - 0.05:  # every face below the camera
-            uv = self.camera.project_many(self._world(car_pose, self._all_pts), quad_pose)[:, :2]
-            if np.all(np.isfinite(uv)) and np.max(np.abs(uv)) < 2 ** 22:
-                fixed = np.round(uv * 16).astype(np.int32)
-                for k, (colour, (i0, i1)) in enumerate(zip(self._colours, self._spans)):
-                    cv2.fillPoly(out, [fixed[i0:i1]], colour, lineType=cv2.LINE_AA, shift=4)
-                    if k == 3 and self._tag is not None:  # the tag lies on the hood, under the glass faces
-                        self._draw_tag(out, quad_pose, car_pose)
+            for i, pose in enumerate(traffic):
+                tag = None
+                if self._tag is not None:
+                    tag = marker_texture(self.traffic_marker_ids[i] if i < len(self.traffic_marker_ids) else
+                                         (self.target.marker_id + 1 + i) % (MARKER_ID_MAX + 1))
+                self._draw_car(out, quad_pose, tuple(pose), tag)
+            self._draw_car(out, quad_pose, car_pose, self._tag)
         for o in self.occluders:  # horizontal rectangles above the car, below the camera
             if o.height < z - 0.05:
                 uv = self.camera.project_many(o.corners(), quad_pose)[:, :2]
@@ -264,12 +269,20 @@ class SceneRenderer:
             return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
         return img
 
+    def _draw_car(self, out, quad_pose, car_pose, tag):
+        uv = self.camera.project_many(self._world(car_pose, self._all_pts), quad_pose)[:, :2]
+        if np.all(np.isfinite(uv)) and np.max(np.abs(uv)) < 2 ** 22:
+            fixed = np.round(uv * 16).astype(np.int32)
+            for k, (colour, (i0, i1)) in enumerate(zip(self._colours, self._spans)):
+                cv2.fillPoly(out, [fixed[i0:i1]], colour, lineType=cv2.LINE_AA, shift=4)
+                if k == 3 and tag is not None:  # the tag lies on the hood, under the glass faces
+                    self._draw_tag(out, quad_pose, car_pose, tag)
+
     def marker_corners_px(self, quad_pose, car_pose) -> np.ndarray:
         """(4, 2) exact image corners of the tag's black square (TargetSpec.corners' order)."""
         return self.camera.project_many(self.target.corners(self.car, car_pose), quad_pose)[:, :2]
 
-    def _draw_tag(self, out, quad_pose, car_pose):
-        tex = self._tag
+    def _draw_tag(self, out, quad_pose, car_pose, tex):
         n = tex.shape[0]
         side = self.target.size_m * MARKER_CELLS_QUIET / MARKER_CELLS
         dst = self.camera.project_many(self.target.corners(self.car, car_pose, side), quad_pose)[:, :2].astype(np.float32)
