@@ -35,6 +35,7 @@ from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_common.scenario import ScenarioError, load_scenario  # noqa: E402
 from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
+from flatservo_vision.identity import IDENTITY_MODES  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
 from flatservo_common.graph_table import TARGET, in_namespace  # noqa: E402
 from flatservo_common.params_file import ParamsFileError, read_params, write_params_file  # noqa: E402
@@ -114,6 +115,9 @@ def build_parser():
     p.add_argument("--record-raw", action="store_true",
                    help="record the raw image stream too (~27 MB/s at 640x480 rgb8; by default the bag holds the "
                         "compressed images only)")
+    p.add_argument("--identity", choices=IDENTITY_MODES, default="lock",
+                   help="look-alike traffic: how the detector chooses the target's blob -- lock (the identity lock; "
+                        "default) or a rival to compare it with: nearest (no gate) or largest (the largest blob) (default: %(default)s)")
     p.add_argument("--external-camera", action="store_true",
                    help="no camera node: an outside source (a real camera driver, a bag replay) publishes "
                         "/camera/image_raw (or .../compressed) and /camera/camera_info for the detector and the ibvs node "
@@ -411,7 +415,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                       timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
                        rate=cam_rate, **camera_scenario_params(sc), **streams),
-        "detector": dict(common, **streams, **detector_target_params(sc)),
+        "detector": dict(common, **streams, **detector_target_params(sc, args.identity, desired_px(cam))),
         # the ibvs node knows nothing of the scenario but z_d(t), as parameters (profiles.sinsum_to_params)
         "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), **ibvs_target_params(sc),
                      detection_timeout_s=args.step_timeout, camera_rate=cam_rate,

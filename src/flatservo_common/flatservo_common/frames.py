@@ -83,3 +83,8 @@ def quad_transforms(position, q_body, namespace: str = ""):
 
 def car_transforms(position, q, namespace: str = ""):
     return [(WORLD, named(CAR_BASE, namespace), tuple(position), tuple(q))]
+
+
+def traffic_transforms(name: str, position, q, namespace: str = ""):
+    """/tf of a look-alike car of the scenario's traffic: world -> traffic/NAME/base_link."""
+    return [(WORLD, named(f"traffic/{name}/base_link", namespace), tuple(position), tuple(q))]

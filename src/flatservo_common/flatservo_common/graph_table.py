@@ -16,11 +16,13 @@ RECORDER = "recorder"
 CLOCK = "/clock"
 QUAD_ODOM = "/quad/odom"
 CAR_ODOM = "/car/odom"
+TRAFFIC = "/traffic/poses"
 IMAGE = "/camera/image_raw"
 IMAGE_COMPRESSED = "/camera/image_raw/compressed"
 CAMERA_INFO = "/camera/camera_info"
 FRAME_DROPPED = "/camera/frame_dropped"
 TARGET = "/vision/target"
+CANDIDATES = "/vision/candidates"
 VISION_STATUS = "/vision/status"
 REFERENCE = "/ibvs/reference"
 COMMAND = "/controller/command"
@@ -33,6 +35,8 @@ GRAPH_TOPICS = (
     (CLOCK, "rosgraph_msgs/msg/Clock", "clock", "plant", ()),
     (QUAD_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera", "ibvs", "controller")),
     (CAR_ODOM, "nav_msgs/msg/Odometry", "state", "plant", ("camera",)),
+    # the look-alike cars (the scenario's traffic:, in its order; empty without), stamped as /car/odom
+    (TRAFFIC, "geometry_msgs/msg/PoseArray", "state", "plant", ("camera",)),
     # the two image streams: who takes which is the graph's ImageStreams (below), not this table's subscribers
     (IMAGE, "sensor_msgs/msg/Image", "image", "camera", ("detector",)),
     (IMAGE_COMPRESSED, "sensor_msgs/msg/CompressedImage", "image", "camera", ("detector",)),
@@ -40,6 +44,8 @@ GRAPH_TOPICS = (
     (FRAME_DROPPED, "std_msgs/msg/Header", "state", "camera", ("ibvs",)),
     (TARGET, "geometry_msgs/msg/PointStamped", "state", "detector", ("ibvs",)),
     (VISION_STATUS, "diagnostic_msgs/msg/DiagnosticArray", "state", "detector", ()),
+    # every hood blob of a frame (u, v, area, length, width, selected), for monitoring and evaluation
+    (CANDIDATES, "sensor_msgs/msg/PointCloud2", "state", "detector", ()),
     (REFERENCE, "trajectory_msgs/msg/JointTrajectory", "state", "ibvs", ("controller",)),
     (COMMAND, "geometry_msgs/msg/AccelStamped", "state", "controller", ("plant",)),
     # every node's health, 1 Hz + level changes (wall clock): recorded, but monitoring -- neither in the

@@ -1,5 +1,5 @@
 """CDR bytes by hand for the graph's 200 Hz messages (nav_msgs/Odometry, geometry_msgs/AccelStamped,
-trajectory_msgs/JointTrajectory, geometry_msgs/PointStamped, rosgraph_msgs/Clock) and a stamp patcher
+trajectory_msgs/JointTrajectory, geometry_msgs/PointStamped, geometry_msgs/PoseArray, rosgraph_msgs/Clock) and a stamp patcher
 for constant messages (sensor_msgs/CameraInfo). No ROS imports.
 
 Why: in the lockstep graph every control step moves five of these messages, and rclpy's generic
@@ -137,6 +137,41 @@ class PointStampedCodec:
 def decode_point_stamped(buf) -> tuple[int, tuple]:
     """(stamp_ns, (x, y, z)) of CDR bytes of a geometry_msgs/PointStamped."""
     return _stamped_doubles(buf, "geometry_msgs/PointStamped", _D3)
+
+
+# ---- geometry_msgs/PoseArray ----------------------------------------------------------------------
+class PoseArrayCodec:
+    """geometry_msgs/PoseArray with a fixed frame id: encode(stamp_ns, poses) with poses a sequence of
+    (x, y, z, qx, qy, qz, qw) (the look-alike cars on /traffic/poses)."""
+
+    def __init__(self, frame_id: str):
+        mid, off = _strings_after_stamp(frame_id)
+        pad = _pad(off, 4)
+        self._mid, self._off = mid + b"\x00" * pad, off + pad + 4  # (the offset after the count)
+
+    def encode(self, stamp_ns: int, poses) -> bytes:
+        pad = b"\x00" * _pad(self._off, 8) if len(poses) else b""
+        return b"".join((ENCAPSULATION_LE, _stamp_bytes(stamp_ns), self._mid, _U32.pack(len(poses)), pad,
+                         *(_D7.pack(*p) for p in poses)))
+
+
+def decode_pose_array(buf) -> tuple[int, list]:
+    """(stamp_ns, [(x, y, z, qx, qy, qz, qw), ...]) of CDR bytes of a geometry_msgs/PoseArray."""
+    body = _check_le(buf, "geometry_msgs/PoseArray")
+    try:
+        sec, nsec = _STAMP.unpack_from(body, 0)
+        off = _skip_string(body, 8)
+        off += _pad(off, 4)
+        (n,) = _U32.unpack_from(body, off)
+        off += 4
+        if n:
+            off += _pad(off, 8)
+        if off + 56 * n > len(body):
+            raise CdrError(f"geometry_msgs/PoseArray of {n} poses in {len(body)} bytes")
+        poses = [_D7.unpack_from(body, off + 56 * i) for i in range(n)]
+    except struct.error:
+        raise CdrError("truncated geometry_msgs/PoseArray") from None
+    return sec * _NS + nsec, poses
 
 
 # ---- rosgraph_msgs/Clock ------------------------------------------------------------------------

@@ -4,7 +4,8 @@ metrics and figures come from flatservo_sim.evaluation / plots. Reads with `rosb
 Ticks: the control steps that have odometry, reference and command with the same stamp.
 Frames: one per /vision/target; the ground-truth image point and its visibility (the scenario's
 occluders, from the run metadata) are recomputed from the recorded /quad/odom and /car/odom at the
-frame's stamp with the same camera model. Ticks carry the target state (target_loss) of each reference.
+frame's stamp with the same camera model, and so are the look-alike cars' (/traffic/poses); the identity lock's
+status of each frame comes from /vision/status. Ticks carry the target state (target_loss) of each reference.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import numpy as np
 from flatservo_control.generator import REFERENCE_NAMES, unpack_reference
 from flatservo_vision.camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
-from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of
+from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, VISION_STATUS, canonical, namespace_of
 from flatservo_common.occlusion import Occluder
 from flatservo_common.rotations import euler_from_quaternion
 
@@ -42,14 +43,14 @@ def camera_of(meta: dict) -> PinholeCamera:
 
 def _collect(reader, bag, namespace=None):
     """The topics the evaluation needs, by stamp (in `namespace`; None: the bag's own, found)."""
-    quad, car, ref, cmd, target = {}, {}, {}, {}, {}
+    quad, car, ref, cmd, target, traffic, lock = {}, {}, {}, {}, {}, {}, {}
     counts = {}
     psi_prev = None
     ns = namespace_of(c.topic for c in reader.connections) if namespace is None else namespace  # /NS/quad/odom ...
     for conn, t, raw in reader.messages():
         counts[conn.topic] = counts.get(conn.topic, 0) + 1
         topic = canonical(conn.topic, ns)
-        if topic not in (QUAD_ODOM, CAR_ODOM, REFERENCE, COMMAND, TARGET):
+        if topic not in (QUAD_ODOM, CAR_ODOM, REFERENCE, COMMAND, TARGET, TRAFFIC, VISION_STATUS):
             continue
         m = reader.deserialize(raw, conn.msgtype)
         stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
@@ -68,9 +69,18 @@ def _collect(reader, bag, namespace=None):
         elif topic == COMMAND:
             a = m.accel
             cmd[stamp] = command_from_accel(a)
+        elif topic == TRAFFIC:
+            traffic[stamp] = [(p.position.x, p.position.y,
+                               euler_from_quaternion(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)[2])
+                              for p in m.poses]
+        elif topic == VISION_STATUS:
+            for st in m.status:
+                for kv in st.values:
+                    if kv.key == "lock_code":
+                        lock[stamp] = int(kv.value)
         else:
             target[stamp] = (m.point.x, m.point.y, m.point.z)
-    return quad, car, ref, cmd, target, counts
+    return quad, car, ref, cmd, target, traffic, lock, counts
 
 
 def read_run(bag: Path, namespace: str | None = None):
@@ -87,7 +97,7 @@ def read_run(bag: Path, namespace: str | None = None):
         raise BagError(f"{bag}: cannot open the bag: {exc} (if its recorder was killed: `bag.py reindex {bag}`)") from None
     try:
         try:
-            quad, car, ref, cmd, target, counts = _collect(reader, bag, namespace)
+            quad, car, ref, cmd, target, traffic, lock, counts = _collect(reader, bag, namespace)
         except BagError:
             raise
         except Exception as exc:  # truncated or corrupted data: a clear error, not a traceback
@@ -132,7 +142,8 @@ def read_run(bag: Path, namespace: str | None = None):
     geom = CarGeometry()
     occluders = tuple(Occluder(*o[:6], kind=o[6]) for o in meta.get("occluders", []))
     fr = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x", "car_y",
-                          "car_theta")}
+                          "car_theta", "lock", "traffic_u", "traffic_v")}
+    n_traffic = len(meta.get("traffic") or [])
     for s in sorted(target):
         if s not in quad or s not in car:
             continue
@@ -142,6 +153,11 @@ def read_run(bag: Path, namespace: str | None = None):
         fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
         fr["u_meas"].append(target[s][0]); fr["v_meas"].append(target[s][1]); fr["area"].append(target[s][2])
         fr["car_x"].append(c[0]); fr["car_y"].append(c[1]); fr["car_theta"].append(c[2])
+        fr["lock"].append(lock.get(s, 0))
+        others = [frame_visibility(cam, geom, occluders, (q[0], q[1], q[2], q[5]), p) for p in traffic.get(s, [])][:n_traffic]
+        others += [(np.nan, np.nan)] * (n_traffic - len(others))  # (no /traffic/poses at this stamp: unknown)
+        fr["traffic_u"].append([o[0] for o in others])
+        fr["traffic_v"].append([o[1] for o in others])
     frames = {k: np.asarray(v, float) for k, v in fr.items()}
     meta["topic_counts"] = counts
     meta.setdefault("camera", cam.camera_info_fields())

@@ -1,7 +1,8 @@
 """plant node: quadrotor (eq. 1-2) + car (eq. 36-38) + wind; owns time. Thin wrapper over the core.
 
 Lockstep protocol (deterministic): at control step k (t_k = k / control_rate) it publishes
-/clock, /car/odom then /quad/odom stamped t_k, waits for /controller/command stamped t_k, applies
+/clock, /quad/odom, /car/odom and /traffic/poses (the look-alike cars; empty without) stamped t_k,
+waits for /controller/command stamped t_k, applies
 it for one control period (plant_rate / control_rate RK4 steps, wind included) and moves to k+1.
 It starts when the expected subscribers are matched, exits 0 after `duration`, and exits 3 with
 an error naming what it waited for if no command arrives within step_timeout_s of wall time.
@@ -20,10 +21,10 @@ import json
 import time
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM
+from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM, TRAFFIC
 from flatservo_common.image_cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
-from flatservo_common.msg_cdr import OdometryCodec, decode_accel_stamped, encode_clock
+from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped, encode_clock
 from flatservo_common.ros_common import publisher, subscription, GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
 from flatservo_common.rotations import quaternion_from_euler
 from flatservo_common.scenario import ScenarioError, load_scenario
@@ -57,6 +58,9 @@ class _Vehicle:
         self.wind = Wind(sc.wind, seed=seed)
         self.pub_quad = publisher(node, QUAD_ODOM, ns)
         self.pub_car = publisher(node, CAR_ODOM, ns)
+        self.traffic = [Car(tc.wheels, pose=tc.initial) for tc in sc.traffic]  # the look-alikes (scenario.TrafficCar)
+        self.pub_traffic = publisher(node, TRAFFIC, ns)
+        self._traffic_cdr = PoseArrayCodec(frames.WORLD)
         # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
         self.sub_cmd = subscription(node, COMMAND, lambda data: on_command(self, data), raw=True, namespace=ns)
         prefix = node.get_namespace() if ns is None else ns
@@ -76,6 +80,11 @@ class _Vehicle:
         x, y, yaw = self.car.pose
         self.pub_car.publish(self._car_cdr.encode(t_ns, (x, y, 0.0), quaternion_from_euler(0.0, 0.0, yaw), (v, 0.0, 0.0),
                                                   (0.0, 0.0, w)))
+        poses = []
+        for c in self.traffic:
+            cx, cy, cyaw = c.advance_to(t)
+            poses.append((cx, cy, 0.0, *quaternion_from_euler(0.0, 0.0, cyaw)))
+        self.pub_traffic.publish(self._traffic_cdr.encode(t_ns, poses))
 
     def step(self, u, dt: float, sub_steps: int):
         if self.wind.active:

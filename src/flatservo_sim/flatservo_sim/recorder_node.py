@@ -25,10 +25,10 @@ import json
 from pathlib import Path
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, in_namespace, relative
+from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, TRAFFIC, in_namespace, relative
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
-from flatservo_common.msg_cdr import decode_odometry
+from flatservo_common.msg_cdr import decode_odometry, decode_pose_array
 from flatservo_common.ros_common import ParameterError, declare, declare_image_streams, declare_nice, qos, run_node
 from flatservo_common.ros_introspect import message_class
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -116,9 +116,10 @@ class RecorderNode(Node):
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
         try:
-            json.loads(meta)
+            parsed = json.loads(meta)
         except ValueError as exc:
             raise ParameterError(f"parameter 'run_metadata': not JSON: {exc}") from None
+        self.traffic_names = list(parsed.get("traffic") or []) if isinstance(parsed, dict) else []
         ts = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
         if comp != "none":
@@ -178,6 +179,21 @@ class RecorderNode(Node):
         self.writer.write(self.tf_conn, stamp, encode_tf_message(stamp, tfs))
         self.counts["/tf"] += 1
 
+    def _derive_traffic_tf(self, stamp, data, ns=None):
+        """/tf of the look-alike cars: world -> traffic/NAME/base_link (the run metadata's names, else traffic/I)."""
+        try:
+            _, poses = decode_pose_array(data)
+        except CdrError:
+            return
+        if not poses:
+            return
+        names = self.traffic_names
+        tfs = [t for i, p in enumerate(poses)
+               for t in frames.traffic_transforms(names[i] if i < len(names) else str(i), p[:3], p[3:],
+                                                  self.get_namespace() if ns is None else ns)]
+        self.writer.write(self.tf_conn, stamp, encode_tf_message(stamp, tfs))
+        self.counts["/tf"] += 1
+
     def write(self, conn, topic, data: bytes, full: str, ns=None):
         try:
             stamp = header_stamp_ns(data)
@@ -191,6 +207,8 @@ class RecorderNode(Node):
             self.last_stamp_ns = max(self.last_stamp_ns, stamp)
         if self.tf and topic in (QUAD_ODOM, CAR_ODOM):
             self._derive_tf(topic, stamp, data, ns)
+        elif self.tf and topic == TRAFFIC:
+            self._derive_traffic_tf(stamp, data, ns)
         storage = self.writer.storage  # rosbags' McapWriter: flush each closed chunk to the kernel
         if len(storage.chunks) != self._chunks:
             self._chunks = len(storage.chunks)

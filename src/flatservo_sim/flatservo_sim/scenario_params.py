@@ -9,6 +9,8 @@ def camera_scenario_params(sc) -> dict:
     out = {}
     if sc.target.kind == "marker":
         out.update(target="marker", marker_id=int(sc.target.marker_id), marker_size_m=float(sc.target.size_m))
+        if sc.traffic:
+            out["traffic_marker_ids"] = "[" + ", ".join(repr(float(i)) for i in sc.traffic_marker_ids()) + "]"
     if sc.occluders:
         out["occluders"] = "[" + ", ".join(repr(float(v)) for o in sc.occluders for v in o.as_list()) + "]"
         out["occluder_kinds"] = ",".join(o.kind for o in sc.occluders)
@@ -36,9 +38,18 @@ def ibvs_altitude_params(sc) -> dict:
     return out
 
 
-def detector_target_params(sc) -> dict:
-    """The detector node's target mode: the hood's colour (default) or the scenario's AprilTag."""
-    return {"target": "marker", "marker_id": int(sc.target.marker_id)} if sc.target.kind == "marker" else {}
+def detector_target_params(sc, identity: str = "lock", acquire_at=None) -> dict:
+    """The detector node's target mode: the hood's colour (default) or the scenario's AprilTag; with look-alike
+    traffic the identity selector `identity` (flatservo_vision.identity.IDENTITY_MODES) acquiring at `acquire_at`
+    (the desired image point), without it the single-car detector -- as the in-process simulator."""
+    if sc.target.kind == "marker":
+        return {"target": "marker", "marker_id": int(sc.target.marker_id)}
+    if not sc.traffic:
+        return {"identity": "single"}
+    out = {"identity": identity}
+    if acquire_at is not None:
+        out.update(acquire_u=float(acquire_at[0]), acquire_v=float(acquire_at[1]))
+    return out
 
 
 def ibvs_target_params(sc) -> dict:

@@ -2,7 +2,8 @@
 
 Each video frame: left, the newest camera image with the detection (green circle), the desired image
 point (white cross), P's recent image track and the target state; right, a top-down map following the
-quadrotor (car and quadrotor trajectories so far, the camera footprint on the ground, the wind); below,
+quadrotor (car and quadrotor trajectories so far, the look-alike cars in grey, the camera footprint on the
+ground, the wind); below,
 a strip with sim time, pixel error, altitude and tilt. A bag without images still gets the map and the
 strip (the left panel says so).
 
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from flatservo_common.graph_table import (
-    CAR_ODOM, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, REFERENCE, TARGET, canonical, namespace_of,
+    CAR_ODOM, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, canonical, namespace_of,
 )
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
 from flatservo_common.rotations import euler_from_quaternion
@@ -56,6 +57,7 @@ class _Run:
         self.meta = meta
         self.quad = None            # (x, y, z, psi, tilt_deg)
         self.car = None             # (x, y, theta)
+        self.traffic = []           # (x, y, theta) of each look-alike car
         self.image = None           # (stamp, CDR bytes, compressed?) of the newest image, decoded lazily
         self.target = None          # (stamp, u, v)
         self.track = deque()        # (stamp, u, v) of the last TRACK_S s
@@ -78,6 +80,11 @@ class _Run:
         if t - self.last_c >= TRAJ_EVERY_NS:
             self.car_traj.append(self.car[:2])
             self.last_c = t
+
+    def on_traffic(self, m, t):
+        self.traffic = [(p.position.x, p.position.y,
+                         euler_from_quaternion(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)[2])
+                        for p in m.poses]
 
     def on_target(self, m, t):
         if math.isfinite(m.point.x) and math.isfinite(m.point.y):
@@ -159,6 +166,9 @@ def _map_panel(run: _Run, h: int, w: int):
         corners = [(0, 0), (cam.width, 0), (cam.width, cam.height), (0, cam.height)]
         poly = [px(*cam.backproject_to_height(u, v, (x, y, z, psi), hood)) for u, v in corners]
         cv2.polylines(panel, [np.array(poly, np.int32)], True, (90, 90, 90), 1, cv2.LINE_AA)
+    for cx, cy, th in run.traffic:  # the look-alikes: grey, the target's shape
+        cv2.circle(panel, px(cx, cy), 6, (150, 150, 150), -1)
+        cv2.line(panel, px(cx, cy), px(cx + 2.5 * math.cos(th), cy + 2.5 * math.sin(th)), (150, 150, 150), 2)
     if run.car is not None:
         cx, cy, th = run.car
         cv2.circle(panel, px(cx, cy), 6, (200, 90, 30), -1)
@@ -178,7 +188,8 @@ def _map_panel(run: _Run, h: int, w: int):
         b = (int(a[0] + 30 * wx / n), int(a[1] - 30 * wy / n))
         cv2.arrowedLine(panel, a, b, (120, 60, 160), 2, cv2.LINE_AA, tipLength=0.3)
         cv2.putText(panel, f"wind {speed:.1f} m/s", (w - 130, 80), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (120, 60, 160), 1, cv2.LINE_AA)
-    cv2.putText(panel, f"car (blue)  quadrotor (orange)  {MAP_SPAN_M:.0f} m across", (8, h - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
+    others = "look-alikes (grey)  " if run.traffic else ""
+    cv2.putText(panel, f"car (blue)  quadrotor (orange)  {others}{MAP_SPAN_M:.0f} m across", (8, h - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
                 (80, 80, 80), 1, cv2.LINE_AA)
     return panel
 
@@ -277,7 +288,7 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
     ns = namespace_of(c.topic for c in reader.connections) if vehicle is None else vehicle  # /NS/quad/odom ...
     recorded = {canonical(c.topic, ns) for c in reader.connections}
     image_topic = IMAGE if IMAGE in recorded else IMAGE_COMPRESSED  # the raw frames if the bag has them (--record-raw)
-    topics = {QUAD_ODOM, CAR_ODOM, image_topic, TARGET, REFERENCE}
+    topics = {QUAD_ODOM, CAR_ODOM, TRAFFIC, image_topic, TARGET, REFERENCE}
     conns = [c for c in reader.connections if canonical(c.topic, ns) in topics]
     total_ns = max(1, reader.end_time - reader.start_time)
 
@@ -319,6 +330,8 @@ def write_video(bag, out, speed: float = 4.0, fps: float = 25.0, start: float = 
                     run.on_quad(m, t)
                 elif topic == CAR_ODOM:
                     run.on_car(m, t)
+                elif topic == TRAFFIC:
+                    run.on_traffic(m, t)
                 elif topic == TARGET:
                     run.on_target(m, t)
                 elif topic == image_topic:

@@ -8,10 +8,11 @@ published only while it has a subscriber (the start-up check matches the graph's
 lockstep run is still deterministic): the raw one for a detector over shared memory, the compressed one
 for the recorder, a ground station or a detector with image_transport = compressed.
 
-Subscribes /quad/odom and /car/odom (nav_msgs/Odometry). A frame is due every 1/rate seconds of
+Subscribes /quad/odom and /car/odom (nav_msgs/Odometry) and /traffic/poses (geometry_msgs/PoseArray: the
+look-alike cars, drawn as the target's twins; empty without). A frame is due every 1/rate seconds of
 the poses' time stamps: the first /quad/odom whose stamp reaches the next frame time is rendered
-with the car pose of the same stamp (or the latest earlier one), and both messages carry that
-stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.camera_node`.
+with the car pose and the traffic of the same stamp (or the latest earlier ones), and both messages carry
+that stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.camera_node`.
 
 Odometry arrives at the control rate (200 Hz) but only ~1 in 7 messages starts a frame, so both
 subscriptions are raw: the stamp is read from the CDR bytes (image_cdr.header_stamp_ns) and a
@@ -31,9 +32,9 @@ from collections import deque
 
 from flatservo_common import frames
 from flatservo_common.car_model import MARKER_ID_MAX, MARKER_SIZE_MAX_M, TARGET_KINDS, TargetSpec
-from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM
+from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, TRAFFIC
 from flatservo_common.image_cdr import CdrError, encode_compressed_image, encode_image, header_stamp_ns
-from flatservo_common.msg_cdr import StampPatcher, decode_odometry
+from flatservo_common.msg_cdr import StampPatcher, decode_odometry, decode_pose_array
 from flatservo_common.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros_common import (
     publisher, subscription, ParameterError, declare, declare_double_array, declare_image_streams, declare_nice, nonneg,
@@ -91,17 +92,21 @@ class CameraNode(Node):
                 f"in 0..{MARKER_ID_MAX}")
         msize = d("marker_size_m", TargetSpec.size_m, "marker target: the tag's side [m] (its black square)",
                   lambda v: 0.1 <= v <= MARKER_SIZE_MAX_M, f"in [0.1, {MARKER_SIZE_MAX_M}]")
+        tids = declare_double_array(self, "traffic_marker_ids", "marker target: the tag id each look-alike car carries "
+                                    "(in /traffic/poses order; [] = the target's id + 1 + i)")
         try:
             self.cam = PinholeCamera(w, h, fx, fy, w / 2 if cx == -1.0 else cx, h / 2 if cy == -1.0 else cy)
             self.faults = CameraFaults.from_flat(drop_rate, bursts, fseed)
             self.renderer = SceneRenderer(self.cam, params=RenderParams(
                 encoding=self.encoding, noise_sigma=noise, motion_blur_px=blur, seed=seed),
-                occluders=occluders_from_flat(occ, kinds), target=TargetSpec(kind, mid, msize))
+                occluders=occluders_from_flat(occ, kinds), target=TargetSpec(kind, mid, msize),
+                traffic_marker_ids=[int(i) for i in tids])
         except ValueError as exc:
             raise ParameterError(str(exc)) from None
         self.frames_dropped = 0
         self.schedule = FrameSchedule(self.rate)
         self.car_stamps, self.car_raw = [], []
+        self.traffic_stamps, self.traffic_raw = [], []
         self.pending = deque()  # (t, raw) of due frames whose car pose (same stamp) has not arrived yet
         self.frames = 0
         self.rejected = 0
@@ -110,6 +115,7 @@ class CameraNode(Node):
         self.pub_info = publisher(self, CAMERA_INFO)
         self.pub_dropped = publisher(self, FRAME_DROPPED)
         subscription(self, CAR_ODOM, self.on_car, raw=True)
+        subscription(self, TRAFFIC, self.on_traffic, raw=True)
         subscription(self, QUAD_ODOM, self.on_quad, raw=True)
         info = camera_info_msg(self.cam, CameraInfo().header, CameraInfo)
         info.header.frame_id = self.frame_id
@@ -140,18 +146,37 @@ class CameraNode(Node):
             self.get_logger().warn("odometry rejected: not CDR with a header", throttle_duration_sec=2.0)
             return None
 
+    @staticmethod
+    def _keep(stamps, raws, t, data):
+        if stamps and t < stamps[-1]:  # time went backwards (bag loop, restart)
+            stamps.clear()
+            raws.clear()
+        stamps.append(t)
+        raws.append(data)
+        if len(stamps) > 512:
+            del stamps[:256], raws[:256]
+
+    def _poses_in(self, t) -> bool:
+        """The car pose and the traffic stamped t (or later) are in."""
+        return bool(self.car_stamps) and self.car_stamps[-1] >= t and bool(self.traffic_stamps) and self.traffic_stamps[-1] >= t
+
+    def _flush(self):
+        while self.pending and self._poses_in(self.pending[0][0]):
+            self.render(*self.pending.popleft())
+
     def on_car(self, data):
         t = self.stamp(data)
         if t is None:
             return
-        if self.car_stamps and t < self.car_stamps[-1]:  # time went backwards (bag loop, restart)
-            self.car_stamps, self.car_raw = [], []
-        self.car_stamps.append(t)
-        self.car_raw.append(data)
-        if len(self.car_stamps) > 512:
-            del self.car_stamps[:256], self.car_raw[:256]
-        while self.pending and t >= self.pending[0][0]:
-            self.render(*self.pending.popleft())
+        self._keep(self.car_stamps, self.car_raw, t, data)
+        self._flush()
+
+    def on_traffic(self, data):
+        t = self.stamp(data)
+        if t is None:
+            return
+        self._keep(self.traffic_stamps, self.traffic_raw, t, data)
+        self._flush()
 
     def on_quad(self, data):
         # DDS does not order messages of different writers: a frame at t waits for the car
@@ -163,23 +188,26 @@ class CameraNode(Node):
             self.frames_dropped += 1
             self.pub_dropped.publish(self._dropped_cdr.encode(t))
             return
-        if self.pending or not self.car_stamps or self.car_stamps[-1] < t:
+        if self.pending or not self._poses_in(t):
             self.pending.append((t, data))  # in stamp order, behind any earlier waiting frame
             return
         self.render(t, data)
 
     def render(self, t, raw):
         i = bisect.bisect_right(self.car_stamps, t) - 1
+        j = bisect.bisect_right(self.traffic_stamps, t) - 1
         try:
             _, qp, qo, _, _ = decode_odometry(raw)
             _, cp, co, _, _ = decode_odometry(self.car_raw[i])
+            _, others = decode_pose_array(self.traffic_raw[j])
         except CdrError as exc:
             self.rejected += 1
             self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
             return
         x, y, _, yaw = pose_from_odometry_tuples(cp, co)
         ch = BYTES_PER_PIXEL[self.encoding]
-        pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw))
+        traffic = [pose_from_odometry_tuples(o[:3], o[3:]) for o in others]
+        pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw), [(a, b, c) for a, b, _, c in traffic])
         sec, nanosec = divmod(t, 1_000_000_000)
         # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py, msg_cdr.py)
         if self.pub_img.get_subscription_count():

@@ -4,8 +4,11 @@ Subscribes /camera/image_raw (sensor_msgs/Image: rgb8, bgr8, yuv422_yuy2, yuv422
 image_transport = compressed, /camera/image_raw/compressed (sensor_msgs/CompressedImage, JPEG or PNG:
 flatservo_vision.encodings), and /camera/camera_info; publishes, stamped with
 the image's header, /vision/target (geometry_msgs/PointStamped: point.x = u, point.y = v [px],
-point.z = blob area [px]; all NaN when the hood is not visible or the image was rejected) and
-/vision/status (diagnostic_msgs/DiagnosticArray: the detection status and the running counters).
+point.z = blob area [px]; all NaN when the hood is not visible or the image was rejected),
+/vision/candidates (sensor_msgs/PointCloud2: every hood blob of the frame, ros_image.CANDIDATE_FIELDS) and
+/vision/status (diagnostic_msgs/DiagnosticArray: the detection status, the identity lock's status and the
+running counters). With look-alike cars (parameter identity = lock) the answer is the blob of the car the
+lock keeps (flatservo_vision.identity.TargetLock), NaN while it holds between two plausible blobs or coasts.
 Malformed input (unsupported encoding, step != width*channels with too short rows, data length
 != height*step, zero size, non-finite intrinsics) is rejected with a throttled log line naming
 the problem and counted; the node keeps running.
@@ -17,7 +20,7 @@ from collections import Counter
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from flatservo_common.car_model import MARKER_ID_MAX, TARGET_KINDS
-from flatservo_common.graph_table import CAMERA_INFO, TARGET, VISION_STATUS
+from flatservo_common.graph_table import CAMERA_INFO, CANDIDATES, TARGET, VISION_STATUS
 from flatservo_common.image_cdr import CdrError
 from flatservo_common.msg_cdr import PointStampedCodec
 from flatservo_common.ros_common import (
@@ -28,8 +31,9 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
-from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector
-from .ros_image import RepeatedMessage, camera_from_info, decode_frame
+from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector, hood_candidates
+from .identity import IDENTITY_MODES, STATUS_CODES, make_selector
+from .ros_image import CandidateCloud, RepeatedMessage, camera_from_info, decode_frame
 
 
 def rgb_triplet(v):
@@ -47,14 +51,29 @@ class DetectorNode(Node):
                        lambda v: v in TARGET_KINDS, " or ".join(TARGET_KINDS))
         mid = declare(self, "marker_id", 0, f"marker target: the AprilTag 36h11 id to follow (0..{MARKER_ID_MAX}; others ignored)",
                       lambda v: 0 <= v <= MARKER_ID_MAX, f"in 0..{MARKER_ID_MAX}")
+        modes = ("single",) + IDENTITY_MODES
+        ident = declare(self, "identity", "lock",
+                        "hood target: single (one car: the largest blob, PARTIAL at the image edge), lock (keep the identity "
+                        "of the car locked onto among look-alikes: flatservo_vision.identity.TargetLock), or the rivals "
+                        "nearest / largest", lambda v: v in modes, " or ".join(modes))
+        au = declare(self, "acquire_u", -1.0, "identity lock: u [px] where the target is at the start (-1: the image centre)",
+                     lambda v: v == -1.0 or v >= 0, ">= 0 or -1")
+        av = declare(self, "acquire_v", -1.0, "identity lock: v [px] where the target is at the start (-1: the image centre)",
+                     lambda v: v == -1.0 or v >= 0, ">= 0 or -1")
         self.target = kind
         self.det = HoodDetector(tuple(lo), tuple(hi), area) if kind == "hood" else MarkerDetector(mid)
+        # a marker is told from look-alikes by its id: the selector is for the hood target
+        self.selector = make_selector(ident) if kind == "hood" and ident != "single" else None
+        self.identity = ident if self.selector is not None else "single"
+        self.acquire_at = (au, av)
         self.image_streams = declare_image_streams(self)  # which image topic it takes (and the start-up check's pairs)
         self._compressed = self.image_streams.transport == "compressed"
         self.counts = Counter()
         self.info_error = None
         self.pub = publisher(self, TARGET)
         self.pub_status = publisher(self, VISION_STATUS)
+        self.pub_candidates = publisher(self, CANDIDATES)
+        self._cloud = CandidateCloud()
         subscription(self, CAMERA_INFO, self.on_info_raw, raw=True)  # deserialised only when its bytes change
         self._info = RepeatedMessage()
         self._target_cdr = PointStampedCodec()
@@ -119,6 +138,7 @@ class DetectorNode(Node):
         self.counts["frames"] += 1
         u = v = area = math.nan
         status, text = "rejected", ""
+        cands, sel, lock = [], None, None
         try:
             stamp_ns, frame_id, img, encoding = decode_frame(data, self._compressed)
         except CdrError as exc:  # not the message: no stamp to answer under
@@ -132,23 +152,37 @@ class DetectorNode(Node):
                 raise img
             if self.info_error:
                 raise ImageError("intrinsics", self.info_error)
-            d = self.det.detect(img, encoding)
-            status = d.status
+            if self.selector is None:
+                d = self.det.detect(img, encoding)
+                status = d.status
+                if d.visible:
+                    u, v, area = d.u, d.v, d.area_px
+            else:  # every hood blob a candidate; the selector keeps the target's
+                cands = hood_candidates(img, encoding, self.det.lo_rgb, self.det.hi_rgb, self.det.min_area_px)
+                h, w = img.shape[:2]
+                near = tuple(c if c != -1.0 else dim / 2 for c, dim in zip(self.acquire_at, (w, h)))
+                sel = self.selector.select(stamp_ns / 1e9, cands, near)
+                lock = sel.status
+                self.counts[f"lock_{lock}"] += 1
+                status = VISIBLE if sel.index is not None else NOT_VISIBLE
+                if sel.index is not None:
+                    c = cands[sel.index]
+                    u, v, area = c.u, c.v, c.area
             self.counts[status] += 1
             self.last_status = status
-            if d.visible:
-                u, v, area = d.u, d.v, d.area_px
         except ImageError as exc:
             text = str(exc)
             self.reject(text, exc.kind)
         self.pub.publish(self._target_cdr.encode(stamp_ns, frame_id, (float(u), float(v), float(area))))
+        self.pub_candidates.publish(self._cloud.encode(stamp_ns, frame_id, cands, None if sel is None else sel.index))
         st = DiagnosticStatus()
         st.name, st.hardware_id = f"flatservo/{self.target}_detector", frame_id
         st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,
                     NOT_VISIBLE: DiagnosticStatus.WARN}.get(status, DiagnosticStatus.ERROR)
         st.message = status if not text else f"{status}: {text}"
         st.values = [KeyValue(key="u", value=f"{u:.3f}"), KeyValue(key="v", value=f"{v:.3f}"),
-                     KeyValue(key="area_px", value=f"{area:.0f}")] + [
+                     KeyValue(key="area_px", value=f"{area:.0f}"), KeyValue(key="candidates", value=str(len(cands)))] + (
+            [KeyValue(key="lock", value=lock), KeyValue(key="lock_code", value=str(STATUS_CODES[lock]))] if lock else []) + [
             KeyValue(key=k, value=str(n)) for k, n in sorted(self.counts.items())]
         arr = DiagnosticArray()
         arr.header.stamp, arr.header.frame_id = stamp, frame_id

@@ -145,8 +145,6 @@ class TargetLock:
     def acquire(self, t: float, candidates, near) -> Selection:
         """The first lock: the candidate nearest `near` (u, v), within acquire_px of it and the second-nearest at
         least acquire_margin_px farther; none in reach: UNLOCKED, no clear nearest: AMBIGUOUS (no lock)."""
-        from stonesoup.types.array import StateVector
-        from stonesoup.types.state import GaussianState
         from stonesoup.types.track import Track
 
         d = sorted((math.hypot(c.u - near[0], c.v - near[1]), i) for i, c in enumerate(candidates))

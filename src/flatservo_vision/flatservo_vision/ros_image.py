@@ -88,3 +88,47 @@ def decode_frame(data, compressed: bool):
     except ImageError as exc:
         exc.stamp_ns, exc.frame_id = msg.stamp_ns, msg.frame_id
         raise
+
+
+CANDIDATE_FIELDS = ("u", "v", "area", "length", "width", "selected")
+"""/vision/candidates (sensor_msgs/PointCloud2, one point per hood blob of the frame, float32 little-endian):
+u, v [px] the blob's centroid, area [px^2], length and width [px] of its minimum-area rectangle, selected 1.0 for
+the blob the detector answered on /vision/target (else 0.0)."""
+CANDIDATE_DTYPE = np.dtype([(n, "<f4") for n in CANDIDATE_FIELDS])
+
+
+class CandidateCloud:
+    """Every candidate of a frame as CDR bytes of a sensor_msgs/PointCloud2 (height 1, width = the candidates)."""
+
+    def __init__(self):
+        from sensor_msgs.msg import PointCloud2, PointField
+
+        self._msg = PointCloud2()
+        self._msg.height = 1
+        self._msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                            for i, n in enumerate(CANDIDATE_FIELDS)]
+        self._msg.is_bigendian = False
+        self._msg.point_step = CANDIDATE_DTYPE.itemsize
+        self._msg.is_dense = True
+
+    def encode(self, stamp_ns: int, frame_id: str, candidates, selected) -> bytes:
+        from rclpy.serialization import serialize_message
+
+        a = np.zeros(len(candidates), CANDIDATE_DTYPE)
+        for i, c in enumerate(candidates):
+            a[i] = (c.u, c.v, c.area, c.length, c.width, 1.0 if i == selected else 0.0)
+        m = self._msg
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        m.header.frame_id = frame_id
+        m.width = len(candidates)
+        m.row_step = m.point_step * m.width
+        m.data = a.tobytes()
+        return serialize_message(m)
+
+
+def candidates_from_cloud(data, fields) -> np.ndarray:
+    """The candidates of a /vision/candidates cloud (its data bytes and field names) as a CANDIDATE_DTYPE array
+    (ValueError for a cloud of other fields)."""
+    if tuple(fields) != CANDIDATE_FIELDS:
+        raise ValueError(f"/vision/candidates fields {tuple(fields)}, expected {CANDIDATE_FIELDS}")
+    return np.frombuffer(bytes(data), CANDIDATE_DTYPE)
