@@ -1,9 +1,9 @@
-# Look-alike cars (issue 24): at an intersection a twin of the target crosses its path from the right at
-# 8 m/s, its centre line 2.6 m ahead of the target's hood centre P (0.6 m in front of the target's bumper: a
-# near miss), in view for ~1.5 s; then the target turns left at 0.25 rad/s. At 8 m altitude; a run succeeds
-# only with wrong_target_frames = 0 (docs/results.md, the crossing figure).
+# Look-alike cars (issue 24): at an intersection the target (4 m/s) stops at the line; a twin of it crosses
+# from the right at 8 m/s, 1 m in front of the target's bumper (its hood centre passes 2.9 m, ~160 px,
+# ahead of the target's P, through the image), then the target drives on and turns left at 0.25 rad/s.
+# At 8 m altitude; a run succeeds only with wrong_target_frames = 0 (docs/results.md, the crossing figure).
 name: crossing
-description: "a look-alike crosses 2.6 m ahead of the target at an intersection (8 m/s vs 4 m/s)"
+description: "the target stops at an intersection; a look-alike crosses 1 m in front of it at 8 m/s"
 model: dynamic
 duration: 50
 altitude: 8.0
@@ -13,15 +13,19 @@ motion:
   table:               # [t s, v m/s, omega rad/s]
     - [0, 0, 0]
     - [5, 0, 0]
-    - [7, 4, 0]        # x_v = 4 + 4 (t - 7) m: P at x = 57.1 m at t = 20 s
+    - [7, 4, 0]        # x_v = 4 m at t = 7 s
+    - [19, 4, 0]
+    - [21, 0, 0]       # stopped at the line, x_v = 56 m (its bumper at 58.1 m)
+    - [24, 0, 0]
     - [26, 4, 0]
-    - [27, 4, 0.25]    # a left turn after the intersection
-    - [33, 4, 0.25]
-    - [34, 4, 0]
+    - [30, 4, 0]
+    - [31, 4, 0.25]    # a left turn after the intersection
+    - [37, 4, 0.25]
+    - [38, 4, 0]
     - [50, 4, 0]
 traffic:
   - name: crosser
-    car_initial: {x: 59.7, y: -113.1, theta: 1.5707963267948966}   # P crosses y = 0 at t = 20 s
+    car_initial: {x: 60.0, y: -128.0, theta: 1.5707963267948966}   # its centre crosses y = 0 at t = 22 s
     motion:
       table:
         - [0, 0, 0]

@@ -114,3 +114,34 @@ def test_command_vectors_are_the_wire_layout():
     command_to_accel(u, m.accel)
     assert command_from_accel(m.accel) == u == command_from_vectors(*command_vectors(u))
     assert (m.accel.linear.z, m.accel.angular.y, m.accel.angular.x, m.accel.angular.z) == u
+
+
+@pytest.mark.parametrize("frame_id", ["world", "ab", "abc", "w"])
+@pytest.mark.parametrize("n", [0, 1, 3])
+def test_pose_array_both_ways(frame_id, n):
+    """/traffic/poses: our PoseArray bytes read by rclpy field for field (any frame id length: the count's and the
+    doubles' alignment), rclpy's read by us; a truncated one refused."""
+    from geometry_msgs.msg import Pose, PoseArray
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    rng = random.Random(n * 31 + len(frame_id))
+    poses = [tuple(_vals(rng, 7)) for _ in range(n)]
+    stamp = rng.randrange(0, 10**6) * 5_000_000 + rng.randrange(NS)
+    data = mc.PoseArrayCodec(frame_id).encode(stamp, poses)
+    m = deserialize_message(data, PoseArray)
+    assert (m.header.stamp.sec * NS + m.header.stamp.nanosec, m.header.frame_id) == (stamp, frame_id)
+    got = [(p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
+           for p in m.poses]
+    assert got == poses
+    ref = PoseArray()
+    ref.header = m.header
+    for p in poses:
+        q = Pose()
+        q.position.x, q.position.y, q.position.z = p[:3]
+        q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w = p[3:]
+        ref.poses.append(q)
+    theirs = serialize_message(ref)
+    assert len(theirs) == len(data) and mc.decode_pose_array(theirs) == (stamp, [tuple(p) for p in poses])
+    if n:
+        with pytest.raises(CdrError):
+            mc.decode_pose_array(data[:-8])

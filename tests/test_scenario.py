@@ -1,6 +1,7 @@
 """Scenario files: parsing, eq. 37/38 content, refusal of malformed files."""
 import math
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -161,3 +162,91 @@ def test_the_library_is_there_and_physically_plausible():
     assert len(load_scenario("occlusion").occluders) == 3
     assert load_scenario("frame-drops").camera_faults.drop_rate == 0.3
     assert load_scenario("latency").latency_s == 0.1
+
+
+TRAFFIC = MOTION + """
+traffic:
+  - name: twin
+    car_initial: {x: 0, y: 3}
+    motion: {table: [[0, 0, 0], [5, 4, 0]]}
+  - car_initial: {x: -6, y: 0, theta: 0.5}
+    wheels: {table: [[0, 0, 0], [5, 10, 10]]}
+"""
+
+
+def test_traffic_is_look_alike_cars_with_their_own_motion(tmp_path):
+    from flatservo_sim.car import Car, CarGeometry
+
+    s = load_scenario(str(write(tmp_path, TRAFFIC)))
+    assert [tc.name for tc in s.traffic] == ["twin", "car2"] and s.traffic[1].initial == (-6.0, 0.0, 0.5)
+    assert Car(s.traffic[0].wheels, CarGeometry()).velocities(5.0) == pytest.approx((4.0, 0.0))
+    moved = s.with_traffic_moved(dx=2.0, dy=1.0, speed=1.5)
+    x, y, th = moved.traffic[1].initial
+    assert (x, y, th) == pytest.approx((-6 + 2 * math.cos(0.5) - math.sin(0.5), 2 * math.sin(0.5) + math.cos(0.5), 0.5))
+    assert Car(moved.traffic[0].wheels, CarGeometry()).velocities(5.0) == pytest.approx((6.0, 0.0))
+    with pytest.raises(ValueError, match="> 0"):
+        s.with_traffic_moved(speed=0.0)
+    assert load_scenario(str(write(tmp_path, MOTION))).traffic == ()
+
+
+@pytest.mark.parametrize("mutation, key, reason", [
+    (lambda t: t.replace("name: twin", "name: 2twin"), "traffic[0].name", "ROS name"),
+    (lambda t: t.replace("  - car_initial: {x: -6", "  - name: twin\n    car_initial: {x: -6"), "traffic[1].name", "used twice"),
+    (lambda t: t.replace("    motion: {table: [[0, 0, 0], [5, 4, 0]]}\n", ""), "traffic[0].wheels", "exactly one"),
+    (lambda t: t.replace("car_initial: {x: 0, y: 3}", "car_initial: {x: 0, z: 3}"), "traffic[0].car_initial.z", "unknown key"),
+    (lambda t: t.replace("    car_initial: {x: 0, y: 3}\n", ""), "traffic[0].car_initial", "missing"),
+    (lambda t: t.replace("[5, 10, 10]", "[5, 10, .inf]"), "traffic[1].wheels.table[1]", "finite"),
+    (lambda t: t.replace("  - name: twin", "  - colour: red\n    name: twin"), "traffic[0].colour", "unknown key"),
+])
+def test_traffic_is_validated_key_by_key(tmp_path, mutation, key, reason):
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(str(write(tmp_path, mutation(TRAFFIC))))
+    assert f"key '{key}'" in str(exc.value) and reason in str(exc.value)
+
+
+def test_traffic_is_refused_with_several_vehicles(tmp_path):
+    text = (Path(__file__).resolve().parents[1] / "scenarios" / "two-vehicles.yaml").read_text()
+    text += "\ntraffic:\n  - car_initial: {x: 0, y: 3}\n    motion: {table: [[0, 0, 0], [5, 4, 0]]}\n"
+    with pytest.raises(ScenarioError, match="single-vehicle"):
+        load_scenario(str(write(tmp_path, text)))
+
+
+LOOKALIKES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")
+
+
+def test_the_look_alike_scenarios_are_there_and_plausible():
+    """Each has look-alikes, flies at 8 m (both lanes in view), speeds <= 8 m/s, yaw rates <= 0.35 rad/s, and no
+    two car bodies (4.2 x 1.8 m, centred on (x_v, y_v)) ever overlap (separating axes)."""
+    import numpy as np
+
+    from flatservo_sim.car import Car, CarGeometry
+
+    for name in LOOKALIKES:
+        s = load_scenario(name)
+        assert s.traffic and s.altitude.value(0.0) == 8.0, name
+        cars = [Car(s.wheels, CarGeometry(), pose=s.car_initial)] + [Car(tc.wheels, CarGeometry(), pose=tc.initial) for tc in s.traffic]
+        for t in np.arange(0.0, s.duration, 0.1):
+            poses = [c.advance_to(t) for c in cars]
+            for c in cars:
+                v, w = c.velocities(t)
+                assert v <= 8.0 + 1e-9 and abs(w) <= 0.35 + 1e-9, (name, t)
+            for i in range(len(poses)):
+                for j in range(i + 1, len(poses)):
+                    assert not bodies_overlap(poses[i], poses[j]), (name, t, i, j)
+
+
+def bodies_overlap(a, b, half=(2.1, 0.9)) -> bool:
+    import numpy as np
+
+    def corners(p):
+        x, y, th = p
+        c, s = math.cos(th), math.sin(th)
+        return np.array([(x + c * dx - s * dy, y + s * dx + c * dy) for dx in (-half[0], half[0]) for dy in (-half[1], half[1])])
+
+    ca, cb = corners(a), corners(b)
+    for th in (a[2], a[2] + math.pi / 2, b[2], b[2] + math.pi / 2):
+        axis = np.array([math.cos(th), math.sin(th)])
+        pa, pb = ca @ axis, cb @ axis
+        if pa.max() < pb.min() or pb.max() < pa.min():
+            return False
+    return True
