@@ -50,7 +50,8 @@ def bins_of(values: np.ndarray, spec_axis: dict):
 
 RECORD_KEYS = ("scenario", "controller", "run", "seed", "status", "success", "safety_violations", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "max_tilt_deg", "rotor_saturation_fraction", "min_altitude_m", "losses", "time_lost_s",
-               "reacquire_s_max", "max_altitude_m", "time_above_zd_s", "command")
+               "reacquire_s_max", "max_altitude_m", "time_above_zd_s", "wrong_target_frames", "id_switches",
+               "time_on_wrong_target_s", "ambiguous_s", "lock_coasting_s", "visible_fraction", "command")
 
 
 def record_figures(rows, spec) -> dict:
@@ -96,6 +97,37 @@ def summarise(rows):
             "tilt_p90": pct(tilt[np.isfinite(tilt)], 90) if tilt.size else math.nan}
 
 
+def identity_table(rows, spec) -> list[str]:
+    """Look-alike traffic (evaluation.identity_metrics): per scenario, the runs that never measured a look-alike
+    (wrong_target_frames = 0) with the Wilson interval, identity switches, and the loss / re-acquisition figures."""
+    out = ["", "## Identity among look-alike cars", "",
+           "Runs on the target throughout = wrong_target_frames 0 (no measured frame nearer a look-alike's P than the "
+           "target's). Holding = the lock's AMBIGUOUS frames, coasting = none in its gate; losses and re-acquisition "
+           "as in the target-loss figures.", "",
+           "| scenario | controller | runs | on the target throughout [Wilson 95 %] | wrong frames (all runs) | id switches "
+           "| holding s p90 / max | coasting s p90 / max | losses | re-acquisition s max |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for sc in spec.scenarios:
+        for c in spec.controllers:
+            sel = [r for r in rows if r["scenario"] == sc and r["controller"] == c and r.get("status") == "ok"]
+            if not sel:
+                continue
+            n = len(sel)
+            clean = sum(1 for r in sel if _num(r.get("wrong_target_frames")) == 0)
+            lo, hi = wilson(clean, n)
+
+            def col(key, rows=sel):
+                a = np.array([_num(r.get(key)) for r in rows])
+                return a[np.isfinite(a)]
+
+            hold, coast, reacq = col("ambiguous_s"), col("lock_coasting_s"), col("reacquire_s_max")
+            pq = (lambda a: f"{_fmt(float(np.percentile(a, 90)))} / {_fmt(float(a.max()))}" if a.size else "–")
+            out.append(f"| {sc} | {c} | {n} | {100 * clean / n:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] | "
+                       f"{int(col('wrong_target_frames').sum())} | {int(col('id_switches').sum())} | {pq(hold)} | {pq(coast)} | "
+                       f"{int(col('losses').sum())} | {_fmt(float(reacq.max())) if reacq.size else '–'} |")
+    return out
+
+
 def _fmt(v, pct=False):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
@@ -135,7 +167,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
              f"{spec.runs} run(s) per grid cell, master seed {spec.master_seed}; duration "
              + (f"{spec.duration:g} s." if spec.duration is not None else "the scenario's."),
              "", "Success = P in the image on every frame (fov 1.0) and no safety violation (tilt ≤ 38°, rotor saturation < 1 %, "
-             "altitude ≥ 2 m, speed ≤ 13.5 m/s). px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
+             "altitude ≥ 2 m, speed ≤ 13.5 m/s) and, among look-alike cars, no frame measured on a look-alike. px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
     lines += ["## Overall", "",
               "| scenario | controller | runs | success rate [Wilson 95 %] | failed | px RMS p50 | p90 | max | mean fov | tilt p90 [deg] |",
               "|---|---|---|---|---|---|---|---|---|---|"]
@@ -147,6 +179,8 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             s = summarise(sel)
             lines.append(f"| {sc} | {c} | {s['runs']} | {rate_text(s)} | {s['failed']} | {_fmt(s['px_p50'])} | "
                          f"{_fmt(s['px_p90'])} | {_fmt(s['px_max'])} | {_fmt(s['fov_mean'])} | {_fmt(s['tilt_p90'])} |")
+    if any("wrong_target_frames" in r for r in rows):
+        lines += identity_table(rows, spec)
     grid_axes = [n for n in axes if "values" in spec.axes[n]]
     cells = {}
     for r in rows:
