@@ -167,7 +167,8 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
              f"{spec.runs} run(s) per grid cell, master seed {spec.master_seed}; duration "
              + (f"{spec.duration:g} s." if spec.duration is not None else "the scenario's."),
              "", "Success = P in the image on every frame (fov 1.0) and no safety violation (tilt ≤ 38°, rotor saturation < 1 %, "
-             "altitude ≥ 2 m, speed ≤ 13.5 m/s) and, among look-alike cars, no frame measured on a look-alike. px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
+             "altitude ≥ 2 m, speed ≤ 13.5 m/s) and, among look-alike cars, no frame measured on a look-alike. "
+             "px RMS over the successful and unsuccessful runs that ran (NaN-free).", ""]
     lines += ["## Overall", "",
               "| scenario | controller | runs | success rate [Wilson 95 %] | failed | px RMS p50 | p90 | max | mean fov | tilt p90 [deg] |",
               "|---|---|---|---|---|---|---|---|---|---|"]
