@@ -32,9 +32,9 @@ import numpy as np  # noqa: E402
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
 SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run",
-            "marker", "guard-rows")
-GRAPH = ("graph", "library-graph", "default-run", "marker")
-IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time")
+            "marker", "guard-rows", "lookalikes", "lookalikes-graph")
+GRAPH = ("graph", "library-graph", "default-run", "marker", "lookalikes-graph")
+IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "lookalikes")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
            "hard-brake")
 GRAPH_LIBRARY = ("u-turns", "slalom", "fast-weave", "occlusion")
@@ -326,6 +326,111 @@ def section_library_graph():
     return {"rows": rows}
 
 
+LOOKALIKES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")
+LOOKALIKE_RUNS = (("lock", False), ("lock", True), ("nearest", True), ("largest", True))
+IDENTITY_COLS = ("fov_fraction", "pixel_rms_px", "wrong_target_frames", "id_switches", "ambiguous_s", "lock_coasting_s", "losses",
+                 "max_tilt_deg")
+CROSSING_FIGURE = ROOT / "docs" / "figures" / "crossing-identity.png"
+CONVOY_FRAME = ROOT / "docs" / "figures" / "convoy-frame.png"
+
+
+def _lookalike_run(name, identity, render):
+    from flatservo_common.scenario import load_scenario
+    from flatservo_sim.evaluation import evaluate, success
+    from flatservo_sim.simulator import run
+    from flatservo_sim.sweep import configure
+
+    sc, cfg = configure(load_scenario(name), "improved", {}, 0, None, render, identity)
+    log = run(sc, cfg)
+    m = evaluate(log.frames, log.ticks, log.meta)
+    m["success"] = success(m)
+    return log, m
+
+
+def section_lookalikes():
+    """The five look-alike scenarios in-process, seed 0: the identity lock on the exact projection and on rendered
+    images, and its two rivals on rendered images (nearest-neighbour without a gate; the largest blob, what the
+    single-car detector does); the crossing figure (image u of the measured point vs the target's and the crosser's
+    true P over time, lock and largest blob)."""
+    from flatservo_sim.plots import _plt
+
+    rows, logs = [], {}
+    for name in LOOKALIKES:
+        for identity, render in LOOKALIKE_RUNS:
+            log, m = _lookalike_run(name, identity, render)
+            how = "rendered" if render else "projection"
+            flag = " --render" if render else ""
+            rows.append({"scenario": name, "identity": identity, "measurement": how,
+                         "metrics": {k: m.get(k) for k in IDENTITY_COLS + ("success",)},
+                         "command": f"python3 scripts/simulate.py --scenario {name}{flag} --identity {identity}"})
+            print(f"  {name} {identity} {how}: " + ", ".join(f"{k}={m.get(k)}" for k in ("wrong_target_frames", "pixel_rms_px",
+                                                                                        "success")), flush=True)
+            if name == "crossing" and render:
+                logs[identity] = log
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True, constrained_layout=True)
+    for ax, key, lab in zip(axes, ("u", "v"), ("u [px]", "v [px]")):
+        f = logs["lock"].frames
+        sel = (f["t"] >= 17) & (f["t"] <= 27)
+        ax.plot(f["t"][sel], f[key][sel], color="k", lw=2.5, alpha=0.35, label="target's P (truth)")
+        ax.plot(f["t"][sel], f[f"traffic_{key}"][sel, 0], color="tab:red", lw=2.5, alpha=0.35, label="crosser's P (truth)")
+        for ident, colour, mk in (("lock", "tab:blue", "."), ("largest", "tab:orange", "x")):
+            g = logs[ident].frames
+            s2 = (g["t"] >= 17) & (g["t"] <= 27)
+            ax.plot(g["t"][s2], g[f"{key}_meas"][s2], mk, ms=3, color=colour, label=f"measured: {ident}")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize=8, ncol=2)
+    axes[0].set_title("crossing (rendered images): the point each selector answers, against the true image points")
+    axes[1].set_xlabel("t [s]")
+    CROSSING_FIGURE.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(CROSSING_FIGURE, dpi=90)
+    plt.close(fig)
+    return {"rows": rows, "figure": str(CROSSING_FIGURE.relative_to(ROOT))}
+
+
+LOOKALIKES_GRAPH = ("bridge-swap", "convoy")
+
+
+def section_lookalikes_graph():
+    """bridge-swap and convoy through the node graph (lockstep, render + detect) next to the in-process --render runs;
+    a frame of the convoy's video (bag.py video) at the first lane change."""
+    import cv2
+
+    from flatservo_sim.video import write_video
+
+    rows = []
+    for name in LOOKALIKES_GRAPH:
+        with tempfile.TemporaryDirectory() as tmp:
+            r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--quiet", "--scenario", name,
+                                "--record", f"{tmp}/bag", "--summary-json", f"{tmp}/g.json"], capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"run_graph --scenario {name} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+            g = json.loads(Path(f"{tmp}/g.json").read_text())
+            if name == "convoy":
+                write_video(f"{tmp}/bag", f"{tmp}/v.avi", speed=1.0, fps=10.0, start=21.5, end=23.5)
+                cap = cv2.VideoCapture(f"{tmp}/v.avi")
+                frames = []
+                while True:
+                    ok, fr = cap.read()
+                    if not ok:
+                        break
+                    frames.append(fr)
+                cap.release()
+                CONVOY_FRAME.parent.mkdir(parents=True, exist_ok=True)
+                cv2.imwrite(str(CONVOY_FRAME), frames[len(frames) // 2])
+        print(f"  {name} graph: wrong={g['wrong_target_frames']} px={g['pixel_rms_px']:.3g}", flush=True)
+        rows.append({"label": f"{name}, graph (lockstep, bag)", "scenario": name,
+                     "metrics": {k: g.get(k) for k in IDENTITY_COLS + ("bag_complete",)},
+                     "command": f"python3 scripts/run_graph.py --scenario {name}"})
+        _, m = _lookalike_run(name, "lock", True)
+        rows.append({"label": f"{name}, in-process `--render`", "scenario": name, "metrics": {k: m.get(k) for k in IDENTITY_COLS},
+                     "command": f"python3 scripts/simulate.py --scenario {name} --render"})
+    return {"rows": rows, "frame": str(CONVOY_FRAME.relative_to(ROOT)),
+            "frame_command": "python3 scripts/bag.py video BAG --out convoy.avi --speed 1 --fps 10 --start 21.5 --end 23.5 "
+                             "(the middle frame)"}
+
+
 PX_TIME_FIGURE = ROOT / "docs" / "sweeps" / "compare-library" / "px_vs_time.png"
 
 
@@ -367,7 +472,8 @@ def section_px_time():
 RUNNERS = {"px-time": section_px_time,
            "main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
            "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
-           "default-run": section_default_run, "marker": section_marker, "guard-rows": section_guard_rows}
+           "default-run": section_default_run, "marker": section_marker, "guard-rows": section_guard_rows,
+           "lookalikes": section_lookalikes, "lookalikes-graph": section_lookalikes_graph}
 TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run", "marker"}  # their rows carry real-time factors
 
 
