@@ -827,3 +827,67 @@ def sweep_claim(R):
     lines.append(f"* The paper's own controller (`paper`) loses P in {len(p_lost)} of {len(scen)} library scenarios "
                  f"({', '.join(p_lost) or 'none'}).")
     return "\n".join(lines) + "\n" + provenance(lib, wind, ln)
+
+
+# ---- look-alike cars (issue 24) -------------------------------------------------------------------
+_ID_COLS = ("fov_fraction", "pixel_rms_px", "wrong_target_frames", "id_switches", "ambiguous_s", "lock_coasting_s", "losses",
+            "max_tilt_deg")
+
+
+@block("results-lookalikes", RESULTS)
+def results_lookalikes(R):
+    r = R["results-lookalikes"]
+    rows = r["figures"]["rows"]
+    body = [(x["scenario"], x["identity"], x["measurement"]) + tuple(fmt(x["metrics"].get(c)) for c in _ID_COLS)
+            + (fmt(x["metrics"].get("success")),) for x in rows]
+    lock = [x for x in rows if x["identity"] == "lock"]
+    ok = all(x["metrics"]["success"] and x["metrics"]["wrong_target_frames"] == 0 for x in lock)
+    rivals = [x for x in rows if x["identity"] != "lock"]
+    beaten = sorted({x["scenario"] for x in rivals if x["metrics"]["wrong_target_frames"]})
+    return ("In-process, seed 0, each scenario's own duration (`projection`: the exact projection of every car's P; "
+            "`rendered`: the renderer and the detector's blobs):\n\n"
+            + table(("scenario", "selector", "images") + _ID_COLS + ("success",), body)
+            + f"\nIssue 24's target (success, `wrong_target_frames` = 0, in all five with `--render`): {met(ok)}. "
+            f"The rivals took a look-alike in {len(beaten)} of {len(LOOKALIKE_NAMES)} scenarios ({', '.join(beaten) or 'none'}); "
+            f"the lock in none.\n\n![crossing: the answered point vs the true image points]({r['figures']['figure'].replace('docs/', '')})\n"
+            + provenance(r))
+
+
+LOOKALIKE_NAMES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")
+
+
+@block("results-lookalikes-graph", RESULTS)
+def results_lookalikes_graph(R):
+    r = R["results-lookalikes-graph"]
+    rows = r["figures"]["rows"]
+    body = [(x["label"],) + tuple(fmt(x["metrics"].get(c)) for c in _ID_COLS) for x in rows]
+    graph = [x for x in rows if "graph" in x["label"]]
+    ok = all(x["metrics"]["wrong_target_frames"] == 0 and x["metrics"]["fov_fraction"] == 1 and x["metrics"].get("bag_complete")
+             for x in graph)
+    return (table(("run",) + _ID_COLS, body)
+            + f"\nIssue 24's target through the graph (two scenarios: no frame on a look-alike, fov 1.0, the bag complete): "
+            f"{met(ok)}.\n\nA frame of the convoy's video (`{r['figures']['frame_command']}`), at the first lane change: the "
+            "camera view with the detection (green) among the three identical hoods, the map with the look-alikes in grey.\n\n"
+            f"![convoy: a video frame]({r['figures']['frame'].replace('docs/', '')})\n" + provenance(r))
+
+
+@block("sweep-lookalikes", RESULTS)
+def sweep_lookalikes(R):
+    from flatservo_sim.sweep_report import identity_table, rate_text, summarise
+
+    rec = R["sweep-lookalikes"]
+    rows = rec["figures"]["rows"]
+    spec = rec["figures"]["spec"]
+
+    class _Spec:
+        scenarios, controllers = spec["scenarios"], spec["controllers"]
+
+    clean = sum(1 for r in rows if r.get("wrong_target_frames") == 0)
+    ok = len(rows) >= 200 and clean == len(rows)
+    axes = ", ".join(f"{k} {v['uniform'][0]:g}..{v['uniform'][1]:g}" if "uniform" in v else f"{k} {v}" for k, v in spec["axes"].items())
+    return (f"{_cmd_line(rec)}: {len(rows)} runs, {'rendered images and the detector' if spec.get('render') else 'exact projection'}, "
+            f"each with its own seed and uniform samples of {axes}. Success (all criteria): {rate_text(summarise(rows))} "
+            "(Wilson 95 %).\n" + "\n".join(identity_table(rows, _Spec)[1:])
+            + f"\n\nIssue 24's target (≥ 200 runs, `wrong_target_frames` = 0 in every one): {clean} of {len(rows)}: {met(ok)}.\n\n"
+            "![success rate and pixel RMS vs the look-alikes' speed factor](sweeps/lookalikes/by_traffic_speed.png)\n"
+            + provenance(rec))

@@ -78,3 +78,22 @@ def test_in_process_marker_run_equals_the_hood_run_in_projection():
 
 def _fl(log):
     return log.frames, log.ticks, log.meta
+
+
+def test_look_alikes_carry_other_tags_and_the_target_s_is_found():
+    """A marker target among look-alikes: each twin carries its own tag (the scenario's traffic_marker_ids), so the
+    target's id is its identity -- the detector of id 0 finds the target's P, the twin's id its P, and the hood
+    colour is on none of them."""
+    from flatservo_vision.camera import PinholeCamera
+
+    cam, geom = PinholeCamera(), CarGeometry()
+    r = SceneRenderer(cam, geom, target=TargetSpec("marker", 0), traffic_marker_ids=(7,))
+    quad, car, twin = (1.1, 1.3, 8.0, 0.0), (0.0, 0.0, 0.0), (0.0, 3.0, 0.0)
+    img = r.render(quad, car, [twin])
+    for mid, pose in ((0, car), (7, twin)):
+        d = MarkerDetector(mid).detect(img, "rgb8")
+        u, v, _ = cam.project(geom.hood_point(pose), quad)
+        assert d.visible and math.hypot(d.u - u, d.v - v) < 0.5, (mid, d, (u, v))
+    assert not HoodDetector().detect(img, "rgb8").visible
+    assert parse_scenario(yaml.safe_load((SCENARIO_DIR / "bridge-swap.yaml").read_text()) | {"target": {"kind": "marker", "id": 5}},
+                          "x").traffic_marker_ids() == (6,)
