@@ -849,7 +849,8 @@ def results_lookalikes(R):
             + table(("scenario", "selector", "images") + _ID_COLS + ("success",), body)
             + f"\nIssue 24's target (success, `wrong_target_frames` = 0, in all five with `--render`): {met(ok)}. "
             f"The rivals took a look-alike in {len(beaten)} of {len(LOOKALIKE_NAMES)} scenarios ({', '.join(beaten) or 'none'}); "
-            f"the lock in none.\n\n![crossing: the answered point vs the true image points]({r['figures']['figure'].replace('docs/', '')})\n"
+            "the lock in none.\n\n"
+            f"![crossing: the answered point vs the true image points]({r['figures']['figure'].replace('docs/', '')})\n"
             + provenance(r))
 
 

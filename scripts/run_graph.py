@@ -115,6 +115,14 @@ def build_parser():
     p.add_argument("--record-raw", action="store_true",
                    help="record the raw image stream too (~27 MB/s at 640x480 rgb8; by default the bag holds the "
                         "compressed images only)")
+    p.add_argument("--hosts", default=None, metavar="onboard,ground",
+                   help="two hosts on this machine (root: network namespaces joined by a veth pair, flatservo_common.netns): "
+                        "plant, camera, detector, ibvs and controller onboard, the recorder on the ground, discovery by "
+                        "static peers across the link (README 'Onboard and ground')")
+    p.add_argument("--link-outage", action="append", default=[], metavar="START:SECONDS",
+                   help="with --hosts: take the link down at sim time START for SECONDS (repeatable)")
+    p.add_argument("--link-rate", default=None, metavar="RATE",
+                   help="with --hosts: cap the link (tc tbf), e.g. 20mbit")
     p.add_argument("--identity", choices=IDENTITY_MODES, default="lock",
                    help="look-alike traffic: how the detector chooses the target's blob -- lock (the identity lock; "
                         "default) or a rival to compare it with: nearest (no gate) or largest (the largest blob) (default: %(default)s)")
@@ -277,7 +285,10 @@ class Graph:
     each of its nodes' NODE.log links to it."""
 
     def __init__(self, env, log_dir: Path, params: dict, groups=None, namespace: str = ""):
+        """env: the processes' environment, or (--hosts) a function label -> (command prefix, environment)
+        that starts a process on its host."""
         self.env, self.log_dir, self.procs, self.logs, self.labels = env, log_dir, {}, [], {}
+        where = env if callable(env) else (lambda label: ([], env))
         ns_args = ["-r", f"__ns:=/{namespace}"] if namespace else []  # every node, topic and service under /NAMESPACE
         modules = dict(NODES)
         groups = groups or [(name, [name]) for name, _ in NODES]
@@ -300,7 +311,8 @@ class Graph:
             (log_dir / f"{label}.log").unlink(missing_ok=True)  # never through a link left by an earlier run in this directory
             log = open(log_dir / f"{label}.log", "w")
             self.logs.append(label)
-            proc = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            prefix, penv = where(label)  # `ip netns exec HOST` execs the program: the pid is the node process's
+            proc = subprocess.Popen(prefix + args, env=penv, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
             for m in members:
                 if m != label:
                     link = log_dir / f"{label_file(m)}.log"
@@ -522,7 +534,55 @@ class Progress:
             print()
 
 
-def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: int) -> int:
+def host_of(label: str) -> str:
+    """--hosts: the recorder (and any ground monitor) on the ground, every other process onboard."""
+    return "ground" if label == "recorder" else "onboard"
+
+
+class LinkFaults:
+    """--link-outage START:SECONDS: the link down from sim time START for SECONDS (the plant's progress), up
+    again after; what happened, in wall and sim time, in `.log`."""
+
+    def __init__(self, hosts, outages):
+        self.hosts, self.log = hosts, []
+        self.pending = sorted(outages)
+        self.down_until = None
+        self.bytes0 = hosts.counters() if hosts else None
+
+    def tick(self, sim_t):
+        if self.hosts is None or sim_t is None:
+            return
+        if self.down_until is not None and sim_t >= self.down_until:
+            self.hosts.set_link(True)
+            self.log.append({"event": "up", "sim_t": sim_t, "wall": time.time()})
+            self.down_until = None
+        if self.down_until is None and self.pending and sim_t >= self.pending[0][0]:
+            start, secs = self.pending.pop(0)
+            self.hosts.set_link(False)
+            self.log.append({"event": "down", "sim_t": sim_t, "wall": time.time(), "for_s": secs})
+            self.down_until = start + secs
+
+    def end(self):
+        if self.hosts is not None and self.down_until is not None:
+            self.hosts.set_link(True)
+            self.down_until = None
+        if self.hosts is not None:
+            c = self.hosts.counters()
+            self.bytes = {h: (c[h][0] - self.bytes0[h][0], c[h][1] - self.bytes0[h][1]) for h in c}
+
+
+def outage_spec(text: str) -> tuple[float, float]:
+    start, _, secs = text.partition(":")
+    try:
+        a, b = float(start), float(secs)
+    except ValueError:
+        raise UsageError(f"--link-outage {text!r}: expected START:SECONDS (sim time, seconds)") from None
+    if not (a >= 0 and b > 0):
+        raise UsageError(f"--link-outage {text!r}: START must be >= 0 and SECONDS > 0")
+    return a, b
+
+
+def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: int, link=None) -> int:
     """Until the plant is done (or a node dies, or a signal): 0, 1 (a node failed) or 128 + signal."""
     progress = Progress(graph, duration, args.progress_every, args.quiet)
     kept_alive = False
@@ -532,8 +592,11 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
     silent_s = 2 * args.step_timeout + 5.0
     try:
         while True:
-            graph.wait_any(PROGRESS_PERIOD_S, wake_r)  # a node's exit, a signal, or time for a progress line
+            graph.wait_any(0.1 if link is not None and link.hosts is not None else PROGRESS_PERIOD_S, wake_r)
             states = graph.poll()
+            if link is not None:
+                pr = graph.progress()
+                link.tick(pr[0] if pr else None)
             if interrupted:
                 if kept_alive:  # the scenario had finished: a normal end
                     print(f"\n{signal.Signals(interrupted[0]).name}: stopping the graph", file=sys.stderr)
@@ -618,6 +681,13 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
     shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace, image_streams(args))
     record_published(bag, published)  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
+    link = getattr(args, "link_faults", None)
+    if link is not None and link.hosts is not None:  # --hosts: what crossed the link, when it was down, the gaps
+        from flatservo_sim.bag_tools import stamp_gaps
+
+        metrics["link_bytes"] = {h: {"tx": tx, "rx": rx} for h, (tx, rx) in link.bytes.items()}
+        metrics["link_events"] = link.log
+        metrics["bag_gaps"] = stamp_gaps(bag, min_gap_s=0.25)
     print(format_summary(metrics, sc.targets))
     report_end(args, bag, shortfall, metrics)
     if args.plots:
@@ -715,6 +785,28 @@ def main(argv=None) -> int:
         print(f"run_graph.py: error: {sc.name} has {len(sc.vehicles)} vehicles, each under its own name; --namespace is "
               "for a single-vehicle graph", file=sys.stderr)
         return 2
+    if (args.link_outage or args.link_rate) and not args.hosts:
+        print("run_graph.py: error: --link-outage and --link-rate need --hosts onboard,ground", file=sys.stderr)
+        return 2
+    if args.link_outage and not args.realtime:
+        print("run_graph.py: error: --link-outage needs --realtime (in lockstep every node waits for the ground's "
+              "acknowledgements: an outage stops the graph, by design)", file=sys.stderr)
+        return 2
+    if args.hosts:
+        from flatservo_common.netns import available
+
+        if args.hosts.replace(" ", "") != "onboard,ground":
+            print(f"run_graph.py: error: --hosts {args.hosts!r}: the layout is 'onboard,ground'", file=sys.stderr)
+            return 2
+        why = available()
+        if why:
+            print(f"run_graph.py: error: --hosts: {why}", file=sys.stderr)
+            return 2
+    try:
+        args.link_outage = [outage_spec(s) for s in args.link_outage]
+    except UsageError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 2
     duration = args.duration or sc.duration
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = (args.record.parent if args.record else ROOT / "runs" / stamp)
@@ -743,8 +835,25 @@ def main(argv=None) -> int:
         print(dump_params(params, args.namespace), end="")
         return 0
 
+    hosts = []  # the onboard/ground namespaces of the attempt that stands (--hosts)
+
     def env_for():
         lease = DomainLease(args.domain_id)
+        if args.hosts:
+            from flatservo_common.netns import TwoHosts
+
+            for h in hosts:  # a retried start: the last attempt's pair goes first
+                h.remove()
+            hosts[:] = [TwoHosts(lease.domain_id).create()]
+            if args.link_rate:
+                hosts[0].set_rate(args.link_rate)
+            two, base = hosts[0], ros_env(lease.domain_id)
+            print(f"two hosts: onboard {two.ns['onboard']} ({two.addr['onboard']}), ground {two.ns['ground']} "
+                  f"({two.addr['ground']}); ROS graph in domain {lease.domain_id}; to inspect it from the ground:\n"
+                  f"  sudo ip netns exec {two.ns['ground']} env ROS_DOMAIN_ID={lease.domain_id} "
+                  f"ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_STATIC_PEERS={two.addr['onboard']} "
+                  f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp ros2 topic echo {in_namespace(TARGET, args.namespace)}", flush=True)
+            return lease, (lambda label: (two.prefix(host_of(label)), two.env(host_of(label), base)))
         print(f"ROS graph in domain {lease.domain_id}; to inspect it from another shell:\n"
               f"  export ROS_DOMAIN_ID={lease.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
               f"RMW_IMPLEMENTATION=rmw_fastrtps_cpp\n  ros2 topic echo {in_namespace(TARGET, args.namespace)}", flush=True)
@@ -766,13 +875,18 @@ def main(argv=None) -> int:
         lease, graph = connect(env_for, params, run_dir, bag, interrupted, groups, args.namespace)
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        for h in hosts:
+            h.remove()
         return 1
-    except RuntimeError as exc:  # DomainLease: no free domain
+    except RuntimeError as exc:  # DomainLease: no free domain; NetnsError: the namespaces could not be made
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        for h in hosts:
+            h.remove()
         return 2
     rc = 0
+    link = args.link_faults = LinkFaults(hosts[0] if hosts else None, args.link_outage)
     try:
-        rc = supervise(graph, lease, args, duration, interrupted, wake_r)
+        rc = supervise(graph, lease, args, duration, interrupted, wake_r, link)
     finally:
         signal.set_wakeup_fd(-1)
         for fd in (wake_r, wake_w):
@@ -782,6 +896,9 @@ def main(argv=None) -> int:
         graph.stop([n for n in graph.procs if n != "recorder"], timeout=PUBLISH_TIMEOUT_S + 15.0 if rc == 0 or interrupted else 15.0)
         if "recorder" in graph.procs:  # last: it writes what it has queued, then closes the bag
             graph.stop(["recorder"], timeout=90.0)
+        link.end()
+        for h in hosts:  # the namespaces go, also after a failure or Ctrl-C
+            h.remove()
         lease.release()
     if rc != 0 or bag is None:
         if bag is not None:

@@ -134,3 +134,34 @@ def completeness_line(info: dict) -> str:
     if not short:
         return "Complete:          yes (every topic holds what its publisher reports having sent)"
     return "Complete:          NO -- " + "; ".join(short)
+
+
+def stamp_gaps(bag: Path, min_gap_s: float = 0.25, topics=None) -> dict:
+    """{topic: [[gap start s, gap end s], ...]}: where a topic's header stamps jump by more than min_gap_s and more
+    than 5x its median period (what a link outage cost the ground's bag, when). Topics of at least 10 messages;
+    /diagnostics and the derived /tf left out."""
+    import numpy as np
+    from rosbags.highlevel import AnyReader
+
+    from flatservo_common.image_cdr import CdrError, header_stamp_ns
+
+    stamps = {}
+    with AnyReader([Path(bag)]) as r:
+        conns = [c for c in r.connections if c.topic not in ("/diagnostics", "/tf", "/tf_static", "/clock")
+                 and (topics is None or c.topic in topics)]
+        for c, _, raw in r.messages(connections=conns):
+            try:
+                stamps.setdefault(c.topic, []).append(header_stamp_ns(raw))
+            except CdrError:
+                continue
+    out = {}
+    for topic, s in sorted(stamps.items()):
+        if len(s) < 10:
+            continue
+        a = np.sort(np.asarray(s, dtype=np.int64)) / 1e9
+        d = np.diff(a)
+        period = float(np.median(d)) if d.size else 0.0
+        big = np.nonzero(d > max(min_gap_s, 5 * period))[0]
+        if big.size:
+            out[topic] = [[round(float(a[i]), 3), round(float(a[i + 1]), 3)] for i in big]
+    return out
