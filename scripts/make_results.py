@@ -371,13 +371,13 @@ def section_lookalikes():
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True, constrained_layout=True)
     for ax, key, lab in zip(axes, ("u", "v"), ("u [px]", "v [px]")):
         f = logs["lock"].frames
-        sel = (f["t"] >= 17) & (f["t"] <= 27)
+        sel = (f["t"] >= 20.5) & (f["t"] <= 23.5)
         ax.plot(f["t"][sel], f[key][sel], color="k", lw=2.5, alpha=0.35, label="target's P (truth)")
         ax.plot(f["t"][sel], f[f"traffic_{key}"][sel, 0], color="tab:red", lw=2.5, alpha=0.35, label="crosser's P (truth)")
-        for ident, colour, mk in (("lock", "tab:blue", "."), ("largest", "tab:orange", "x")):
+        for ident, colour, mk, ms in (("largest", "tab:orange", "x", 6), ("lock", "tab:blue", "o", 3)):
             g = logs[ident].frames
-            s2 = (g["t"] >= 17) & (g["t"] <= 27)
-            ax.plot(g["t"][s2], g[f"{key}_meas"][s2], mk, ms=3, color=colour, label=f"measured: {ident}")
+            s2 = (g["t"] >= 20.5) & (g["t"] <= 23.5)
+            ax.plot(g["t"][s2], g[f"{key}_meas"][s2], mk, ms=ms, color=colour, label=f"answered: {ident}")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)

@@ -37,7 +37,7 @@ from flatservo_control.ibvs import desired_px  # noqa: E402
 from flatservo_vision.camera import PinholeCamera  # noqa: E402
 from flatservo_vision.identity import IDENTITY_MODES  # noqa: E402
 from flatservo_common.car_model import CarGeometry  # noqa: E402
-from flatservo_common.graph_table import TARGET, in_namespace  # noqa: E402
+from flatservo_common.graph_table import IMAGE_TOPICS, TARGET, in_namespace  # noqa: E402
 from flatservo_common.params_file import ParamsFileError, read_params, write_params_file  # noqa: E402
 from flatservo_common.ros_common import MAX_DOMAIN_ID, DomainLease, read_status, ros_env  # noqa: E402
 from flatservo_sim.evaluation import run_metadata  # noqa: E402
@@ -123,6 +123,9 @@ def build_parser():
                    help="with --hosts: take the link down at sim time START for SECONDS (repeatable)")
     p.add_argument("--link-rate", default=None, metavar="RATE",
                    help="with --hosts: cap the link (tc tbf), e.g. 20mbit")
+    p.add_argument("--ground-image-hz", type=_positive, default=5.0, metavar="HZ",
+                   help="with --hosts: the JPEG images for the ground, at most this rate (every Nth camera frame; the "
+                        "detector onboard still gets every frame); 30: all (default: %(default)s)")
     p.add_argument("--identity", choices=IDENTITY_MODES, default="lock",
                    help="look-alike traffic: how the detector chooses the target's blob -- lock (the identity lock; "
                         "default) or a rival to compare it with: nearest (no gate) or largest (the largest blob) (default: %(default)s)")
@@ -269,13 +272,15 @@ def image_streams(args):
     return ImageStreams(args.image_transport, args.record_raw)
 
 
-def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "", streams=None) -> tuple[list[str], dict]:
+def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "", streams=None, sampled=()) -> tuple[list[str], dict]:
     """Every recorded topic's count in the bag against what its publisher says it published: (problems, [] =
-    complete; the publishers' counts, which go into the bag's metadata)."""
+    complete; the publishers' counts, which go into the bag's metadata). `sampled`: topics recorded best effort
+    by design (--hosts: the images to the ground), reported but not a shortfall."""
     from flatservo_sim.bag_tools import shortfall
 
     published, missing = published_counts(run_dir, nodes, namespace, streams)
-    return missing + shortfall(published, recorded), published
+    checked = {t: n for t, n in published.items() if t not in sampled}
+    return missing + shortfall(checked, recorded), published
 
 
 class Graph:
@@ -426,7 +431,8 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                       step_timeout_s=args.step_timeout, pacing=pacing, keep_alive=str(args.keep_alive).lower(),
                       timing_file=str(run_dir / "timing.json"), start_timeout_s=START_TIMEOUT_S),
         "camera": dict(common, seed=args.seed, width=cam.width, height=cam.height, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy,
-                       rate=cam_rate, **camera_scenario_params(sc), **streams),
+                       rate=cam_rate, **camera_scenario_params(sc), **streams,
+                       **({"compressed_every": max(1, int(round(cam_rate / args.ground_image_hz)))} if args.hosts else {})),
         "detector": dict(common, **streams, **detector_target_params(sc, args.identity, desired_px(cam))),
         # the ibvs node knows nothing of the scenario but z_d(t), as parameters (profiles.sinsum_to_params)
         "ibvs": dict(common, mode=args.controller, **ibvs_altitude_params(sc), **ibvs_target_params(sc),
@@ -458,6 +464,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         # --realtime: the recorder at nice 19 (not 10): it compresses each image just when the control loop
         # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
         params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag), **streams,
+                                  **({"link_images": True} if args.hosts else {}),
                                   run_metadata=json.dumps(json.dumps(meta)),
                                   **({"namespaces": ",".join(n for n, _, _ in sc.vehicles)} if sc.vehicles else {}))
     bare = sorted({n.split("/")[-1] for n in params}, key=[m for m, _ in NODES].index)
@@ -678,9 +685,14 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
     metrics["topic_counts"] = bmeta["topic_counts"]
-    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace, image_streams(args))
-    record_published(bag, published)  # so that `bag.py info` can check it too
+    sampled = {in_namespace(t, args.namespace) for t in IMAGE_TOPICS} if args.hosts else set()
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace, image_streams(args),
+                                         sampled)
+    record_published(bag, {t: n for t, n in published.items() if t not in sampled})  # so that `bag.py info` can check it too
     metrics["bag_complete"] = not shortfall
+    if sampled:  # best effort to the ground by design: what arrived of what was sent
+        metrics["link_images_received"] = {t: [bmeta["topic_counts"].get(t, 0), published[t]] for t in sorted(sampled)
+                                           if t in published}
     link = getattr(args, "link_faults", None)
     if link is not None and link.hosts is not None:  # --hosts: what crossed the link, when it was down, the gaps
         from flatservo_sim.bag_tools import stamp_gaps

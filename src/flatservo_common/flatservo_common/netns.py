@@ -6,7 +6,8 @@ only the processes of that host) and one end of the veth pair with a private tes
 (10.213.N.1 onboard, 10.213.N.2 ground, N = the run's ROS domain, so parallel runs never share a subnet; the
 addresses exist inside the namespaces only, never on the machine's own interfaces). Discovery across the link
 is by static peers: each host's processes get ROS_STATIC_PEERS = the other host's address (unicast to the
-peer's well-known discovery ports; no multicast, nothing announced beyond the pair). Shared memory stays
+peer's well-known discovery ports) and ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, whose subnet is the veth pair
+alone (see `env`); nothing is announced beyond the pair. Shared memory stays
 inside a host: Fast DDS uses it only between participants of the same host id, and the two namespaces'
 participants reach each other over UDP on the veth (measured: every byte of the ground's data crosses it).
 
@@ -85,7 +86,11 @@ class TwoHosts:
         """A flatservo process's environment on `host`: localhost discovery on its own loopback plus the other
         host as a static peer."""
         env = dict(base)
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        # SUBNET, not LOCALHOST: with LOCALHOST every sample to the other host crossed the link twice (measured:
+        # 20 x 100 kB published, 4.3 MB on the veth with LOCALHOST, 1.95 MB with SUBNET). The namespace has no
+        # interface but its loopback and the veth to the other host, and no multicast crossed it (the veth's
+        # multicast counters stayed 0): the peers find each other by the static peer's unicast.
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
         env["ROS_STATIC_PEERS"] = self.peer(host)
         return env
 

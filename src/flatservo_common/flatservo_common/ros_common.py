@@ -103,7 +103,10 @@ def qos(kind: str):
     latched reliable, keep last 1, transient local — camera_info-like configuration;
     clock   best effort, keep last 1 — what rclpy's TimeSource subscribes with;
     diagnostics reliable, keep last 100, volatile — /diagnostics (what diagnostic_updater and the
-            aggregator use, deeper): monitoring at 1 Hz, never worth blocking a node for.
+            aggregator use, deeper): monitoring at 1 Hz, never worth blocking a node for;
+    link_image best effort, keep last 10 — images to a ground station across a radio link (run_graph --hosts):
+            a reliable writer keeps nothing for a best-effort reader, so a thin or broken link never makes
+            the camera wait; the ground records what arrives.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -118,6 +121,9 @@ def qos(kind: str):
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
     if kind == "clock":
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    if kind == "link_image":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.VOLATILE)
     if kind == "diagnostics":
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)

@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 
 from flatservo_common import frames
-from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, QUAD_ODOM, TRAFFIC, in_namespace, relative
+from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, IMAGE_TOPICS, QUAD_ODOM, TRAFFIC, in_namespace, relative
 from flatservo_common.graph_topics import GRAPH_TOPICS
 from flatservo_common.image_cdr import CdrError, encode_tf_message, header_stamp_ns
 from flatservo_common.msg_cdr import decode_odometry, decode_pose_array
@@ -112,6 +112,8 @@ class RecorderNode(Node):
         nss = declare(self, "namespaces", "", "several vehicles: their namespaces, comma-separated (every topic recorded in "
                       "each); '' = the node's own")
         self.image_streams = declare_image_streams(self)  # the raw images only with record_raw
+        self.sampled = declare(self, "link_images", False, "a ground station across a link (run_graph --hosts): the "
+                               "images best effort (QoS link_image: what arrives is recorded, the camera never waits)")
 
         if Path(bag).exists():
             raise ParameterError(f"parameter 'bag': {bag} already exists")
@@ -146,9 +148,10 @@ class RecorderNode(Node):
                 subscribed.add(full)
                 conn = self.writer.add_connection(full, msgtype, typestore=ts, offered_qos_profiles=[_rosbags_qos(kind)])
                 self.counts[full] = 0
+                sub_kind = "link_image" if self.sampled and kind == "image" and topic in IMAGE_TOPICS else kind
                 self.create_subscription(message_class(msgtype), full,
                                          lambda data, c=conn, t=topic, f=full, n=ns: self.write(c, t, data, f, n),
-                                         qos(kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+                                         qos(sub_kind), raw=True, event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         if self.tf:
             self._tf_setup(ts)
         self.get_logger().info(f"recording {len(subscribed)} topics to {bag}" + (" (+ /tf derived from the odometry)" if self.tf else ""))

@@ -85,6 +85,9 @@ class CameraNode(Node):
                               lambda v: 1 <= v <= 100, "in 1..100")
         self.compressed_format = d("compressed_format", "jpeg", "format of /camera/image_raw/compressed: jpeg or png",
                                    lambda v: v in COMPRESSED_FORMATS, " or ".join(COMPRESSED_FORMATS))
+        self.compressed_every = d("compressed_every", 1, "publish /camera/image_raw/compressed every Nth frame (run_graph "
+                                  "--hosts: the images for a ground station across a thin link, --ground-image-hz)",
+                                  lambda v: v >= 1, ">= 1")
         self.image_streams = declare_image_streams(self)  # (the start-up check's pairs: who takes which stream)
         kind = d("target", "hood", "what marks P on the car: hood (orange) or marker (an AprilTag 36h11 on the hood)",
                  lambda v: v in TARGET_KINDS, " or ".join(TARGET_KINDS))
@@ -213,7 +216,7 @@ class CameraNode(Node):
         if self.pub_img.get_subscription_count():
             self.pub_img.publish(encode_image(sec, nanosec, self.frame_id, self.cam.height, self.cam.width,
                                               self.encoding, self.cam.width * ch, pixels))
-        if self.pub_compressed.get_subscription_count():
+        if self.pub_compressed.get_subscription_count() and self.frames % self.compressed_every == 0:
             img = pixels.reshape(self.cam.height, self.cam.width, ch) if ch > 1 else pixels.reshape(self.cam.height, self.cam.width)
             fmt, payload = encode_compressed(img, self.encoding, self.compressed_format, self.jpeg_quality)
             self.pub_compressed.publish(encode_compressed_image(sec, nanosec, self.frame_id, fmt, payload))
