@@ -72,3 +72,37 @@ def test_hosts_flags_are_checked(tmp_path):
     assert rc == 2 and "onboard,ground" in err, err
     rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--hosts", "onboard,ground", "--link-outage", "5:2")
     assert rc == 2 and "needs --realtime" in err, err
+
+
+def realtime(tmp, name, *extra):
+    d = tmp / name
+    d.mkdir()
+    rc, out, err = run_graph(d, "--scenario", SHORT, "--duration", "20", "--realtime", "--hosts", "onboard,ground",
+                             "--summary-json", str(d / "m.json"), *extra)
+    return rc, json.loads((d / "m.json").read_text()) if (d / "m.json").exists() else None, out + err
+
+
+@needs_netns
+def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
+    """Realtime, 20 s: the link down for 3 s from t = 8 s, or capped at 20 mbit. The onboard loop keeps flying
+    (fov 1.0, pixel RMS and deadline misses within noise of the same run without the fault); the state topics
+    reach the ground's bag in full (reliable: the writers keep what the ground has not acknowledged and resend
+    it when the link is back); the images (best effort to the ground, 5 Hz) lose what the outage dropped, and the
+    bag's gaps say where."""
+    rc, base, log = realtime(tmp_path, "base")
+    assert rc == 0 and base["fov_fraction"] == 1.0, log
+    rc, out, log = realtime(tmp_path, "outage", "--link-outage", "8:3")
+    assert rc == 0, log
+    assert [e["event"] for e in out["link_events"]] == ["down", "up"] and 7.9 <= out["link_events"][0]["sim_t"] <= 8.6, out
+    assert out["fov_fraction"] == 1.0 and out["bag_complete"], out
+    assert out["pixel_rms_px"] <= base["pixel_rms_px"] + 1.0, (out["pixel_rms_px"], base["pixel_rms_px"])
+    assert out["deadline_misses"] <= base["deadline_misses"] + 100, (out["deadline_misses"], base["deadline_misses"])
+    gaps = out["bag_gaps"].get("/camera/image_raw/compressed", [])
+    assert any(a <= 9.0 and b >= 10.5 for a, b in gaps), out["bag_gaps"]  # the images of the outage: gone, and said
+    assert set(out["bag_gaps"]) <= {"/camera/image_raw/compressed"}, out["bag_gaps"]
+    got, sent = out["link_images_received"]["/camera/image_raw/compressed"]
+    assert sent - 20 <= got < sent, (got, sent)  # ~15 images of 3 s at 5 Hz lost, the rest there
+    rc, thin, log = realtime(tmp_path, "thin", "--link-rate", "20mbit")
+    assert rc == 0 and thin["fov_fraction"] == 1.0 and thin["bag_complete"] and not thin["bag_gaps"], log
+    assert thin["pixel_rms_px"] <= base["pixel_rms_px"] + 1.0 and thin["deadline_misses"] <= base["deadline_misses"] + 100, thin
+    assert thin["link_bytes"]["ground"]["rx"] / 20.0 < 20e6 / 8, thin["link_bytes"]  # under the cap, on average
