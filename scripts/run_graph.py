@@ -12,7 +12,8 @@ recorder in its own; --processes for the other layouts) -- run the scenario in l
 Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments (also a
 parameter a node refused: named, e.g. --param ibvs.k1=-3);
 4 the bag is incomplete (a topic recorded fewer messages than its publisher reports having sent,
-named with the shortfall); 128 + N stopped by signal N.
+named with the shortfall); 5 a command intrusion (an unexpected publisher of /controller/command, whose
+commands the plant refused: named); 128 + N stopped by signal N.
 """
 import argparse
 import datetime
@@ -169,6 +170,7 @@ def build_parser():
 
 
 EXIT_INCOMPLETE_BAG = 4
+EXIT_INTRUSION = 5  # an unexpected publisher of /controller/command (its commands refused): the flight ran, the run says so
 EXIT_BAD_PARAMETER = 2  # what a node exits with when it refuses a parameter (ros_common.run_nodes)
 START_ATTEMPTS = 3
 START_TIMEOUT_S = 30.0
@@ -700,8 +702,15 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
         metrics["link_bytes"] = {h: {"tx": tx, "rx": rx} for h, (tx, rx) in link.bytes.items()}
         metrics["link_events"] = link.log
         metrics["bag_gaps"] = stamp_gaps(bag, min_gap_s=0.25)
+    intrusions = (plant_summary or {}).get("command_intrusions") or []
+    metrics["command_intrusions"] = intrusions
+    metrics["refused_commands"] = (plant_summary or {}).get("refused_commands", 0)
     print(format_summary(metrics, sc.targets))
     report_end(args, bag, shortfall, metrics)
+    for i in intrusions:  # the plant's command guard (flatservo_sim.command_guard): refused, and said here
+        print(f"run_graph.py: INTRUSION: node '{i['namespace'].rstrip('/')}/{i['node']}' (GID {i['gid']}) published on "
+              f"/controller/command from step {i['first_seen_step']}; the plant refused {metrics['refused_commands']} "
+              "command(s) not from its own controller", file=sys.stderr)
     if args.plots:
         from flatservo_sim.plots import write_figures
 
@@ -716,6 +725,8 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
             print(f"run_graph.py: error: {exc}", file=sys.stderr)
             return 1
         print(f"video: {r['file']} ({r['frames']} frames, {r['codec']})")
+    if intrusions:
+        return EXIT_INTRUSION
     return EXIT_INCOMPLETE_BAG if shortfall else 0
 
 

@@ -106,3 +106,34 @@ def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
     assert rc == 0 and thin["fov_fraction"] == 1.0 and thin["bag_complete"] and not thin["bag_gaps"], log
     assert thin["pixel_rms_px"] <= base["pixel_rms_px"] + 1.0 and thin["deadline_misses"] <= base["deadline_misses"] + 100, thin
     assert thin["link_bytes"]["ground"]["rx"] / 20.0 < 20e6 / 8, thin["link_bytes"]  # under the cap, on average
+
+
+@needs_netns
+def test_a_rogue_commander_on_the_ground_is_refused_and_reported(tmp_path):
+    """A node on the ground host publishes thrust-cut commands stamped like the vehicle's own, from t ~ 2 s. The
+    plant sees a writer of /controller/command that was not there at the start (an intrusion: ERROR, counted),
+    refuses every sample that does not continue its controller's sequence, and flies on; run_graph names the
+    intruder and exits 5."""
+    import sys
+    from pathlib import Path
+
+    from flatservo_common.netns import TwoHosts
+    from flatservo_common.ros_common import ros_env
+
+    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "25", "--hosts", "onboard,ground",
+                  "--summary-json", str(tmp_path / "m.json"), wait=False)
+    until(p, lambda: plant_phase(tmp_path).get("phase") == "running", 120, "the two-host graph stepping")
+    domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
+    hosts = TwoHosts(domain)
+    rogue = subprocess.Popen(hosts.prefix("ground") + [sys.executable, str(Path(__file__).with_name("rogue_commander.py")), "120"],
+                             env=hosts.env("ground", ros_env(domain)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out, err = p.communicate(timeout=600)
+    rogue.terminate()
+    r_out, r_err = rogue.communicate(timeout=60)
+    sent = int(r_out.split()[-1]) if "rogue sent" in r_out else 0
+    assert sent > 100, r_out + r_err
+    assert p.returncode == 5 and "INTRUSION" in err and "/rogue'" in err, out + err
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert [i["node"] for i in m["command_intrusions"]] == ["rogue"], m["command_intrusions"]
+    assert m["refused_commands"] >= sent * 0.9, (m["refused_commands"], sent)
+    assert m["fov_fraction"] == 1.0 and m["min_altitude_m"] >= 4.5, m  # no thrust cut was applied

@@ -34,6 +34,7 @@ from flatservo_common.wire import command_from_vectors
 from rclpy.node import Node
 
 from .car import Car
+from .command_guard import CommandGuard
 from .quadrotor import Quadrotor, QuadrotorParams
 
 EXIT_STALL = 3
@@ -62,7 +63,8 @@ class _Vehicle:
         self.pub_traffic = publisher(node, TRAFFIC, ns)
         self._traffic_cdr = PoseArrayCodec(frames.WORLD)
         # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
-        self.sub_cmd = subscription(node, COMMAND, lambda data: on_command(self, data), raw=True, namespace=ns)
+        self.sub_cmd = subscription(node, COMMAND, lambda data, info: on_command(self, data, info), raw=True, namespace=ns)
+        self.guard = CommandGuard()  # who may command this vehicle (command_guard.py)
         prefix = node.get_namespace() if ns is None else ns
         self._quad_cdr = OdometryCodec(frames.WORLD, frames.named(frames.QUAD_BASE, prefix))
         self._car_cdr = OdometryCodec(frames.WORLD, frames.named(frames.CAR_BASE, prefix))
@@ -197,6 +199,24 @@ class PlantNode(Node):
             raise SystemExit(EXIT_STALL)
         return False
 
+    def command_writers(self, vehicle):
+        """(gid, node, namespace) of every writer of the vehicle's /controller/command (the graph's publisher list)."""
+        topic = vehicle.sub_cmd.topic_name
+        return [(".".join(f"{b:02x}" for b in p.endpoint_gid), p.node_name, p.node_namespace)
+                for p in self.get_publishers_info_by_topic(topic)]
+
+    def watch_commands(self):
+        """A writer of /controller/command that was not there at the start: an intrusion (logged, counted, reported)."""
+        for v in self.vehicles:
+            for intr in v.guard.watch(self.command_writers(v), self.k):
+                self.get_logger().error(f"INTRUSION: an unexpected publisher of {v.sub_cmd.topic_name}: node "
+                                        f"'{intr['namespace'].rstrip('/')}/{intr['node']}' (GID {intr['gid']}); its commands are "
+                                        "refused, the vehicle flies on its own controller")
+        intrusions = [i for v in self.vehicles for i in v.guard.intrusions.values()]
+        refused = sum(v.guard.refused for v in self.vehicles)
+        if intrusions or refused:
+            self.status.update(intrusions=intrusions, refused_commands=refused)
+
     def t_ns(self, k):
         return step_stamp_ns(k, self.control_rate)
 
@@ -217,15 +237,19 @@ class PlantNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: sim time and steps; realtime: deadline misses and overruns (WARN for a period after one)."""
-        from flatservo_common.ros_common import OK, WARN, Growth
+        from flatservo_common.ros_common import ERROR, OK, WARN, Growth
 
         late = Growth()
 
         def stepping():
             vals = {"step": self.k, "t_s": self.k / self.control_rate, "pacing": self.pacing, "deadline_misses": self.misses,
-                    "overruns": self.overruns, "rejected_commands": self.rejected}
+                    "overruns": self.overruns, "rejected_commands": self.rejected,
+                    "refused_commands": sum(v.guard.refused for v in self.vehicles),
+                    "command_intrusions": sum(len(v.guard.intrusions) for v in self.vehicles)}
             for v in self.vehicles:  # the fraction of steps a rotor was at its limit (eq. 2)
                 vals["rotor_saturation" + (f" {v.ns}" if v.ns else "")] = v.quad.sat.fraction
+            if vals["command_intrusions"]:
+                return ERROR, "command intrusion: an unexpected publisher of /controller/command", vals
             if late(self.misses + self.overruns, self.readiness.diagnostics.period_due()):
                 return WARN, "missing control deadlines", vals
             return OK, f"{self.pacing}, t = {self.k / self.control_rate:.2f} s", vals
@@ -246,14 +270,17 @@ class PlantNode(Node):
             elif self.matched_at is None and not go:
                 self.matched_at = time.monotonic()
             elif go:
+                from rclpy.clock import Clock as RosClock
+                from rclpy.clock import ClockType
+
+                for v in self.vehicles:  # the command writers matched at the start: this graph's controller(s)
+                    v.guard.trust(self.command_writers(v))
+                self.create_timer(0.5, self.watch_commands, clock=RosClock(clock_type=ClockType.STEADY_TIME))
                 self.started = True
                 self.started_at = time.monotonic()
                 self.get_logger().info("subscribers matched: starting")
                 self.status.update("running", t=0.0, steps=self.n_steps)
                 if self.pacing == "realtime":
-                    from rclpy.clock import Clock as RosClock
-                    from rclpy.clock import ClockType
-
                     self.t0 = time.monotonic()
                     self.create_timer(1.0 / self.control_rate, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
                 self.publish_step()
@@ -265,8 +292,12 @@ class PlantNode(Node):
             self.status.update("failed", reason="stalled", detail=why)
             raise SystemExit(EXIT_STALL)
 
-    def on_command(self, vehicle, data):
+    def on_command(self, vehicle, data, info=None):
         if self.finished:
+            return
+        if self.started and not vehicle.guard.accept((info or {}).get("publication_sequence_number")):
+            self.get_logger().error(f"command refused: not from this vehicle's controller ({vehicle.guard.refused} so far)",
+                                    throttle_duration_sec=2.0)
             return
         try:
             t, lin, ang = decode_accel_stamped(data)
@@ -318,6 +349,10 @@ class PlantNode(Node):
             wall = time.monotonic() - self.started_at
             summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
                        "rotor_saturation": max(v.quad.sat.fraction for v in self.vehicles), "steps": self.n_steps}
+            self.watch_commands()
+            intrusions = [i for v in self.vehicles for i in v.guard.intrusions.values()]
+            if intrusions or any(v.guard.refused for v in self.vehicles):
+                summary.update(command_intrusions=intrusions, refused_commands=sum(v.guard.refused for v in self.vehicles))
             if self.namespaces:
                 summary["rotor_saturation_per_vehicle"] = {v.ns: v.quad.sat.fraction for v in self.vehicles}
             if self.pacing == "realtime":
