@@ -11,7 +11,8 @@ transport (image latency between two processes, flatservo's transport defaults o
 graph (the full node graph: lockstep, lockstep with a 40 ms image latency, --realtime; ~10 min),
 startup (30 graph starts), profile (py-spy on each process of a running graph), sweep (200 runs on
 this machine's cores), video (bag.py video on the default mission), tests (the suite on a fresh
-clone: counts and times).
+clone: counts and times), hosts (onboard and ground on two network namespaces: one host, two hosts, a link
+outage, a 20 mbit link; root; ~6 min).
 """
 import argparse
 import json
@@ -200,6 +201,43 @@ def suite_graph(args):
                "realtime_fov_fraction": rt["fov_fraction"], "platform_jitter": jitter,
                "lockstep_plant": lock["plant_done"], "hold_max_s": HOLD_MAX_S, "compression": COMPRESSION}
     return figures
+
+
+HOSTS_S = 60
+
+
+def suite_hosts(args):
+    """Onboard and ground on two hosts (run_graph --hosts onboard,ground, root), realtime, paper-4.2 for HOSTS_S s:
+    one host, two hosts, two hosts with the link down 10 s from t = 20 s, two hosts on a 20 mbit link. Per run: the
+    onboard loop's deadline misses and pixel RMS, the ground bag's completeness per topic (received of sent; the
+    images best effort at 5 Hz), the gaps, and the bytes per second over the link."""
+    import subprocess
+    import tempfile
+
+    runs = (("one host", ()), ("two hosts", ("--hosts", "onboard,ground")),
+            ("two hosts, link down 10 s at t = 20 s", ("--hosts", "onboard,ground", "--link-outage", "20:10")),
+            ("two hosts, 20 mbit link", ("--hosts", "onboard,ground", "--link-rate", "20mbit")))
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, extra in runs:
+            d = Path(tmp) / str(len(out))
+            summary = d / "m.json"
+            r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", "paper-4.2", "--duration",
+                                str(HOSTS_S), "--realtime", "--quiet", "--record", str(d / "bag"), "--summary-json", str(summary),
+                                *extra], capture_output=True, text=True)
+            if not summary.exists():
+                raise SystemExit(f"run_graph {' '.join(extra)} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+            m = json.loads(summary.read_text())
+            row = {"exit": r.returncode, "deadline_misses": m.get("deadline_misses"), "steps": m.get("steps"),
+                   "pixel_rms_px": m.get("pixel_rms_px"), "fov_fraction": m.get("fov_fraction"),
+                   "bag_complete": m.get("bag_complete"), "topic_counts": m.get("topic_counts"),
+                   "link_images_received": m.get("link_images_received"), "bag_gaps": m.get("bag_gaps"),
+                   "link_events": m.get("link_events"),
+                   "link_bytes_per_s": ({h: round(v["rx"] / HOSTS_S) for h, v in m["link_bytes"].items()}
+                                        if m.get("link_bytes") else None)}
+            out[label] = row
+            print(f"  {label}: {row}", flush=True)
+    return {"duration_s": HOSTS_S, "runs": out}
 
 
 def suite_startup(args):
@@ -430,10 +468,10 @@ def suite_tests(args):
 
 SUITES = {"tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup,
           "profile": suite_profile, "core": suite_core, "vision": suite_vision, "transport": suite_transport,
-          "graph": suite_graph}
+          "graph": suite_graph, "hosts": suite_hosts}
 
 
-TIMED = {"core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests"}
+TIMED = {"core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests", "hosts"}
 """Suites whose figures are timings: their record carries the machine's speed, taken before (and for
 graph, around) the measurement."""
 

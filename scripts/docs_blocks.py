@@ -892,3 +892,39 @@ def sweep_lookalikes(R):
             + f"\n\nIssue 24's target (≥ 200 runs, `wrong_target_frames` = 0 in every one): {clean} of {len(rows)}: {met(ok)}.\n\n"
             "![success rate and pixel RMS vs the look-alikes' speed factor](sweeps/lookalikes/by_traffic_speed.png)\n"
             + provenance(rec))
+
+
+@block("bench-hosts", BENCH)
+def bench_hosts(R):
+    r = R["bench-hosts"]
+    f = r["figures"]
+    body = []
+    for label, x in f["runs"].items():
+        imgs = x.get("link_images_received") or {}
+        img = next(iter(imgs.values()), None)
+        bps = x.get("link_bytes_per_s") or {}
+        gaps = x.get("bag_gaps") or {}
+        body.append((label, fmt(x["deadline_misses"]), f"{100 * x['deadline_misses'] / x['steps']:.2f} %" if x.get("steps") else "-",
+                     fmt(x["pixel_rms_px"]), fmt(x["fov_fraction"]), fmt(x["bag_complete"]),
+                     f"{img[0]} of {img[1]}" if img else "-",
+                     "; ".join(f"{t} {a:g}–{b:g} s" for t, g in gaps.items() for a, b in g) or "none",
+                     f"{bps['ground'] / 1e6:.2f}" if bps else "-"))
+    return (f"paper-4.2, realtime, {f['duration_s']} s per run (`run_graph.py --realtime [--hosts onboard,ground ...]`); the "
+            "ground's bag: every state topic checked against what its publisher sent (complete: yes/no), the images "
+            "best effort to the ground at 5 Hz (received of sent), and the gaps in its stamps:\n\n"
+            + table(("run", "deadline misses", "of the steps", "px RMS", "fov", "ground bag complete", "images to the ground",
+                     "gaps in the ground's bag", "link MB/s to the ground"), body) + provenance(r))
+
+
+@block("readme-hosts", "README.md")
+def readme_hosts(R):
+    r = R["bench-hosts"]
+    runs = r["figures"]["runs"]
+    parts = []
+    for label, x in runs.items():
+        img = next(iter((x.get("link_images_received") or {}).values()), None)
+        bps = (x.get("link_bytes_per_s") or {}).get("ground")
+        parts.append(f"{label}: {x['deadline_misses']} deadline misses of {x['steps']} steps, {fmt(x['pixel_rms_px'])} px RMS, fov "
+                     f"{fmt(x['fov_fraction'])}" + (f", ground bag complete {fmt(x['bag_complete'])}" if bps else "")
+                     + (f", {img[0]} of {img[1]} images" if img else "") + (f", {bps / 1e6:.2f} MB/s over the link" if bps else ""))
+    return "- " + "\n- ".join(parts) + "\n" + provenance(r)
