@@ -867,7 +867,8 @@ def results_lookalikes_graph(R):
              for x in graph)
     return (table(("run",) + _ID_COLS, body)
             + f"\nIssue 24's target through the graph (two scenarios: no frame on a look-alike, fov 1.0, the bag complete): "
-            f"{met(ok)}.\n\nA frame of the convoy's video (`{r['figures']['frame_command']}`), at the first lane change: the "
+            f"{met(ok)}.\n\nA frame of the convoy's video (`{r['figures']['frame_command'].partition(' (')[0]}`, the middle "
+            "frame), at the first lane change: the "
             "camera view with the detection (green) among the three identical hoods, the map with the look-alikes in grey.\n\n"
             f"![convoy: a video frame]({r['figures']['frame'].replace('docs/', '')})\n" + provenance(r))
 
@@ -888,7 +889,7 @@ def sweep_lookalikes(R):
     axes = ", ".join(f"{k} {v['uniform'][0]:g}..{v['uniform'][1]:g}" if "uniform" in v else f"{k} {v}" for k, v in spec["axes"].items())
     return (f"{_cmd_line(rec)}: {len(rows)} runs, {'rendered images and the detector' if spec.get('render') else 'exact projection'}, "
             f"each with its own seed and uniform samples of {axes}. Success (all criteria): {rate_text(summarise(rows))} "
-            "(Wilson 95 %).\n" + "\n".join(identity_table(rows, _Spec)[1:])
+            "(Wilson 95 %).\n\n" + "\n".join(identity_table(rows, _Spec)[3:])
             + f"\n\nIssue 24's target (≥ 200 runs, `wrong_target_frames` = 0 in every one): {clean} of {len(rows)}: {met(ok)}.\n\n"
             "![success rate and pixel RMS vs the look-alikes' speed factor](sweeps/lookalikes/by_traffic_speed.png)\n"
             + provenance(rec))
