@@ -851,7 +851,22 @@ def results_lookalikes(R):
             f"The rivals took a look-alike in {len(beaten)} of {len(LOOKALIKE_NAMES)} scenarios ({', '.join(beaten) or 'none'}); "
             "the lock in none.\n\n"
             f"![crossing: the answered point vs the true image points]({r['figures']['figure'].replace('docs/', '')})\n"
-            + provenance(r))
+            + _lock_limits(r["figures"].get("limits") or []) + provenance(r))
+
+
+def _lock_limits(limits) -> str:
+    if not limits:
+        return ""
+    body = [(x["scenario"], fmt(x["duration_s"]), fmt(x["metrics"]["fov_fraction"]), fmt(x["metrics"]["pixel_rms_px"]),
+             fmt(x["metrics"]["losses"]), ", ".join(f"{k} {v}" for k, v in x["lock_counts"].items() if v)) for x in limits]
+    return ("\n**What the lock cannot follow yet** — single-car scenarios of the library with the lock forced on (rendered; "
+            "run_graph and the simulator use it only with `traffic:`, the detector node's default is the one-car detector):\n\n"
+            + table(("scenario", "duration [s]", "fov", "px RMS", "losses", "lock frames"), body)
+            + "\nIts constant-velocity gate (3.5 σ of about 1 px) does not follow an image point whose velocity jumps — "
+            "eq. 38's step start moves the hood 10 px a frame at once — nor re-locks after a long occlusion where the "
+            "target reappears outside its capped gate (12 px σ); it then coasts for good, as designed, never taking a "
+            "blob outside the gate. A gate that grows with the manoeuvre (an IMM of the image motion) or one in the "
+            "world frame from the ibvs node's target estimate would lift this; not built.\n")
 
 
 LOOKALIKE_NAMES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")

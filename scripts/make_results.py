@@ -383,10 +383,29 @@ def section_lookalikes():
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)
     axes[0].set_title("crossing (rendered images): the point each selector answers, against the true image points")
     axes[1].set_xlabel("t [s]")
+    # what the lock cannot follow yet: single-car scenarios with the lock forced on (rendered)
+    limits = []
+    for name, dur in (("paper-4.2", 60.0), ("occlusion", None), ("u-turns", None)):
+        from flatservo_common.scenario import load_scenario
+        from flatservo_control.ibvs import desired_px
+        from flatservo_sim.evaluation import evaluate
+        from flatservo_sim.simulator import SimConfig, run
+        from flatservo_vision.identity import TargetLock
+        from flatservo_vision.pipeline import RenderedMeasurement
+
+        sc = load_scenario(name)
+        cfg = SimConfig(duration=dur)
+        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, occluders=sc.occluders, lock=TargetLock(),
+                                             acquire_at=desired_px(cfg.camera))
+        log = run(sc, cfg)
+        m = evaluate(log.frames, log.ticks, log.meta)
+        limits.append({"scenario": name, "duration_s": log.meta["duration_s"], "lock_counts": dict(cfg.measure_fn.lock.counts),
+                       "metrics": {k: m.get(k) for k in ("fov_fraction", "pixel_rms_px", "losses", "visible_fraction")}})
+        print(f"  lock forced on {name}: {limits[-1]}", flush=True)
     CROSSING_FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(CROSSING_FIGURE, dpi=90)
     plt.close(fig)
-    return {"rows": rows, "figure": str(CROSSING_FIGURE.relative_to(ROOT))}
+    return {"rows": rows, "figure": str(CROSSING_FIGURE.relative_to(ROOT)), "limits": limits}
 
 
 LOOKALIKES_GRAPH = ("bridge-swap", "convoy")

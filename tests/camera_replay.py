@@ -36,10 +36,14 @@ def main():
     pub_img = node.create_publisher(Image, "/camera/image_raw", qos("image"))
     pub_info = node.create_publisher(CameraInfo, "/camera/camera_info", qos("image"))
     end = time.monotonic() + timeout
-    # the graph's detector (images) and detector + ibvs (camera_info) matched: nothing sent is lost
-    while not (pub_img.get_subscription_count() >= 1 and pub_info.get_subscription_count() >= 2):
+    # the graph's detector (images) and detector, ibvs and recorder (camera_info) matched: nothing sent is lost
+    # (volatile QoS: a reader that matches later never gets what was sent before -- the ibvs node's start-up check
+    # does not wait for an outside camera, so this waits for it; seen in CI: 2 of 3 matched, the ibvs node missed
+    # every camera_info and published no reference)
+    while not (pub_img.get_subscription_count() >= 1 and pub_info.get_subscription_count() >= 3):
         if time.monotonic() > end:
-            raise SystemExit(f"the graph's detector and ibvs node did not match within {timeout:g} s")
+            raise SystemExit(f"the graph's detector, ibvs node and recorder did not match within {timeout:g} s "
+                             f"(images {pub_img.get_subscription_count()}/1, camera_info {pub_info.get_subscription_count()}/3)")
         rclpy.spin_once(node, timeout_sec=0.1)
     by_stamp = {header_stamp_ns(m): m for m in infos}
     sent = []

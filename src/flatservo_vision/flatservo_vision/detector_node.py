@@ -52,7 +52,7 @@ class DetectorNode(Node):
         mid = declare(self, "marker_id", 0, f"marker target: the AprilTag 36h11 id to follow (0..{MARKER_ID_MAX}; others ignored)",
                       lambda v: 0 <= v <= MARKER_ID_MAX, f"in 0..{MARKER_ID_MAX}")
         modes = ("single",) + IDENTITY_MODES
-        ident = declare(self, "identity", "lock",
+        ident = declare(self, "identity", "single",
                         "hood target: single (one car: the largest blob, PARTIAL at the image edge), lock (keep the identity "
                         "of the car locked onto among look-alikes: flatservo_vision.identity.TargetLock), or the rivals "
                         "nearest / largest", lambda v: v in modes, " or ".join(modes))
