@@ -6,7 +6,7 @@ from __future__ import annotations
 
 def camera_scenario_params(sc) -> dict:
     """What the camera node needs of the scenario: occluders, camera faults and a marker target (its parameters)."""
-    out = {}
+    out = {"traffic_cars": len(sc.traffic)} if sc.traffic else {}
     if sc.target.kind == "marker":
         out.update(target="marker", marker_id=int(sc.target.marker_id), marker_size_m=float(sc.target.size_m))
         if sc.traffic:

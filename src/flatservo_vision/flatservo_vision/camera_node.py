@@ -95,6 +95,8 @@ class CameraNode(Node):
                 f"in 0..{MARKER_ID_MAX}")
         msize = d("marker_size_m", TargetSpec.size_m, "marker target: the tag's side [m] (its black square)",
                   lambda v: 0.1 <= v <= MARKER_SIZE_MAX_M, f"in [0.1, {MARKER_SIZE_MAX_M}]")
+        self.traffic_cars = d("traffic_cars", 0, "look-alike cars on /traffic/poses: 0 = none (a frame never waits for "
+                              "/traffic/poses), N = each frame waits for the poses of its stamp", lambda v: v >= 0, ">= 0")
         tids = declare_double_array(self, "traffic_marker_ids", "marker target: the tag id each look-alike car carries "
                                     "(in /traffic/poses order; [] = the target's id + 1 + i)")
         try:
@@ -161,7 +163,8 @@ class CameraNode(Node):
 
     def _poses_in(self, t) -> bool:
         """The car pose and the traffic stamped t (or later) are in."""
-        return bool(self.car_stamps) and self.car_stamps[-1] >= t and bool(self.traffic_stamps) and self.traffic_stamps[-1] >= t
+        return (bool(self.car_stamps) and self.car_stamps[-1] >= t
+                and (not self.traffic_cars or (bool(self.traffic_stamps) and self.traffic_stamps[-1] >= t)))
 
     def _flush(self):
         while self.pending and self._poses_in(self.pending[0][0]):
@@ -202,7 +205,7 @@ class CameraNode(Node):
         try:
             _, qp, qo, _, _ = decode_odometry(raw)
             _, cp, co, _, _ = decode_odometry(self.car_raw[i])
-            _, others = decode_pose_array(self.traffic_raw[j])
+            _, others = decode_pose_array(self.traffic_raw[j]) if self.traffic_cars and j >= 0 else (None, [])
         except CdrError as exc:
             self.rejected += 1
             self.get_logger().warn(f"odometry rejected: {exc}", throttle_duration_sec=2.0)
