@@ -895,16 +895,12 @@ def sweep_lookalikes(R):
     rec = R["sweep-lookalikes"]
     rows = rec["figures"]["rows"]
     spec = rec["figures"]["spec"]
-
-    class _Spec:
-        scenarios, controllers = spec["scenarios"], spec["controllers"]
-
     clean = sum(1 for r in rows if r.get("wrong_target_frames") == 0)
     ok = len(rows) >= 200 and clean == len(rows)
     axes = ", ".join(f"{k} {v['uniform'][0]:g}..{v['uniform'][1]:g}" if "uniform" in v else f"{k} {v}" for k, v in spec["axes"].items())
     return (f"{_cmd_line(rec)}: {len(rows)} runs, {'rendered images and the detector' if spec.get('render') else 'exact projection'}, "
             f"each with its own seed and uniform samples of {axes}. Success (all criteria): {rate_text(summarise(rows))} "
-            "(Wilson 95 %).\n\n" + "\n".join(identity_table(rows, _Spec)[3:])
+            "(Wilson 95 %).\n\n" + "\n".join(identity_table(rows, spec["scenarios"], spec["controllers"])[3:])
             + f"\n\nIssue 24's target (≥ 200 runs, `wrong_target_frames` = 0 in every one): {clean} of {len(rows)}: {met(ok)}.\n\n"
             "![success rate and pixel RMS vs the look-alikes' speed factor](sweeps/lookalikes/by_traffic_speed.png)\n"
             + provenance(rec))

@@ -384,15 +384,15 @@ def section_lookalikes():
     axes[0].set_title("crossing (rendered images): the point each selector answers, against the true image points")
     axes[1].set_xlabel("t [s]")
     # what the lock cannot follow yet: single-car scenarios with the lock forced on (rendered)
+    from flatservo_common.scenario import load_scenario
+    from flatservo_control.ibvs import desired_px
+    from flatservo_sim.evaluation import evaluate
+    from flatservo_sim.simulator import SimConfig, run
+    from flatservo_vision.identity import TargetLock
+    from flatservo_vision.pipeline import RenderedMeasurement
+
     limits = []
     for name, dur in (("paper-4.2", 60.0), ("occlusion", None), ("u-turns", None)):
-        from flatservo_common.scenario import load_scenario
-        from flatservo_control.ibvs import desired_px
-        from flatservo_sim.evaluation import evaluate
-        from flatservo_sim.simulator import SimConfig, run
-        from flatservo_vision.identity import TargetLock
-        from flatservo_vision.pipeline import RenderedMeasurement
-
         sc = load_scenario(name)
         cfg = SimConfig(duration=dur)
         cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, occluders=sc.occluders, lock=TargetLock(),

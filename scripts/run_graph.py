@@ -558,6 +558,11 @@ class LinkFaults:
         self.down_until = None
         self.bytes0 = hosts.counters() if hosts else None
 
+    @property
+    def active(self) -> bool:
+        """An outage to start or to end: the main loop looks at the sim time every 0.1 s."""
+        return self.hosts is not None and bool(self.pending or self.down_until is not None)
+
     def tick(self, sim_t):
         if self.hosts is None or sim_t is None:
             return
@@ -601,7 +606,7 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
     silent_s = 2 * args.step_timeout + 5.0
     try:
         while True:
-            graph.wait_any(0.1 if link is not None and link.hosts is not None else PROGRESS_PERIOD_S, wake_r)
+            graph.wait_any(0.1 if link is not None and link.active else PROGRESS_PERIOD_S, wake_r)
             states = graph.poll()
             if link is not None:
                 pr = graph.progress()

@@ -93,6 +93,10 @@ class TargetSpec:
             raise ValueError(f"marker size_m must be in [0.1, {MARKER_SIZE_MAX_M}] m (it lies on the 1.0 m hood with its "
                              f"quiet zone), got {self.size_m!r}")
 
+    def look_alike_id(self, i: int) -> int:
+        """The tag of look-alike car i (a marker target's twins carry other tags): the target's id + 1 + i, mod 587."""
+        return (self.marker_id + 1 + int(i)) % (MARKER_ID_MAX + 1)
+
     def area_m2(self, geom: "CarGeometry") -> float:
         """The area [m^2] whose image the detector reports as its blob area: the hood's, or the tag's square."""
         return geom.hood_area if self.kind == "hood" else self.size_m ** 2

@@ -96,10 +96,8 @@ class Scenario:
     traffic: tuple = ()                                         # TrafficCar: look-alike cars (identity lock)
 
     def traffic_marker_ids(self) -> tuple:
-        """With a marker target: the tag id each look-alike carries (the target's id + 1 + i, mod 587)."""
-        from .car_model import MARKER_ID_MAX
-
-        return tuple((self.target.marker_id + 1 + i) % (MARKER_ID_MAX + 1) for i in range(len(self.traffic)))
+        """With a marker target: the tag id each look-alike carries (TargetSpec.look_alike_id)."""
+        return tuple(self.target.look_alike_id(i) for i in range(len(self.traffic)))
 
     def camera_params(self) -> dict:
         """The scenario's camera (width, height, fx, fy, cx, cy [px], rate [Hz]); {} = the defaults

@@ -19,6 +19,7 @@ from flatservo_vision.camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
 from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, VISION_STATUS, canonical, namespace_of
 from flatservo_common.occlusion import Occluder
+from flatservo_common.ros_conv import planar_poses
 from flatservo_common.rotations import euler_from_quaternion
 
 from flatservo_common.kinematics import odometry_to_state
@@ -70,9 +71,7 @@ def _collect(reader, bag, namespace=None):
             a = m.accel
             cmd[stamp] = command_from_accel(a)
         elif topic == TRAFFIC:
-            traffic[stamp] = [(p.position.x, p.position.y,
-                               euler_from_quaternion(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)[2])
-                              for p in m.poses]
+            traffic[stamp] = planar_poses(m)
         elif topic == VISION_STATUS:
             for st in m.status:
                 for kv in st.values:

@@ -28,7 +28,7 @@ from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
 from flatservo_common.occlusion import hidden
-from flatservo_vision.identity import STATUS_CODES
+from flatservo_vision.identity import STATUS_CODES, Candidate
 
 from .car import Car, CarGeometry
 from .quadrotor import Quadrotor, QuadrotorParams
@@ -96,8 +96,6 @@ def projected_candidate(camera: PinholeCamera, geom: CarGeometry, area_m2: float
     """The projection-only model's blob of a car whose P is visible at (u, v) from `depth` [m]: the hood's image
     under the gimbal's similarity (area area_m2 (f/Z)^2, length and width the hood's times f/Z), as
     identity.Candidate."""
-    from flatservo_vision.identity import Candidate
-
     k = math.sqrt(camera.fx * camera.fy) / depth
     a, b = geom.hood_end - geom.hood_start, geom.hood_width
     return Candidate(u, v, area_m2 * k * k, max(a, b) * k, min(a, b) * k)

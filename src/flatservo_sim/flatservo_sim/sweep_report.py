@@ -97,7 +97,7 @@ def summarise(rows):
             "tilt_p90": pct(tilt[np.isfinite(tilt)], 90) if tilt.size else math.nan}
 
 
-def identity_table(rows, spec) -> list[str]:
+def identity_table(rows, scenarios, controllers) -> list[str]:
     """Look-alike traffic (evaluation.identity_metrics): per scenario, the runs that never measured a look-alike
     (wrong_target_frames = 0) with the Wilson interval, identity switches, and the loss / re-acquisition figures."""
     out = ["", "## Identity among look-alike cars", "",
@@ -107,8 +107,8 @@ def identity_table(rows, spec) -> list[str]:
            "| scenario | controller | runs | on the target throughout [Wilson 95 %] | wrong frames (all runs) | id switches "
            "| holding s p90 / max | coasting s p90 / max | losses | re-acquisition s max |",
            "|---|---|---|---|---|---|---|---|---|---|"]
-    for sc in spec.scenarios:
-        for c in spec.controllers:
+    for sc in scenarios:
+        for c in controllers:
             sel = [r for r in rows if r["scenario"] == sc and r["controller"] == c and r.get("status") == "ok"]
             if not sel:
                 continue
@@ -181,7 +181,7 @@ def write_report(rows, spec, out_dir, command: str) -> list[Path]:
             lines.append(f"| {sc} | {c} | {s['runs']} | {rate_text(s)} | {s['failed']} | {_fmt(s['px_p50'])} | "
                          f"{_fmt(s['px_p90'])} | {_fmt(s['px_max'])} | {_fmt(s['fov_mean'])} | {_fmt(s['tilt_p90'])} |")
     if any("wrong_target_frames" in r for r in rows):
-        lines += identity_table(rows, spec)
+        lines += identity_table(rows, spec.scenarios, spec.controllers)
     grid_axes = [n for n in axes if "values" in spec.axes[n]]
     cells = {}
     for r in rows:

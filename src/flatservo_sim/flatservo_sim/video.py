@@ -25,6 +25,7 @@ from flatservo_common.graph_table import (
     CAR_ODOM, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, canonical, namespace_of,
 )
 from flatservo_common.image_cdr import CdrError, header_stamp_ns
+from flatservo_common.ros_conv import planar_poses
 from flatservo_common.rotations import euler_from_quaternion
 
 CODECS = {".webm": "VP90", ".mp4": "mp4v", ".avi": "MJPG"}
@@ -82,9 +83,7 @@ class _Run:
             self.last_c = t
 
     def on_traffic(self, m, t):
-        self.traffic = [(p.position.x, p.position.y,
-                         euler_from_quaternion(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)[2])
-                        for p in m.poses]
+        self.traffic = planar_poses(m)
 
     def on_target(self, m, t):
         if math.isfinite(m.point.x) and math.isfinite(m.point.y):

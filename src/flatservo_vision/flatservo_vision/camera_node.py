@@ -41,6 +41,7 @@ from flatservo_common.ros_common import (
     positive, run_node,
 )
 from flatservo_common.ros_conv import pose_from_odometry_tuples
+from flatservo_common.rotations import euler_from_quaternion
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo
@@ -212,8 +213,8 @@ class CameraNode(Node):
             return
         x, y, _, yaw = pose_from_odometry_tuples(cp, co)
         ch = BYTES_PER_PIXEL[self.encoding]
-        traffic = [pose_from_odometry_tuples(o[:3], o[3:]) for o in others]
-        pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw), [(a, b, c) for a, b, _, c in traffic])
+        traffic = [(o[0], o[1], euler_from_quaternion(*o[3:])[2]) for o in others]  # (x_v, y_v, theta_v) each
+        pixels = self.renderer.render(pose_from_odometry_tuples(qp, qo), (x, y, yaw), traffic)
         sec, nanosec = divmod(t, 1_000_000_000)
         # pre-serialised CDR: one copy instead of rclpy's generic conversion (image_cdr.py, msg_cdr.py)
         if self.pub_img.get_subscription_count():

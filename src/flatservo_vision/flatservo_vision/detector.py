@@ -142,6 +142,14 @@ def hood_candidates(img: np.ndarray, encoding: str = "rgb8", lo_rgb=(170, 40, 0)
     return out
 
 
+def select_hood(selector, img: np.ndarray, encoding: str, det: "HoodDetector", t: float, near):
+    """Among look-alikes: every hood blob of the image (hood_candidates with det's colour bounds and minimum area)
+    and the identity selector's choice among them (identity.Selection) -- the detector node's and the in-process
+    pipeline's one path."""
+    cands = hood_candidates(img, encoding, det.lo_rgb, det.hi_rgb, det.min_area_px)
+    return cands, selector.select(t, cands, near)
+
+
 @dataclass
 class MarkerDetector:
     """The image point P of a marker target (flatservo_common.car_model.TargetSpec kind "marker"): the AprilTag

@@ -31,8 +31,8 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
-from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector, hood_candidates
-from .identity import IDENTITY_MODES, STATUS_CODES, make_selector
+from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector, select_hood
+from .identity import IDENTITY_MODES, STATUS_CODES, Candidate, make_selector
 from .ros_image import CandidateCloud, RepeatedMessage, camera_from_info, decode_frame
 
 
@@ -64,8 +64,7 @@ class DetectorNode(Node):
         self.det = HoodDetector(tuple(lo), tuple(hi), area) if kind == "hood" else MarkerDetector(mid)
         # a marker is told from look-alikes by its id: the selector is for the hood target
         self.selector = make_selector(ident) if kind == "hood" and ident != "single" else None
-        self.identity = ident if self.selector is not None else "single"
-        self.acquire_at = (au, av)
+        self.acquire_at = (au, av)  # (-1: the image centre, resolved at the first image)
         self.image_streams = declare_image_streams(self)  # which image topic it takes (and the start-up check's pairs)
         self._compressed = self.image_streams.transport == "compressed"
         self.counts = Counter()
@@ -138,7 +137,7 @@ class DetectorNode(Node):
         self.counts["frames"] += 1
         u = v = area = math.nan
         status, text = "rejected", ""
-        cands, sel, lock = [], None, None
+        cands, index, lock = [], None, None
         try:
             stamp_ns, frame_id, img, encoding = decode_frame(data, self._compressed)
         except CdrError as exc:  # not the message: no stamp to answer under
@@ -155,14 +154,15 @@ class DetectorNode(Node):
             if self.selector is None:
                 d = self.det.detect(img, encoding)
                 status = d.status
-                if d.visible:
+                if d.visible:  # the one blob it answers is the frame's one candidate
                     u, v, area = d.u, d.v, d.area_px
+                    cands, index = [Candidate(u, v, area)], 0
             else:  # every hood blob a candidate; the selector keeps the target's
-                cands = hood_candidates(img, encoding, self.det.lo_rgb, self.det.hi_rgb, self.det.min_area_px)
-                h, w = img.shape[:2]
-                near = tuple(c if c != -1.0 else dim / 2 for c, dim in zip(self.acquire_at, (w, h)))
-                sel = self.selector.select(stamp_ns / 1e9, cands, near)
-                lock = sel.status
+                if -1.0 in self.acquire_at:
+                    h, w = img.shape[:2]
+                    self.acquire_at = tuple(c if c != -1.0 else dim / 2 for c, dim in zip(self.acquire_at, (w, h)))
+                cands, sel = select_hood(self.selector, img, encoding, self.det, stamp_ns / 1e9, self.acquire_at)
+                index, lock = sel.index, sel.status
                 self.counts[f"lock_{lock}"] += 1
                 status = VISIBLE if sel.index is not None else NOT_VISIBLE
                 if sel.index is not None:
@@ -174,7 +174,7 @@ class DetectorNode(Node):
             text = str(exc)
             self.reject(text, exc.kind)
         self.pub.publish(self._target_cdr.encode(stamp_ns, frame_id, (float(u), float(v), float(area))))
-        self.pub_candidates.publish(self._cloud.encode(stamp_ns, frame_id, cands, None if sel is None else sel.index))
+        self.pub_candidates.publish(self._cloud.encode(stamp_ns, frame_id, cands, index))
         st = DiagnosticStatus()
         st.name, st.hardware_id = f"flatservo/{self.target}_detector", frame_id
         st.level = {VISIBLE: DiagnosticStatus.OK, PARTIAL: DiagnosticStatus.WARN,

@@ -6,7 +6,7 @@ import math
 
 from .camera import PinholeCamera
 from flatservo_common.car_model import CarGeometry
-from .detector import HoodDetector, hood_candidates, make_detector
+from .detector import HoodDetector, make_detector, select_hood
 from .identity import STATUS_CODES, TargetLock, make_selector
 from .scene import RenderParams, SceneRenderer
 
@@ -46,8 +46,7 @@ class RenderedMeasurement:
         img = self.renderer.render(quad_pose, car_pose, traffic)
         enc = self.renderer.p.encoding
         if self.lock is not None:
-            cands = hood_candidates(img, enc, self.detector.lo_rgb, self.detector.hi_rgb, self.detector.min_area_px)
-            sel = self.lock.select(t, cands, self.acquire_at)
+            cands, sel = select_hood(self.lock, img, enc, self.detector, t, self.acquire_at)
             status = "visible" if sel.index is not None else sel.status
             self.status_counts[status] = self.status_counts.get(status, 0) + 1
             code = STATUS_CODES[sel.status]

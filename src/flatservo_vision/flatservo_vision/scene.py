@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from .camera import PinholeCamera
-from flatservo_common.car_model import MARKER_ID_MAX, CarGeometry, TargetSpec
+from flatservo_common.car_model import CarGeometry, TargetSpec
 from flatservo_common.occlusion import OCCLUDER_KINDS
 
 HOOD_RGB = (235, 95, 15)       # orange: not used by anything else in the scene
@@ -248,7 +248,7 @@ class SceneRenderer:
                 tag = None
                 if self._tag is not None:
                     tag = marker_texture(self.traffic_marker_ids[i] if i < len(self.traffic_marker_ids) else
-                                         (self.target.marker_id + 1 + i) % (MARKER_ID_MAX + 1))
+                                         self.target.look_alike_id(i))
                 self._draw_car(out, quad_pose, tuple(pose), tag)
             self._draw_car(out, quad_pose, car_pose, self._tag)
         for o in self.occluders:  # horizontal rectangles above the car, below the camera
