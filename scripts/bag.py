@@ -19,9 +19,9 @@ from bootstrap import ensure_venv  # noqa: E402
 
 ensure_venv()
 
-from flatservo_sim.bag_eval import BagError, read_run  # noqa: E402
+from flatservo_bags.bag_eval import BagError, read_run  # noqa: E402
 from flatservo_common.graph_table import CLOCK  # noqa: E402
-from flatservo_sim.bag_tools import completeness, info_text, load_metadata  # noqa: E402
+from flatservo_bags.tools import completeness, info_text, load_metadata  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -67,7 +67,7 @@ def main(argv=None) -> int:
         if a.cmd == "video":
             return video(a)
         if a.cmd == "reindex":
-            from flatservo_sim.bag_reindex import reindex
+            from flatservo_bags.reindex import reindex
 
             r = reindex(a.bag)
             print(f"reindexed {r['file']}: {r['messages']} messages kept, {r['bytes_dropped']} of "
@@ -84,9 +84,9 @@ def main(argv=None) -> int:
                 print("bag.py: error: the bag is incomplete: " + "; ".join(short), file=sys.stderr)
                 return 4
             return 0
-        from flatservo_sim.evaluation import evaluate
-        from flatservo_sim.summary import format_summary
-        from flatservo_sim.plots import write_figures
+        from flatservo_experiments.evaluation import evaluate
+        from flatservo_experiments.summary import format_summary
+        from flatservo_experiments.plots import write_figures
 
         names = bag_vehicles(a.bag) if a.vehicle is None else [a.vehicle]
         out = {}
@@ -111,7 +111,7 @@ def main(argv=None) -> int:
 
 def bag_vehicles(bag) -> list:
     """The vehicles of a multi-vehicle bag (its run metadata), [] for a single-vehicle one."""
-    from flatservo_sim.bag_tools import load_metadata
+    from flatservo_bags.tools import load_metadata
 
     custom = load_metadata(bag).get("custom_data") or {}
     try:
@@ -122,7 +122,7 @@ def bag_vehicles(bag) -> list:
 
 
 def video(a) -> int:
-    from flatservo_sim.video import VideoError, write_video
+    from flatservo_experiments.video import VideoError, write_video
 
     try:
         w, h = (int(v) for v in a.size.lower().split("x"))
@@ -171,8 +171,8 @@ def play(a) -> int:
     import os
     import time
 
-    from flatservo_sim.bag_tools import load_metadata
-    from flatservo_common.graph_topics import GRAPH_TOPICS
+    from flatservo_bags.tools import load_metadata
+    from flatservo_common.graph_table import GRAPH_TOPICS
 
     if not (math.isfinite(a.rate) and a.rate > 0) or a.start < 0:
         print("bag.py: error: --rate must be > 0 and --start >= 0", file=sys.stderr)
@@ -194,19 +194,21 @@ def play(a) -> int:
         wait_for[topic] = int(n)
     if a.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
-    from flatservo_common.ros_common import apply_transport_defaults, deliver, qos
+    from flatservo_common.ros.process import apply_transport_defaults
+    from flatservo_common.ros.publishing import deliver
+    from flatservo_common.ros.qos import qos
 
     apply_transport_defaults()
     import rclpy
     from rosbags.highlevel import AnyReader
     from rosgraph_msgs.msg import Clock
 
-    from flatservo_common.ros_introspect import message_class
+    from flatservo_common.ros.introspect import message_class
 
     from flatservo_common.graph_table import canonical, namespace_of
 
     ns = namespace_of(recorded)
-    kinds = {t: k for t, _, k in GRAPH_TOPICS}
+    kinds = {t: k for t, _, k, _, _ in GRAPH_TOPICS}
     kinds.update({t: kinds.get(canonical(t, ns), "state") for t in recorded})  # /NS/quad/odom: the QoS of /quad/odom
     types = {}
     for t in topics:  # a type without typesupport here (the recorder's derived /tf: tf2_msgs) cannot be published

@@ -30,8 +30,8 @@ from records import machine, machine_speed, make_record, render_all, save  # noq
 
 def suite_core(args):
     """Real-time factor of the full in-process paper-4.2 run (improved, no wind, 200 s)."""
-    from flatservo_sim.evaluation import evaluate
-    from flatservo_common.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_sim.simulator import SimConfig, run
 
     results = {}
@@ -64,7 +64,7 @@ def suite_vision(args):
     print(f"  render {figures['render_ms_median']} ms, detect {figures['detect_ms_median']} ms (median, {m['n']} frames)")
     print(f"  accuracy median {figures['accuracy_median_px']} px, max {figures['accuracy_max_px']} px; "
           f"with noise sigma 8: median {figures['noise8_accuracy_median_px']} px, max {figures['noise8_accuracy_max_px']} px")
-    from flatservo_common.car_model import TargetSpec
+    from flatservo_common.world.car_model import TargetSpec
     from flatservo_vision.accuracy import measure_compressed
     from flatservo_vision.detector import MarkerDetector
 
@@ -110,7 +110,8 @@ def suite_transport(args):
     import subprocess
     import tempfile
 
-    from flatservo_common.ros_common import DomainLease, ros_env
+    from flatservo_common.ros.domain import DomainLease
+    from flatservo_common.ros.process import ros_env
 
     results = {}
     for label, what, keep, w, h in TRANSPORT_VARIANTS:
@@ -173,7 +174,7 @@ def suite_graph(args):
     import tempfile
 
     from flatservo_control.ibvs_node import HOLD_MAX_S
-    from flatservo_sim.recorder_node import COMPRESSION
+    from flatservo_bags.recorder_node import COMPRESSION
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -296,7 +297,7 @@ def suite_profile(args):
         tmp = Path(tmp)
         run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", str(int(secs * 2 + 40)),
                                 "--quiet", "--record", str(tmp / "bag")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        from flatservo_common.ros_common import read_status
+        from flatservo_common.ros.status import read_status
 
         end = time.monotonic() + 180
         while read_status(tmp / "status-plant.json").get("t", 0) < 5.0:  # the flight has begun
@@ -345,7 +346,7 @@ def suite_sweep(args):
     import tempfile
     import time
 
-    from flatservo_sim.sweep import SweepSpec, parse_axis, points, run_point
+    from flatservo_experiments.sweep import SweepSpec, parse_axis, points, run_point
 
     n, n_serial = args.sweep_runs, args.serial_runs
     spec = SweepSpec(["paper-4.2"], ["improved"], {"wind": parse_axis("wind", "0:10")}, runs=n, master_seed=1)
@@ -397,7 +398,7 @@ def suite_video(args):
         results = {}
         for ext in (".webm", ".mp4"):
             out = Path(tmp) / f"run{ext}"
-            code = ("import resource, time; from flatservo_sim.video import write_video; "
+            code = ("import resource, time; from flatservo_experiments.video import write_video; "
                     "t = time.perf_counter(); r = write_video(%r, %r); w = time.perf_counter() - t; "
                     "print(r['frames'], w, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)") % (str(bag), str(out))
             t0 = time.perf_counter()

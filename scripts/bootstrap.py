@@ -20,7 +20,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 VENV = ROOT / ".venv"
 STAMP = VENV / ".flatservo-stamp"
-PACKAGES = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")  # dependency order
+PACKAGES = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim", "flatservo_bags",  # dependency order
+            "flatservo_experiments", "flatservo_bringup")
 
 
 def _python() -> Path:

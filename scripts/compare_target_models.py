@@ -16,17 +16,18 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _cli import nonneg  # noqa: E402
 from bootstrap import ensure_venv  # noqa: E402
 
 ensure_venv()
 
+from flatservo_bringup.arguments import nonneg  # noqa: E402
 import numpy as np  # noqa: E402
 
 from flatservo_control.ibvs import TargetEstimator  # noqa: E402
 from flatservo_control.target_models import TurnRateEstimator  # noqa: E402
-from flatservo_sim.car import Car, CarGeometry  # noqa: E402
-from flatservo_common.scenario import load_scenario  # noqa: E402
+from flatservo_common.world.car_model import CarGeometry  # noqa: E402
+from flatservo_sim.car import Car  # noqa: E402
+from flatservo_common.world.scenario import load_scenario  # noqa: E402
 
 LIBRARY = ("paper-4.2", "stop-and-go", "u-turns", "slalom", "occlusion")
 HORIZONS = (0.1, 0.5, 1.0)

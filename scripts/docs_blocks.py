@@ -137,7 +137,7 @@ def bench_transport(R):
     t = f["target_latency_ms_median"]
     return (table(("variant", "what", "image", "median", "p99", "max", "sent", "lost"), rows)
             + "\nEach variant: rgb8 images at 30 Hz for 30 s between two processes, reliable keep-all, publish stamp -> "
-              "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros_common.ros_env`): "
+              "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros.process.ros_env`): "
               "the Fast DDS profile with a 64 MiB shared-memory segment "
               "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc malloc "
               "thresholds that keep image buffers on the heap; images are pre-serialised (`image_cdr.py`) in every row.\n"
@@ -184,11 +184,11 @@ def bench_graph(R):
             + f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on 2 cores (so at most {2 * 200 / cpu:.2f}x at this cost), "
               f"{procs} processes ({', '.join(f['cpu_s_per_process'])}), bag chunks {f['compression']}. What keeps the "
               "CPU down (issue 10): every message between processes wakes a thread in the receiving one, so the five "
-              "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.container) and the "
+              "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.ros.container) and the "
               "recorder in its own; the 200 Hz messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of "
               "rclpy's generic conversion; the ground texture is pre-wrapped (no BORDER_WRAP in the warp); in a process, "
               "a publish is taken by the readers of that process straight away, without a wait-set wake-up "
-              "(flatservo_common.ros_executor.HOT_PASSES). The CPU per message kind above is where it goes now.\n")
+              "(flatservo_common.ros.executor.HOT_PASSES). The CPU per message kind above is where it goes now.\n")
     if miss_pp > late_pp + 1 or (f["latency_ms_median"] or 1e9) > 10:
         text += (f"\nRealtime: {miss_pp:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late_pp:.1f} % of its "
                  "ticks); the latency is render + image transport + detection + the wait for the next control step.\n")
@@ -226,7 +226,7 @@ def bench_profile(R):
     f = r["figures"]
     return (f"py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per process (non-blocking); a sample "
             "is a moment the process was running (a process of several nodes: the sum of its nodes). "
-            "`publisher.py` / `ros_executor.py` lines are rclpy's C calls into rcl / Fast DDS (publish: a write to every "
+            "`publisher.py` / `ros.executor.py` lines are rclpy's C calls into rcl / Fast DDS (publish: a write to every "
             "reader; wait: the wait set), so that is transport, not Python.\n\n"
             + table(("process", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
 
@@ -532,9 +532,9 @@ def _minutes(s: float) -> str:
 
 
 def summary_excerpt(summary: dict, targets) -> str:
-    """The lines of run_graph's end-of-run summary (flatservo_sim.summary.format_summary, the code that
+    """The lines of run_graph's end-of-run summary (flatservo_experiments.summary.format_summary, the code that
     prints it) that the README shows: the headline and verdict, the first tracking lines, the timing."""
-    from flatservo_sim.summary import format_summary
+    from flatservo_experiments.summary import format_summary
 
     lines = format_summary(summary, tuple(tuple(t) for t in targets), diagnostics=False).splitlines()
     out, group = [], None
@@ -617,7 +617,7 @@ def readme_video(R):
 # ---- sweeps (records written by `sweep.py ... --record NAME`) -------------------------------------
 def _sweep_row(sel) -> tuple:
     """runs, success [Wilson 95 %], fov mean, px RMS p50 / p90 / max, tilt p90, rotor saturation max of a set of runs."""
-    from flatservo_sim.sweep_report import rate_text, summarise
+    from flatservo_experiments.sweep_report import rate_text, summarise
 
     s = summarise(sel)
     sat = [r.get("rotor_saturation_fraction") for r in sel if r.get("rotor_saturation_fraction") is not None]
@@ -775,7 +775,7 @@ def sweep_wind_mc_strong(R):
 
 @block("sweep-wind-mc", RESULTS)
 def sweep_wind_mc(R):
-    from flatservo_sim.sweep_report import rate_text, summarise
+    from flatservo_experiments.sweep_report import rate_text, summarise
 
     rec = R["sweep-wind-mc"]
     rows = rec["figures"]["rows"]
@@ -796,7 +796,7 @@ def _ratio(x: float) -> str:
 def sweep_claim(R):
     """What the sweeps say about the paper's claim, each statement computed from the records."""
     lib, wind, ln = R["sweep-compare-library"], R["sweep-compare-wind"], R["sweep-compare-latency-noise"]
-    from flatservo_sim.sweep_report import summarise
+    from flatservo_experiments.sweep_report import summarise
 
     rows = lib["figures"]["rows"]
     by = {(r["scenario"], r["controller"]): r for r in rows}
@@ -890,7 +890,7 @@ def results_lookalikes_graph(R):
 
 @block("sweep-lookalikes", RESULTS)
 def sweep_lookalikes(R):
-    from flatservo_sim.sweep_report import identity_table, rate_text, summarise
+    from flatservo_experiments.sweep_report import identity_table, rate_text, summarise
 
     rec = R["sweep-lookalikes"]
     rows = rec["figures"]["rows"]

@@ -54,7 +54,7 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
     with Reader(src) as r:
         w = Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP)
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        from flatservo_sim.bag_tools import PUBLISHED_KEY, load_metadata
+        from flatservo_bags.tools import PUBLISHED_KEY, load_metadata
 
         for k, v in (load_metadata(src).get("custom_data") or {}).items():
             if k != PUBLISHED_KEY:  # the publishers' counts describe the recorded bag, not this filtered copy
@@ -81,8 +81,8 @@ def add_camera_info(bag: Path) -> int:
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
-    from flatservo_sim.bag_eval import camera_of
-    from flatservo_sim.bag_tools import load_metadata
+    from flatservo_bags.bag_eval import camera_of
+    from flatservo_bags.tools import load_metadata
 
     ts = get_typestore(Stores.ROS2_JAZZY)
     info = load_metadata(bag)

@@ -46,8 +46,8 @@ def _scalars(m: dict) -> dict:
 
 
 def _run(sc_name, mode, seed=0, wind=None, render=None, target=None):
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
 
     sc = load_scenario(sc_name).with_target(target)
@@ -189,7 +189,7 @@ def _last_start(sc) -> float:
 def section_hoods():
     """Detected blob area over the hood's expected image area (fx fy A / Z^2), with image noise 8:
     unoccluded (paper-4.2 60 s, u-turns 75 s) and under the occluders (occlusion)."""
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_sim.simulator import SimConfig, run
     from flatservo_vision.pipeline import RenderedMeasurement
     from flatservo_vision.scene import RenderParams
@@ -233,7 +233,7 @@ def section_graph():
     """run_graph.py --duration 200 (lockstep) next to simulate.py --render, same scenario and seed; the same
     graph with the detector on the JPEG stream (--image-transport compressed); and, for the recording's
     cost, the figures of the record this one replaces (`before`: its commit, bag size, flight speed)."""
-    from flatservo_sim.recorder_node import COMPRESSION
+    from flatservo_bags.recorder_node import COMPRESSION
     from flatservo_vision.scene import RenderParams
     from records import Records
 
@@ -262,7 +262,7 @@ def section_default_run():
     excerpt), wall time and bag size."""
     import time
 
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.world.scenario import load_scenario
 
     t0 = time.monotonic()
     g = _graph(None)
@@ -274,10 +274,10 @@ def section_default_run():
 def section_guard_rows():
     """The rows of the compare-wind sweep's record that the tilt guard band can have changed (improved, max tilt
     >= modes.TILT_GUARD_DEG): each rerun in-process with the row's own command (scenario, seed, wind)."""
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_control.modes import TILT_GUARD_DEG
-    from flatservo_sim.sweep import configure
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_experiments.sweep import configure
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import run
     from records import Records
 
@@ -335,10 +335,10 @@ CONVOY_FRAME = ROOT / "docs" / "figures" / "convoy-frame.png"
 
 
 def _lookalike_run(name, identity, render):
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate, success
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate, success
     from flatservo_sim.simulator import run
-    from flatservo_sim.sweep import configure
+    from flatservo_experiments.sweep import configure
 
     sc, cfg = configure(load_scenario(name), "improved", {}, 0, None, render, identity)
     log = run(sc, cfg)
@@ -352,7 +352,7 @@ def section_lookalikes():
     images, and its two rivals on rendered images (nearest-neighbour without a gate; the largest blob, what the
     single-car detector does); the crossing figure (image u of the measured point vs the target's and the crosser's
     true P over time, lock and largest blob)."""
-    from flatservo_sim.plots import _plt
+    from flatservo_experiments.plots import _plt
 
     rows, logs = [], {}
     for name in LOOKALIKES:
@@ -384,9 +384,9 @@ def section_lookalikes():
     axes[0].set_title("crossing (rendered images): the point each selector answers, against the true image points")
     axes[1].set_xlabel("t [s]")
     # what the lock cannot follow yet: single-car scenarios with the lock forced on (rendered)
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_control.ibvs import desired_px
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
     from flatservo_vision.identity import TargetLock
     from flatservo_vision.pipeline import RenderedMeasurement
@@ -416,7 +416,7 @@ def section_lookalikes_graph():
     a frame of the convoy's video (bag.py video) at the first lane change."""
     import cv2
 
-    from flatservo_sim.video import write_video
+    from flatservo_experiments.video import write_video
 
     rows = []
     for name in LOOKALIKES_GRAPH:
@@ -456,9 +456,9 @@ PX_TIME_FIGURE = ROOT / "docs" / "sweeps" / "compare-library" / "px_vs_time.png"
 def section_px_time():
     """Image error vs time, improved and classic side by side, on slalom and stop-and-go: the runs of the
     compare-library sweep (its record's seeds), redone in-process and drawn into PX_TIME_FIGURE."""
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate
-    from flatservo_sim.plots import _plt
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
+    from flatservo_experiments.plots import _plt
     from flatservo_sim.simulator import SimConfig, run
     from records import Records
 

@@ -72,8 +72,8 @@ def machine() -> str:
 def machine_speed(seconds: float = 60.0) -> dict:
     """This machine's speed right now: the in-process core's real-time factor on `seconds` of
     paper-4.2 (improved, projection only). Taken beside every timing measurement."""
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
 
     log = run(load_scenario("paper-4.2"), SimConfig(mode="improved", duration=seconds))

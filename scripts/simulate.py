@@ -12,15 +12,15 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _cli import add_progress_options, nonneg as _nonneg, positive as _positive  # noqa: E402
 from bootstrap import ensure_venv  # noqa: E402
 
 ensure_venv()
 
+from flatservo_bringup.arguments import add_progress_options, nonneg as _nonneg, positive as _positive  # noqa: E402
 from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
-from flatservo_sim.evaluation import evaluate  # noqa: E402
-from flatservo_sim.summary import format_summary  # noqa: E402
-from flatservo_common.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
+from flatservo_experiments.evaluation import evaluate  # noqa: E402
+from flatservo_experiments.summary import format_summary  # noqa: E402
+from flatservo_common.world.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
 from flatservo_vision.identity import IDENTITY_MODES  # noqa: E402
 from flatservo_sim.simulator import run  # noqa: E402
 
@@ -52,7 +52,7 @@ def build_parser():
                    help="image-pipeline latency in control steps (default: the scenario's camera.latency_s, else "
                         "flatservo_common.timegrid.LATENCY_STEPS, as the graph)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="a sweep axis (flatservo_sim.sweep.AXES: wind, wind_dir, pixel_noise, latency_steps, drop_rate, "
+                   help="a sweep axis (flatservo_experiments.sweep.AXES: wind, wind_dir, pixel_noise, latency_steps, drop_rate, "
                         "offset_x, offset_y, gain.NAME); repeatable; what sweep.py rows print")
     add_progress_options(p, "stderr")
     return p
@@ -65,7 +65,7 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(f"simulate.py: error: {exc}", file=sys.stderr)
         return 2
-    from flatservo_sim.sweep import configure
+    from flatservo_experiments.sweep import configure
 
     params = {}
     for spec in args.set:
@@ -114,7 +114,7 @@ def main(argv=None) -> int:
     print(f"scenario file: {scenario.source}")
     write_summary(args.summary_json, metrics)
     if args.plots:
-        from flatservo_sim.plots import write_figures
+        from flatservo_experiments.plots import write_figures
 
         for f in write_figures(log.frames, log.ticks, log.meta, args.plots):
             print(f"figure: {f}")
@@ -132,10 +132,10 @@ def write_summary(path, metrics: dict) -> None:
 def run_vehicles(args, scenario, params) -> int:
     """A multi-vehicle scenario (scenario.py `vehicles`): each vehicle's flight (its quadrotor, car,
     camera and controller; the file's wind, each with its own gusts: seed + index), its metrics, and the
-    closest approach of the quadrotors (flatservo_sim.evaluation.closest_approach)."""
+    closest approach of the quadrotors (flatservo_experiments.evaluation.closest_approach)."""
     from flatservo_control.modes import MODES
-    from flatservo_sim.evaluation import closest_approach
-    from flatservo_sim.sweep import configure
+    from flatservo_experiments.evaluation import closest_approach
+    from flatservo_experiments.sweep import configure
 
     logs, out = {}, {"scenario": scenario.name, "vehicles": {}}
     for i, (name, sc, controller) in enumerate(scenario.vehicles):
@@ -163,7 +163,7 @@ def run_vehicles(args, scenario, params) -> int:
     print(f"scenario file: {scenario.source}")
     write_summary(args.summary_json, out)
     if args.plots:
-        from flatservo_sim.plots import write_figures
+        from flatservo_experiments.plots import write_figures
 
         for name, log in logs.items():
             for f in write_figures(log.frames, log.ticks, log.meta, args.plots / name):

@@ -25,12 +25,12 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _cli import positive  # noqa: E402
 from bootstrap import ROOT, ensure_venv  # noqa: E402
 
 ensure_venv()
 
-from flatservo_sim.sweep import AXES, SweepError, SweepSpec, columns, load_rows, parse_axis, points  # noqa: E402
+from flatservo_bringup.arguments import positive  # noqa: E402
+from flatservo_experiments.sweep import AXES, SweepError, SweepSpec, columns, load_rows, parse_axis, points  # noqa: E402
 
 FLAG_AXES = {"wind": "--wind", "wind_dir": "--wind-dir", "pixel_noise": "--pixel-noise", "latency_steps": "--latency-steps",
              "drop_rate": "--drop-rate", "offset_x": "--offset-x", "offset_y": "--offset-y"}
@@ -93,7 +93,7 @@ def spec_from_args(args) -> SweepSpec:
             raise SweepError(f"--gain {g!r}: expected NAME=SPEC")
         spec.axes["gain." + name.strip()] = parse_axis("gain." + name.strip(), text)
     spec.__post_init__()
-    from flatservo_common.scenario import ScenarioError, load_scenario
+    from flatservo_common.world.scenario import ScenarioError, load_scenario
     from flatservo_control.modes import MODES
 
     for c in spec.controllers:
@@ -168,14 +168,14 @@ def main(argv=None) -> int:
         return 1
     command = "python3 scripts/sweep.py " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.report:
-        from flatservo_sim.sweep_report import write_report
+        from flatservo_experiments.sweep_report import write_report
 
         for f in write_report(rows, spec, args.report, command):
             print(f"report: {f}")
     if args.record:
         from records import make_record, render_all, save
 
-        from flatservo_sim.sweep_report import record_figures
+        from flatservo_experiments.sweep_report import record_figures
 
         path = save(make_record(args.record, command, record_figures(rows, spec)))
         print(f"record: {path.relative_to(ROOT)}")
@@ -190,7 +190,7 @@ def run_pending(args, pending, journal: Path, done: dict) -> int:
 
     from distributed import Client, LocalCluster, as_completed
 
-    from flatservo_sim.sweep import run_graph_point, run_point
+    from flatservo_experiments.sweep import run_graph_point, run_point
 
     import dask
 

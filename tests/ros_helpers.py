@@ -8,7 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from flatservo_common.ros_common import DomainLease, ros_env
+from flatservo_common.ros.domain import DomainLease
+from flatservo_common.ros.process import ros_env
 
 
 class NodeProcess:

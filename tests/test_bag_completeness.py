@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from flatservo_sim.bag_tools import PUBLISHED_KEY, completeness, info_text, load_metadata, record_published
+from flatservo_bags.tools import PUBLISHED_KEY, completeness, info_text, load_metadata, record_published
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden" / "golden-4.2-paper"

@@ -22,11 +22,11 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import Image
 
-    from flatservo_common.ros_common import qos
+    from flatservo_common.ros.qos import qos
 
     ros = RosTestContext()
     bag = tmp_path / "bag"
-    rec = NodeProcess("flatservo_sim.recorder_node", ros.env, tmp_path,
+    rec = NodeProcess("flatservo_bags.recorder_node", ros.env, tmp_path,
                       {"bag": str(bag), "run_metadata": json.dumps(json.dumps({"seed": 11})), "record_raw": "true"})
     try:
         odom_pub = ros.node.create_publisher(Odometry, "/quad/odom", qos("state"))

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from flatservo_sim.bag_eval import BagError
-from flatservo_sim.bag_reindex import reindex
+from flatservo_bags.bag_eval import BagError
+from flatservo_bags.reindex import reindex
 
 ROOT = Path(__file__).resolve().parents[1]
 CHUNK = 2**20  # rosbags closes a chunk once it holds more than 1 MiB (uncompressed)

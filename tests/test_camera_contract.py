@@ -3,7 +3,7 @@ the camera, and the in-process loop using both."""
 import pytest
 import yaml
 
-from flatservo_common.scenario import ScenarioError, load_scenario, parse_scenario
+from flatservo_common.world.scenario import ScenarioError, load_scenario, parse_scenario
 from flatservo_control.ibvs import DESIRED_XM, desired_px
 from flatservo_vision.camera import PinholeCamera
 

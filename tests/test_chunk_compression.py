@@ -3,7 +3,7 @@ another level, lz4, or none read back message for message with rosbags and the m
 rosbags' writer directly, no ROS process)."""
 import pytest
 
-from flatservo_sim.recorder_node import set_chunk_compressor
+from flatservo_bags.recorder_node import set_chunk_compressor
 
 
 @pytest.mark.parametrize("kind, level, expected", [("zstd", 3, "zstd"), ("zstd", 1, "zstd"), ("lz4", 3, "lz4"), ("none", 3, "")])

@@ -92,8 +92,8 @@ def test_the_velocity_controller_brings_the_plant_to_the_demanded_velocity():
 
 
 def test_classic_follows_paper_4_2_in_closed_loop():
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate, safety_violations
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate, safety_violations
     from flatservo_sim.simulator import SimConfig, run
 
     log = run(load_scenario("paper-4.2"), SimConfig(mode="classic", duration=60.0))

@@ -40,13 +40,16 @@ def test_bad_arguments_exit_2_with_a_message(tmp_path):
 
 
 def test_core_modules_never_import_rclpy():
-    """Only the ROS edge (`*_node.py`, `ros_*.py`) may import rclpy."""
+    """Only the ROS edge (`*_node.py`, `ros_*.py`, flatservo_common.ros) may import rclpy."""
     import ast
 
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from bootstrap import PACKAGES
+
     checked = 0
-    for pkg in ("flatservo_sim", "flatservo_vision", "flatservo_control"):
+    for pkg in PACKAGES:
         for f in (ROOT / "src" / pkg / pkg).rglob("*.py"):
-            if f.name.endswith("_node.py") or f.name.startswith("ros_"):
+            if f.name.endswith("_node.py") or f.name.startswith("ros_") or f.parent.name == "ros":
                 continue
             checked += 1
             for n in ast.walk(ast.parse(f.read_text())):
@@ -59,13 +62,10 @@ def test_core_modules_never_import_rclpy():
 
 
 def test_bag_completeness_compares_the_publishers_counts(tmp_path):
-    """run_graph's check (exit 4): each topic's count in the bag against its publisher's report."""
-    import importlib.util
+    """run_graph's check (exit 4, flatservo_bringup.graph.bag_shortfall): each topic's count in the bag against its publisher's report."""
     import json as _json
 
-    spec = importlib.util.spec_from_file_location("run_graph", Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py")
-    rg = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rg)
+    from flatservo_bringup import graph as rg
     nodes = ["plant", "camera", "detector", "ibvs", "controller", "recorder"]
     sent = {"plant": {"/clock": 500, "/quad/odom": 401, "/car/odom": 401},
             "camera": {"/camera/image_raw": 61, "/camera/image_raw/compressed": 61, "/camera/camera_info": 61},
@@ -91,15 +91,12 @@ def test_bag_completeness_compares_the_publishers_counts(tmp_path):
 
 
 def test_a_start_that_does_not_connect_is_retried_in_a_fresh_domain(tmp_path, monkeypatch):
-    """run_graph.connect: the plant exits 3 "did not connect" on the first attempt -> the graph is
+    """flatservo_bringup.graph.connect: the plant exits 3 "did not connect" on the first attempt -> the graph is
     stopped, the lease released, the attempt's logs kept, and a new domain tried; a second failure
     on the last attempt is left to the main loop (which reports it and exits 1)."""
-    import importlib.util
     import json as _json
 
-    spec = importlib.util.spec_from_file_location("run_graph", Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py")
-    rg = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rg)
+    from flatservo_bringup import graph as rg
     attempts, released = [], []
 
     class FakeGraph:

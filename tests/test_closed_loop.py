@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from flatservo_sim.evaluation import METRIC_KEYS, evaluate
-from flatservo_common.scenario import load_scenario
+from flatservo_experiments.evaluation import METRIC_KEYS, evaluate
+from flatservo_common.world.scenario import load_scenario
 from flatservo_sim.simulator import SimConfig, run
 
 

@@ -7,7 +7,8 @@ import cv2
 import numpy as np
 import pytest
 
-from flatservo_common.image_cdr import CdrError, decode_compressed_image, encode_compressed_image
+from flatservo_common.cdr import CdrError
+from flatservo_common.image_cdr import decode_compressed_image, encode_compressed_image
 from flatservo_vision.camera import PinholeCamera
 from flatservo_vision.detector import HoodDetector, ImageError, image_from_fields
 from flatservo_vision.encodings import EncodingError, colour_image, compressed_kind, decode_compressed, encode_compressed, grey_image
@@ -19,7 +20,7 @@ NS = 1_000_000_000
 @pytest.fixture(scope="module")
 def frame():
     """A rendered frame (rgb8) with the hood in view, and the exact projection of P."""
-    from flatservo_common.car_model import CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
 
     cam = PinholeCamera()
     r = SceneRenderer(cam, params=RenderParams(encoding="rgb8", noise_sigma=2.0, seed=3))
@@ -138,7 +139,7 @@ def test_compressed_image_cdr_both_ways():
 def test_the_video_shows_raw_and_compressed_frames_alike(frame):
     """bag.py video's camera panel (video._image_bgr) takes either stream of a bag, by the detector's path."""
     from flatservo_common.image_cdr import encode_image
-    from flatservo_sim.video import _image_bgr
+    from flatservo_experiments.video import _image_bgr
 
     rgb, _ = frame
     h, w = rgb.shape[:2]

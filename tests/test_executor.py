@@ -1,15 +1,18 @@
-"""ros_executor.LeanExecutor with several nodes in one process: the in-process hand-off (HOT_PASSES)
+"""flatservo_common.ros.executor.LeanExecutor with several nodes in one process: the in-process hand-off (HOT_PASSES)
 delivers every message in order, and a chain of nodes that never runs dry does not starve timers or a
 stop request."""
 import os
 import time
+from types import SimpleNamespace
 
 import pytest
 
 pytest.importorskip("rclpy")
 
-from flatservo_common import ros_executor  # noqa: E402
-from flatservo_common.ros_common import DomainLease, count_publishes, ros_env  # noqa: E402
+from flatservo_common.ros.executor import LeanExecutor  # noqa: E402
+from flatservo_common.ros.domain import DomainLease  # noqa: E402
+from flatservo_common.ros.process import ros_env
+from flatservo_common.ros.publishing import HandOff, count_publishes
 
 
 @pytest.fixture
@@ -61,8 +64,9 @@ def make_ping_pong(ctx, limit):
     pong.create_subscription(Int64, "/ping", on_ping, qos)
     ping.create_subscription(Int64, "/pong", on_pong, qos)
     ping.create_timer(0.02, lambda: got.__setitem__("ticks", got["ticks"] + 1))
-    count_publishes(ping)  # as every flatservo node: the wrapper notes the topic (ros_executor.PUBLISHED)
-    count_publishes(pong)
+    for node in (ping, pong):  # as every flatservo node (GraphReadiness): the wrapper notes the topic in the node's
+        node.readiness = SimpleNamespace(handoff=HandOff())  # HandOff, which the executor attaches to in add_node
+        count_publishes(node, handoff=node.readiness.handoff)
     return ping, pong, pub_ping, got
 
 
@@ -70,7 +74,7 @@ def test_in_process_chain_delivers_every_message_in_order_mostly_without_waiting
     from std_msgs.msg import Int64
 
     ping, pong, pub_ping, got = make_ping_pong(context, limit=2000)
-    ex = ros_executor.LeanExecutor(context)
+    ex = LeanExecutor(context)
     ex.add_node(ping)
     ex.add_node(pong)
     pub_ping.publish(Int64(data=0))
@@ -89,7 +93,7 @@ def test_a_chain_that_never_runs_dry_does_not_starve_timers_or_the_stop(context)
     from std_msgs.msg import Int64
 
     ping, pong, pub_ping, got = make_ping_pong(context, limit=None)
-    ex = ros_executor.LeanExecutor(context)
+    ex = LeanExecutor(context)
     ex.add_node(ping)
     ex.add_node(pong)
     pub_ping.publish(Int64(data=0))

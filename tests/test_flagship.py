@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from flatservo_common.vehicle import QuadrotorParams
+from flatservo_common.world.vehicle import QuadrotorParams
 from flatservo_control.flatness import FlatReference, RotorBudget
 from flatservo_control.gains import GainError
 from flatservo_control.ibvs import DynamicIBVS
@@ -252,7 +252,7 @@ def test_tilt_barrier_holds_the_cap_while_the_vertical_thrust_eases_off():
     import dataclasses
 
     from flatservo_control.modes import TILT_CAP_DEG
-    from flatservo_sim.evaluation import SAFETY_ENVELOPE
+    from flatservo_experiments.evaluation import SAFETY_ENVELOPE
 
     w, amp = 2 * math.pi / 4.0, 1.0
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flatservo_common import frames
-from flatservo_common.rotations import quaternion_from_euler
+from flatservo_common.frames import quaternion_from_euler
 from flatservo_vision.camera import PinholeCamera
 
 
@@ -68,7 +68,7 @@ def check_bag_tf(bag, image_stamps=5):
                 images.append(t)
     assert static == [((frames.GIMBAL, frames.CAMERA_OPTICAL), ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)))]  # pi about x
     assert set(odom) <= set(tf)  # every odometry stamp has its transforms
-    from flatservo_common.rotations import euler_from_quaternion
+    from flatservo_common.frames import euler_from_quaternion
 
     checked = 0
     for s in images[:: max(1, len(images) // image_stamps)]:

@@ -1,4 +1,4 @@
-"""The altitude geofence (flatservo_common.geofence): the scenario schema, the ibvs node's parameters
+"""The altitude geofence (flatservo_common.world.geofence): the scenario schema, the ibvs node's parameters
 and the run-time clamp refuse or stop any altitude setpoint under the floor (the envelope's 2 m, the
 car's roof + clearance) or over the ceiling. Fast: the core in-process, the nodes for seconds."""
 import math
@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from flatservo_common.geofence import (
+from flatservo_common.world.geofence import (
     MAX_ALTITUDE_M, MIN_ALTITUDE_M, ROOF_CLEARANCE_M, AltitudeFence, altitude_floor, check_profile, profile_extremes,
 )
-from flatservo_common.profiles import SineTerm, SinusoidSum, sinsum_from_params, sinsum_to_params
-from flatservo_common.scenario import ScenarioError, load_scenario, parse_scenario
+from flatservo_common.world.profiles import SineTerm, SinusoidSum, sinsum_from_params, sinsum_to_params
+from flatservo_common.world.scenario import ScenarioError, load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,8 +25,8 @@ def scenario_with_altitude(alt: dict, duration=60.0) -> dict:
 
 
 def test_the_floor_is_the_envelope_or_the_roof_plus_clearance():
-    from flatservo_common.car_model import CarGeometry
-    from flatservo_sim.evaluation import SAFETY_ENVELOPE
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_experiments.evaluation import SAFETY_ENVELOPE
 
     assert ("min_altitude_m", ">=", MIN_ALTITUDE_M) in SAFETY_ENVELOPE  # one number for both
     assert altitude_floor() == pytest.approx(CarGeometry().roof_height + ROOF_CLEARANCE_M) == pytest.approx(2.95)
@@ -44,7 +44,7 @@ def test_the_scenario_schema_refuses_a_profile_outside_the_fence(alt, why):
 
 
 def test_every_library_scenario_is_inside_the_fence():
-    from flatservo_common.scenario import list_scenarios
+    from flatservo_common.world.scenario import list_scenarios
 
     for name in list_scenarios():
         sc = load_scenario(name)
@@ -92,7 +92,8 @@ def test_the_generator_never_commands_below_the_floor(mode):
 
 
 def run_node(module, params, timeout=60):
-    from flatservo_common.ros_common import DomainLease, ros_env
+    from flatservo_common.ros.domain import DomainLease
+    from flatservo_common.ros.process import ros_env
 
     with DomainLease() as lease:
         args = ["--ros-args"] + sum((["-p", f"{k}:={v}"] for k, v in params.items()), [])

@@ -35,8 +35,8 @@ def test_lost_frames_on_the_wire_and_diagnostics_in_the_bag(tmp_path):
     from rclpy.serialization import deserialize_message
     from rosbags.highlevel import AnyReader
 
-    from flatservo_common.image_cdr import header_stamp_ns
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.cdr import header_stamp_ns
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_common.timegrid import step_stamp_ns
     from flatservo_vision.camera import FrameSchedule
 

@@ -1,5 +1,5 @@
 """Onboard and ground on two hosts (issue 25): `run_graph.py --hosts onboard,ground` runs the graph in two
-network namespaces joined by a veth pair (flatservo_common.netns), the recorder on the ground, discovery by
+network namespaces joined by a veth pair (flatservo_bringup.hosts), the recorder on the ground, discovery by
 static peers. Slow tier; needs root (CI runs as root) -- skipped, saying so, elsewhere."""
 import json
 import signal
@@ -13,7 +13,7 @@ pytestmark = pytest.mark.slow
 
 
 def _netns_ok():
-    from flatservo_common.netns import available
+    from flatservo_bringup.hosts import available
 
     return available()
 
@@ -117,8 +117,8 @@ def test_a_rogue_commander_on_the_ground_is_refused_and_reported(tmp_path):
     import sys
     from pathlib import Path
 
-    from flatservo_common.netns import TwoHosts
-    from flatservo_common.ros_common import ros_env
+    from flatservo_bringup.hosts import TwoHosts
+    from flatservo_common.ros.process import ros_env
 
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "25", "--hosts", "onboard,ground",
                   "--summary-json", str(tmp_path / "m.json"), wait=False)

@@ -28,7 +28,7 @@ def test_the_graph_keeps_the_target_among_look_alikes(tmp_path, name, duration):
     assert m["wrong_target_frames"] == 0 and m["id_switches"] == 0 and m["fov_fraction"] == 1.0, m
     assert m["bag_complete"] and m["pixel_rms_px"] <= 3.0, m
     bag = tmp_path / "bag"
-    from flatservo_common.scenario import load_scenario
+    from flatservo_common.world.scenario import load_scenario
     from flatservo_vision.ros_image import candidates_from_cloud
 
     n = len(load_scenario(name).traffic)

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted(p for p in (ROOT / "scripts").glob("*.py") if "argparse" in p.read_text() and not p.name.startswith("_"))
+SCRIPTS = sorted(p for p in (ROOT / "scripts").glob("*.py")
+                 if ("argparse" in p.read_text() or "flatservo_bringup.cli" in p.read_text()) and not p.name.startswith("_"))
 
 
 class Captured(Exception):

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from flatservo_common.image_cdr import CdrError, decode_image, encode_image
+from flatservo_common.cdr import CdrError
+from flatservo_common.image_cdr import decode_image, encode_image
 
 
 @pytest.mark.parametrize("frame_id, enc, w, h, ch", [("camera_optical", "rgb8", 640, 480, 3), ("c", "mono8", 33, 7, 1),
@@ -42,7 +43,7 @@ def test_header_stamp_from_raw_bytes_of_several_types():
     from rclpy.serialization import serialize_message
     from rosgraph_msgs.msg import Clock
 
-    from flatservo_common.image_cdr import header_stamp_ns
+    from flatservo_common.cdr import header_stamp_ns
 
     for m, stamp in ((Odometry(), lambda m: m.header.stamp), (AccelStamped(), lambda m: m.header.stamp), (Clock(), lambda m: m.clock)):
         s = stamp(m)
@@ -60,7 +61,7 @@ def test_odometry_pose_and_tf_message_match_the_standard_serialisation():
     from rosbags.typesys import Stores, get_typestore
 
     from flatservo_common import frames
-    from flatservo_common.image_cdr import encode_tf_message
+    from flatservo_common.msg_cdr import encode_tf_message
     from flatservo_common.msg_cdr import decode_odometry
 
     rnd = random.Random(4)

@@ -20,7 +20,7 @@ def test_state_odometry_round_trip():
 
 def test_body_rates_match_rotation_derivative():
     """omega_body^ = R^T R_dot, with R from the plant's Euler angles."""
-    from flatservo_common.kinematics import rotation
+    from flatservo_common.frames import rotation
     q = Quadrotor()
     q.state = [0, 0, 5, 0.3, -0.2, 0.7, 0, 0, 0, 0.4, -0.5, 0.9]
     _, _, _, w = state_to_odometry(q.state)

@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from flatservo_sim.evaluation import evaluate, safety_violations
-from flatservo_common.scenario import load_scenario
+from flatservo_experiments.evaluation import evaluate, safety_violations
+from flatservo_common.world.scenario import load_scenario
 from flatservo_sim.simulator import SimConfig, run
 
 pytestmark = pytest.mark.slow

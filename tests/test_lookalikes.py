@@ -4,10 +4,10 @@ target is hidden next to its twin; with the renderer + detector in the loop (slo
 pixels, where the single-car detector (the largest blob) is measured to switch cars."""
 import pytest
 
-from flatservo_common.scenario import load_scenario
-from flatservo_sim.evaluation import evaluate, safety_violations, success
+from flatservo_common.world.scenario import load_scenario
+from flatservo_experiments.evaluation import evaluate, safety_violations, success
 from flatservo_sim.simulator import run
-from flatservo_sim.sweep import configure
+from flatservo_experiments.sweep import configure
 
 LOOKALIKES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")
 

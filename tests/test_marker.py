@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from flatservo_common.car_model import CarGeometry, TargetSpec
-from flatservo_common.scenario import ScenarioError, SCENARIO_DIR, parse_scenario
+from flatservo_common.world.car_model import CarGeometry, TargetSpec
+from flatservo_common.world.scenario import ScenarioError, SCENARIO_DIR, parse_scenario
 from flatservo_vision.accuracy import measure
 from flatservo_vision.detector import NOT_VISIBLE, HoodDetector, ImageError, MarkerDetector, make_detector
 from flatservo_vision.encodings import grey_image
@@ -66,8 +66,8 @@ def test_target_in_the_scenario_schema():
 
 def test_in_process_marker_run_equals_the_hood_run_in_projection():
     """P is the tag's centre: without rendering, a marker scenario flies exactly as the hood one."""
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
 
     sc = load_scenario("paper-4.2")

@@ -6,7 +6,7 @@ import random
 import pytest
 
 from flatservo_common import msg_cdr as mc
-from flatservo_common.image_cdr import CdrError
+from flatservo_common.cdr import CdrError
 from flatservo_common.wire import command_from_accel, command_from_vectors, command_to_accel, command_vectors
 
 NS = 1_000_000_000

@@ -1,4 +1,4 @@
-"""Occluders and camera faults (flatservo_common.occlusion): the projection-only model and the
+"""Occluders and camera faults (flatservo_common.world.occlusion): the projection-only model and the
 renderer agree on when P is hidden; frame drops are a deterministic function of the stamp."""
 import math
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from flatservo_vision.camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.world.car_model import CarGeometry
 from flatservo_vision.detector import NOT_VISIBLE, HoodDetector
-from flatservo_common.occlusion import CameraFaults, Occluder, hidden, occluders_from_flat
+from flatservo_common.world.occlusion import CameraFaults, Occluder, hidden, occluders_from_flat
 from flatservo_vision.scene import SceneRenderer
 
 

@@ -1,5 +1,6 @@
 """Each ament_python package declares exactly what its code imports (package.xml <exec_depend>), and
-the flatservo packages depend on each other one way only: common <- vision <- control <- sim (fast)."""
+the flatservo packages depend on each other one way only: common <- vision <- control <- sim <- bags <- experiments
+<- bringup (fast)."""
 import ast
 import re
 import sys
@@ -8,7 +9,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim")
+ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo_sim", "flatservo_bags", "flatservo_experiments",
+         "flatservo_bringup")
 ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags-pip",
           "mcap": "python3-mcap-pip", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4-pip",
           "PIL": "python3-pil", "backports": "python3-backports-zstd-pip", "stonesoup": "python3-stonesoup-pip",
@@ -41,7 +43,7 @@ def declared(package: str) -> set[str]:
 
 def table_topics_used(package: str) -> set[str]:
     """The topic constants of graph_table (QUAD_ODOM, ...) the package's code names: a node that
-    subscribes one via ros_common.publisher/subscription needs its message package at run time."""
+    subscribes one via ros.endpoints.publisher/subscription needs its message package at run time."""
     from flatservo_common import graph_table
 
     consts = {name: getattr(graph_table, name) for name in dir(graph_table)
@@ -59,9 +61,13 @@ def needed(package: str) -> set[str]:
 
     out = {ROSDEP.get(m, m) for m in imports(package)} - {None}
     used = table_topics_used(package)
-    if package == "flatservo_sim":  # the recorder imports every type of the topic table by name (ros_introspect)
+    if package == "flatservo_bags":  # the recorder imports every type of the topic table by name (ros_introspect)
         used = {topic for topic, *_ in GRAPH_TOPICS}
     out |= {msgtype.split("/")[0] for topic, msgtype, _, _, _ in GRAPH_TOPICS if topic in used}
+    if package == "flatservo_bringup":  # it starts every node (`python -m MODULE`): their packages at run time
+        from flatservo_bringup.layouts import NODES
+
+        out |= {module.split(".")[0] for _, module in NODES}
     return out
 
 
@@ -118,7 +124,7 @@ def test_bootstrap_installs_every_package_in_order():
     assert tuple(bootstrap.PACKAGES) == ORDER
 
 
-SIMULATED_WORLD = ("flatservo_common.scenario", "flatservo_common.occlusion", "flatservo_common.wind", "flatservo_sim",
+SIMULATED_WORLD = ("flatservo_common.world.scenario", "flatservo_common.world.occlusion", "flatservo_common.world.wind", "flatservo_sim",
                    "flatservo_vision.scene")
 """Modules that describe the simulated world (scenarios, camera faults and occluders, wind, the rendered
 scene): what a real camera or vehicle does not have."""

@@ -4,10 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from flatservo_sim.car import Car, CarGeometry
-from flatservo_common.profiles import SineTerm, SinusoidSum, WheelProfile, Window
+from flatservo_common.world.car_model import CarGeometry
+
+from flatservo_sim.car import Car
+from flatservo_common.world.profiles import SineTerm, SinusoidSum, WheelProfile, Window
 from flatservo_sim.quadrotor import Quadrotor, QuadrotorParams
-from flatservo_common.wind import Wind, WindParams
+from flatservo_common.world.wind import Wind, WindParams
 
 
 def test_unrolled_rk4_equals_reference_rk4_with_drag_and_force():

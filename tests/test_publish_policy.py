@@ -1,10 +1,11 @@
-"""ros_common.count_publishes: what a node does when a publish fails (a reader not acknowledging)."""
+"""ros.publishing.count_publishes: what a node does when a publish fails (a reader not acknowledging)."""
 import pytest
 
 pytest.importorskip("rclpy")
 from rclpy._rclpy_pybind11 import RCLError  # noqa: E402
 
-from flatservo_common.ros_common import EXIT_PUBLISH_FAILED, PublishFailed, StatusFile, count_publishes  # noqa: E402
+from flatservo_common.ros.publishing import EXIT_PUBLISH_FAILED, count_publishes, PublishFailed  # noqa: E402
+from flatservo_common.ros.status import StatusFile
 
 
 class Logger:

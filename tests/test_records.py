@@ -116,8 +116,8 @@ def test_records_name_their_command_time_commit_and_machine_speed_for_timings():
 def test_the_deterministic_figures_of_the_records_still_reproduce():
     """The paper-4.2 improved run of docs/results.md's first table, rerun now: the code that made the
     record is the code in the tree (a behaviour change that did not regenerate the records fails here)."""
-    from flatservo_common.scenario import load_scenario
-    from flatservo_sim.evaluation import evaluate
+    from flatservo_common.world.scenario import load_scenario
+    from flatservo_experiments.evaluation import evaluate
     from flatservo_sim.simulator import SimConfig, run
 
     rec = records.Records(ROOT)["results-main"]

@@ -22,8 +22,8 @@ import pytest
 
 from flatservo_control.modes import TILT_LIMIT_DEG, V_MAX_MPS
 from flatservo_control.target_loss import LossPolicy
-from flatservo_common.scenario import parse_scenario
-from flatservo_sim.evaluation import SPEED_MARGIN_MPS, TILT_MARGIN_DEG
+from flatservo_common.world.scenario import parse_scenario
+from flatservo_experiments.evaluation import SPEED_MARGIN_MPS, TILT_MARGIN_DEG
 from flatservo_sim.simulator import SimConfig, run
 
 N_STREAMS = 200

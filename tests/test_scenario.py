@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_common.scenario import ScenarioError, list_scenarios, load_scenario
+from flatservo_common.world.scenario import ScenarioError, list_scenarios, load_scenario
 
 GOOD = """
 name: mine
@@ -98,7 +98,8 @@ camera:
 
 
 def test_motion_is_speed_and_yaw_rate_through_eq_36(tmp_path):
-    from flatservo_sim.car import Car, CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_sim.car import Car
 
     s = load_scenario(str(write(tmp_path, MOTION)))
     car = Car(s.wheels, CarGeometry())
@@ -110,7 +111,8 @@ def test_motion_is_speed_and_yaw_rate_through_eq_36(tmp_path):
 
 
 def test_motion_windows_map_sums_exactly(tmp_path):
-    from flatservo_sim.car import Car, CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_sim.car import Car
 
     text = MOTION.replace("  table: [[0, 0, 0], [5, 4, 0], [10, 4, 1.0]]",
                           "  windows: [{t_start: 1, t_end: 9, v: {offset: 3, slope: 0.5}, omega: {terms: [{amp: 0.4, w: 2}]}}]")
@@ -144,7 +146,9 @@ def test_the_library_is_there_and_physically_plausible():
     rates <= 1.2 rad/s, lateral accelerations v * omega <= 5 m/s^2 (what the library promises)."""
     import numpy as np
 
-    from flatservo_sim.car import Car, CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
+
+    from flatservo_sim.car import Car
 
     assert set(LIBRARY) <= set(list_scenarios())
     for name in LIBRARY:
@@ -175,7 +179,8 @@ traffic:
 
 
 def test_traffic_is_look_alike_cars_with_their_own_motion(tmp_path):
-    from flatservo_sim.car import Car, CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_sim.car import Car
 
     s = load_scenario(str(write(tmp_path, TRAFFIC)))
     assert [tc.name for tc in s.traffic] == ["twin", "car2"] and s.traffic[1].initial == (-6.0, 0.0, 0.5)
@@ -219,7 +224,9 @@ def test_the_look_alike_scenarios_are_there_and_plausible():
     two car bodies (4.2 x 1.8 m, centred on (x_v, y_v)) ever overlap (separating axes)."""
     import numpy as np
 
-    from flatservo_sim.car import Car, CarGeometry
+    from flatservo_common.world.car_model import CarGeometry
+
+    from flatservo_sim.car import Car
 
     for name in LOOKALIKES:
         s = load_scenario(name)

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_sim.evaluation import evaluation_start
-from flatservo_common.scenario import ScenarioError, load_scenario, parse_scenario
-from flatservo_sim.summary import format_summary, verdict
+from flatservo_experiments.evaluation import evaluation_start
+from flatservo_common.world.scenario import ScenarioError, load_scenario, parse_scenario
+from flatservo_experiments.summary import format_summary, verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 META = {"eval_start_s": 40.0, "motion_start_s": 20.0, "duration_s": 30.0}

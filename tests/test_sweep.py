@@ -1,4 +1,4 @@
-"""Sweeps and Monte Carlo (flatservo_sim.sweep, scripts/sweep.py on dask.distributed).
+"""Sweeps and Monte Carlo (flatservo_experiments.sweep, scripts/sweep.py on dask.distributed).
 
 Fast: axes, points and seeds, configure, a row reproduced by its printed simulate.py command, a failing
 run recorded, a 6-run sweep on a LocalCluster with its tables and report, resuming a finished sweep.
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_common.scenario import load_scenario
-from flatservo_sim.sweep import SweepError, SweepSpec, configure, parse_axis, point_key, points, run_point
+from flatservo_common.world.scenario import load_scenario
+from flatservo_experiments.sweep import SweepError, SweepSpec, configure, parse_axis, point_key, points, run_point
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = [sys.executable, str(ROOT / "scripts" / "sweep.py")]

@@ -1,8 +1,8 @@
-"""flatservo_sim.timing: end-to-end latency of a --realtime run from the plant's wall times and the
+"""flatservo_experiments.timing: end-to-end latency of a --realtime run from the plant's wall times and the
 references' t_meas (synthetic runs whose latencies are known by construction)."""
 import numpy as np
 
-from flatservo_sim.timing import frame_latencies
+from flatservo_experiments.timing import frame_latencies
 
 RATE = 200
 STEP = 1_000_000_000 // RATE

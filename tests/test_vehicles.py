@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from flatservo_common.scenario import ScenarioError, load_scenario, parse_scenario
+from flatservo_common.world.scenario import ScenarioError, load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,7 +59,7 @@ def test_simulate_flies_every_vehicle_and_reports_the_closest_approach(tmp_path)
 def test_closest_approach():
     import numpy as np
 
-    from flatservo_sim.evaluation import closest_approach
+    from flatservo_experiments.evaluation import closest_approach
 
     t = np.arange(5) * 1.0
     a = np.array([[x, 0.0, 5.0] for x in range(5)])

@@ -1,4 +1,4 @@
-"""`bag.py video` (flatservo_sim.video): a video from a bag alone, read back with cv2.VideoCapture (fast)."""
+"""`bag.py video` (flatservo_experiments.video): a video from a bag alone, read back with cv2.VideoCapture (fast)."""
 import shutil
 import subprocess
 import sys
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flatservo_sim.video import VideoError, write_video
+from flatservo_experiments.video import VideoError, write_video
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden"

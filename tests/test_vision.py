@@ -6,7 +6,7 @@ import pytest
 
 from flatservo_vision.accuracy import measure, random_views
 from flatservo_vision.camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.world.car_model import CarGeometry
 from flatservo_vision.detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, image_from_fields
 from flatservo_vision.scene import RenderParams, SceneRenderer
 

@@ -17,7 +17,7 @@ def ros():
 
 
 def odom(msg_type, stamp, x, y, z, yaw, frame="world"):
-    from flatservo_common.rotations import quaternion_from_euler
+    from flatservo_common.frames import quaternion_from_euler
 
     m = msg_type()
     m.header.stamp = stamp
@@ -37,9 +37,9 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
     from sensor_msgs.msg import Image
 
     from flatservo_vision.camera import PinholeCamera
-    from flatservo_common.car_model import CarGeometry
-    from flatservo_common.ros_common import qos
-    from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros.conv import ns_to_stamp, stamp_to_ns
 
     cam_node = NodeProcess("flatservo_vision.camera_node", ros.env, tmp_path)
     det_node = NodeProcess("flatservo_vision.detector_node", ros.env, tmp_path)

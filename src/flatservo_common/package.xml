@@ -3,7 +3,7 @@
 <package format="3">
   <name>flatservo_common</name>
   <version>0.1.0</version>
-  <description>Shared base of flatservo: time grid, rotations and odometry conversions, the vehicle parameters, the topic table, scenarios (car, wind, occluders), and the ROS edge (executor, domain lease, transport profile, QoS, parameters, status files, CDR codecs).</description>
+  <description>Shared base of flatservo: CDR codecs (cdr, image_cdr, msg_cdr), the topic table (graph_table), frames and rotations (frames), state and odometry (kinematics), the time grid and the lockstep frame/latency rule (timegrid), the run description (run_meta), the world models and the scenario schema (world: car, wheel profiles, wind, occluders, vehicle, geofence), and the ROS edge one module per concern (ros: process, domain, qos, endpoints, parameters, readiness, diagnostics, publishing, status, run, exits, executor, container, introspection, params files).</description>
   <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
   <license>Apache-2.0</license>
 

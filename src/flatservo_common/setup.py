@@ -17,8 +17,8 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Shared base of flatservo: time grid, rotations, odometry conversions, vehicle parameters, "
-                "topic table, scenarios, ROS edge.",
+    description="Shared base of flatservo: CDR codecs, topic table, frames and rotations, time grid, run description, "
+                "world models and the scenario schema (world/), the ROS edge (ros/).",
     license="Apache-2.0",
     python_requires=">=3.10",
 )

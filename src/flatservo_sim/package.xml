@@ -3,30 +3,19 @@
 <package format="3">
   <name>flatservo_sim</name>
   <version>0.1.0</version>
-  <description>Plant and experiments for flatservo: quadrotor (eq. 1-2) and car (eq. 36-38) plant and its node, the in-process closed loop, evaluation and summaries, figures, sweeps and their reports, video, and the recorder node with the bag tools.</description>
+  <description>The plant of flatservo and its in-process twin: quadrotor (eq. 1-2) and car (eq. 36-38) models, the plant node (wind, look-alike traffic, command guard) and the in-process closed-loop simulator.</description>
   <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>flatservo_common</exec_depend>
   <exec_depend>flatservo_vision</exec_depend>
   <exec_depend>flatservo_control</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
-  <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>python3-lz4-pip</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>python3-pil</exec_depend>
-  <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-backports-zstd-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,13 +14,12 @@ setup(
     install_requires=["setuptools"],
     entry_points={"console_scripts": [
         "plant_node = flatservo_sim.plant_node:main",
-        "recorder_node = flatservo_sim.recorder_node:main",
     ]},
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Plant simulator for flatservo: quadrotor (eq. 1-2), car (eq. 36-38), wind, in-process closed loop "
-                "and evaluation.",
+    description="The plant of flatservo and its in-process twin: quadrotor (eq. 1-2) and car (eq. 36-38) models, the plant node "
+                "(wind, look-alike traffic, command guard) and the in-process closed-loop simulator.",
     license="Apache-2.0",
     python_requires=">=3.10",
 )

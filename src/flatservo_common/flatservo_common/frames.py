@@ -15,14 +15,40 @@ bag. No ROS.
 Under a namespace (run_graph --namespace uav1) every frame but world is prefixed: uav1/base_link,
 uav1/camera_link, uav1/camera_optical_frame, uav1/car/base_link (named(frame, namespace)).
 
-Quaternions are (x, y, z, w), as geometry_msgs.
+Quaternions are (x, y, z, w), as geometry_msgs. This module is also the one home of the rotation math:
+ZYX Euler angles <-> unit quaternions (R = Rz(yaw) Ry(pitch) Rx(roll)), the rotation matrix R of eq. 1,
+quaternion product, conjugate and rotation of a vector -- used by the odometry conversions, the nodes,
+the renderer and the bag reader.
 """
 from __future__ import annotations
 
 import math
 
-from .rotations import euler_from_quaternion
 
+# ---- rotations -----------------------------------------------------------------------------
+def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+def euler_from_quaternion(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) of a unit quaternion."""
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def rotation(phi: float, theta: float, psi: float):
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    return ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
+            (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
+            (-st, ct * sf, ct * cf))
+
+
+# ---- the transform tree ----------------------------------------------------------------------
 WORLD, QUAD_BASE, GIMBAL, CAMERA_OPTICAL, CAR_BASE = "world", "base_link", "camera_link", "camera_optical_frame", "car/base_link"
 """(QUAD_BASE is REP 105's base_link; GIMBAL the camera_link the gimbal stabilises.)"""
 

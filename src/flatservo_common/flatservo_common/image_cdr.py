@@ -17,33 +17,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-
-ENCAPSULATION_LE = b"\x00\x01\x00\x00"
-
-
-class CdrError(ValueError):
-    pass
-
-
-def _pad(n: int, align: int) -> int:
-    return (-n) % align
-
-
-def _string(s: str, offset: int) -> tuple[bytes, int]:
-    b = s.encode() + b"\x00"
-    pre = b"\x00" * _pad(offset, 4)
-    out = pre + struct.pack("<I", len(b)) + b
-    return out, offset + len(out)
-
-
-def _read_string(body, off: int) -> tuple[str, int]:
-    """A CDR string at body offset `off` (4-aligned length with the NUL, the bytes): (text, offset after)."""
-    off += _pad(off, 4)
-    (n,) = struct.unpack_from("<I", body, off)
-    off += 4
-    if n == 0 or off + n > len(body):
-        raise CdrError("string length out of range")
-    return bytes(body[off:off + n - 1]).decode(), off + n
+from .cdr import ENCAPSULATION_LE, CdrError, align_pad, encode_string, read_string
 
 
 def encode_image(sec: int, nanosec: int, frame_id: str, height: int, width: int, encoding: str,
@@ -51,14 +25,14 @@ def encode_image(sec: int, nanosec: int, frame_id: str, height: int, width: int,
     """CDR bytes of a sensor_msgs/Image (data: any buffer of height*step bytes)."""
     mv = memoryview(data).cast("B")
     parts, off = [struct.pack("<iI", sec, nanosec)], 8
-    b, off = _string(frame_id, off)
+    b, off = encode_string(frame_id, off)
     parts.append(b)
-    parts.append(b"\x00" * _pad(off, 4)); off += _pad(off, 4)
+    parts.append(b"\x00" * align_pad(off, 4)); off += align_pad(off, 4)
     parts.append(struct.pack("<II", height, width)); off += 8
-    b, off = _string(encoding, off)
+    b, off = encode_string(encoding, off)
     parts.append(b)
     parts.append(b"\x00"); off += 1                     # is_bigendian = 0
-    parts.append(b"\x00" * _pad(off, 4)); off += _pad(off, 4)
+    parts.append(b"\x00" * align_pad(off, 4)); off += align_pad(off, 4)
     parts.append(struct.pack("<II", step, len(mv)))
     return b"".join([ENCAPSULATION_LE] + parts + [mv])
 
@@ -94,14 +68,14 @@ def decode_image(buf) -> RawImage:
         sec, nanosec = struct.unpack_from("<iI", body, 0)
         off = 8
 
-        frame_id, off = _read_string(body, off)
-        off += _pad(off, 4)
+        frame_id, off = read_string(body, off)
+        off += align_pad(off, 4)
         height, width = struct.unpack_from("<II", body, off)
         off += 8
-        encoding, off = _read_string(body, off)
+        encoding, off = read_string(body, off)
         is_be = body[off]
         off += 1
-        off += _pad(off, 4)
+        off += align_pad(off, 4)
         step, n = struct.unpack_from("<II", body, off)
         off += 8
     except struct.error:
@@ -119,9 +93,9 @@ def encode_compressed_image(sec: int, nanosec: int, frame_id: str, fmt: str, dat
     mv = memoryview(data).cast("B")
     parts, off = [struct.pack("<iI", sec, nanosec)], 8
     for text in (frame_id, fmt):
-        b, off = _string(text, off)
+        b, off = encode_string(text, off)
         parts.append(b)
-    parts.append(b"\x00" * _pad(off, 4) + struct.pack("<I", len(mv)))
+    parts.append(b"\x00" * align_pad(off, 4) + struct.pack("<I", len(mv)))
     return b"".join([ENCAPSULATION_LE] + parts + [mv])
 
 
@@ -140,9 +114,9 @@ def decode_compressed_image(buf) -> RawCompressedImage:
     body = mv[4:]
     try:
         sec, nanosec = struct.unpack_from("<iI", body, 0)
-        frame_id, off = _read_string(body, 8)
-        fmt, off = _read_string(body, off)
-        off += _pad(off, 4)
+        frame_id, off = read_string(body, 8)
+        fmt, off = read_string(body, off)
+        off += align_pad(off, 4)
         (n,) = struct.unpack_from("<I", body, off)
         off += 4
     except struct.error:
@@ -152,40 +126,3 @@ def decode_compressed_image(buf) -> RawCompressedImage:
     if off + n > len(body):
         raise CdrError(f"data length {n} exceeds the message ({len(body) - off} bytes left)")
     return RawCompressedImage(sec, nanosec, frame_id, fmt, body[off:off + n])
-
-
-def header_stamp_ns(buf) -> int:
-    """Stamp [ns] of CDR bytes of any message that starts with a std_msgs/Header (or is a
-    rosgraph_msgs/Clock): the first 8 bytes after the encapsulation header. Lets raw
-    subscribers look at a stamp without deserialising the message."""
-    if len(buf) < 12 or buf[0] != 0 or buf[1] not in (0, 1):
-        raise CdrError("not a CDR message with a header stamp")
-    sec, nanosec = struct.unpack_from("<iI" if buf[1] == 1 else ">iI", buf, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
-def _skip_string(body, off: int) -> int:
-    off += _pad(off, 4)
-    (n,) = struct.unpack_from("<I", body, off)
-    if n == 0 or off + 4 + n > len(body):
-        raise CdrError("string length out of range")
-    return off + 4 + n
-
-
-def encode_tf_message(stamp_ns: int, transforms) -> bytes:
-    """CDR bytes of a tf2_msgs/TFMessage: every transform (parent, child, (x, y, z), (qx, qy, qz, qw))
-    stamped stamp_ns. Byte-identical to the standard serialisation (tested against rosbags')."""
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    out = [struct.pack("<I", len(transforms))]
-    off = 4
-    for parent, child, t, q in transforms:
-        out.append(struct.pack("<iI", sec, nanosec))  # offset is 4-aligned here
-        off += 8
-        for s in (parent, child):
-            b, off2 = _string(s, off)
-            out.append(b)
-            off = off2
-        pad = _pad(off, 8)
-        out.append(b"\x00" * pad + struct.pack("<7d", *t, *q))
-        off += pad + 56
-    return ENCAPSULATION_LE + b"".join(out)

@@ -1,6 +1,6 @@
 """State <-> odometry conventions (REP-105: twist in the body frame). No ROS imports.
 
-ZYX Euler angles (phi roll, theta pitch, psi yaw), R = Rz(psi) Ry(theta) Rx(phi). Body angular
+ZYX Euler angles (phi roll, theta pitch, psi yaw), R = Rz(psi) Ry(theta) Rx(phi) (frames.rotation). Body angular
 velocity (p, q, r) from the Euler rates of eq. 1:
     p = phi_dot - psi_dot sin(theta)
     q = theta_dot cos(phi) + psi_dot cos(theta) sin(phi)
@@ -11,10 +11,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .rotations import euler_from_quaternion, quaternion_from_euler
+from .frames import euler_from_quaternion, quaternion_from_euler, rotation
 
-__all__ = ["QuadState", "rotation", "euler_rates_to_body", "body_to_euler_rates", "euler_from_quaternion",
-           "state_to_odometry", "odometry_to_state"]
+__all__ = ["QuadState", "euler_rates_to_body", "body_to_euler_rates", "state_to_odometry", "odometry_to_state"]
 
 
 class QuadState(NamedTuple):
@@ -48,13 +47,6 @@ class QuadState(NamedTuple):
     def tilt_deg(self) -> float:
         """Angle between body z and world z: acos(cos(theta) cos(phi))."""
         return math.degrees(math.acos(max(-1.0, min(1.0, math.cos(self.theta) * math.cos(self.phi)))))
-
-
-def rotation(phi: float, theta: float, psi: float):
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
-    return ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
-            (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
-            (-st, ct * sf, ct * cf))
 
 
 def euler_rates_to_body(phi, theta, phi_d, theta_d, psi_d):

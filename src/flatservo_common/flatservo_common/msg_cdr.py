@@ -1,6 +1,6 @@
 """CDR bytes by hand for the graph's 200 Hz messages (nav_msgs/Odometry, geometry_msgs/AccelStamped,
-trajectory_msgs/JointTrajectory, geometry_msgs/PointStamped, geometry_msgs/PoseArray, rosgraph_msgs/Clock) and a stamp patcher
-for constant messages (sensor_msgs/CameraInfo). No ROS imports.
+trajectory_msgs/JointTrajectory, geometry_msgs/PointStamped, geometry_msgs/PoseArray, rosgraph_msgs/Clock,
+tf2_msgs/TFMessage) and a stamp patcher for constant messages (sensor_msgs/CameraInfo). No ROS imports.
 
 Why: in the lockstep graph every control step moves five of these messages, and rclpy's generic
 conversion (build the Python message, convert to C, serialise; and back) cost more than the control
@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import struct
 
-from .image_cdr import ENCAPSULATION_LE, CdrError, _pad, _skip_string, _string
+from .cdr import ENCAPSULATION_LE, CdrError, align_pad, encode_string, skip_string
 
 _NS = 1_000_000_000
 _STAMP = struct.Struct("<iI")
@@ -45,7 +45,7 @@ def _strings_after_stamp(*strings: str) -> tuple[bytes, int]:
     """The bytes of consecutive strings starting at body offset 8 (after a stamp), and the offset after."""
     parts, off = [], 8
     for s in strings:
-        b, off = _string(s, off)
+        b, off = encode_string(s, off)
         parts.append(b)
     return b"".join(parts), off
 
@@ -53,7 +53,7 @@ def _strings_after_stamp(*strings: str) -> tuple[bytes, int]:
 def _fixed_prefix(strings) -> tuple[bytes, int]:
     """Strings after the stamp, padded to 8 (the doubles that follow)."""
     mid, off = _strings_after_stamp(*strings)
-    pad = _pad(off, 8)
+    pad = align_pad(off, 8)
     return mid + b"\x00" * pad, off + pad
 
 
@@ -79,9 +79,9 @@ def decode_odometry(buf) -> tuple[int, tuple, tuple, tuple, tuple]:
     body = _check_le(buf, "nav_msgs/Odometry")
     try:
         sec, nsec = _STAMP.unpack_from(body, 0)
-        off = _skip_string(body, 8)
-        off = _skip_string(body, off)
-        off += _pad(off, 8)
+        off = skip_string(body, 8)
+        off = skip_string(body, off)
+        off += align_pad(off, 8)
         pose = _D7.unpack_from(body, off)
         tw = _D6.unpack_from(body, off + 56 + 288)
     except struct.error:
@@ -107,8 +107,8 @@ def _stamped_doubles(buf, what: str, fmt: struct.Struct) -> tuple[int, tuple]:
     body = _check_le(buf, what)
     try:
         sec, nsec = _STAMP.unpack_from(body, 0)
-        off = _skip_string(body, 8)
-        off += _pad(off, 8)
+        off = skip_string(body, 8)
+        off += align_pad(off, 8)
         v = fmt.unpack_from(body, off)
     except struct.error:
         raise CdrError(f"truncated {what}") from None
@@ -146,11 +146,11 @@ class PoseArrayCodec:
 
     def __init__(self, frame_id: str):
         mid, off = _strings_after_stamp(frame_id)
-        pad = _pad(off, 4)
+        pad = align_pad(off, 4)
         self._mid, self._off = mid + b"\x00" * pad, off + pad + 4  # (the offset after the count)
 
     def encode(self, stamp_ns: int, poses) -> bytes:
-        pad = b"\x00" * _pad(self._off, 8) if len(poses) else b""
+        pad = b"\x00" * align_pad(self._off, 8) if len(poses) else b""
         return b"".join((ENCAPSULATION_LE, _stamp_bytes(stamp_ns), self._mid, _U32.pack(len(poses)), pad,
                          *(_D7.pack(*p) for p in poses)))
 
@@ -160,12 +160,12 @@ def decode_pose_array(buf) -> tuple[int, list]:
     body = _check_le(buf, "geometry_msgs/PoseArray")
     try:
         sec, nsec = _STAMP.unpack_from(body, 0)
-        off = _skip_string(body, 8)
-        off += _pad(off, 4)
+        off = skip_string(body, 8)
+        off += align_pad(off, 4)
         (n,) = _U32.unpack_from(body, off)
         off += 4
         if n:
-            off += _pad(off, 8)
+            off += align_pad(off, 8)
         if off + 56 * n > len(body):
             raise CdrError(f"geometry_msgs/PoseArray of {n} poses in {len(body)} bytes")
         poses = [_D7.unpack_from(body, off + 56 * i) for i in range(n)]
@@ -199,19 +199,19 @@ class JointTrajectoryCodec:
             off += len(b)
 
         def string(s):
-            put(b"\x00" * _pad(off, 4), True)
+            put(b"\x00" * align_pad(off, 4), True)
             b = s.encode() + b"\x00"
             put(_U32.pack(len(b)) + b)
 
         string(frame_id)
-        put(b"\x00" * _pad(off, 4), True)
+        put(b"\x00" * align_pad(off, 4), True)
         put(_U32.pack(n))
         for s in self.names:
             string(s)
-        put(b"\x00" * _pad(off, 4), True)
+        put(b"\x00" * align_pad(off, 4), True)
         put(_U32.pack(1))          # one point
         put(_U32.pack(n))          # positions: n doubles
-        put(b"\x00" * _pad(off, 8), True)
+        put(b"\x00" * align_pad(off, 8), True)
         head, m = b"".join(parts), b"".join(mask)
         self._head = head[8:]                      # body bytes 8 .. the first position
         self._mask = int.from_bytes(m, "little")
@@ -253,3 +253,22 @@ class StampPatcher:
 def finite_or_nan(values):
     """NaN for every non-finite value (inf -> nan), as the reference publishes them."""
     return [a if math.isfinite(a) else math.nan for a in values]
+
+
+def encode_tf_message(stamp_ns: int, transforms) -> bytes:
+    """CDR bytes of a tf2_msgs/TFMessage: every transform (parent, child, (x, y, z), (qx, qy, qz, qw))
+    stamped stamp_ns. Byte-identical to the standard serialisation (tested against rosbags')."""
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    out = [struct.pack("<I", len(transforms))]
+    off = 4
+    for parent, child, t, q in transforms:
+        out.append(struct.pack("<iI", sec, nanosec))  # offset is 4-aligned here
+        off += 8
+        for s in (parent, child):
+            b, off2 = encode_string(s, off)
+            out.append(b)
+            off = off2
+        pad = align_pad(off, 8)
+        out.append(b"\x00" * pad + struct.pack("<7d", *t, *q))
+        off += pad + 56
+    return ENCAPSULATION_LE + b"".join(out)

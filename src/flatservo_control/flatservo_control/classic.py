@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.world.car_model import CarGeometry
 
 from .flatness import G0, FlatReference, altitude_new_input, altitude_thrust
 from .gains import ClassicGains
@@ -108,7 +108,7 @@ class ClassicLoop:
         off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))
         if off[0] or self.climb.active:
             zd = tuple(a + b for a, b in zip(zd, off))
-        zd = self.fence.apply(zd)  # the geofence's floor and ceiling (flatservo_common.geofence)
+        zd = self.fence.apply(zd)  # the geofence's floor and ceiling (flatservo_common.world.geofence)
         self.vz_cmd = zd[1]
         state, pva, sigma = self.ibvs.tracker.step(t)  # the target-loss state and estimate (P, v_P, a_P) at t
         vxw = vyw = axw = ayw = psi_dot = 0.0

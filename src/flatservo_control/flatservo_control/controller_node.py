@@ -9,13 +9,15 @@ import math
 
 from flatservo_common import frames
 from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
-from flatservo_common.image_cdr import CdrError
+from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import odometry_to_state
 from flatservo_common.msg_cdr import JointTrajectoryCodec, Vector6Codec, decode_odometry
-from flatservo_common.ros_common import publisher, subscription, ParameterError, declare, positive, run_node
-from flatservo_common.ros_conv import stamp_to_ns
+from flatservo_common.ros.endpoints import publisher, subscription
+from flatservo_common.ros.parameters import declare, ParameterError, positive
+from flatservo_common.ros.run import run_node
+from flatservo_common.ros.conv import stamp_to_ns
 from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
-from flatservo_common.vehicle import QuadrotorParams
+from flatservo_common.world.vehicle import QuadrotorParams
 from flatservo_common.wire import command_vectors
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -101,7 +103,7 @@ class ControllerNode(Node):
                     del store[old]
 
 
-NODE = ControllerNode  # for flatservo_common.container
+NODE = ControllerNode  # for flatservo_common.ros.container
 
 
 def main(argv=None) -> int:

@@ -222,7 +222,7 @@ class FlatnessController:
     g: float = G0
     u1_max: float = math.inf
     observer: DisturbanceObserver | None = None
-    vehicle: object = None  # a flatservo_common.vehicle.QuadrotorParams: with it, commands are desaturated
+    vehicle: object = None  # a flatservo_common.world.vehicle.QuadrotorParams: with it, commands are desaturated
     tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (tilt_barrier)
     barrier_rate: float = 12.0      # [1/s] of the tilt barrier
     tilt_guard_deg: float = math.inf  # improved: from this tilt on the barrier accounts for G's motion (tilt_barrier)
@@ -343,7 +343,7 @@ class RotorBudget:
     def __init__(self, vehicle):
         span = vehicle.thrust_max - vehicle.thrust_min
         self.lo, self.hi = vehicle.thrust_min + self.MARGIN * span, vehicle.thrust_max - self.MARGIN * span
-        self._thrusts = vehicle.thrusts_for  # the inverse of eq. 2, the plant's own (flatservo_common.vehicle)
+        self._thrusts = vehicle.thrusts_for  # the inverse of eq. 2, the plant's own (flatservo_common.world.vehicle)
         self.last_scaled = 0
 
     def _largest(self, base, full) -> float:

@@ -6,8 +6,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from flatservo_vision.camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
-from flatservo_common.geofence import AltitudeFence
+from flatservo_common.world.car_model import CarGeometry
+from flatservo_common.world.geofence import AltitudeFence
 
 from .flatness import G0, FlatReference
 from .ibvs import DynamicIBVS, IBVSOutput
@@ -47,7 +47,7 @@ class TrajectoryGenerator:
     While the target is searched for, z_d(t) is raised by a smooth offset towards the search ceiling
     (target_loss.AltitudeOffset; exactly zero otherwise): the altitude reference the controller gets is
     the FlatReference's z, not z_d(t) alone. That z is then clamped into the altitude geofence (`fence`,
-    flatservo_common.geofence.AltitudeFence: floor and ceiling, clamps counted)."""
+    flatservo_common.world.geofence.AltitudeFence: floor and ceiling, clamps counted)."""
 
     def __init__(self, camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: float, kinematic: bool = False,
                  latency_s: float = 0.0, hood_area: float = CarGeometry().hood_area, meas_sigma_px: float | None = None,
@@ -77,7 +77,7 @@ class TrajectoryGenerator:
         off = self.climb.step(dt, self.ibvs.tracker.climb_target(zd[0]))  # the state of the step before
         if off[0] or self.climb.active:
             zd = tuple(a + b for a, b in zip(zd, off))
-        zd = self.fence.apply(zd)  # the geofence's floor and ceiling (flatservo_common.geofence)
+        zd = self.fence.apply(zd)  # the geofence's floor and ceiling (flatservo_common.world.geofence)
         out = self.ibvs.step(t, dt, zd)
         if self.kinematic:
             rx, ry, rpsi = (out.x, out.x_dot, 0.0, 0.0, 0.0), (out.y, out.y_dot, 0.0, 0.0, 0.0), (out.psi, out.psi_dot, 0.0)
@@ -103,7 +103,7 @@ def make_generator(camera: PinholeCamera, mode: ModeConfig, pose0, hood_height: 
     """Loop 2 for `mode`: a TrajectoryGenerator, or for the classic baseline a classic.ClassicLoop around
     one (same interface: measure, step, ibvs, climb, smoother, t_meas). meas_sigma_px: the detections'
     nominal noise (improved; None: modes.MEAS_SIGMA_PX, exact projections). fence: the altitude geofence
-    every commanded altitude is clamped into (None: flatservo_common.geofence's default floor and ceiling)."""
+    every commanded altitude is clamped into (None: flatservo_common.world.geofence's default floor and ceiling)."""
     gen = TrajectoryGenerator(camera, mode, pose0, hood_height, kinematic, latency_s, hood_area, meas_sigma_px, fence)
     if mode.variant == "classic":
         from .classic import ClassicLoop

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flatservo_vision.camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.world.car_model import CarGeometry
 
 from .gains import IBVSGains
 from .taylor import trailer
@@ -62,7 +62,7 @@ class IBVSParams:
     """gains: eq. 17 (paper: k1 = k2 = 28). desired_px: the desired image of P (Fig. 5) [px]; None (the
     default): x* = DESIRED_XM = 0.27, y* = 0, i.e. on the horizontal axis through the principal point
     (v* = c_v), ahead of it (u* = c_u + 0.27 fx: 428 px for the default camera), which puts the camera
-    above the car's axle (flatservo_common.car_model.CarGeometry).
+    above the car's axle (flatservo_common.world.car_model.CarGeometry).
     hood_height: known height of P above the ground [m]; depth = z - hood_height.
     compensate: target-motion compensation (improved mode).
     hold_between_frames: evaluate eq. 16 once per image and hold (v_r, omega_r) until the next one

@@ -45,7 +45,7 @@ lockstep, the stall watchdog's).
 Nothing here describes the simulated world: the desired altitude z_d(t) (eq. 3-5) is parameters
 (altitude_offset, altitude_slope, altitude_amp/w/phase: profiles.sinsum_from_params; run_graph fills
 them from the scenario), the target's geometry is parameters (target_hood_height, target_hood_area,
-target_roof_height). The altitude geofence (flatservo_common.geofence): a z_d(t) that leaves
+target_roof_height). The altitude geofence (flatservo_common.world.geofence): a z_d(t) that leaves
 [altitude_floor, altitude_ceiling] during the run (unbounded: ever) is refused at declaration (exit 2),
 and every commanded altitude (z_d plus the search climb) is clamped into it at run time, counted.
 """
@@ -56,18 +56,19 @@ import time
 from collections import deque
 
 from flatservo_common import frames
-from flatservo_common.geofence import (
+from flatservo_common.world.geofence import (
     MAX_ALTITUDE_M, MIN_ALTITUDE_M, ROOF_CLEARANCE_M, AltitudeFence, altitude_floor, check_profile,
 )
 from flatservo_common.graph_table import CAMERA_INFO, FRAME_DROPPED, QUAD_ODOM, REFERENCE, TARGET
-from flatservo_common.car_model import CarGeometry
-from flatservo_common.image_cdr import CdrError, header_stamp_ns
+from flatservo_common.world.car_model import CarGeometry
+from flatservo_common.cdr import CdrError, header_stamp_ns
 from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, decode_point_stamped, finite_or_nan
-from flatservo_common.profiles import sinsum_from_params
-from flatservo_common.ros_common import (
-    publisher, subscription, ParameterError, declare, declare_double_array, nonneg, positive, run_node,
-)
-from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
+from flatservo_common.world.profiles import sinsum_from_params
+from flatservo_common.ros.exits import EXIT_STALL
+from flatservo_common.ros.endpoints import publisher, subscription
+from flatservo_common.ros.parameters import declare, declare_double_array, nonneg, ParameterError, positive
+from flatservo_common.ros.run import run_node
+from flatservo_common.ros.conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
 from flatservo_vision.camera import FrameSchedule
 from flatservo_vision.ros_image import RepeatedMessage, camera_from_info
@@ -81,7 +82,6 @@ from .ibvs import desired_px
 from .modes import DETECTOR_SIGMA_PX, MODES, mode_config
 from .target_loss import STATE_NAMES
 
-EXIT_STALL = 3
 HOLD_MAX_S = 0.001
 """Default of `hold_max_s` (sync=latest): how long the reference of the step after a frame's pose may
 wait for that frame's detection [wall s]."""
@@ -177,8 +177,8 @@ class IBVSNode(Node):
         self.hold_timer.cancel()
 
     def diagnostic_sources(self):
-        """/diagnostics (ros_common.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
-        from flatservo_common.ros_common import ERROR, OK, STALE, WARN, Growth
+        """/diagnostics (ros.diagnostics.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
+        from flatservo_common.ros.diagnostics import ERROR, OK, STALE, WARN, Growth
 
         clamps, drops = Growth(), Growth()
 
@@ -393,7 +393,7 @@ class IBVSNode(Node):
                 self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
                                        f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
                 r = getattr(self, "readiness", None)
-                if r is not None:  # the same, as data (ros_common.StatusFile): run_graph's progress line
+                if r is not None:  # the same, as data (ros.status.StatusFile): run_graph's progress line
                     r.status.update("running", t=t, pixel_error_px=err, visible=seen,
                                     target_state=STATE_NAMES[out.target_state])
 
@@ -408,7 +408,7 @@ class IBVSNode(Node):
             raise SystemExit(EXIT_STALL)
 
 
-NODE = IBVSNode  # for flatservo_common.container
+NODE = IBVSNode  # for flatservo_common.ros.container
 
 
 def main(argv=None) -> int:

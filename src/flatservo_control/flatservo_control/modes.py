@@ -146,7 +146,7 @@ class ModeConfig:
 
     def controller(self, u1_max: float = math.inf, g: float = G0, vehicle=None):
         """The tracking controller: compute(state, FlatReference, dt) -> (u1, u2, u3, u4). vehicle: the
-        airframe (flatservo_common.vehicle.QuadrotorParams) whose rotor limits the improved controller
+        airframe (flatservo_common.world.vehicle.QuadrotorParams) whose rotor limits the improved controller
         desaturates against."""
         if self.variant == "classic":
             from .classic import VelocityController

@@ -9,12 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-
-from flatservo_common.car_model import CarGeometry
-
-from flatservo_common.profiles import WheelProfile
-
-__all__ = ["Car", "CarGeometry"]
+from flatservo_common.world.car_model import CarGeometry
+from flatservo_common.world.profiles import WheelProfile
 
 
 @dataclass

@@ -13,7 +13,7 @@ applies the newest command it has; a step whose own command (stamped t_(k-1)) ha
 time is a deadline miss (the previous command is held; hover before the first). Steps integrated
 to catch up after the plant itself was late count as overruns, not misses. It records when
 it published each step and when each command arrived (steady clock, shared by all processes of the
-machine) to `timing_file` (JSON) at the end, for the end-to-end latency (flatservo_sim.timing).
+machine) to `timing_file` (JSON) at the end, for the end-to-end latency (flatservo_experiments.timing).
 """
 from __future__ import annotations
 
@@ -22,14 +22,19 @@ import time
 
 from flatservo_common import frames
 from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM, TRAFFIC
-from flatservo_common.image_cdr import CdrError
+from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
 from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped, encode_clock
-from flatservo_common.ros_common import publisher, subscription, GraphReadiness, ParameterError, declare, nonneg, positive, qos, run_node
-from flatservo_common.rotations import quaternion_from_euler
-from flatservo_common.scenario import ScenarioError, load_scenario
+from flatservo_common.ros.exits import EXIT_STALL
+from flatservo_common.ros.endpoints import publisher, subscription
+from flatservo_common.ros.parameters import declare, nonneg, ParameterError, positive
+from flatservo_common.ros.qos import qos
+from flatservo_common.ros.readiness import GraphReadiness
+from flatservo_common.ros.run import run_node
+from flatservo_common.frames import quaternion_from_euler
+from flatservo_common.world.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
-from flatservo_common.wind import Wind
+from flatservo_common.world.wind import Wind
 from flatservo_common.wire import command_from_vectors
 from rclpy.node import Node
 
@@ -37,7 +42,6 @@ from .car import Car
 from .command_guard import CommandGuard
 from .quadrotor import Quadrotor, QuadrotorParams
 
-EXIT_STALL = 3
 CLOCK_EVERY_STEPS = 4
 """/clock every N control steps. Every node with use_sim_time subscribes /clock (rclpy's TimeSource),
 so each /clock is six deliveries and six callbacks; nothing of ours runs on ROS time (timers are on the
@@ -237,7 +241,7 @@ class PlantNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: sim time and steps; realtime: deadline misses and overruns (WARN for a period after one)."""
-        from flatservo_common.ros_common import ERROR, OK, WARN, Growth
+        from flatservo_common.ros.diagnostics import ERROR, OK, WARN, Growth
 
         late = Growth()
 
@@ -380,7 +384,7 @@ class PlantNode(Node):
         self.publish_step()
 
 
-NODE = PlantNode  # for flatservo_common.container
+NODE = PlantNode  # for flatservo_common.ros.container
 
 
 def main(argv=None) -> int:

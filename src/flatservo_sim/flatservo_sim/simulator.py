@@ -27,15 +27,17 @@ from flatservo_control.generator import make_generator
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import FrameSchedule, PinholeCamera
 
-from flatservo_common.occlusion import hidden
+from flatservo_common.world.occlusion import hidden
 from flatservo_vision.identity import STATUS_CODES, Candidate
 
-from .car import Car, CarGeometry
-from .quadrotor import Quadrotor, QuadrotorParams
-from flatservo_common.scenario import Scenario
-from flatservo_common.wind import Wind
+from flatservo_common.world.car_model import CarGeometry
 
-from .evaluation import run_metadata
+from .car import Car
+from .quadrotor import Quadrotor, QuadrotorParams
+from flatservo_common.world.scenario import Scenario
+from flatservo_common.world.wind import Wind
+
+from flatservo_common.run_meta import run_metadata
 
 
 @dataclass

@@ -31,17 +31,18 @@ import bisect
 from collections import deque
 
 from flatservo_common import frames
-from flatservo_common.car_model import MARKER_ID_MAX, MARKER_SIZE_MAX_M, TARGET_KINDS, TargetSpec
+from flatservo_common.world.car_model import MARKER_ID_MAX, MARKER_SIZE_MAX_M, TARGET_KINDS, TargetSpec
 from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, TRAFFIC
-from flatservo_common.image_cdr import CdrError, encode_compressed_image, encode_image, header_stamp_ns
+from flatservo_common.cdr import CdrError, header_stamp_ns
+from flatservo_common.image_cdr import encode_compressed_image, encode_image
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry, decode_pose_array
-from flatservo_common.occlusion import CameraFaults, occluders_from_flat
-from flatservo_common.ros_common import (
-    publisher, subscription, ParameterError, declare, declare_double_array, declare_image_streams, declare_nice, nonneg,
-    positive, run_node,
-)
-from flatservo_common.ros_conv import pose_from_odometry_tuples
-from flatservo_common.rotations import euler_from_quaternion
+from flatservo_common.world.occlusion import CameraFaults, occluders_from_flat
+from flatservo_common.ros.endpoints import publisher, subscription
+from flatservo_common.ros.parameters import (ParameterError, declare, declare_double_array, declare_image_streams, declare_nice,
+                                             nonneg, positive)
+from flatservo_common.ros.run import run_node
+from flatservo_common.ros.conv import pose_from_odometry_tuples
+from flatservo_common.frames import euler_from_quaternion
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo
@@ -131,7 +132,7 @@ class CameraNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: frames rendered and lost (WARN for a period after a drop), frames waiting for their car pose."""
-        from flatservo_common.ros_common import OK, WARN, Growth
+        from flatservo_common.ros.diagnostics import OK, WARN, Growth
 
         drops = Growth()
 
@@ -228,7 +229,7 @@ class CameraNode(Node):
         self.frames += 1
 
 
-NODE = CameraNode  # for flatservo_common.container
+NODE = CameraNode  # for flatservo_common.ros.container
 
 
 def main(argv=None) -> int:

@@ -152,7 +152,7 @@ def select_hood(selector, img: np.ndarray, encoding: str, det: "HoodDetector", t
 
 @dataclass
 class MarkerDetector:
-    """The image point P of a marker target (flatservo_common.car_model.TargetSpec kind "marker"): the AprilTag
+    """The image point P of a marker target (flatservo_common.world.car_model.TargetSpec kind "marker"): the AprilTag
     36h11 of id `marker_id` found by OpenCV's ArucoDetector (cv2.aruco, corners refined on the tag's contour), P the
     intersection of the tag's diagonals -- the projection of its centre under any perspective, not only the
     gimbal's similarity. area_px: the tag's image area (its corners' polygon); the ibvs node compares it with

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry
+from flatservo_common.world.car_model import CarGeometry
 from .detector import HoodDetector, make_detector, select_hood
 from .identity import STATUS_CODES, TargetLock, make_selector
 from .scene import RenderParams, SceneRenderer

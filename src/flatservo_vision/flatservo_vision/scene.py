@@ -23,8 +23,8 @@ import cv2
 import numpy as np
 
 from .camera import PinholeCamera
-from flatservo_common.car_model import CarGeometry, TargetSpec
-from flatservo_common.occlusion import OCCLUDER_KINDS
+from flatservo_common.world.car_model import CarGeometry, TargetSpec
+from flatservo_common.world.occlusion import OCCLUDER_KINDS
 
 HOOD_RGB = (235, 95, 15)       # orange: not used by anything else in the scene
 BODY_RGB = (35, 70, 150)

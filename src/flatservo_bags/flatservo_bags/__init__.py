@@ -1,0 +1,1 @@
+"""flatservo_bags: see the package description (package.xml)."""

@@ -1,0 +1,34 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>flatservo_bags</name>
+  <version>0.1.0</version>
+  <description>Bags of flatservo: the recorder node (MCAP, rosbag2 layout), bag tools (completeness, stamps, metadata), reindexing, and reading a bag back into the evaluation's frames and ticks.</description>
+  <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>flatservo_common</exec_depend>
+  <exec_depend>flatservo_vision</exec_depend>
+  <exec_depend>flatservo_control</exec_depend>
+  <exec_depend>flatservo_sim</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>python3-backports-zstd-pip</exec_depend>
+  <exec_depend>python3-lz4-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,25 @@
+"""ament_python package flatservo_bags; also installs with plain pip (pip install src/flatservo_bags)."""
+from setuptools import find_packages, setup
+
+PACKAGE = "flatservo_bags"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "tests"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    entry_points={"console_scripts": [
+        "recorder_node = flatservo_bags.recorder_node:main",
+    ]},
+    zip_safe=True,
+    maintainer="flatservo maintainers",
+    maintainer_email="maintainers@flatservo.invalid",
+    description="Bags of flatservo: the recorder node (MCAP, rosbag2 layout), bag tools (completeness, stamps, metadata), "
+                "reindexing, and reading a bag back into the evaluation's frames and ticks.",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+)

@@ -1,0 +1,1 @@
+"""flatservo_bringup: see the package description (package.xml)."""

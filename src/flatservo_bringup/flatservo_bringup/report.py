@@ -1,0 +1,152 @@
+"""The end of a run: metrics from the bag and the nodes' own accounts, the bag's completeness, the
+summary, figures and video."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from flatservo_common.graph_table import IMAGE_TOPICS, in_namespace
+from flatservo_common.ros.exits import EXIT_INCOMPLETE_BAG, EXIT_INTRUSION
+
+from .graph import bag_shortfall
+from .params import image_streams
+
+
+def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
+    """The metrics from the bag (plus the nodes' own accounts), the completeness check, figures."""
+    from flatservo_bags.bag_eval import BagError
+    from flatservo_bags.tools import record_published
+    from flatservo_experiments.summary import format_summary
+
+    statuses = {n: graph.status(n) for n in graph.procs}
+    plant_summary = statuses.get("plant", {}).get("summary")
+    sim_wall = plant_summary.get("flight_wall_s") if plant_summary else None
+    if sc.vehicles:
+        return evaluate_vehicles(args, sc, pacing, run_dir, bag, graph, wall)
+    try:
+        metrics, frames, ticks, bmeta = bag_metrics(bag, None, wall, pacing)
+    except BagError as exc:
+        print(f"run_graph.py: error: {exc}", file=sys.stderr)
+        return 1
+    if args.realtime:
+        import numpy as np
+
+        from flatservo_experiments.timing import frame_latencies
+
+        try:
+            timing = json.loads((run_dir / "timing.json").read_text())
+        except (OSError, ValueError) as exc:
+            print(f"run_graph.py: error: no plant timing file ({exc})", file=sys.stderr)
+            return 1
+        metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
+                                       np.round(frames["t"] * 1e9).astype(np.int64)))
+    # each node's CPU at its exit: its process's, or in a container its callbacks' (ros.run.run_nodes);
+    # per process: the whole process (what the machine spent), the nodes it held named by its label
+    metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}
+    metrics["cpu_s_per_process"] = {st.get("process", n): st.get("process_cpu_s", st.get("cpu_s")) for n, st in statuses.items()}
+    kinds = {}  # CPU of the callbacks per message kind (topic), over every process
+    for st in statuses.values():
+        for k, v in (st.get("process_cpu_s_by_kind") or {}).items():
+            kinds[k] = round(kinds.get(k, 0.0) + v, 3)
+    metrics["cpu_s_per_message_kind"] = dict(sorted(kinds.items(), key=lambda kv: -kv[1]))
+    metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
+    if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
+        metrics["flight_wall_s"] = sim_wall
+        metrics["flight_realtime_factor"] = duration / sim_wall
+    metrics["topic_counts"] = bmeta["topic_counts"]
+    sampled = {in_namespace(t, args.namespace) for t in IMAGE_TOPICS} if args.hosts else set()
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), bmeta["topic_counts"], args.namespace, image_streams(args),
+                                         sampled)
+    record_published(bag, {t: n for t, n in published.items() if t not in sampled})  # so that `bag.py info` can check it too
+    metrics["bag_complete"] = not shortfall
+    if sampled:  # best effort to the ground by design: what arrived of what was sent
+        metrics["link_images_received"] = {t: [bmeta["topic_counts"].get(t, 0), published[t]] for t in sorted(sampled)
+                                           if t in published}
+    link = getattr(args, "link_faults", None)
+    if link is not None and link.hosts is not None:  # --hosts: what crossed the link, when it was down, the gaps
+        from flatservo_bags.tools import stamp_gaps
+
+        metrics["link_bytes"] = {h: {"tx": tx, "rx": rx} for h, (tx, rx) in link.bytes.items()}
+        metrics["link_events"] = link.log
+        metrics["bag_gaps"] = stamp_gaps(bag, min_gap_s=0.25)
+    intrusions = (plant_summary or {}).get("command_intrusions") or []
+    metrics["command_intrusions"] = intrusions
+    metrics["refused_commands"] = (plant_summary or {}).get("refused_commands", 0)
+    print(format_summary(metrics, sc.targets))
+    report_end(args, bag, shortfall, metrics)
+    for i in intrusions:  # the plant's command guard (flatservo_sim.command_guard): refused, and said here
+        print(f"run_graph.py: INTRUSION: node '{i['namespace'].rstrip('/')}/{i['node']}' (GID {i['gid']}) published on "
+              f"/controller/command from step {i['first_seen_step']}; the plant refused {metrics['refused_commands']} "
+              "command(s) not from its own controller", file=sys.stderr)
+    if args.plots:
+        from flatservo_experiments.plots import write_figures
+
+        for f in write_figures(frames, ticks, bmeta, args.plots):
+            print(f"figure: {f}")
+    if args.video:
+        from flatservo_experiments.video import VideoError, write_video
+
+        try:
+            r = write_video(bag, args.video)
+        except VideoError as exc:
+            print(f"run_graph.py: error: {exc}", file=sys.stderr)
+            return 1
+        print(f"video: {r['file']} ({r['frames']} frames, {r['codec']})")
+    if intrusions:
+        return EXIT_INTRUSION
+    return EXIT_INCOMPLETE_BAG if shortfall else 0
+
+
+def report_end(args, bag: Path, shortfall: list, summary: dict) -> None:
+    """The bag's path, its completeness (an error naming what is missing), --summary-json."""
+    print(f"bag: {bag}")
+    if shortfall:
+        print("run_graph.py: error: the bag is incomplete: " + "; ".join(shortfall), file=sys.stderr)
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(summary, indent=2) + "\n")
+
+
+def bag_metrics(bag: Path, namespace, wall: float, pacing: str):
+    """-> (metrics, frames, ticks, bag metadata) of one vehicle of the bag (namespace None: the only one); BagError."""
+    from flatservo_bags.bag_eval import read_run
+    from flatservo_experiments.evaluation import evaluate
+
+    frames, ticks, bmeta = read_run(bag, namespace=namespace)
+    bmeta["wall_s"] = wall
+    metrics = evaluate(frames, ticks, bmeta)
+    metrics["measurement"] = f"graph (render+detect, {pacing})"
+    return metrics, frames, ticks, bmeta
+
+
+def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wall: float) -> int:
+    """A multi-vehicle run: each vehicle's metrics from its namespace in the bag, the quadrotors' closest
+    approach, the completeness check over every vehicle's topics."""
+    from flatservo_bags.bag_eval import BagError
+    from flatservo_bags.tools import record_published
+    from flatservo_experiments.evaluation import closest_approach
+    from flatservo_experiments.summary import format_summary
+
+    out, tracks, counts = {"scenario": sc.name, "vehicles": {}}, {}, None
+    for name, vsc, _ in sc.vehicles:
+        try:
+            m, _, ticks, bmeta = bag_metrics(bag, name, wall, pacing)
+        except BagError as exc:
+            print(f"run_graph.py: error: {exc}", file=sys.stderr)
+            return 1
+        counts = bmeta["topic_counts"]
+        out["vehicles"][name] = m
+        tracks[name] = (ticks["t"], ticks["state"])
+        print(f"== vehicle {name} ==")
+        print(format_summary(m, vsc.targets, diagnostics=False))
+    d, t, pair = closest_approach(tracks)
+    out["min_vehicle_distance_m"], out["min_vehicle_distance_t_s"], out["min_vehicle_distance_pair"] = d, t, list(pair)
+    shortfall, published = bag_shortfall(run_dir, list(graph.procs), counts, streams=image_streams(args))
+    record_published(bag, published)
+    out["topic_counts"], out["bag_complete"] = counts, not shortfall
+    out["plant_summary"] = graph.status("plant").get("summary")
+    print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)\n"
+          f"  every published message in the bag          {'yes' if not shortfall else 'NO'}")
+    report_end(args, bag, shortfall, out)
+    return EXIT_INCOMPLETE_BAG if shortfall else 0

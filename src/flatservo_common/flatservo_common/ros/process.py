@@ -1,0 +1,64 @@
+"""The process a flatservo node runs in: its environment (own domain, localhost-only discovery, Fast DDS
+with the shared-memory profile, synchronous publication), malloc tuning, and whether several nodes
+share it (a container). No rclpy import: launchers use it before any ROS library is loaded."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+FASTDDS_PROFILE = Path(__file__).resolve().parents[1] / "config" / "fastdds_shm.xml"
+
+
+MALLOC_MMAP_THRESHOLD = 16 * 1024 * 1024
+
+
+MALLOC_TRIM_THRESHOLD = 128 * 1024 * 1024
+
+
+def tune_malloc() -> bool:
+    """Same as the MALLOC_* variables of ros_env(), for a process that is already running
+    (glibc reads the variables only at start-up): mallopt(M_MMAP_THRESHOLD), mallopt(M_TRIM_THRESHOLD)."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+        return bool(libc.mallopt(M_MMAP_THRESHOLD, MALLOC_MMAP_THRESHOLD)) and bool(libc.mallopt(M_TRIM_THRESHOLD, MALLOC_TRIM_THRESHOLD))
+    except (OSError, AttributeError):  # not glibc: nothing to tune
+        return False
+
+
+def ros_env(domain_id: int | None = None, base=None) -> dict:
+    """Environment for a flatservo process: its own domain, localhost-only discovery, Fast DDS with
+    the shared-memory profile (unless the user configured Fast DDS themselves), synchronous
+    publication."""
+    env = dict(os.environ if base is None else base)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(int(domain_id))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    # publish from the calling thread: no hand-off to Fast DDS's asynchronous writer thread
+    # (measured: 640x480 image latency median 4.0 ms vs 5.3-5.6 ms asynchronous, docs/benchmarks.md)
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    # keep ~1 MB image buffers on the heap instead of a fresh mmap (and ~225 page faults) per
+    # message and per copy along the path: measured median 2.9 ms vs 4.1 ms (docs/benchmarks.md)
+    env.setdefault("MALLOC_MMAP_THRESHOLD_", str(MALLOC_MMAP_THRESHOLD))
+    env.setdefault("MALLOC_TRIM_THRESHOLD_", str(MALLOC_TRIM_THRESHOLD))
+    if "FASTRTPS_DEFAULT_PROFILES_FILE" not in env and "FASTDDS_DEFAULT_PROFILES_FILE" not in env:
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
+    return env
+
+
+def apply_transport_defaults() -> None:
+    """Called by every node's main() before rclpy.init: same defaults as ros_env()."""
+    for k, v in ros_env().items():
+        if os.environ.get(k) != v:
+            os.environ[k] = v
+    tune_malloc()
+
+
+COMPOSED: list = []
+"""Set by run.run_nodes when several nodes share this process (flatservo_common.ros.container): a node's
+`nice` parameter then does not renice the process (it would renice its neighbours too)."""

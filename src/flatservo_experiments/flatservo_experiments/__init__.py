@@ -1,0 +1,1 @@
+"""flatservo_experiments: see the package description (package.xml)."""
