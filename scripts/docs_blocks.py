@@ -226,8 +226,8 @@ def bench_profile(R):
     f = r["figures"]
     return (f"py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per process (non-blocking); a sample "
             "is a moment the process was running (a process of several nodes: the sum of its nodes). "
-            "`publisher.py` / `ros.executor.py` lines are rclpy's C calls into rcl / Fast DDS (publish: a write to every "
-            "reader; wait: the wait set), so that is transport, not Python.\n\n"
+            "`publisher.py` / `ros_executor.py` (now `ros/executor.py`) lines are rclpy's C calls into rcl / Fast DDS (publish: a "
+            "write to every reader; wait: the wait set), so that is transport, not Python.\n\n"
             + table(("process", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
 
 

@@ -75,7 +75,8 @@ def test_gains_are_validated():
 
 
 def test_the_velocity_controller_brings_the_plant_to_the_demanded_velocity():
-    from flatservo_sim.quadrotor import Quadrotor, QuadrotorParams
+    from flatservo_common.world.vehicle import QuadrotorParams
+    from flatservo_sim.quadrotor import Quadrotor
 
     p = QuadrotorParams()
     quad = Quadrotor(p)

@@ -38,7 +38,7 @@ def test_lost_frames_on_the_wire_and_diagnostics_in_the_bag(tmp_path):
     from flatservo_common.cdr import header_stamp_ns
     from flatservo_common.world.scenario import load_scenario
     from flatservo_common.timegrid import step_stamp_ns
-    from flatservo_vision.camera import FrameSchedule
+    from flatservo_common.timegrid import FrameSchedule
 
     sc_file = faulty_scenario(tmp_path)
     cmd = [sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", str(sc_file), "--duration", str(DURATION),

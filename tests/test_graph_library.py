@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from flatservo_experiments.evaluation import safety_violations
+
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -23,7 +25,9 @@ def graph(tmp, scenario):
 
 
 def envelope(m):
-    assert m["max_tilt_deg"] <= 40.0 and m["min_altitude_m"] >= 2.0, m
+    """evaluation.SAFETY_ENVELOPE, as in-process (test_library); the rotors' saturation is the plant's own account."""
+    m = dict(m, rotor_saturation_fraction=m["plant_summary"]["rotor_saturation"])
+    assert not safety_violations(m), safety_violations(m)
 
 
 def test_u_turns_through_the_graph(tmp_path):

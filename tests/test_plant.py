@@ -8,7 +8,8 @@ from flatservo_common.world.car_model import CarGeometry
 
 from flatservo_sim.car import Car
 from flatservo_common.world.profiles import SineTerm, SinusoidSum, WheelProfile, Window
-from flatservo_sim.quadrotor import Quadrotor, QuadrotorParams
+from flatservo_common.world.vehicle import QuadrotorParams
+from flatservo_sim.quadrotor import Quadrotor
 from flatservo_common.world.wind import Wind, WindParams
 
 

@@ -24,7 +24,8 @@ from flatservo_common.frames import euler_from_quaternion
 
 from flatservo_common.kinematics import odometry_to_state
 from flatservo_common.wire import command_from_accel
-from flatservo_sim.quadrotor import Quadrotor, QuadrotorParams
+from flatservo_common.world.vehicle import QuadrotorParams
+from flatservo_sim.quadrotor import Quadrotor
 from flatservo_sim.simulator import frame_visibility
 
 

@@ -4,7 +4,7 @@ step (trajectory_msgs/JointTrajectory, names in generator.REFERENCE_NAMES).
 
 Synchronisation by stamps, with a fixed latency: the reference for step t_k uses every detection
 of a frame stamped t_f <= t_k - latency_steps / control_rate (flatservo_common.timegrid.LATENCY_STEPS by default). The
-node replays the camera's frame schedule (camera.FrameSchedule) on the odometry stamps, so it
+node replays the camera's frame schedule (timegrid.FrameSchedule) on the odometry stamps, so it
 knows which detections must exist and waits for them: the result does not depend on how long
 rendering and detection took. A detection that does not come within detection_timeout_s of wall
 time stops the node with an error naming the frame (exit 3).
@@ -69,8 +69,7 @@ from flatservo_common.ros.endpoints import publisher, subscription
 from flatservo_common.ros.parameters import declare, declare_double_array, nonneg, ParameterError, positive
 from flatservo_common.ros.run import run_node
 from flatservo_common.ros.conv import pose_from_odometry_tuples, stamp_to_ns
-from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, step_stamp_ns
-from flatservo_vision.camera import FrameSchedule
+from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, FrameSchedule, Latency, step_stamp_ns
 from flatservo_vision.ros_image import RepeatedMessage, camera_from_info
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -147,6 +146,7 @@ class IBVSNode(Node):
         self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
         self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
         self.schedule = FrameSchedule(cam_rate)
+        self.lag = Latency(self.latency, self.control_rate)  # the in-process simulator's rule (timegrid)
         self.dt = 1.0 / self.control_rate
         self.gen = None
         self.k_max = None if dur == -1.0 else int(round(dur * self.control_rate))
@@ -261,7 +261,7 @@ class IBVSNode(Node):
             return
         pose = self.pose0
         self.gen = make_generator(self.camera, self.mode, (pose[0], pose[1], pose[3]), self.hood_height,
-                                  latency_s=self.latency / self.control_rate, hood_area=self.hood_area,
+                                  latency_s=self.lag.seconds, hood_area=self.hood_area,
                                   meas_sigma_px=self.meas_sigma, fence=self.fence)
         self.state = self.gen.ibvs.tracker.state
 
@@ -355,14 +355,13 @@ class IBVSNode(Node):
     def process(self):
         if self.gen is None:
             return  # waiting for /camera/camera_info (watchdog)
-        lat = step_stamp_ns(self.latency, self.control_rate)
         while self.pending:
             tk = self.pending[0]
             if self.sync == "latest":
                 if self.hold is not None and tk > self.hold:
                     return  # after a frame's pose: wait for its detection (on_target) or hold_max_s (release_hold)
                 self.use_arrived(tk)
-            while self.frames and self.frames[0] <= tk - lat:
+            while self.frames and self.lag.usable(self.frames[0], tk):
                 tf = self.frames[0]
                 if tf in self.dropped_frames:  # lost by the camera: no measurement (as in-process)
                     self.dropped_frames.discard(tf)

@@ -36,11 +36,12 @@ from flatservo_common.world.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
 from flatservo_common.world.wind import Wind
 from flatservo_common.wire import command_from_vectors
+from flatservo_common.world.vehicle import QuadrotorParams
 from rclpy.node import Node
 
 from .car import Car
 from .command_guard import CommandGuard
-from .quadrotor import Quadrotor, QuadrotorParams
+from .quadrotor import Quadrotor
 
 CLOCK_EVERY_STEPS = 4
 """/clock every N control steps. Every node with use_sim_time subscribes /clock (rclpy's TimeSource),

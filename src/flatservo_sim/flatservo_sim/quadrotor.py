@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 
 from flatservo_common.kinematics import QuadState
-from flatservo_common.world.vehicle import G, QuadrotorParams  # noqa: F401  (the plant's parameters)
+from flatservo_common.world.vehicle import QuadrotorParams
 
 
 

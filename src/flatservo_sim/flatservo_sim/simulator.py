@@ -2,7 +2,7 @@
 
 Time runs on an integer tick grid at the plant rate (default 1 kHz). The generator and the
 controller run every plant_rate / control_rate ticks with a zero-order hold on the command. The
-camera samples at `camera_rate` on the control grid, with the graph's camera.FrameSchedule (frame k
+camera samples at `camera_rate` on the control grid, with the graph's timegrid.FrameSchedule (frame k
 at the first control step at or after k / camera_rate), so the in-process loop and the lockstep
 node graph see the same frames. A frame's
 measurement reaches the generator `latency_steps` control periods after its stamp (the first control
@@ -22,10 +22,10 @@ import numpy as np
 
 from collections import deque
 
-from flatservo_common.timegrid import LATENCY_STEPS, step_stamp_ns
+from flatservo_common.timegrid import LATENCY_STEPS, FrameSchedule, Latency, step_stamp_ns
 from flatservo_control.generator import make_generator
 from flatservo_control.modes import ModeConfig, mode_config
-from flatservo_vision.camera import FrameSchedule, PinholeCamera
+from flatservo_vision.camera import PinholeCamera
 
 from flatservo_common.world.occlusion import hidden
 from flatservo_vision.identity import STATUS_CODES, Candidate
@@ -33,11 +33,12 @@ from flatservo_vision.identity import STATUS_CODES, Candidate
 from flatservo_common.world.car_model import CarGeometry
 
 from .car import Car
-from .quadrotor import Quadrotor, QuadrotorParams
+from .quadrotor import Quadrotor
 from flatservo_common.world.scenario import Scenario
 from flatservo_common.world.wind import Wind
 
 from flatservo_common.run_meta import run_metadata
+from flatservo_common.world.vehicle import QuadrotorParams
 
 
 @dataclass
@@ -133,13 +134,14 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     car = Car(scenario.wheels, geom, pose=scenario.car_initial)
     traffic = [Car(tc.wheels, geom, pose=tc.initial) for tc in scenario.traffic]  # look-alikes (scenario.TrafficCar)
     latency_steps = scenario.latency_steps(cfg.control_rate, LATENCY_STEPS) if cfg.latency_steps is None else cfg.latency_steps
+    latency = Latency(latency_steps, cfg.control_rate)  # the graph's rule (timegrid): frame t_f for step t_k >= t_f + latency
     sigma = cfg.meas_sigma_px
     if sigma is None and cfg.measure_fn is not None:  # the renderer + hood detector (or another detector)
         from flatservo_control.modes import DETECTOR_SIGMA_PX
 
         sigma = DETECTOR_SIGMA_PX
     loop2 = make_generator(cam, mode, (x0, y0, psi0), geom.hood_height, kinematic, meas_sigma_px=sigma,
-                           latency_s=latency_steps / cfg.control_rate, hood_area=scenario.target.area_m2(geom))
+                           latency_s=latency.seconds, hood_area=scenario.target.area_m2(geom))
     gen = loop2.ibvs
     quad = Quadrotor(cfg.quad)
     quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -161,7 +163,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
 
         lock = make_selector(cfg.identity)
     area_m2 = scenario.target.area_m2(geom)
-    measurements = deque()  # (tick at which it may be used, t_f, u, v, pose at t_f)
+    measurements = deque()  # (stamp t_f [ns], t_f, u, v, pose at t_f, area)
     wall0 = time.perf_counter()
 
     def camera_pose():
@@ -209,12 +211,13 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             fr["u_meas"].append(um); fr["v_meas"].append(vm)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
             fr["area"].append(area)
-            measurements.append((n + latency_steps * ctrl_every, t, um, vm, pose, area))
+            measurements.append((t_ns, t, um, vm, pose, area))
         if n >= n_ticks:
             break
         # ---- generator + controller ---------------------------------------------------
         if n % ctrl_every == 0:
-            while measurements and measurements[0][0] <= n:  # frames old enough (fixed latency)
+            t_k = step_stamp_ns(n // ctrl_every, cfg.control_rate)
+            while measurements and latency.usable(measurements[0][0], t_k):  # frames old enough (fixed latency)
                 loop2.measure(*measurements.popleft()[1:])
             zd = alt.derivatives(t, 4)
             ref, out = loop2.step(t, dt_c, zd)

@@ -157,24 +157,3 @@ def interaction_matrix_planar_inverse(x_m: float, y_m: float, depth: float) -> n
     if x_m == 0.0:
         raise ZeroDivisionError("eq. 14 needs x_m != 0 (P must not project on the principal point)")
     return np.array([[-depth, -depth * y_m / x_m], [0.0, -1.0 / x_m]])
-
-
-class FrameSchedule:
-    """When a camera frame is due on a stream of pose time stamps [ns]: frame k at the first stamp
-    >= k / rate. The camera node renders on it; in lockstep the ibvs node replays the same
-    schedule to know which detections it must wait for."""
-
-    def __init__(self, rate_hz: float):
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f"frame rate must be > 0, got {rate_hz}")
-        self.period_ns = int(round(1e9 / rate_hz))
-        self.next_ns = 0
-
-    def due(self, t_ns: int) -> bool:
-        """True (and advance) when a frame is due at t_ns; restarts if time went backwards."""
-        if t_ns + self.period_ns < self.next_ns:
-            self.next_ns = 0
-        if t_ns < self.next_ns:
-            return False
-        self.next_ns = (t_ns // self.period_ns + 1) * self.period_ns
-        return True

@@ -35,6 +35,7 @@ from flatservo_common.world.car_model import MARKER_ID_MAX, MARKER_SIZE_MAX_M, T
 from flatservo_common.graph_table import CAMERA_INFO, CAR_ODOM, FRAME_DROPPED, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, TRAFFIC
 from flatservo_common.cdr import CdrError, header_stamp_ns
 from flatservo_common.image_cdr import encode_compressed_image, encode_image
+from flatservo_common.timegrid import FrameSchedule
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry, decode_pose_array
 from flatservo_common.world.occlusion import CameraFaults, occluders_from_flat
 from flatservo_common.ros.endpoints import publisher, subscription
@@ -48,7 +49,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header
 
-from .camera import FrameSchedule, PinholeCamera
+from .camera import PinholeCamera
 from .encodings import BYTES_PER_PIXEL, COMPRESSED_FORMATS, encode_compressed
 from .ros_image import camera_info_msg
 from .scene import ENCODINGS, RenderParams, SceneRenderer
