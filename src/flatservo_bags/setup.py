@@ -1,7 +1,12 @@
 """ament_python package flatservo_bags; also installs with plain pip (pip install src/flatservo_bags)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_bags"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -18,8 +23,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Bags of flatservo: the recorder node (MCAP, rosbag2 layout), bag tools (completeness, stamps, metadata), "
-                "reindexing, and reading a bag back into the evaluation's frames and ticks.",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

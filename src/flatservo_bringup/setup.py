@@ -1,7 +1,12 @@
 """ament_python package flatservo_bringup; also installs with plain pip (pip install src/flatservo_bringup)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_bringup"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -15,9 +20,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Bring-up of flatservo: the graph's process layouts and node parameters (from the scenario), starting, "
-                "supervising and stopping the node processes, onboard and ground on two network namespaces, and the end-of-run "
-                "report; scripts/run_graph.py is its command line.",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -1,7 +1,12 @@
 """ament_python package flatservo_common; also installs with plain pip (pip install src/flatservo_common)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_common"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -17,8 +22,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Shared base of flatservo: CDR codecs, topic table, frames and rotations, time grid, run description, "
-                "world models and the scenario schema (world/), the ROS edge (ros/).",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

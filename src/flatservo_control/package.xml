@@ -3,7 +3,7 @@
 <package format="3">
   <name>flatservo_control</name>
   <version>0.1.0</version>
-  <description>Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), reference smoothing, altitude loop (eq. 3-5) and flatness-based tracking (eq. 28-35).</description>
+  <description>Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), target loss and target models, reference smoothing, altitude loop (eq. 3-5), flatness-based tracking (eq. 28-35), the classic IBVS baseline and the controller modes, and their ibvs and controller nodes.</description>
   <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,7 +1,12 @@
 """ament_python package flatservo_control; also installs with plain pip (pip install src/flatservo_control)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_control"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -19,8 +24,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Controllers for flatservo: Dynamic IBVS trajectory generation (eq. 6-17), reference smoothing, "
-                "altitude loop (eq. 3-5) and flatness-based tracking (eq. 28-35).",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -1,7 +1,12 @@
 """ament_python package flatservo_experiments; also installs with plain pip (pip install src/flatservo_experiments)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_experiments"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -15,8 +20,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Experiments of flatservo: evaluation of a run, summaries, latency timing, figures, sweeps and their reports, "
-                "and video of a recorded run.",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

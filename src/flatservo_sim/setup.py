@@ -1,7 +1,12 @@
 """ament_python package flatservo_sim; also installs with plain pip (pip install src/flatservo_sim)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_sim"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -18,8 +23,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="The plant of flatservo and its in-process twin: quadrotor (eq. 1-2) and car (eq. 36-38) models, the plant node "
-                "(wind, look-alike traffic, command guard) and the in-process closed-loop simulator.",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>flatservo_vision</name>
   <version>0.1.0</version>
-  <description>Vision for flatservo: the gimbaled down-facing pinhole camera (eq. 8-14), the scene renderer and the hood detector, their camera and detector nodes, and the Image / CameraInfo conversions.</description>
+  <description>Vision for flatservo: the gimbaled down-facing pinhole camera (eq. 8-14), the scene renderer, the hood and marker detectors and the identity lock among look-alike cars, their camera and detector nodes, and the Image / CameraInfo / candidate-cloud conversions.</description>
   <maintainer email="maintainers@flatservo.invalid">flatservo maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,7 +1,12 @@
 """ament_python package flatservo_vision; also installs with plain pip (pip install src/flatservo_vision)."""
+import re
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "flatservo_vision"
+DESCRIPTION = " ".join(re.search(r"<description>(.*?)</description>", (Path(__file__).parent / "package.xml").read_text(),
+                                      re.S).group(1).split())  # the one description: package.xml's
 
 setup(
     name=PACKAGE,
@@ -19,7 +24,7 @@ setup(
     zip_safe=True,
     maintainer="flatservo maintainers",
     maintainer_email="maintainers@flatservo.invalid",
-    description="Camera geometry for flatservo: gimbaled down-facing pinhole camera (eq. 8), projection, CameraInfo fields.",
+    description=DESCRIPTION,
     license="Apache-2.0",
     python_requires=">=3.10",
 )
