@@ -2,6 +2,7 @@
 line and params file), a wrong type or value refused with exit 2 naming the node and the parameter
 (never a traceback), run_graph passing a node's refusal on as its own exit 2, the domain id checked
 before anything starts."""
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -68,6 +69,8 @@ def test_params_file_reading_and_writing(tmp_path):
 
     assert typed("true") is True and typed("[1.0, 2.0]") == [1.0, 2.0] and typed("20") == 20 and typed("1e-3") == 0.001
     assert typed("paper") == "paper" and typed("") == "" and typed('"{\\"a\\": 1}"') == '{"a": 1}' and typed("nan") == "nan"
+    meta = json.dumps({"scenario": "paper-4.2", "camera": {"K": [1.0, 0.5]}, "seed": 3, "eval": None})
+    assert typed(meta) == meta  # a JSON object is kept as its text (the recorder's run_metadata, encoded once)
     text = dump_params({"ibvs": {"k1": "20", "mode": "paper"}, "controller": {"kx": "[4.0, 6.0, 4.0, 1.0]"}}, "uav1")
     assert text.startswith("/uav1/ibvs:\n  ros__parameters:\n    k1: 20\n")
     back = read_params(text, ["ibvs", "controller"], "uav1")

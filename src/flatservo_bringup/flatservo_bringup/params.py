@@ -87,7 +87,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
         # has the step after the frame to do; measured 430 -> 341 deadline misses in 40,000 steps
         params["recorder"] = dict(common, use_sim_time="false", **({"nice": 19} if args.realtime else {}), bag=str(bag), **streams,
                                   **({"link_images": True} if args.hosts else {}),
-                                  run_metadata=json.dumps(json.dumps(meta)),
+                                  run_metadata=json.dumps(meta),  # a JSON text (params_file.typed keeps a mapping's text as it is)
                                   **({"namespaces": ",".join(n for n, _, _ in sc.vehicles)} if sc.vehicles else {}))
     bare = sorted({n.split("/")[-1] for n in params}, key=[m for m, _ in NODES].index)
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
