@@ -67,6 +67,22 @@ class RosTestContext:
             self.executor.spin_once(timeout_sec=0.02)
         return predicate()
 
+    def get_parameters(self, node: str, names, timeout: float = 30.0, log=lambda: ""):
+        """What `ros2 param get` does: the node's parameter values (rcl_interfaces ParameterValue), asked again
+        every 5 s until `timeout`: a service answers a request only once its reply writer has matched the
+        client's reader, and rmw_fastrtps drops a reply it cannot deliver within 100 ms (ros2/rmw_fastrtps#390,
+        #467; seen once in CI, the container under load). AssertionError naming the node when nothing answers."""
+        from rclpy.parameter_client import AsyncParameterClient
+
+        end = time.monotonic() + timeout
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=timeout), f"{node}: no parameter services within {timeout:g} s\n{log()}"
+        while True:
+            fut = client.get_parameters(list(names))
+            if self.spin_until(fut.done, min(5.0, max(0.0, end - time.monotonic()))):
+                return fut.result().values
+            assert time.monotonic() < end, f"{node}: no answer to get_parameters {list(names)} within {timeout:g} s\n{log()}"
+
     def close(self) -> None:
         self.node.destroy_node()
         self.executor.shutdown()

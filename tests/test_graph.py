@@ -315,18 +315,12 @@ def test_keep_alive_keeps_the_graph_up_until_ctrl_c(tmp_path):
 
 def test_parameters_are_served_by_a_running_node(tmp_path):
     """`ros2 param get` against a node on the lean executor: its parameter services answer."""
-    from rclpy.parameter_client import AsyncParameterClient
-
     from ros_helpers import NodeProcess, RosTestContext
 
     ros = RosTestContext()
     node = NodeProcess("flatservo_control.controller_node", ros.env, tmp_path, {"mode": "paper", "k11": 12.0})
     try:
-        client = AsyncParameterClient(ros.node, "controller")
-        assert client.wait_for_services(timeout_sec=30), node.text()
-        fut = client.get_parameters(["mode", "k11", "kx"])
-        assert ros.spin_until(fut.done, 30)
-        values = fut.result().values
+        values = ros.get_parameters("controller", ["mode", "k11", "kx"], log=node.text)
         assert values[0].string_value == "paper" and values[1].double_value == 12.0
         assert list(values[2].double_array_value) == [4.0, 6.0, 4.0, 1.0]  # Table 1, the paper mode's default
     finally:
@@ -338,8 +332,6 @@ def test_a_container_runs_several_nodes_with_their_own_parameters(tmp_path):
     """flatservo_common.ros.container: two nodes in one process, node-scoped parameters, both serving
     `ros2 param get`; a module that is not a node module is refused (exit 2)."""
     import subprocess
-
-    from rclpy.parameter_client import AsyncParameterClient
 
     from ros_helpers import RosTestContext
 
@@ -355,11 +347,8 @@ def test_a_container_runs_several_nodes_with_their_own_parameters(tmp_path):
     try:
         for node, names, check in (("controller", ["mode", "k11"], lambda v: v[0].string_value == "paper" and v[1].double_value == 12.0),
                                    ("detector", ["min_area_px"], lambda v: v[0].double_value == 12.5)):
-            client = AsyncParameterClient(ros.node, node)
-            assert client.wait_for_services(timeout_sec=30), (tmp_path / "container.log").read_text()
-            fut = client.get_parameters(names)
-            assert ros.spin_until(fut.done, 30), f"{node}: no answer to get_parameters"
-            assert check(fut.result().values), (node, fut.result().values)
+            values = ros.get_parameters(node, names, log=(tmp_path / "container.log").read_text)
+            assert check(values), (node, values)
         assert p.poll() is None
     finally:
         os.killpg(p.pid, signal.SIGINT)

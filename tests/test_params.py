@@ -13,18 +13,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_an_integer_is_taken_for_a_double_and_served_as_one(tmp_path):
-    from rclpy.parameter_client import AsyncParameterClient
-
     from ros_helpers import NodeProcess, RosTestContext
 
     ros = RosTestContext()
     node = NodeProcess("flatservo_control.controller_node", ros.env, tmp_path, {"mode": "paper", "k11": 12, "kx": "[4, 6, 4, 1]"})
     try:
-        client = AsyncParameterClient(ros.node, "controller")
-        assert client.wait_for_services(timeout_sec=30), node.text()
-        fut = client.get_parameters(["k11", "kx"])
-        assert ros.spin_until(fut.done, 30), "no answer to get_parameters"
-        k11, kx = fut.result().values
+        k11, kx = ros.get_parameters("controller", ["k11", "kx"], log=node.text)
         assert k11.type == 3 and k11.double_value == 12.0, k11  # 3: PARAMETER_DOUBLE
         assert list(kx.double_array_value) == [4.0, 6.0, 4.0, 1.0], kx
     finally:
