@@ -61,7 +61,7 @@ def needed(package: str) -> set[str]:
 
     out = {ROSDEP.get(m, m) for m in imports(package)} - {None}
     used = table_topics_used(package)
-    if package == "flatservo_bags":  # the recorder imports every type of the topic table by name (ros_introspect)
+    if package == "flatservo_bags":  # the recorder imports every type of the topic table by name (ros.introspect)
         used = {topic for topic, *_ in GRAPH_TOPICS}
     out |= {msgtype.split("/")[0] for topic, msgtype, _, _, _ in GRAPH_TOPICS if topic in used}
     if package == "flatservo_bringup":  # it starts every node (`python -m MODULE`): their packages at run time
