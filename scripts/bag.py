@@ -194,16 +194,16 @@ def play(a) -> int:
         wait_for[topic] = int(n)
     if a.domain_id is not None:
         os.environ["ROS_DOMAIN_ID"] = str(a.domain_id)
-    from flatservo_common.ros.process import apply_transport_defaults
-    from flatservo_common.ros.publishing import deliver
-    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros_process import apply_transport_defaults
+    from flatservo_common.ros_publishing import deliver
+    from flatservo_common.ros_qos import qos
 
     apply_transport_defaults()
     import rclpy
     from rosbags.highlevel import AnyReader
     from rosgraph_msgs.msg import Clock
 
-    from flatservo_common.ros.introspect import message_class
+    from flatservo_common.ros_introspect import message_class
 
     from flatservo_common.graph_table import canonical, namespace_of
 

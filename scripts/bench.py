@@ -110,8 +110,8 @@ def suite_transport(args):
     import subprocess
     import tempfile
 
-    from flatservo_common.ros.domain import DomainLease
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
 
     results = {}
     for label, what, keep, w, h in TRANSPORT_VARIANTS:
@@ -297,7 +297,7 @@ def suite_profile(args):
         tmp = Path(tmp)
         run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--duration", str(int(secs * 2 + 40)),
                                 "--quiet", "--record", str(tmp / "bag")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        from flatservo_common.ros.status import read_status
+        from flatservo_common.ros_status import read_status
 
         end = time.monotonic() + 180
         while read_status(tmp / "status-plant.json").get("t", 0) < 5.0:  # the flight has begun

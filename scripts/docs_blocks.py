@@ -137,7 +137,7 @@ def bench_transport(R):
     t = f["target_latency_ms_median"]
     return (table(("variant", "what", "image", "median", "p99", "max", "sent", "lost"), rows)
             + "\nEach variant: rgb8 images at 30 Hz for 30 s between two processes, reliable keep-all, publish stamp -> "
-              "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros.process.ros_env`): "
+              "callback; the rows add flatservo's transport defaults one at a time (`flatservo_common.ros_process.ros_env`): "
               "the Fast DDS profile with a 64 MiB shared-memory segment "
               "(`src/flatservo_common/flatservo_common/config/fastdds_shm.xml`), synchronous publication, glibc malloc "
               "thresholds that keep image buffers on the heap; images are pre-serialised (`image_cdr.py`) in every row.\n"
@@ -184,11 +184,11 @@ def bench_graph(R):
             + f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on 2 cores (so at most {2 * 200 / cpu:.2f}x at this cost), "
               f"{procs} processes ({', '.join(f['cpu_s_per_process'])}), bag chunks {f['compression']}. What keeps the "
               "CPU down (issue 10): every message between processes wakes a thread in the receiving one, so the five "
-              "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.ros.container) and the "
+              "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.ros_container) and the "
               "recorder in its own; the 200 Hz messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of "
               "rclpy's generic conversion; the ground texture is pre-wrapped (no BORDER_WRAP in the warp); in a process, "
               "a publish is taken by the readers of that process straight away, without a wait-set wake-up "
-              "(flatservo_common.ros.executor.HOT_PASSES). The CPU per message kind above is where it goes now.\n")
+              "(flatservo_common.ros_executor.HOT_PASSES). The CPU per message kind above is where it goes now.\n")
     if miss_pp > late_pp + 1 or (f["latency_ms_median"] or 1e9) > 10:
         text += (f"\nRealtime: {miss_pp:.1f} % of the steps missed (platform: a bare 200 Hz loop late on {late_pp:.1f} % of its "
                  "ticks); the latency is render + image transport + detection + the wait for the next control step.\n")
@@ -226,7 +226,7 @@ def bench_profile(R):
     f = r["figures"]
     return (f"py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per process (non-blocking); a sample "
             "is a moment the process was running (a process of several nodes: the sum of its nodes). "
-            "`publisher.py` / `ros_executor.py` (now `ros/executor.py`) lines are rclpy's C calls into rcl / Fast DDS (publish: a "
+            "`publisher.py` / `ros_executor.py` lines are rclpy's C calls into rcl / Fast DDS (publish: a "
             "write to every reader; wait: the wait set), so that is transport, not Python.\n\n"
             + table(("process", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
 

@@ -44,14 +44,14 @@ def main(argv=None) -> int:
             print(f"topic.py: error: --domain-id must be in 0..232, got {domain}", file=sys.stderr)
             return 2
         os.environ["ROS_DOMAIN_ID"] = str(domain)
-    from flatservo_common.ros.process import apply_transport_defaults
+    from flatservo_common.ros_process import apply_transport_defaults
 
     apply_transport_defaults()
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from flatservo_common.ros.introspect import field, message_class, to_yaml
+    from flatservo_common.ros_introspect import field, message_class, to_yaml
 
     rclpy.init()
     node = rclpy.create_node("flatservo_topic_tool")

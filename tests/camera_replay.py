@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from flatservo_common.ros.process import apply_transport_defaults
+from flatservo_common.ros_process import apply_transport_defaults
 
 apply_transport_defaults()
 import rclpy  # noqa: E402
@@ -15,7 +15,7 @@ from rclpy.duration import Duration  # noqa: E402
 from sensor_msgs.msg import CameraInfo, Image  # noqa: E402
 
 from flatservo_common.cdr import header_stamp_ns  # noqa: E402
-from flatservo_common.ros.qos import qos  # noqa: E402
+from flatservo_common.ros_qos import qos  # noqa: E402
 
 
 def main():

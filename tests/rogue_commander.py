@@ -5,14 +5,14 @@ import signal
 import sys
 import time
 
-from flatservo_common.ros.process import apply_transport_defaults
+from flatservo_common.ros_process import apply_transport_defaults
 
 apply_transport_defaults()
 import rclpy  # noqa: E402
 from geometry_msgs.msg import AccelStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
-from flatservo_common.ros.qos import qos  # noqa: E402
+from flatservo_common.ros_qos import qos  # noqa: E402
 
 
 def main():

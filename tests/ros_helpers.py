@@ -8,8 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from flatservo_common.ros.domain import DomainLease
-from flatservo_common.ros.process import ros_env
+from flatservo_common.ros_domain import DomainLease
+from flatservo_common.ros_process import ros_env
 
 
 class NodeProcess:

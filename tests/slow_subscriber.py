@@ -7,13 +7,13 @@ import signal
 import sys
 import time
 
-from flatservo_common.ros.process import apply_transport_defaults
+from flatservo_common.ros_process import apply_transport_defaults
 
 apply_transport_defaults()
 import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 
-from flatservo_common.ros.introspect import message_class  # noqa: E402
+from flatservo_common.ros_introspect import message_class  # noqa: E402
 
 
 def main():

@@ -22,7 +22,7 @@ def test_sigkilled_recorder_bag_is_recovered_by_reindex(tmp_path):
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import Image
 
-    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros_qos import qos
 
     ros = RosTestContext()
     bag = tmp_path / "bag"

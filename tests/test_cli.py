@@ -40,7 +40,7 @@ def test_bad_arguments_exit_2_with_a_message(tmp_path):
 
 
 def test_core_modules_never_import_rclpy():
-    """Only the ROS edge (`*_node.py`, `ros_*.py`, flatservo_common.ros) may import rclpy."""
+    """Only the ROS edge (`*_node.py`, `ros_*.py`) may import rclpy."""
     import ast
 
     sys.path.insert(0, str(ROOT / "scripts"))
@@ -49,7 +49,7 @@ def test_core_modules_never_import_rclpy():
     checked = 0
     for pkg in PACKAGES:
         for f in (ROOT / "src" / pkg / pkg).rglob("*.py"):
-            if f.name.endswith("_node.py") or f.name.startswith("ros_") or f.parent.name == "ros":
+            if f.name.endswith("_node.py") or f.name.startswith("ros_"):
                 continue
             checked += 1
             for n in ast.walk(ast.parse(f.read_text())):

@@ -1,9 +1,9 @@
-"""ros.diagnostics.Diagnostics on its own (fast, in-process): /diagnostics at once when a status's level
+"""ros_diagnostics.Diagnostics on its own (fast, in-process): /diagnostics at once when a status's level
 changes (not only on the 1 Hz period), statuses named 'NODE: what' with their key values, a status
 that raises reported as ERROR instead of taking the node down, Growth's one-period WARN."""
 import pytest
 
-from flatservo_common.ros.diagnostics import ERROR, OK, WARN, Diagnostics, Growth
+from flatservo_common.ros_diagnostics import ERROR, OK, WARN, Diagnostics, Growth
 
 
 def test_growth_warns_for_one_period_after_a_new_count():
@@ -18,7 +18,7 @@ def test_a_level_change_is_published_at_once_and_a_failing_status_is_an_error():
     from diagnostic_msgs.msg import DiagnosticArray
 
     from flatservo_common.graph_table import DIAGNOSTICS
-    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros_qos import qos
     from ros_helpers import RosTestContext
 
     ros = RosTestContext("diag_test")

@@ -1,4 +1,4 @@
-"""flatservo_common.ros.executor.LeanExecutor with several nodes in one process: the in-process hand-off (HOT_PASSES)
+"""flatservo_common.ros_executor.LeanExecutor with several nodes in one process: the in-process hand-off (HOT_PASSES)
 delivers every message in order, and a chain of nodes that never runs dry does not starve timers or a
 stop request."""
 import os
@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from flatservo_common.ros.executor import LeanExecutor  # noqa: E402
-from flatservo_common.ros.domain import DomainLease  # noqa: E402
-from flatservo_common.ros.process import ros_env
-from flatservo_common.ros.publishing import HandOff, count_publishes
+from flatservo_common.ros_executor import LeanExecutor  # noqa: E402
+from flatservo_common.ros_domain import DomainLease  # noqa: E402
+from flatservo_common.ros_process import ros_env
+from flatservo_common.ros_publishing import HandOff, count_publishes
 
 
 @pytest.fixture

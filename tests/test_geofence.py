@@ -92,8 +92,8 @@ def test_the_generator_never_commands_below_the_floor(mode):
 
 
 def run_node(module, params, timeout=60):
-    from flatservo_common.ros.domain import DomainLease
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
 
     with DomainLease() as lease:
         args = ["--ros-args"] + sum((["-p", f"{k}:={v}"] for k, v in params.items()), [])

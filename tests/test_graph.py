@@ -121,7 +121,7 @@ def detections(bag):
 
 
 def plant_phase(tmp):
-    from flatservo_common.ros.status import read_status
+    from flatservo_common.ros_status import read_status
 
     return read_status(tmp / "status-plant.json")
 
@@ -247,7 +247,7 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
 
 
 def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
-    from flatservo_common.ros.domain import DomainLease
+    from flatservo_common.ros_domain import DomainLease
 
     rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6")
     assert rc == 0, out + err
@@ -288,8 +288,8 @@ def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
                                            ("flatservo_control.controller_node", "ky:=[1.0,-2.0,3.0,4.0]"),
                                            ("flatservo_control.controller_node", "k12:=-1.0")])
 def test_bad_node_parameters_are_refused_naming_them(module, param, tmp_path):
-    from flatservo_common.ros.domain import DomainLease
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
 
     with DomainLease() as lease:
         args = ["--ros-args", "-p", param] + (["-p", f"bag:={tmp_path / 'b'}"] if "recorder" in module else [])
@@ -329,18 +329,18 @@ def test_parameters_are_served_by_a_running_node(tmp_path):
 
 
 def test_a_container_runs_several_nodes_with_their_own_parameters(tmp_path):
-    """flatservo_common.ros.container: two nodes in one process, node-scoped parameters, both serving
+    """flatservo_common.ros_container: two nodes in one process, node-scoped parameters, both serving
     `ros2 param get`; a module that is not a node module is refused (exit 2)."""
     import subprocess
 
     from ros_helpers import RosTestContext
 
-    bad = subprocess.run([sys.executable, "-m", "flatservo_common.ros.container", "json"], capture_output=True, text=True,
+    bad = subprocess.run([sys.executable, "-m", "flatservo_common.ros_container", "json"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "not a flatservo node module" in bad.stderr, bad.stdout + bad.stderr
     ros = RosTestContext()
     log = open(tmp_path / "container.log", "w")
-    p = subprocess.Popen([sys.executable, "-m", "flatservo_common.ros.container", "flatservo_control.controller_node",
+    p = subprocess.Popen([sys.executable, "-m", "flatservo_common.ros_container", "flatservo_control.controller_node",
                           "flatservo_vision.detector_node", "--ros-args", "-p", "controller:mode:=paper",
                           "-p", "controller:k11:=12.0", "-p", "detector:min_area_px:=12.5"],
                          env=ros.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
@@ -373,8 +373,8 @@ def test_five_starts_in_a_row_all_connect_and_lose_nothing(tmp_path):
 def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
     """The detector is listed in the graph but never started: the plant does not start step 0 and,
     after start_timeout_s, exits 3 naming the missing node and the unmatched pairs."""
-    from flatservo_common.ros.domain import DomainLease
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
     from ros_helpers import NodeProcess
 
     nodes = "plant,camera,detector,ibvs,controller"
@@ -399,7 +399,7 @@ def test_a_node_that_never_connects_stops_the_start_naming_the_pair(tmp_path):
 
 def published_counts(tmp):
     """{topic: n} from the nodes' final status files (what each publisher reports having sent)."""
-    from flatservo_common.ros.status import read_status
+    from flatservo_common.ros_status import read_status
 
     out = {}
     for f in tmp.glob("status-*.json"):
@@ -439,7 +439,7 @@ def test_a_slow_extra_subscriber_harms_nothing(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "6", "--summary-json", str(tmp_path / "m.json"), wait=False)
     started(p, tmp_path, 0.0)
     until(p, (tmp_path / "graph.json").exists, 120, "run_graph writing graph.json")
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_process import ros_env
 
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
     got = tmp_path / "extra.json"

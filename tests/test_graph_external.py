@@ -34,7 +34,7 @@ def test_an_outside_camera_drives_the_detector(tmp_path):
     # a camera that starts before the graph is up loses its first frames (the detector answers none before it
     # is ready): replay once the plant steps, i.e. every node, the recorder included, matched its pairs
     until(p, lambda: plant_phase(tmp_path).get("phase") in ("running", "done"), 120, "the graph running (the plant stepping)")
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_process import ros_env
 
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
     replay = subprocess.run([sys.executable, str(ROOT / "tests" / "camera_replay.py"), str(GOLDEN), str(tmp_path / "sent.json"),

@@ -118,7 +118,7 @@ def test_a_rogue_commander_on_the_ground_is_refused_and_reported(tmp_path):
     from pathlib import Path
 
     from flatservo_bringup.hosts import TwoHosts
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_process import ros_env
 
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "25", "--hosts", "onboard,ground",
                   "--summary-json", str(tmp_path / "m.json"), wait=False)

@@ -43,7 +43,7 @@ def declared(package: str) -> set[str]:
 
 def table_topics_used(package: str) -> set[str]:
     """The topic constants of graph_table (QUAD_ODOM, ...) the package's code names: a node that
-    subscribes one via ros.endpoints.publisher/subscription needs its message package at run time."""
+    subscribes one via ros_endpoints.publisher/subscription needs its message package at run time."""
     from flatservo_common import graph_table
 
     consts = {name: getattr(graph_table, name) for name in dir(graph_table)

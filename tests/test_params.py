@@ -33,8 +33,8 @@ def test_an_integer_is_taken_for_a_double_and_served_as_one(tmp_path):
     ("flatservo_vision.camera_node", "fx:=-3", "camera: parameter 'fx' = -3.0 is refused"),
 ])
 def test_a_wrong_type_or_value_is_exit_2_naming_it(module, param, needle):
-    from flatservo_common.ros.domain import DomainLease
-    from flatservo_common.ros.process import ros_env
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
 
     with DomainLease() as lease:
         r = subprocess.run([sys.executable, "-m", module, "--ros-args", "-p", param], env=ros_env(lease.domain_id),
@@ -59,7 +59,7 @@ def test_run_graph_exits_2_naming_a_refused_parameter(args, needle, tmp_path):
 
 
 def test_params_file_reading_and_writing(tmp_path):
-    from flatservo_common.ros.params_file import ParamsFileError, dump_params, read_params, typed
+    from flatservo_common.params_file import ParamsFileError, dump_params, read_params, typed
 
     assert typed("true") is True and typed("[1.0, 2.0]") == [1.0, 2.0] and typed("20") == 20 and typed("1e-3") == 0.001
     assert typed("paper") == "paper" and typed("") == "" and typed('"{\\"a\\": 1}"') == '{"a": 1}' and typed("nan") == "nan"

@@ -1,11 +1,11 @@
-"""ros.publishing.count_publishes: what a node does when a publish fails (a reader not acknowledging)."""
+"""ros_publishing.count_publishes: what a node does when a publish fails (a reader not acknowledging)."""
 import pytest
 
 pytest.importorskip("rclpy")
 from rclpy._rclpy_pybind11 import RCLError  # noqa: E402
 
-from flatservo_common.ros.publishing import EXIT_PUBLISH_FAILED, count_publishes, PublishFailed  # noqa: E402
-from flatservo_common.ros.status import StatusFile
+from flatservo_common.ros_publishing import EXIT_PUBLISH_FAILED, count_publishes, PublishFailed  # noqa: E402
+from flatservo_common.ros_status import StatusFile
 
 
 class Logger:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_common.ros.conv import stamp_to_ns
+from flatservo_common.ros_conv import stamp_to_ns
 from flatservo_common.world.scenario import load_scenario
 from flatservo_bringup.scenario_params import ibvs_altitude_params
 from ros_helpers import NodeProcess, RosTestContext
@@ -56,7 +56,7 @@ def play(bag, ros, topics, waits, rate=1.0):
 
 
 def collect(ros, cls, topic, store):
-    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros_qos import qos
 
     return ros.node.create_subscription(cls, topic, lambda m: store.append(m), qos("state"))
 

@@ -38,8 +38,8 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
 
     from flatservo_vision.camera import PinholeCamera
     from flatservo_common.world.car_model import CarGeometry
-    from flatservo_common.ros.qos import qos
-    from flatservo_common.ros.conv import ns_to_stamp, stamp_to_ns
+    from flatservo_common.ros_qos import qos
+    from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
 
     cam_node = NodeProcess("flatservo_vision.camera_node", ros.env, tmp_path)
     det_node = NodeProcess("flatservo_vision.detector_node", ros.env, tmp_path)

@@ -19,7 +19,7 @@ from flatservo_vision.camera import PinholeCamera
 from flatservo_common.world.car_model import CarGeometry
 from flatservo_common.graph_table import CAR_ODOM, COMMAND, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, VISION_STATUS, canonical, namespace_of
 from flatservo_common.world.occlusion import Occluder
-from flatservo_common.ros.conv import planar_poses
+from flatservo_common.ros_conv import planar_poses
 from flatservo_common.frames import euler_from_quaternion
 
 from flatservo_common.kinematics import odometry_to_state

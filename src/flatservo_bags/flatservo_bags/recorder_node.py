@@ -29,10 +29,10 @@ from flatservo_common.graph_table import CAR_ODOM, DIAGNOSTICS, GRAPH_TOPICS, IM
 from flatservo_common.cdr import CdrError, header_stamp_ns
 from flatservo_common.msg_cdr import encode_tf_message
 from flatservo_common.msg_cdr import decode_odometry, decode_pose_array
-from flatservo_common.ros.parameters import declare, declare_image_streams, declare_nice, ParameterError
-from flatservo_common.ros.qos import qos
-from flatservo_common.ros.run import run_node
-from flatservo_common.ros.introspect import message_class
+from flatservo_common.ros_parameters import declare, declare_image_streams, declare_nice, ParameterError
+from flatservo_common.ros_qos import qos
+from flatservo_common.ros_run import run_node
+from flatservo_common.ros_introspect import message_class
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
@@ -42,7 +42,7 @@ from .reindex import metadata_dict, write_metadata
 
 
 def _rosbags_qos(kind: str):
-    """The offered QoS written into metadata.yaml for a QoS kind of ros.qos.qos."""
+    """The offered QoS written into metadata.yaml for a QoS kind of ros_qos.qos."""
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     keep_last = kind in ("clock", "latched", "diagnostics")
@@ -92,7 +92,7 @@ class RecorderNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: messages written per topic, rejected ones (WARN)."""
-        from flatservo_common.ros.diagnostics import OK, WARN
+        from flatservo_common.ros_diagnostics import OK, WARN
 
         def bag():
             vals = {f"{t} messages": n for t, n in self.counts.items()}
@@ -227,7 +227,7 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
-NODE = RecorderNode  # for flatservo_common.ros.container
+NODE = RecorderNode  # for flatservo_common.ros_container
 DRAIN_S = 60.0  # on SIGINT/SIGTERM: write everything already queued before closing (up to a minute)
 
 

@@ -1,10 +1,10 @@
 """argparse value checks shared by the command lines (scripts/*.py, flatservo_bringup.cli): a bad value exits 2
-with a clear message. The numeric rules are the ROS parameters' own (flatservo_common.ros.parameters)."""
+with a clear message. The numeric rules are the ROS parameters' own (flatservo_common.ros_parameters)."""
 import argparse
 import re
 
-from flatservo_common.ros.domain import MAX_DOMAIN_ID
-from flatservo_common.ros.parameters import nonneg as is_nonneg, positive as is_positive
+from flatservo_common.ros_domain import MAX_DOMAIN_ID
+from flatservo_common.ros_parameters import nonneg as is_nonneg, positive as is_positive
 
 
 def nonneg(kind=float):

@@ -25,8 +25,8 @@ import time
 from pathlib import Path
 
 from flatservo_common.graph_table import TARGET, in_namespace
-from flatservo_common.ros.domain import DomainLease
-from flatservo_common.ros.process import ros_env
+from flatservo_common.ros_domain import DomainLease
+from flatservo_common.ros_process import ros_env
 from flatservo_common.world.scenario import ScenarioError, load_scenario
 from flatservo_control.modes import DEFAULT_MODE, MODES
 from flatservo_vision.identity import IDENTITY_MODES
@@ -186,7 +186,7 @@ def main(argv=None, runs: Path = Path("runs")) -> int:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)
         return 2
     if args.print_params:
-        from flatservo_common.ros.params_file import dump_params
+        from flatservo_common.params_file import dump_params
 
         print(dump_params(params, args.namespace), end="")
         return 0

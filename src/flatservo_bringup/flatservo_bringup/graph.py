@@ -11,9 +11,9 @@ import sys
 import time
 from pathlib import Path
 
-from flatservo_common.ros.exits import EXIT_BAD_PARAMETER
-from flatservo_common.ros.params_file import write_params_file
-from flatservo_common.ros.status import read_status
+from flatservo_common.ros_exits import EXIT_BAD_PARAMETER
+from flatservo_common.params_file import write_params_file
+from flatservo_common.ros_status import read_status
 
 from .layouts import NODES, label_file
 
@@ -30,7 +30,7 @@ never matched within 60 s although both processes matched every other peer; the 
 
 PUBLISH_TIMEOUT_S = 90.0
 """Lockstep: how long a publish may keep failing (a reader not acknowledging: paused, stuck) before the
-node stops naming the topic (ros.publishing.count_publishes), and how long a stopped node waits for its
+node stops naming the topic (ros_publishing.count_publishes), and how long a stopped node waits for its
 readers to acknowledge everything it published. Longer than the DDS participant lease (60 s,
 fastdds_shm.xml), after which a reader that died no longer holds a writer back."""
 
@@ -127,7 +127,7 @@ def bag_shortfall(run_dir: Path, nodes, recorded: dict, namespace: str = "", str
 
 class Graph:
     """The graph's processes: one per node, or nodes composed into containers (`groups`, e.g.
-    [("control", ["plant", "ibvs", "controller"]), ...]: flatservo_common.ros.container). `procs` maps
+    [("control", ["plant", "ibvs", "controller"]), ...]: flatservo_common.ros_container). `procs` maps
     every node to its process (nodes of one container share it); a container's log is LABEL.log and
     each of its nodes' NODE.log links to it."""
 
@@ -153,7 +153,7 @@ class Graph:
                 node = name.split("/")[-1]
                 args = [sys.executable, "-m", modules[node], "--ros-args", "-r", f"__node:={node}", *margs, "--params-file", str(pfile)]
             else:  # one params file for every node: each takes its own entry (by its fully qualified name)
-                args = [sys.executable, "-m", "flatservo_common.ros.container", *(["--nice", str(nice[0])] if nice else []),
+                args = [sys.executable, "-m", "flatservo_common.ros_container", *(["--nice", str(nice[0])] if nice else []),
                         *(modules[m.split("/")[-1]] for m in members), "--ros-args", *margs, "--params-file", str(pfile)]
             (log_dir / f"{label}.log").unlink(missing_ok=True)  # never through a link left by an earlier run in this directory
             log = open(log_dir / f"{label}.log", "w")
@@ -183,7 +183,7 @@ class Graph:
         return f"process '{self.labels[name]}' ({', '.join(mates)})"
 
     def status(self, name) -> dict:
-        """The node's status file (ros.status.StatusFile): phase, progress, at exit its publish counts."""
+        """The node's status file (ros_status.StatusFile): phase, progress, at exit its publish counts."""
         return read_status(self.log_dir / f"status-{label_file(name)}.json")
 
     def progress(self):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 PROCESS_LAYOUTS = {
     # composed (default): the five nodes of the 200 Hz loop share one process (a component container,
-    # flatservo_common.ros.container): Fast DDS delivers between them in-process, without waking another
+    # flatservo_common.ros_container): Fast DDS delivers between them in-process, without waking another
     # process per message -- the lockstep graph's main cost on this platform (docs/benchmarks.md 'graph').
     # The recorder keeps its own process (it must survive, and be paused, on its own; compression on the other core).
     # (in this order: the executor serves a ready odometry to ibvs and controller before the camera renders)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from flatservo_common.ros.params_file import ParamsFileError, read_params
+from flatservo_common.params_file import ParamsFileError, read_params
 from flatservo_common.run_meta import run_metadata
 from flatservo_common.timegrid import LATENCY_STEPS
 from flatservo_common.world.car_model import CarGeometry

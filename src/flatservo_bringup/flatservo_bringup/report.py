@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from flatservo_common.graph_table import IMAGE_TOPICS, in_namespace
-from flatservo_common.ros.exits import EXIT_INCOMPLETE_BAG, EXIT_INTRUSION
+from flatservo_common.ros_exits import EXIT_INCOMPLETE_BAG, EXIT_INTRUSION
 
 from .graph import bag_shortfall
 from .params import image_streams
@@ -41,7 +41,7 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
             return 1
         metrics.update(frame_latencies(timing, np.round(ticks["t"] * 1e9).astype(np.int64), ticks["t_meas"],
                                        np.round(frames["t"] * 1e9).astype(np.int64)))
-    # each node's CPU at its exit: its process's, or in a container its callbacks' (ros.run.run_nodes);
+    # each node's CPU at its exit: its process's, or in a container its callbacks' (ros_run.run_nodes);
     # per process: the whole process (what the machine spent), the nodes it held named by its label
     metrics["cpu_s_per_node"] = {n: st.get("cpu_s") for n, st in statuses.items()}
     metrics["cpu_s_per_process"] = {st.get("process", n): st.get("process_cpu_s", st.get("cpu_s")) for n, st in statuses.items()}

@@ -6,7 +6,7 @@ import signal
 import sys
 import time
 
-from flatservo_common.ros.exits import EXIT_BAD_PARAMETER
+from flatservo_common.ros_exits import EXIT_BAD_PARAMETER
 
 from .params import UsageError
 
@@ -124,7 +124,7 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
                       "(ros2 topic/node/param, scripts/topic.py). Ctrl-C to stop and evaluate.", flush=True)
             if kept_alive:
                 continue
-            refusing = [n for n, st in states.items() if st == EXIT_BAD_PARAMETER]  # ros.run.run_nodes: refused at start-up
+            refusing = [n for n, st in states.items() if st == EXIT_BAD_PARAMETER]  # ros_run.run_nodes: refused at start-up
             if refusing:
                 n = refusing[0]
                 refused = [ln for ln in graph.tail(n, 40).splitlines() if "[ERROR]" in ln and "parameter" in ln]

@@ -1,7 +1,7 @@
 """The node graph's topics as data (docs/topics.md): type, QoS kind, publishing node and
 subscribing nodes. No ROS imports. Used by the recorder (what to record), bag.py (QoS of a topic)
 and the start-up check: nothing runs until every publisher-subscription pair of the graph that is
-in this table is matched (ros.readiness.GraphReadiness), so a new topic or node cannot be forgotten
+in this table is matched (ros_readiness.GraphReadiness), so a new topic or node cannot be forgotten
 -- add it here and the start waits for it.
 
 The recorder subscribes every topic; /clock is best effort (losing a clock sample before the match
@@ -28,7 +28,7 @@ REFERENCE = "/ibvs/reference"
 COMMAND = "/controller/command"
 DIAGNOSTICS = "/diagnostics"
 ANY_NODE = "*"
-"""Publisher of /diagnostics: every node (ros.diagnostics.Diagnostics)."""
+"""Publisher of /diagnostics: every node (ros_diagnostics.Diagnostics)."""
 
 GRAPH_TOPICS = (
     # topic, type, QoS kind, publisher, subscribers (besides the recorder)

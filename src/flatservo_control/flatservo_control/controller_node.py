@@ -12,10 +12,10 @@ from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
 from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import odometry_to_state
 from flatservo_common.msg_cdr import JointTrajectoryCodec, Vector6Codec, decode_odometry
-from flatservo_common.ros.endpoints import publisher, subscription
-from flatservo_common.ros.parameters import declare, ParameterError, positive
-from flatservo_common.ros.run import run_node
-from flatservo_common.ros.conv import stamp_to_ns
+from flatservo_common.ros_endpoints import publisher, subscription
+from flatservo_common.ros_parameters import declare, ParameterError, positive
+from flatservo_common.ros_run import run_node
+from flatservo_common.ros_conv import stamp_to_ns
 from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
 from flatservo_common.world.vehicle import QuadrotorParams
 from flatservo_common.wire import command_vectors
@@ -103,7 +103,7 @@ class ControllerNode(Node):
                     del store[old]
 
 
-NODE = ControllerNode  # for flatservo_common.ros.container
+NODE = ControllerNode  # for flatservo_common.ros_container
 
 
 def main(argv=None) -> int:

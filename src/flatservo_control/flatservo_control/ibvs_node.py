@@ -64,11 +64,11 @@ from flatservo_common.world.car_model import CarGeometry
 from flatservo_common.cdr import CdrError, header_stamp_ns
 from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, decode_point_stamped, finite_or_nan
 from flatservo_common.world.profiles import sinsum_from_params
-from flatservo_common.ros.exits import EXIT_STALL
-from flatservo_common.ros.endpoints import publisher, subscription
-from flatservo_common.ros.parameters import declare, declare_double_array, nonneg, ParameterError, positive
-from flatservo_common.ros.run import run_node
-from flatservo_common.ros.conv import pose_from_odometry_tuples, stamp_to_ns
+from flatservo_common.ros_exits import EXIT_STALL
+from flatservo_common.ros_endpoints import publisher, subscription
+from flatservo_common.ros_parameters import declare, declare_double_array, nonneg, ParameterError, positive
+from flatservo_common.ros_run import run_node
+from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, FrameSchedule, Latency, step_stamp_ns
 from flatservo_vision.ros_image import RepeatedMessage, camera_from_info
 from rclpy.node import Node
@@ -177,8 +177,8 @@ class IBVSNode(Node):
         self.hold_timer.cancel()
 
     def diagnostic_sources(self):
-        """/diagnostics (ros.diagnostics.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
-        from flatservo_common.ros.diagnostics import ERROR, OK, STALE, WARN, Growth
+        """/diagnostics (ros_diagnostics.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
+        from flatservo_common.ros_diagnostics import ERROR, OK, STALE, WARN, Growth
 
         clamps, drops = Growth(), Growth()
 
@@ -392,7 +392,7 @@ class IBVSNode(Node):
                 self.get_logger().info(f"progress: t = {t:.1f} s, e = {err if seen else math.nan:.2f} px, "
                                        f"target {'visible' if seen else 'not visible'}, {STATE_NAMES[out.target_state]}")
                 r = getattr(self, "readiness", None)
-                if r is not None:  # the same, as data (ros.status.StatusFile): run_graph's progress line
+                if r is not None:  # the same, as data (ros_status.StatusFile): run_graph's progress line
                     r.status.update("running", t=t, pixel_error_px=err, visible=seen,
                                     target_state=STATE_NAMES[out.target_state])
 
@@ -407,7 +407,7 @@ class IBVSNode(Node):
             raise SystemExit(EXIT_STALL)
 
 
-NODE = IBVSNode  # for flatservo_common.ros.container
+NODE = IBVSNode  # for flatservo_common.ros_container
 
 
 def main(argv=None) -> int:

@@ -25,7 +25,7 @@ from flatservo_common.graph_table import (
     CAR_ODOM, IMAGE, IMAGE_COMPRESSED, QUAD_ODOM, REFERENCE, TARGET, TRAFFIC, canonical, namespace_of,
 )
 from flatservo_common.cdr import CdrError, header_stamp_ns
-from flatservo_common.ros.conv import planar_poses
+from flatservo_common.ros_conv import planar_poses
 from flatservo_common.frames import euler_from_quaternion
 
 CODECS = {".webm": "VP90", ".mp4": "mp4v", ".avi": "MJPG"}

@@ -25,12 +25,12 @@ from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM, TR
 from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
 from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped, encode_clock
-from flatservo_common.ros.exits import EXIT_STALL
-from flatservo_common.ros.endpoints import publisher, subscription
-from flatservo_common.ros.parameters import declare, nonneg, ParameterError, positive
-from flatservo_common.ros.qos import qos
-from flatservo_common.ros.readiness import GraphReadiness
-from flatservo_common.ros.run import run_node
+from flatservo_common.ros_exits import EXIT_STALL
+from flatservo_common.ros_endpoints import publisher, subscription
+from flatservo_common.ros_parameters import declare, nonneg, ParameterError, positive
+from flatservo_common.ros_qos import qos
+from flatservo_common.ros_readiness import GraphReadiness
+from flatservo_common.ros_run import run_node
 from flatservo_common.frames import quaternion_from_euler
 from flatservo_common.world.scenario import ScenarioError, load_scenario
 from flatservo_common.timegrid import step_stamp_ns
@@ -242,7 +242,7 @@ class PlantNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: sim time and steps; realtime: deadline misses and overruns (WARN for a period after one)."""
-        from flatservo_common.ros.diagnostics import ERROR, OK, WARN, Growth
+        from flatservo_common.ros_diagnostics import ERROR, OK, WARN, Growth
 
         late = Growth()
 
@@ -385,7 +385,7 @@ class PlantNode(Node):
         self.publish_step()
 
 
-NODE = PlantNode  # for flatservo_common.ros.container
+NODE = PlantNode  # for flatservo_common.ros_container
 
 
 def main(argv=None) -> int:

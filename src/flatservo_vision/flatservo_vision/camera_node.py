@@ -38,11 +38,11 @@ from flatservo_common.image_cdr import encode_compressed_image, encode_image
 from flatservo_common.timegrid import FrameSchedule
 from flatservo_common.msg_cdr import StampPatcher, decode_odometry, decode_pose_array
 from flatservo_common.world.occlusion import CameraFaults, occluders_from_flat
-from flatservo_common.ros.endpoints import publisher, subscription
-from flatservo_common.ros.parameters import (ParameterError, declare, declare_double_array, declare_image_streams, declare_nice,
+from flatservo_common.ros_endpoints import publisher, subscription
+from flatservo_common.ros_parameters import (ParameterError, declare, declare_double_array, declare_image_streams, declare_nice,
                                              nonneg, positive)
-from flatservo_common.ros.run import run_node
-from flatservo_common.ros.conv import pose_from_odometry_tuples
+from flatservo_common.ros_run import run_node
+from flatservo_common.ros_conv import pose_from_odometry_tuples
 from flatservo_common.frames import euler_from_quaternion
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -133,7 +133,7 @@ class CameraNode(Node):
 
     def diagnostic_sources(self):
         """/diagnostics: frames rendered and lost (WARN for a period after a drop), frames waiting for their car pose."""
-        from flatservo_common.ros.diagnostics import OK, WARN, Growth
+        from flatservo_common.ros_diagnostics import OK, WARN, Growth
 
         drops = Growth()
 
@@ -230,7 +230,7 @@ class CameraNode(Node):
         self.frames += 1
 
 
-NODE = CameraNode  # for flatservo_common.ros.container
+NODE = CameraNode  # for flatservo_common.ros_container
 
 
 def main(argv=None) -> int:

@@ -23,10 +23,10 @@ from flatservo_common.world.car_model import MARKER_ID_MAX, TARGET_KINDS
 from flatservo_common.graph_table import CAMERA_INFO, CANDIDATES, TARGET, VISION_STATUS
 from flatservo_common.cdr import CdrError
 from flatservo_common.msg_cdr import PointStampedCodec
-from flatservo_common.ros.endpoints import publisher, subscription
-from flatservo_common.ros.parameters import declare, declare_image_streams, declare_nice, positive
-from flatservo_common.ros.run import run_node
-from flatservo_common.ros.conv import ns_to_stamp
+from flatservo_common.ros_endpoints import publisher, subscription
+from flatservo_common.ros_parameters import declare, declare_image_streams, declare_nice, positive
+from flatservo_common.ros_run import run_node
+from flatservo_common.ros_conv import ns_to_stamp
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
@@ -84,7 +84,7 @@ class DetectorNode(Node):
     def diagnostic_sources(self):
         """/diagnostics: the detection counters (as on /vision/status, per frame), WARN while the hood is
         not visible or images are rejected, ERROR when the camera_info is refused."""
-        from flatservo_common.ros.diagnostics import ERROR, OK, WARN, Growth
+        from flatservo_common.ros_diagnostics import ERROR, OK, WARN, Growth
 
         rejected = Growth()
 
@@ -190,7 +190,7 @@ class DetectorNode(Node):
         self.pub_status.publish(arr)
 
 
-NODE = DetectorNode  # for flatservo_common.ros.container
+NODE = DetectorNode  # for flatservo_common.ros_container
 
 
 def main(argv=None) -> int:

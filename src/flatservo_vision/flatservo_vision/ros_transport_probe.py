@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     ap.add_argument("--plain", action="store_true", help="do not apply flatservo's transport defaults (baseline)")
     a = ap.parse_args(argv)
     if not a.plain:
-        from flatservo_common.ros.process import apply_transport_defaults
+        from flatservo_common.ros_process import apply_transport_defaults
 
         apply_transport_defaults()
     import rclpy
@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     from sensor_msgs.msg import Image
 
     from flatservo_common.image_cdr import decode_image, encode_image
-    from flatservo_common.ros.qos import qos
+    from flatservo_common.ros_qos import qos
 
     rclpy.init()
     node = rclpy.create_node(f"transport_{a.role}")

@@ -3,14 +3,14 @@ bag), handles a publish that fails (block or drop), hands what it published to t
 spins it (HandOff), and lets its reliable publishers deliver before it goes away."""
 from __future__ import annotations
 
-from .exits import EXIT_PUBLISH_FAILED
+from .ros_exits import EXIT_PUBLISH_FAILED
 
 PUBLISH_POLICIES = ("block", "drop")
 
 
 class HandOff:
     """The in-process hand-off between a node's publishers and the executor that spins it
-    (executor.HOT_PASSES): `topics` is that executor's dict of the topics published by its nodes since it
+    (ros_executor.HOT_PASSES): `topics` is that executor's dict of the topics published by its nodes since it
     last looked (dict keys, in the order first published: a set's order would change with the hash seed).
     The node owns the HandOff (node.readiness.handoff); LeanExecutor.add_node attaches its own dict to it,
     so every node of a process (a container) notes into the executor that spins them. Unattached (rclpy's
@@ -82,7 +82,7 @@ def count_publishes(node, policy: str = "block", timeout_s: float = 90.0, status
                     if status is not None:  # alive, waiting: what run_graph's silence watchdog looks at
                         status.update(publish_blocked=_topic)
             counts[_topic] += 1  # after: a publish that failed was not sent
-            if (noted := handoff.topics) is not None:  # this process's readers of it have it now (executor.HOT_PASSES)
+            if (noted := handoff.topics) is not None:  # this process's readers of it have it now (ros_executor.HOT_PASSES)
                 noted[_topic] = None
         pub.publish = publish
     return counts, failures

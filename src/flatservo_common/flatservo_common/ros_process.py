@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 
-FASTDDS_PROFILE = Path(__file__).resolve().parents[1] / "config" / "fastdds_shm.xml"
+FASTDDS_PROFILE = Path(__file__).resolve().parent / "config" / "fastdds_shm.xml"
 
 
 MALLOC_MMAP_THRESHOLD = 16 * 1024 * 1024
@@ -60,5 +60,5 @@ def apply_transport_defaults() -> None:
 
 
 COMPOSED: list = []
-"""Set by run.run_nodes when several nodes share this process (flatservo_common.ros.container): a node's
+"""Set by ros_run.run_nodes when several nodes share this process (flatservo_common.ros_container): a node's
 `nice` parameter then does not renice the process (it would renice its neighbours too)."""

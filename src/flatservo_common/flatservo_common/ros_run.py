@@ -5,12 +5,12 @@ from __future__ import annotations
 import os
 import sys
 
-from . import process
-from .exits import EXIT_BAD_PARAMETER
-from .parameters import ParameterError
-from .publishing import deliver
-from .readiness import GraphReadiness
-from .status import write_status
+from . import ros_process
+from .ros_exits import EXIT_BAD_PARAMETER
+from .ros_parameters import ParameterError
+from .ros_publishing import deliver
+from .ros_readiness import GraphReadiness
+from .ros_status import write_status
 
 
 EXECUTORS = ("lean", "single")
@@ -23,7 +23,7 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
     shutdown (exit 0). One node per process; run_nodes composes several.
 
     A ParameterError at start-up is printed and the process exits with status 2.
-    Executor: ros.executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's
+    Executor: ros_executor.LeanExecutor (FLATSERVO_EXECUTOR=lean, the default), or rclpy's
     SingleThreadedExecutor (=single, for comparison). (rclpy 7.1.6's experimental EventsExecutor is not
     offered: in our nodes its callbacks never ran, it spun one core at 100 % and ignored SIGINT/SIGTERM;
     seen on this platform, Dec 2026.)
@@ -32,7 +32,7 @@ def run_node(make_node, argv=None, drain_s: float = 2.0) -> int:
 
 
 def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
-    """run_node for several nodes in one process (a component container, flatservo_common.ros.container):
+    """run_node for several nodes in one process (a component container, flatservo_common.ros_container):
     one rclpy context, one executor spinning every node, each node its own name, parameters
     (`--ros-args -p NODE:NAME:=VALUE`), start-up check, status file and publish counts. Messages
     between nodes of the same process are delivered by Fast DDS in-process (no transport, no
@@ -46,8 +46,8 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
         print("[ERROR] FLATSERVO_EXECUTOR=single runs one node per process", file=sys.stderr, flush=True)
         return EXIT_BAD_PARAMETER
     if len(makers) > 1:
-        process.COMPOSED.append(True)
-    process.apply_transport_defaults()
+        ros_process.COMPOSED.append(True)
+    ros_process.apply_transport_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
@@ -79,7 +79,7 @@ def run_nodes(makers, argv=None, drain_s: float = 2.0) -> int:
             from rclpy.executors import SingleThreadedExecutor
             executor = SingleThreadedExecutor()
         else:
-            from .executor import LeanExecutor
+            from .ros_executor import LeanExecutor
             executor = LeanExecutor(account=True)  # (two thread-time reads per callback: ~1 us)
         for node in nodes:
             executor.add_node(node)

@@ -2,14 +2,14 @@
 namespace from the table, no QoS-event handlers."""
 from __future__ import annotations
 
-from .qos import qos
+from .ros_qos import qos
 
 
 def publisher(node, topic: str, namespace: str | None = None):
     """node's publisher of a topic of the table (graph_table.GRAPH_TOPICS): type and QoS from the table;
     in the node's namespace, or in `namespace` (the plant and the recorder serving several vehicles)."""
     from flatservo_common.graph_table import in_namespace, relative, topic_spec
-    from .introspect import message_class
+    from .ros_introspect import message_class
 
     from rclpy.event_handler import PublisherEventCallbacks
 
@@ -26,7 +26,7 @@ def subscription(node, topic: str, callback, raw: bool = False, namespace: str |
     """node's subscription to a topic of the table: type and QoS from the table; raw=True hands the
     callback the CDR bytes (deserialise only what is used); in `namespace` as publisher()."""
     from flatservo_common.graph_table import in_namespace, relative, topic_spec
-    from .introspect import message_class
+    from .ros_introspect import message_class
 
     from rclpy.event_handler import SubscriptionEventCallbacks
 

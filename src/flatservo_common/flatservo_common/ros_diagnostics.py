@@ -1,7 +1,7 @@
 """The node's health on /diagnostics (diagnostic_msgs/DiagnosticArray): one status per source."""
 from __future__ import annotations
 
-from .endpoints import publisher
+from .ros_endpoints import publisher
 
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3

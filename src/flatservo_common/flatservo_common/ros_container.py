@@ -1,10 +1,10 @@
 """A component container for flatservo nodes: several nodes in one process (ROS edge).
 
-    python -m flatservo_common.ros.container [--nice N] MODULE [MODULE ...] --ros-args -p NODE:NAME:=VALUE ...
+    python -m flatservo_common.ros_container [--nice N] MODULE [MODULE ...] --ros-args -p NODE:NAME:=VALUE ...
 
 Each MODULE is a node module that names its node class `NODE` (and, if it needs more time to drain
 its queue at a stop than the default 2 s, `DRAIN_S`), e.g. flatservo_sim.plant_node. The nodes
-share one rclpy context and one executor (ros.run.run_nodes); each keeps its own name,
+share one rclpy context and one executor (ros_run.run_nodes); each keeps its own name,
 parameters (node-scoped: `-p plant:duration:=60.0`), start-up check and status file. Between
 nodes of one container a message wakes no other process (and the lean executor hands a publish to
 the readers of its own process without a wait-set wake-up), which is what makes it cheap: the CPU
@@ -20,7 +20,7 @@ import importlib
 import os
 import sys
 
-from .run import run_nodes
+from .ros_run import run_nodes
 
 
 def main(argv=None) -> int:
@@ -37,7 +37,7 @@ def main(argv=None) -> int:
             return 2
         mine = mine[2:]
     if not mine:
-        print("usage: python -m flatservo_common.ros.container [--nice N] MODULE [MODULE ...] --ros-args ...", file=sys.stderr)
+        print("usage: python -m flatservo_common.ros_container [--nice N] MODULE [MODULE ...] --ros-args ...", file=sys.stderr)
         return 2
     makers, drain = [], 2.0
     for name in mine:

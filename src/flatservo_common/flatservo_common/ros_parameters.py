@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import os
 
-from . import process
+from . import ros_process
 
 
 class ParameterError(ValueError):
@@ -94,7 +94,7 @@ def declare_nice(node, default: int) -> int:
     with few cores the 200 Hz loop is scheduled first; they have queues (reliable, keep-all)."""
     nice = declare(node, "nice", default, "added CPU niceness of this process (0: none; ignored in a container)",
                    lambda v: 0 <= v <= 19, "0..19")
-    if nice and not process.COMPOSED:
+    if nice and not ros_process.COMPOSED:
         os.nice(nice)
     return nice
 

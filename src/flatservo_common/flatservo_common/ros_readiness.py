@@ -2,11 +2,11 @@
 matched before the plant starts step 0; and the run-level parameters every node of the graph takes."""
 from __future__ import annotations
 
-from .diagnostics import Diagnostics
-from .parameters import declare, positive
-from .publishing import PUBLISH_POLICIES, HandOff, count_publishes
-from .qos import qos
-from .status import StatusFile
+from .ros_diagnostics import Diagnostics
+from .ros_parameters import declare, positive
+from .ros_publishing import PUBLISH_POLICIES, HandOff, count_publishes
+from .ros_qos import qos
+from .ros_status import StatusFile
 
 
 class GraphReadiness:

@@ -8,6 +8,6 @@ EXIT_STALL = 3
 EXIT_INCOMPLETE_BAG = 4
 """run_graph: the bag lacks messages the publishers counted (or a gap in its stamps): the run says so."""
 EXIT_PUBLISH_FAILED = 5
-"""A publish could not be completed for publish_timeout_s (block policy): publishing.PublishFailed."""
+"""A publish could not be completed for publish_timeout_s (block policy): ros_publishing.PublishFailed."""
 EXIT_INTRUSION = 5
 """run_graph: an unexpected publisher of /controller/command (its commands refused); the flight ran, the run says so."""

@@ -4,7 +4,7 @@ Why: in the lockstep graph every node handles several messages per 5 ms control 
 rclpy 7.1.6's SingleThreadedExecutor spends most of a node's CPU *around* the callbacks: every
 spin_once rebuilds the entity lists, enters a context manager per handle, builds a new rcl wait
 set and walks every QoS-event waitable (profiled in the graph: ~1-2 ms of Python per step per
-node). Its experimental EventsExecutor would fix that, but hangs with our nodes (run.run_node).
+node). Its experimental EventsExecutor would fix that, but hangs with our nodes (ros_run.run_node).
 
 What this one does, per wake-up: one reusable rcl wait set filled with the nodes'
 subscriptions, timers, services (every SERVICES_EVERY-th wake-up and after an idle one), QoS-event
@@ -20,7 +20,7 @@ Semantics kept: per-topic message order; context shutdown ends spin(); an except
 callback (e.g. SystemExit from a node deciding to stop) propagates out of spin(), as with rclpy's
 executors.
 
-Signals (see run.run_node): the process's SIGINT/SIGTERM handlers only set a flag that
+Signals (see ros_run.run_node): the process's SIGINT/SIGTERM handlers only set a flag that
 `stop()` reports; the wait wakes every 100 ms to look at it. So a signal never interrupts a
 callback half-way (with rclpy's handlers a KeyboardInterrupt could land inside a bag write), and
 on a stop request spin() first drains what is already queued (a recorder keeps every message it
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 SERVICES_EVERY = 16
 HOT_PASSES = 8
-"""In-process hand-off: a publish by a node of this process (publishing.count_publishes notes its topic
+"""In-process hand-off: a publish by a node of this process (ros_publishing.count_publishes notes its topic
 in the HandOff the executor attached to the node: LeanExecutor.published) has already been delivered to
 this process's subscriptions of that topic when it returns
 (Fast DDS delivers to readers in the same process inside the write, in the synchronous publication
@@ -61,7 +61,7 @@ class LeanExecutor:
         self.published = {}
         """Topics published by this executor's nodes since it last looked (HOT_PASSES), as dict keys: in the
         order first published (a set's order would change from run to run with the hash seed). Each node's
-        publishers note into it through their HandOff (publishing.count_publishes), attached in add_node."""
+        publishers note into it through their HandOff (ros_publishing.count_publishes), attached in add_node."""
 
     def add_node(self, node) -> bool:
         if node in self._nodes:
