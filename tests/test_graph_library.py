@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from flatservo_experiments.evaluation import safety_violations
+from test_library import envelope  # evaluation.SAFETY_ENVELOPE, as in-process
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,12 +22,6 @@ def graph(tmp, scenario):
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     return json.loads((tmp / "m.json").read_text())
-
-
-def envelope(m):
-    """evaluation.SAFETY_ENVELOPE, as in-process (test_library); the rotors' saturation is the plant's own account."""
-    m = dict(m, rotor_saturation_fraction=m["plant_summary"]["rotor_saturation"])
-    assert not safety_violations(m), safety_violations(m)
 
 
 def test_u_turns_through_the_graph(tmp_path):

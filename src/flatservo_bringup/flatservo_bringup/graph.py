@@ -15,7 +15,7 @@ from flatservo_common.ros_exits import EXIT_BAD_PARAMETER
 from flatservo_common.params_file import write_params_file
 from flatservo_common.ros_status import read_status
 
-from .layouts import NODES, label_file
+from .layouts import NODES, label_file, status_path
 
 
 START_ATTEMPTS = 3
@@ -76,7 +76,7 @@ def connect(env_for, params: dict, run_dir: Path, bag, interrupted: list, groups
                 graph.stop()
                 lease.release()
                 # keep the failed attempt's logs and status files
-                for f in [run_dir / f"{label}.log" for label in graph.logs] + [run_dir / f"status-{n}.json" for n in graph.procs]:
+                for f in [run_dir / f"{label}.log" for label in graph.logs] + [status_path(run_dir, n) for n in graph.procs]:
                     if f.exists():
                         f.rename(f.with_name(f"{f.stem}.attempt{attempt}{f.suffix}"))
                 if bag is not None and Path(bag).exists():  # the recorder of that attempt recorded nothing
@@ -106,7 +106,7 @@ def published_counts(run_dir: Path, nodes, namespace: str = "", streams=None) ->
         for label, full in where:
             if label not in nodes:
                 continue
-            counts = read_status(run_dir / f"status-{label.replace('/', '-')}.json").get("published")
+            counts = read_status(status_path(run_dir, label)).get("published")
             if not isinstance(counts, dict):
                 missing.append(f"{full}: {label} reported no publish count (no final status file)")
             else:
@@ -184,7 +184,7 @@ class Graph:
 
     def status(self, name) -> dict:
         """The node's status file (ros_status.StatusFile): phase, progress, at exit its publish counts."""
-        return read_status(self.log_dir / f"status-{label_file(name)}.json")
+        return read_status(status_path(self.log_dir, name))
 
     def progress(self):
         """(sim t, pixel error or None, target visible) from the ibvs node's status, or None."""

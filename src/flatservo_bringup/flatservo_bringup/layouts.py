@@ -41,11 +41,15 @@ def label_file(label: str) -> str:
     return label.replace("/", "-")
 
 
+def status_path(run_dir, label: str):
+    """The node's status file in the run directory (ros_status.StatusFile): RUN_DIR/status-LABEL.json."""
+    return run_dir / f"status-{label_file(label)}.json"
+
+
 def vehicle_groups(sc):
     """The processes of a multi-vehicle graph: the plant, a container per vehicle (its stack, under /NAME), the recorder."""
     return [("sim", ["plant"])] + [(name, [f"{name}/{n}" for n in ("camera", "detector", "ibvs", "controller")])
                                    for name, _, _ in sc.vehicles] + [("recorder", ["recorder"])]
-
 
 def host_of(label: str) -> str:
     """--hosts: the recorder (and any ground monitor) on the ground, every other process onboard."""

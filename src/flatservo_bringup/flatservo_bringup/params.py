@@ -13,7 +13,7 @@ from flatservo_control.ibvs import desired_px
 from flatservo_vision.camera import PinholeCamera
 
 from .graph import PUBLISH_TIMEOUT_S, START_TIMEOUT_S
-from .layouts import NODES, label_file
+from .layouts import NODES, status_path
 from .scenario_params import camera_scenario_params, detector_target_params, ibvs_altitude_params, ibvs_target_params
 
 
@@ -92,7 +92,7 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
     bare = sorted({n.split("/")[-1] for n in params}, key=[m for m, _ in NODES].index)
     for name, p in params.items():  # the start-up check: every pair of graph_table.GRAPH_TOPICS among these nodes
         p["graph_nodes"] = ",".join(bare)
-        p["status_file"] = str(run_dir / f"status-{label_file(name)}.json")  # phase, progress; at exit what it published
+        p["status_file"] = str(status_path(run_dir, name))  # phase, progress; at exit what it published
         # lockstep: a reader that falls behind slows the graph down, nothing is dropped; realtime: never block
         p["publish_policy"] = "drop" if args.realtime else "block"
         p["publish_timeout_s"] = PUBLISH_TIMEOUT_S

@@ -51,6 +51,8 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
             kinds[k] = round(kinds.get(k, 0.0) + v, 3)
     metrics["cpu_s_per_message_kind"] = dict(sorted(kinds.items(), key=lambda kv: -kv[1]))
     metrics["plant_summary"] = plant_summary  # the plant's own account: wall, CPU, round trips or misses
+    if plant_summary:  # the rotors' saturation is the plant's to know (the bag has the commands), as in-process
+        metrics.setdefault("rotor_saturation_fraction", plant_summary["rotor_saturation"])
     if sim_wall:  # wall_s includes start-up (imports, discovery) and the bag's closing; this is the flight alone
         metrics["flight_wall_s"] = sim_wall
         metrics["flight_realtime_factor"] = duration / sim_wall
@@ -146,6 +148,9 @@ def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wa
     record_published(bag, published)
     out["topic_counts"], out["bag_complete"] = counts, not shortfall
     out["plant_summary"] = graph.status("plant").get("summary")
+    for name, sat in ((out["plant_summary"] or {}).get("rotor_saturation_per_vehicle") or {}).items():
+        if name in out["vehicles"]:  # (the plant's own account, as for one vehicle)
+            out["vehicles"][name].setdefault("rotor_saturation_fraction", sat)
     print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)\n"
           f"  every published message in the bag          {'yes' if not shortfall else 'NO'}")
     report_end(args, bag, shortfall, out)

@@ -93,7 +93,7 @@ class IBVSNode(Node):
         mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
         self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
         cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
-        self.latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
+        latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")
         self.timeout = d("detection_timeout_s", 20.0, "wall seconds to wait for a detection", positive, "> 0")
         dur = d("duration", -1.0, "last reference stamp [s] (-1: unbounded)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
         self.ahead = d("publish_ahead", True, "publish each reference as soon as its inputs are in (lockstep grid)")
@@ -146,7 +146,7 @@ class IBVSNode(Node):
         self.pose0 = None          # the first odometry pose (the generator starts there once the camera is known)
         self.odom_since = None     # wall time of the first odometry, for the camera_info watchdog
         self.schedule = FrameSchedule(cam_rate)
-        self.lag = Latency(self.latency, self.control_rate)  # the in-process simulator's rule (timegrid)
+        self.lag = Latency(latency, self.control_rate)  # the in-process simulator's rule (timegrid)
         self.dt = 1.0 / self.control_rate
         self.gen = None
         self.k_max = None if dur == -1.0 else int(round(dur * self.control_rate))
@@ -194,7 +194,7 @@ class IBVSNode(Node):
             lost = drops(self.frames_dropped, period)
             return (WARN if lost and level == OK else level, f"target {name}" + (" (camera dropping frames)" if lost else ""),
                     {"target_state": name, "pixel_error_px": err, "t_meas_s": self.gen.t_meas, "frames_dropped": self.frames_dropped,
-                     "latency_steps": self.latency, "sync": self.sync})
+                     "latency_steps": self.lag.steps, "sync": self.sync})
 
         def fence():
             f = self.fence
@@ -239,7 +239,7 @@ class IBVSNode(Node):
             self.get_logger().warn(f"odometry stamp {t} ns is off the {self.control_rate} Hz grid: "
                                    "publishing one reference per odometry message")
         if self.ahead:
-            look = self.latency if self.sync == "stamps" else 1  # latest: the next step, with what has arrived
+            look = self.lag.steps if self.sync == "stamps" else 1  # latest: the next step, with what has arrived
             last = k + look if self.k_max is None else min(k + look, self.k_max)
             while self.k_sched < last:
                 self.k_sched += 1

@@ -217,10 +217,13 @@ class PlantNode(Node):
                 self.get_logger().error(f"INTRUSION: an unexpected publisher of {v.sub_cmd.topic_name}: node "
                                         f"'{intr['namespace'].rstrip('/')}/{intr['node']}' (GID {intr['gid']}); its commands are "
                                         "refused, the vehicle flies on its own controller")
-        intrusions = [i for v in self.vehicles for i in v.guard.intrusions.values()]
-        refused = sum(v.guard.refused for v in self.vehicles)
+        intrusions, refused = self.guard_report()
         if intrusions or refused:
             self.status.update(intrusions=intrusions, refused_commands=refused)
+
+    def guard_report(self) -> tuple[list, int]:
+        """Every vehicle's command guard: (the intrusions, the commands refused)."""
+        return [i for v in self.vehicles for i in v.guard.intrusions.values()], sum(v.guard.refused for v in self.vehicles)
 
     def t_ns(self, k):
         return step_stamp_ns(k, self.control_rate)
@@ -247,10 +250,10 @@ class PlantNode(Node):
         late = Growth()
 
         def stepping():
+            intrusions, refused = self.guard_report()
             vals = {"step": self.k, "t_s": self.k / self.control_rate, "pacing": self.pacing, "deadline_misses": self.misses,
                     "overruns": self.overruns, "rejected_commands": self.rejected,
-                    "refused_commands": sum(v.guard.refused for v in self.vehicles),
-                    "command_intrusions": sum(len(v.guard.intrusions) for v in self.vehicles)}
+                    "refused_commands": refused, "command_intrusions": len(intrusions)}
             for v in self.vehicles:  # the fraction of steps a rotor was at its limit (eq. 2)
                 vals["rotor_saturation" + (f" {v.ns}" if v.ns else "")] = v.quad.sat.fraction
             if vals["command_intrusions"]:
@@ -355,9 +358,9 @@ class PlantNode(Node):
             summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
                        "rotor_saturation": max(v.quad.sat.fraction for v in self.vehicles), "steps": self.n_steps}
             self.watch_commands()
-            intrusions = [i for v in self.vehicles for i in v.guard.intrusions.values()]
-            if intrusions or any(v.guard.refused for v in self.vehicles):
-                summary.update(command_intrusions=intrusions, refused_commands=sum(v.guard.refused for v in self.vehicles))
+            intrusions, refused = self.guard_report()
+            if intrusions or refused:
+                summary.update(command_intrusions=intrusions, refused_commands=refused)
             if self.namespaces:
                 summary["rotor_saturation_per_vehicle"] = {v.ns: v.quad.sat.fraction for v in self.vehicles}
             if self.pacing == "realtime":

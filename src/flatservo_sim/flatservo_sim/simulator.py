@@ -16,29 +16,25 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from collections import deque
-
+from flatservo_common.run_meta import run_metadata
 from flatservo_common.timegrid import LATENCY_STEPS, FrameSchedule, Latency, step_stamp_ns
+from flatservo_common.world.car_model import CarGeometry
+from flatservo_common.world.occlusion import hidden
+from flatservo_common.world.scenario import Scenario
+from flatservo_common.world.vehicle import QuadrotorParams
+from flatservo_common.world.wind import Wind
 from flatservo_control.generator import make_generator
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import PinholeCamera
-
-from flatservo_common.world.occlusion import hidden
 from flatservo_vision.identity import STATUS_CODES, Candidate
-
-from flatservo_common.world.car_model import CarGeometry
 
 from .car import Car
 from .quadrotor import Quadrotor
-from flatservo_common.world.scenario import Scenario
-from flatservo_common.world.wind import Wind
-
-from flatservo_common.run_meta import run_metadata
-from flatservo_common.world.vehicle import QuadrotorParams
 
 
 @dataclass
