@@ -5,7 +5,7 @@ rosbag2 directory: metadata.yaml (version 9, storage mcap, topics with types, co
 QoS) + one .mcap (profile ros2, ros2msg schemas, cdr messages, chunks compressed with COMPRESSION,
 lz4, by default; parameter `compression`), written with `rosbags`. The log time of a message is its
 sim-time stamp (every recorded type starts with a Header or is a Clock, so the stamp is read from the
-raw bytes: image_cdr.header_stamp_ns; a message without one is rejected, counted and logged).
+raw bytes: cdr.header_stamp_ns; a message without one is rejected, counted and logged).
 SIGINT/SIGTERM close the bag cleanly.
 
 /tf and /tf_static (tf2_msgs/TFMessage) are *derived* by the recorder from /quad/odom and /car/odom

@@ -15,7 +15,7 @@ with the car pose and the traffic of the same stamp (or the latest earlier ones)
 that stamp. `ros2 run flatservo_vision camera_node` or `python -m flatservo_vision.camera_node`.
 
 Odometry arrives at the control rate (200 Hz) but only ~1 in 7 messages starts a frame, so both
-subscriptions are raw: the stamp is read from the CDR bytes (image_cdr.header_stamp_ns) and a
+subscriptions are raw: the stamp is read from the CDR bytes (cdr.header_stamp_ns) and a
 message is deserialised only when it is rendered.
 
 Scenario content the camera needs comes as parameters (run_graph fills them from the scenario):

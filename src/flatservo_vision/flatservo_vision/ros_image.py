@@ -69,7 +69,7 @@ def image_view(raw) -> np.ndarray:
 def decode_frame(data, compressed: bool):
     """CDR bytes of a sensor_msgs/Image (compressed=False) or CompressedImage -> (stamp_ns, frame_id, pixels,
     encoding): the one path from the wire to pixels (the detector node, the video). Raises
-    image_cdr.CdrError for bytes that are not the message, detector.ImageError ('encoding', 'size', 'step',
+    cdr.CdrError for bytes that are not the message, detector.ImageError ('encoding', 'size', 'step',
     'length') for an image that cannot be used -- with the header it did read (exc.stamp_ns, exc.frame_id)."""
     from flatservo_common.image_cdr import decode_compressed_image, decode_image
 
