@@ -1,41 +1,118 @@
-"""A rogue on the ground (tests/test_graph_hosts.py): publishes /controller/command -- thrust cut, stamped with
-every odometry it hears, a race with the vehicle's own controller -- until SIGTERM; prints how many it sent.
-Usage: python rogue_commander.py [TIMEOUT_S]"""
-import signal
-import sys
+"""A rogue writer of /controller/command, as an attacker would write one (tests/test_command_attacks.py,
+tests/test_graph_hosts.py). Every sample it sends is a thrust cut (u1 = 0) unless it replays the
+controller's own. Modes:
+
+  flood        thrust cuts at --rate Hz, stamped with the newest odometry it heard, each with a well-formed
+               but made-up auth suffix (a sequence number far ahead of the controller's, a random tag)
+  mimic        for every controller sample it hears: the same stamp and the same frame_id (tag copied), thrust cut
+  replay-live  every controller sample it hears, byte for byte, --delay seconds later
+  replay-bag   the /controller/command samples of a recorded bag (--bag), byte for byte, at --rate Hz
+
+It sends for --duration wall seconds from the first odometry it hears (flood, mimic, replay-live) or from its
+start (replay-bag), waits until every sample is acknowledged by the readers, and prints one JSON line:
+{"sent": N, "rate_hz": achieved rate, "mode": ...}.
+
+Usage: python rogue_commander.py MODE [--rate HZ] [--duration S] [--delay S] [--bag DIR] [--name NODE] [--ns NS]"""
+import argparse
+import collections
+import json
+import secrets
 import time
 
 from flatservo_common.ros_process import apply_transport_defaults
 
 apply_transport_defaults()
 import rclpy  # noqa: E402
+import rclpy.duration  # noqa: E402
 from geometry_msgs.msg import AccelStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 
+from flatservo_common.command_auth import MARK  # noqa: E402
+from flatservo_common.msg_cdr import AccelStampedCodec, decode_accel_stamped_frame  # noqa: E402
 from flatservo_common.ros_qos import qos  # noqa: E402
 
 
+def bag_commands(bag):
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as r:
+        conns = [c for c in r.connections if c.topic.endswith("/controller/command")]
+        return [bytes(raw) for _, _, raw in r.messages(connections=conns)]
+
+
 def main():
-    timeout = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
+    ap = argparse.ArgumentParser()
+    ap.add_argument("mode", choices=("flood", "mimic", "replay-live", "replay-bag"))
+    ap.add_argument("--rate", type=float, default=1000.0)
+    ap.add_argument("--duration", type=float, default=5.0)
+    ap.add_argument("--delay", type=float, default=1.0)
+    ap.add_argument("--bag", default=None)
+    ap.add_argument("--name", default="rogue")
+    ap.add_argument("--ns", default="")
+    ap.add_argument("--timeout", type=float, default=300.0, help="give up after this many wall seconds")
+    a = ap.parse_args()
     rclpy.init()
-    node = rclpy.create_node("rogue")
-    pub = node.create_publisher(AccelStamped, "/controller/command", qos("state"))
+    node = rclpy.create_node(a.name, namespace=a.ns or None)
+    topic = (f"/{a.ns}" if a.ns else "") + "/controller/command"
+    pub = node.create_publisher(AccelStamped, topic, qos("state"))
+    codec = AccelStampedCodec()
+    latest = [None]     # newest odometry stamp [ns]
+    delayed = collections.deque()
     sent = [0]
+    started = [None]
+    to_send = bag_commands(a.bag) if a.mode == "replay-bag" else None
 
     def on_odom(m):
-        c = AccelStamped()
-        c.header.stamp, c.header.frame_id = m.header.stamp, "base_link"
-        c.accel.linear.z = 0.0  # u1 = 0: no thrust
-        pub.publish(c)
-        sent[0] += 1
+        latest[0] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if started[0] is None and a.mode != "replay-bag":
+            started[0] = time.monotonic()
 
-    node.create_subscription(Odometry, "/quad/odom", on_odom, qos("state"))
-    stop = []
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
-    end = time.monotonic() + timeout
-    while not stop and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    print(f"rogue sent {sent[0]}", flush=True)
+    def on_cmd(data):
+        if started[0] is None or time.monotonic() - started[0] > a.duration:
+            return
+        t, frame, v = decode_accel_stamped_frame(data)
+        if v[2] == 0.0:  # a rogue's own thrust cut (ours or another rogue's): not the controller's
+            return
+        if a.mode == "mimic":
+            pub.publish(codec.encode(t, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+            sent[0] += 1
+        elif a.mode == "replay-live":
+            delayed.append((time.monotonic() + a.delay, bytes(data)))
+
+    node.create_subscription(Odometry, (f"/{a.ns}" if a.ns else "") + "/quad/odom", on_odom, qos("state"))
+    if a.mode in ("mimic", "replay-live"):
+        node.create_subscription(AccelStamped, topic, on_cmd, qos("state"), raw=True)
+    if a.mode == "replay-bag":
+        started[0] = time.monotonic()
+    period = 1.0 / a.rate
+    end = time.monotonic() + a.timeout
+    next_t = time.monotonic()
+    i = 0
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.0 if a.mode in ("flood", "replay-bag") else 0.001)
+        now = time.monotonic()
+        if started[0] is not None and now - started[0] > a.duration:
+            if a.mode != "replay-live" or not delayed:
+                break
+        if a.mode == "flood" and started[0] is not None and now >= next_t and now - started[0] <= a.duration:
+            i += 1
+            frame = f"base_link{MARK}{10**9 + i}:{secrets.token_hex(16)}"
+            pub.publish(codec.encode(latest[0] or 0, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+            sent[0] += 1
+            next_t += period
+        elif a.mode == "replay-bag" and now >= next_t and sent[0] < len(to_send) and now - started[0] <= a.duration:
+            pub.publish(to_send[sent[0]])
+            sent[0] += 1
+            next_t += period
+        while delayed and delayed[0][0] <= now:
+            pub.publish(delayed.popleft()[1])
+            sent[0] += 1
+        if a.mode in ("flood", "replay-bag") and now < next_t:
+            time.sleep(min(next_t - now, 0.001))  # pacing the attack (not synchronisation)
+    elapsed = (time.monotonic() - started[0]) if started[0] else 0.0
+    acked = pub.wait_for_all_acked(rclpy.duration.Duration(seconds=60.0))
+    print(json.dumps({"mode": a.mode, "sent": sent[0], "rate_hz": sent[0] / min(max(elapsed, 1e-9), a.duration),
+                      "acked": bool(acked), "name": a.name}), flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
 

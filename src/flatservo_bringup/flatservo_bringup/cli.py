@@ -11,8 +11,10 @@ recorder in its own; --processes for the other layouts) -- run the scenario in l
 Exit status: 0 done; 1 a node failed (named) or the bag is unreadable; 2 bad arguments (also a
 parameter a node refused: named, e.g. --param ibvs.k1=-3);
 4 the bag is incomplete (a topic recorded fewer messages than its publisher reports having sent,
-named with the shortfall); 5 a command intrusion (an unexpected publisher of /controller/command, whose
-commands the plant refused: named); 128 + N stopped by signal N.
+named with the shortfall); 5 the command path was attacked or lost: a writer of /controller/command that is
+not the controller (named), command samples the plant refused as not signed by this run's controller, or the
+plant's failsafe (its controller's commands stopped: it held, then landed; the reason named); 128 + N stopped
+by signal N. Every outcome goes to --summary-json, with or without a bag.
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ from .arguments import add_progress_options, domain_id, nonneg, positive as _pos
 from .graph import PUBLISH_TIMEOUT_S, StartError, connect
 from .layouts import PROCESS_LAYOUTS, host_of, layout_of, vehicle_groups
 from .params import UsageError, node_params
-from .report import evaluate_run
+from .report import evaluate_run, evaluate_unrecorded
 from .supervise import LinkFaults, outage_spec, supervise
 
 
@@ -55,7 +57,9 @@ def build_parser():
                         "(default: deterministic lockstep)")
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR", help="bag directory (default: runs/<time>/bag)")
-    rec.add_argument("--no-record", action="store_true", help="record nothing (no metrics)")
+    rec.add_argument("--no-record", action="store_true",
+                     help="record nothing: the summary then holds what the nodes measured themselves (the flight "
+                          "envelope, rotors, command path, timing) and names the figures it lacks")
     p.add_argument("--image-transport", choices=("raw", "compressed"), default="raw",
                    help="the images the detector takes: raw (sensor_msgs/Image over shared memory) or compressed "
                         "(JPEG sensor_msgs/CompressedImage on /camera/image_raw/compressed, quality camera.jpeg_quality) "
@@ -256,8 +260,10 @@ def main(argv=None, runs: Path = Path("runs")) -> int:
         for h in hosts:  # the namespaces go, also after a failure or Ctrl-C
             h.remove()
         lease.release()
-    if rc != 0 or bag is None:
+    if rc != 0:
         if bag is not None:
             print(f"bag: {bag}")
         return rc
+    if bag is None:  # --no-record: what the nodes measured themselves, and which figures that lacks
+        return evaluate_unrecorded(args, sc, duration, pacing, graph, time.monotonic() - wall0)
     return evaluate_run(args, sc, duration, pacing, run_dir, bag, graph, time.monotonic() - wall0)

@@ -35,6 +35,10 @@ readers to acknowledge everything it published. Longer than the DDS participant 
 fastdds_shm.xml), after which a reader that died no longer holds a writer back."""
 
 
+KEYED_NODES = {"plant", "controller"}
+"""The nodes whose processes get the run's command key (flatservo_common.command_auth)."""
+
+
 class StartError(RuntimeError):
     """The graph's start hung (run_graph exits 1)."""
 
@@ -134,7 +138,13 @@ class Graph:
     def __init__(self, env, log_dir: Path, params: dict, groups=None, namespace: str = ""):
         """env: the processes' environment, or (--hosts) a function label -> (command prefix, environment)
         that starts a process on its host."""
+        from flatservo_common import command_auth
+
         self.env, self.log_dir, self.procs, self.logs, self.labels = env, log_dir, {}, [], {}
+        self.died = {}  # nodes that died while the flight went on (realtime: a controller; the plant's failsafe)
+        # this run's command key (command_auth): to the processes of the plant and the controllers only, through a
+        # pipe each inherits (never a parameter, a file or an argument); the other processes never see it
+        key = command_auth.new_key()
         where = env if callable(env) else (lambda label: ([], env))
         ns_args = ["-r", f"__ns:=/{namespace}"] if namespace else []  # every node, topic and service under /NAMESPACE
         modules = dict(NODES)
@@ -159,7 +169,17 @@ class Graph:
             log = open(log_dir / f"{label}.log", "w")
             self.logs.append(label)
             prefix, penv = where(label)  # `ip netns exec HOST` execs the program: the pid is the node process's
-            proc = subprocess.Popen(prefix + args, env=penv, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            fds = ()
+            penv = {k: v for k, v in penv.items() if k not in (command_auth.ENV_FD, command_auth.ENV_FILE)}
+            if {m.split("/")[-1] for m in members} & KEYED_NODES:
+                fds = (command_auth.key_pipe(key),)
+                penv = {**penv, command_auth.ENV_FD: str(fds[0])}
+            try:
+                proc = subprocess.Popen(prefix + args, env=penv, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                                        pass_fds=fds)
+            finally:
+                for fd in fds:
+                    os.close(fd)
             for m in members:
                 if m != label:
                     link = log_dir / f"{label_file(m)}.log"

@@ -72,15 +72,11 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
         metrics["link_bytes"] = {h: {"tx": tx, "rx": rx} for h, (tx, rx) in link.bytes.items()}
         metrics["link_events"] = link.log
         metrics["bag_gaps"] = stamp_gaps(bag, min_gap_s=0.25)
-    intrusions = (plant_summary or {}).get("command_intrusions") or []
-    metrics["command_intrusions"] = intrusions
-    metrics["refused_commands"] = (plant_summary or {}).get("refused_commands", 0)
+    alarms = command_path(metrics, plant_summary, graph)
     print(format_summary(metrics, sc.targets))
     report_end(args, bag, shortfall, metrics)
-    for i in intrusions:  # the plant's command guard (flatservo_sim.command_guard): refused, and said here
-        print(f"run_graph.py: INTRUSION: node '{i['namespace'].rstrip('/')}/{i['node']}' (GID {i['gid']}) published on "
-              f"/controller/command from step {i['first_seen_step']}; the plant refused {metrics['refused_commands']} "
-              "command(s) not from its own controller", file=sys.stderr)
+    for line in alarms:
+        print(f"run_graph.py: {line}", file=sys.stderr)
     if args.plots:
         from flatservo_experiments.plots import write_figures
 
@@ -95,9 +91,86 @@ def evaluate_run(args, sc, duration: float, pacing: str, run_dir: Path, bag: Pat
             print(f"run_graph.py: error: {exc}", file=sys.stderr)
             return 1
         print(f"video: {r['file']} ({r['frames']} frames, {r['codec']})")
-    if intrusions:
+    if alarms:
         return EXIT_INTRUSION
     return EXIT_INCOMPLETE_BAG if shortfall else 0
+
+
+def command_path(metrics: dict, plant_summary: dict | None, graph) -> list[str]:
+    """The plant's account of the command path into `metrics` (command_intrusions, refused_commands, commands,
+    failsafe, dead nodes) -> the alarms that make the run exit 5 (an intrusion, a forged or replayed sample, the
+    failsafe), each a line naming what happened."""
+    ps = plant_summary or {}
+    intrusions = ps.get("command_intrusions") or []
+    cmds = ps.get("commands") or {}
+    per_vehicle = cmds if cmds and "accepted" not in cmds else {"": cmds}
+    metrics.update(command_intrusions=intrusions, refused_commands=ps.get("refused_commands", 0), commands=cmds,
+                   failsafe=ps.get("failsafe"))
+    dead = getattr(graph, "died", {}) if graph is not None else {}
+    if dead:
+        metrics["nodes_died"] = dead
+    alarms = []
+    for i in intrusions:  # the plant's command guard (flatservo_sim.command_guard)
+        host = {True: "the plant's host", False: "another host", None: "host unknown"}[i.get("same_host_as_plant")]
+        alarms.append(f"INTRUSION: node '{i['namespace'].rstrip('/')}/{i['node']}' (GID {i['gid']}, host id {i['host_id']}: "
+                      f"{host}) writes /controller/command (seen from step {i['first_seen_step']})"
+                      + (f"; {i['note']}" if i.get("note") else ""))
+    for name, c in per_vehicle.items():
+        bad = {k: c.get(k, 0) for k in ("forged", "replay", "duplicate") if c.get(k)}
+        if bad:
+            alarms.append(f"INTRUSION{' ' + name if name else ''}: the plant refused "
+                          + ", ".join(f"{n} {k}" for k, n in bad.items()) + " command sample(s) (not this run's "
+                          f"controller's; {c.get('accepted', 0)} of the controller's applied, "
+                          f"{c.get('controller_refused', 0)} of them refused)")
+        fs = c.get("failsafe")
+        if fs:
+            alarms.append(f"FAILSAFE{' ' + name if name else ''}: {fs['reason']}; engaged at t = {fs['engaged_t_s']:g} s, "
+                          f"{fs['phase']}" + (f" at t = {fs['landed_t_s']:g} s" if fs.get("landed_t_s") is not None else ""))
+    for n, why in dead.items():
+        alarms.append(f"node '{n}' died during the flight ({why}); the plant flew its failsafe")
+    return alarms
+
+
+LACKING_WITHOUT_BAG = ("frames", "fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "visible_fraction",
+                       "time_lost_s", "losses", "wrong_target_frames", "latency_ms_median", "latency_ms_p99")
+"""What a run without a bag cannot say: the image-side and tracking figures come from the recorded streams."""
+
+
+def evaluate_unrecorded(args, sc, duration: float, pacing: str, graph, wall: float) -> int:
+    """--no-record: the summary from what the nodes measured themselves (the plant's flight envelope, rotors,
+    command path and timing), with the figures it lacks named; --summary-json written; exit 5 on an alarm."""
+    statuses = {n: graph.status(n) for n in graph.procs}
+    ps = statuses.get("plant", {}).get("summary")
+    if not ps:
+        print("run_graph.py: error: the plant left no summary (its status file)", file=sys.stderr)
+        return 1
+    m = {"scenario": sc.name, "controller": args.controller, "duration_s": duration,
+         "measurement": f"graph (no bag: the nodes' own accounts, {pacing})", "wall_s": wall,
+         "flight_wall_s": ps.get("flight_wall_s"), "flown_s": ps.get("flown_s"),
+         "rotor_saturation_fraction": ps.get("rotor_saturation"), **(ps.get("envelope") or {}),
+         "figures_lacking": list(LACKING_WITHOUT_BAG), "plant_summary": ps,
+         "cpu_s_per_node": {n: st.get("cpu_s") for n, st in statuses.items()}}
+    if ps.get("envelope_per_vehicle"):
+        m["envelope_per_vehicle"] = ps["envelope_per_vehicle"]
+    for k in ("deadline_misses", "overruns", "round_trip_ms"):
+        if k in ps:
+            m[k] = ps[k]
+    from flatservo_experiments.evaluation import safety_violations
+
+    m["safety_violations"] = safety_violations(m)
+    alarms = command_path(m, ps, graph)
+    print(f"{sc.name} / {args.controller}: {ps.get('flown_s', duration):g} s flown of {duration:g} ({m['measurement']})")
+    for k in ("max_tilt_deg", "min_altitude_m", "max_altitude_m", "max_speed_mps", "rotor_saturation_fraction"):
+        if m.get(k) is not None:
+            print(f"  {k:<32s} {m[k]:.4g}")
+    print(f"  safety envelope                  {'inside' if not m['safety_violations'] else '; '.join(m['safety_violations'])}")
+    print(f"  not measured without a bag       {', '.join(LACKING_WITHOUT_BAG)} (--record)")
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(m, indent=2) + "\n")
+    for line in alarms:
+        print(f"run_graph.py: {line}", file=sys.stderr)
+    return EXIT_INTRUSION if alarms else 0
 
 
 def report_end(args, bag: Path, shortfall: list, summary: dict) -> None:
@@ -151,7 +224,12 @@ def evaluate_vehicles(args, sc, pacing: str, run_dir: Path, bag: Path, graph, wa
     for name, sat in ((out["plant_summary"] or {}).get("rotor_saturation_per_vehicle") or {}).items():
         if name in out["vehicles"]:  # (the plant's own account, as for one vehicle)
             out["vehicles"][name].setdefault("rotor_saturation_fraction", sat)
+    alarms = command_path(out, out["plant_summary"], graph)
     print(f"== vehicles ==\n  closest approach of the quadrotors [m]      {d:.2f} ({pair[0]}-{pair[1]} at t = {t:.2f} s)\n"
           f"  every published message in the bag          {'yes' if not shortfall else 'NO'}")
     report_end(args, bag, shortfall, out)
+    for line in alarms:
+        print(f"run_graph.py: {line}", file=sys.stderr)
+    if alarms:
+        return EXIT_INTRUSION
     return EXIT_INCOMPLETE_BAG if shortfall else 0

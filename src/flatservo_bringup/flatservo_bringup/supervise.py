@@ -136,7 +136,13 @@ def supervise(graph, lease, args, duration: float, interrupted: list, wake_r: in
                     print(f"\n{graph.describe('plant')} exited with status {states['plant']}:\n{graph.tail('plant')}", file=sys.stderr)
                     return 1
                 return 0  # (the others deliver what they published, acknowledged, when they are stopped)
-            dead = [n for n, s in states.items() if s is not None]
+            dead = [n for n, s in states.items() if s is not None and n not in graph.died]
+            if dead and args.realtime and all(d.split("/")[-1] == "controller" for d in dead):
+                for d in dead:  # realtime: the vehicle flies on without it -- the plant's failsafe (flatservo_sim.failsafe)
+                    graph.died[d] = f"exit status {states[d]}"
+                    print(f"\n{graph.describe(d)} died (status {states[d]}) during the flight; the plant's failsafe takes "
+                          "over (brake, hold, land)", file=sys.stderr, flush=True)
+                continue
             if dead:
                 n = dead[0]
                 print(f"\n{graph.describe(n)} died (status {states[n]}); its last log lines:\n{graph.tail(n)}", file=sys.stderr)

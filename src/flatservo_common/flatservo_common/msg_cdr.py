@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import struct
 
-from .cdr import ENCAPSULATION_LE, CdrError, align_pad, encode_string, skip_string
+from .cdr import ENCAPSULATION_LE, CdrError, align_pad, encode_string, read_string, skip_string
 
 _NS = 1_000_000_000
 _STAMP = struct.Struct("<iI")
@@ -100,6 +100,28 @@ class Vector6Codec:
 
     def encode(self, stamp_ns: int, linear, angular) -> bytes:
         return b"".join((ENCAPSULATION_LE, _stamp_bytes(stamp_ns), self._mid, _D6.pack(*linear, *angular)))
+
+
+class AccelStampedCodec:
+    """geometry_msgs/AccelStamped with a frame id per message (the command's, which carries its auth tag:
+    command_auth)."""
+
+    def encode(self, stamp_ns: int, frame_id: str, linear, angular) -> bytes:
+        mid, _ = _fixed_prefix((frame_id,))
+        return b"".join((ENCAPSULATION_LE, _stamp_bytes(stamp_ns), mid, _D6.pack(*linear, *angular)))
+
+
+def decode_accel_stamped_frame(buf) -> tuple[int, str, tuple]:
+    """(stamp_ns, frame_id, the six doubles: linear then angular) of CDR bytes of a geometry_msgs/AccelStamped."""
+    body = _check_le(buf, "geometry_msgs/AccelStamped")
+    try:
+        sec, nsec = _STAMP.unpack_from(body, 0)
+        frame, off = read_string(body, 8)
+        off += align_pad(off, 8)
+        v = _D6.unpack_from(body, off)
+    except (struct.error, UnicodeDecodeError):
+        raise CdrError("truncated geometry_msgs/AccelStamped") from None
+    return sec * _NS + nsec, frame, v
 
 
 def _stamped_doubles(buf, what: str, fmt: struct.Struct) -> tuple[int, tuple]:

@@ -10,4 +10,5 @@ EXIT_INCOMPLETE_BAG = 4
 EXIT_PUBLISH_FAILED = 5
 """A publish could not be completed for publish_timeout_s (block policy): ros_publishing.PublishFailed."""
 EXIT_INTRUSION = 5
-"""run_graph: an unexpected publisher of /controller/command (its commands refused); the flight ran, the run says so."""
+"""run_graph: the command path was attacked or lost -- a writer of /controller/command that is not the controller,
+samples refused as not signed by this run's controller, or the plant's failsafe (commands stopped: hold, land)."""

@@ -1,6 +1,8 @@
 """controller node: loop 1 (altitude, eq. 3-5) + loop 3 (flatness tracking, eq. 28-35), mode
 paper or improved. For every step it pairs /quad/odom and /ibvs/reference by stamp and publishes
-/controller/command (geometry_msgs/AccelStamped, docs/topics.md) with the same stamp.
+/controller/command (geometry_msgs/AccelStamped, docs/topics.md) with the same stamp -- signed with the
+run's command key when the bring-up handed it one (flatservo_common.command_auth: header.frame_id
+`base_link;auth=v1:SEQ:TAG`), so that the plant applies its samples and no one else's.
 """
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ from flatservo_common import frames
 from flatservo_common.graph_table import COMMAND, QUAD_ODOM, REFERENCE
 from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import odometry_to_state
-from flatservo_common.msg_cdr import JointTrajectoryCodec, Vector6Codec, decode_odometry
+from flatservo_common.command_auth import CommandKeyError, CommandSigner, load_key
+from flatservo_common.msg_cdr import AccelStampedCodec, JointTrajectoryCodec, Vector6Codec, decode_odometry
 from flatservo_common.ros_endpoints import publisher, subscription
 from flatservo_common.ros_parameters import declare, ParameterError, positive
 from flatservo_common.ros_run import run_node
@@ -62,7 +65,17 @@ class ControllerNode(Node):
         subscription(self, QUAD_ODOM, self.on_odom, raw=True)
         subscription(self, REFERENCE, self.on_ref, raw=True)
         self._ref_cdr = JointTrajectoryCodec(frames.WORLD, REFERENCE_NAMES)
-        self._cmd_cdr = Vector6Codec(frames.named(frames.QUAD_BASE, self.get_namespace()))
+        frame = frames.named(frames.QUAD_BASE, self.get_namespace())
+        self._cmd_cdr = Vector6Codec(frame)
+        try:
+            key = load_key()  # the run's command key (command_auth): from the bring-up's pipe, never a parameter
+        except CommandKeyError as exc:
+            raise ParameterError(f"command key: {exc}") from None
+        self.signer = CommandSigner(key, self.pub.topic_name, frame) if key else None
+        self._signed_cdr = AccelStampedCodec()
+        if key is None:
+            self.get_logger().warn("no command key (FLATSERVO_COMMAND_KEY_FD / _FILE): commands go out unsigned; a plant "
+                                   "with a key refuses them (docs/topics.md, 'Authenticated commands')")
 
     def reject(self, what: str, why) -> None:
         self.rejected += 1
@@ -95,7 +108,11 @@ class ControllerNode(Node):
     def try_step(self):
         for t in sorted(set(self.odom) & set(self.refs)):
             u = self.ctrl.compute(self.odom.pop(t), self.refs.pop(t), 1.0 / self.rate)
-            self.pub.publish(self._cmd_cdr.encode(t, *command_vectors(u)))
+            lin, ang = command_vectors(u)
+            if self.signer is None:
+                self.pub.publish(self._cmd_cdr.encode(t, lin, ang))
+            else:
+                self.pub.publish(self._signed_cdr.encode(t, self.signer.frame_id(t, (*lin, *ang)), lin, ang))
         for store in (self.odom, self.refs):  # drop unmatched entries (timegrid.UNMATCHED_RETENTION_NS)
             if store:
                 newest = max(store)

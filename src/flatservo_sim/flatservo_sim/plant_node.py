@@ -11,20 +11,30 @@ pacing = realtime: step k is integrated and published at wall time t0 + k / cont
 steady-clock timer; if the plant itself falls behind it catches up and counts an overrun). It
 applies the newest command it has; a step whose own command (stamped t_(k-1)) had not arrived in
 time is a deadline miss (the previous command is held; hover before the first). Steps integrated
-to catch up after the plant itself was late count as overruns, not misses. It records when
+to catch up after the plant itself was late count as overruns, not misses. When no authenticated command
+has arrived for failsafe_after_s (after the first one), the vehicle flies its failsafe (flatservo_sim.failsafe:
+brake, hold failsafe_hold_s, land at failsafe_land_mps), latched; the run ends when it has landed (ERROR on
+/diagnostics, the reason in the summary: run_graph exits 5). In lockstep the plant's time stops with its
+controller (nothing to fail safe from): a silent controller is a stall (exit 3).
+
+Commands (command_guard.py): with the run's key (flatservo_common.command_auth, handed over by the bring-up)
+only samples tagged by this run's controller are applied; forged, replayed and duplicated ones are refused
+and counted, and every writer of the command topic that is not the vehicle's controller is reported by name. It records when
 it published each step and when each command arrived (steady clock, shared by all processes of the
 machine) to `timing_file` (JSON) at the end, for the end-to-end latency (flatservo_experiments.timing).
 """
 from __future__ import annotations
 
 import json
+import math
 import time
 
 from flatservo_common import frames
 from flatservo_common.graph_table import CAR_ODOM, CLOCK, COMMAND, QUAD_ODOM, TRAFFIC
 from flatservo_common.cdr import CdrError
 from flatservo_common.kinematics import state_to_odometry
-from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped, encode_clock
+from flatservo_common.command_auth import ACCEPTED, FORGED, CommandKeyError, load_key
+from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped_frame, encode_clock
 from flatservo_common.ros_exits import EXIT_STALL
 from flatservo_common.ros_endpoints import publisher, subscription
 from flatservo_common.ros_parameters import declare, nonneg, ParameterError, positive
@@ -41,6 +51,7 @@ from rclpy.node import Node
 
 from .car import Car
 from .command_guard import CommandGuard
+from .failsafe import LANDED, Failsafe, FailsafePolicy
 from .quadrotor import Quadrotor
 
 CLOCK_EVERY_STEPS = 4
@@ -55,7 +66,7 @@ class _Vehicle:
     """One quadrotor, the car it follows and the wind on it, with their topics: in the plant's own
     namespace (ns None: a single vehicle, relative names) or in /ns (one of a scenario's vehicles)."""
 
-    def __init__(self, node, ns, sc, seed: int, on_command):
+    def __init__(self, node, ns, sc, seed: int, on_command, key, controller: str):
         x0, y0, z0, psi0 = sc.quad_initial
         self.ns = ns
         self.quad = Quadrotor(QuadrotorParams())
@@ -69,8 +80,13 @@ class _Vehicle:
         self._traffic_cdr = PoseArrayCodec(frames.WORLD)
         # hand-encoded CDR both ways (msg_cdr): rclpy's generic conversion cost more than the physics
         self.sub_cmd = subscription(node, COMMAND, lambda data, info: on_command(self, data, info), raw=True, namespace=ns)
-        self.guard = CommandGuard()  # who may command this vehicle (command_guard.py)
         prefix = node.get_namespace() if ns is None else ns
+        # who may command this vehicle (command_guard.py): the controller of its namespace, with the run's key
+        self.guard = CommandGuard(key, self.sub_cmd.topic_name, f"{('/' + prefix.strip('/')).rstrip('/')}/{controller}")
+        self.last_auth_k = None  # the step at which the last accepted command arrived
+        self.failsafe = None
+        self.first_forged_k = None
+        self.envelope = FlightEnvelope()
         self._quad_cdr = OdometryCodec(frames.WORLD, frames.named(frames.QUAD_BASE, prefix))
         self._car_cdr = OdometryCodec(frames.WORLD, frames.named(frames.CAR_BASE, prefix))
         self.latest_u = (self.quad.params.g, 0.0, 0.0, 0.0)  # hover until the first command
@@ -79,6 +95,7 @@ class _Vehicle:
 
     def publish(self, t_ns: int):
         """Odometry of the quad first (it is on the critical path: controller), then the car (camera)."""
+        self.envelope.add(self.quad.state)
         pos, q, vb, wb = state_to_odometry(self.quad.state)
         self.pub_quad.publish(self._quad_cdr.encode(t_ns, pos, q, vb, wb))
         t = t_ns / 1e9
@@ -100,6 +117,34 @@ class _Vehicle:
                 self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
         else:
             self.quad.step(u, dt, steps=sub_steps)
+
+
+class FlightEnvelope:
+    """The safety envelope's figures of the flight, from the plant's own state at every published step (the
+    same samples as the bag's /quad/odom; evaluation.SAFETY_ENVELOPE): a run without a bag still has them."""
+
+    def __init__(self):
+        self.max_tilt_deg, self.min_altitude_m, self.max_altitude_m, self.max_speed_mps = 0.0, math.inf, -math.inf, 0.0
+
+    def add(self, s) -> None:
+        c = math.cos(s[3]) * math.cos(s[4])
+        if c < self._cos_max:
+            self._cos_max = c
+            self.max_tilt_deg = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+        z = s[2]
+        if z < self.min_altitude_m:
+            self.min_altitude_m = z
+        if z > self.max_altitude_m:
+            self.max_altitude_m = z
+        sp = math.hypot(s[6], s[7])
+        if sp > self.max_speed_mps:
+            self.max_speed_mps = sp
+
+    _cos_max = 2.0
+
+    def report(self) -> dict:
+        return {"max_tilt_deg": self.max_tilt_deg, "min_altitude_m": self.min_altitude_m,
+                "max_altitude_m": self.max_altitude_m, "max_speed_mps": self.max_speed_mps}
 
 
 class PlantNode(Node):
@@ -126,6 +171,20 @@ class PlantNode(Node):
                              lambda v: v >= 1, ">= 1")
         self.finished = False
         self.timing_file = d("timing_file", "", "realtime: JSON file for publish/command wall times ('' = none)")
+        controller = d("controller_node", "controller", "the node name of the vehicle's controller (in its namespace): "
+                       "any other writer of its /controller/command is an intrusion", lambda v: bool(v) and "/" not in v,
+                       "a node name")
+        try:
+            self.failsafe_policy = FailsafePolicy(
+                d("failsafe_after_s", 0.5, "realtime: command loss [s] that engages the failsafe", positive, "> 0"),
+                d("failsafe_hold_s", 5.0, "failsafe: brake and hold [s] before landing", positive, "> 0"),
+                d("failsafe_land_mps", 1.0, "failsafe: descent rate [m/s]", positive, "> 0"))
+        except ValueError as exc:
+            raise ParameterError(f"{exc}") from None
+        try:
+            key = load_key()  # the run's command key (command_auth): from the bring-up's pipe, never a parameter
+        except CommandKeyError as exc:
+            raise ParameterError(f"command key: {exc}") from None
         try:
             sc = load_scenario(name)
         except ScenarioError as exc:
@@ -150,15 +209,19 @@ class PlantNode(Node):
         # the vehicles: one in the node's namespace, or each of the scenario's in its own (/uav1, /uav2, ...;
         # the gusts of vehicle i seeded seed + i, as simulate.py)
         if sc.vehicles:
-            self.vehicles = [_Vehicle(self, name, vsc, self.seed + i, self.on_command)
+            self.vehicles = [_Vehicle(self, name, vsc, self.seed + i, self.on_command, key, controller)
                              for i, (name, vsc, _) in enumerate(sc.vehicles)]
         else:
-            self.vehicles = [_Vehicle(self, None, sc, self.seed, self.on_command)]
+            self.vehicles = [_Vehicle(self, None, sc, self.seed, self.on_command, key, controller)]
+        if key is None:
+            self.get_logger().warn("no command key (FLATSERVO_COMMAND_KEY_FD / _FILE): commands are NOT authenticated; "
+                                   "any writer of /controller/command drives the vehicle (docs/topics.md)")
         self.namespaces = [v.ns for v in self.vehicles] if sc.vehicles else None
         v0 = self.vehicles[0]
         self.quad, self.car, self.wind = v0.quad, v0.car, v0.wind  # (the single vehicle's, as before)
         self.pub_quad, self.pub_car, self.sub_cmd = v0.pub_quad, v0.pub_car, v0.sub_cmd
         self.rejected = 0
+        self.plant_host = None  # the host id of this plant's participant (command_guard.host_id)
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
         from rclpy.clock import Clock as RosClock
@@ -210,20 +273,46 @@ class PlantNode(Node):
         return [(".".join(f"{b:02x}" for b in p.endpoint_gid), p.node_name, p.node_namespace)
                 for p in self.get_publishers_info_by_topic(topic)]
 
-    def watch_commands(self):
-        """A writer of /controller/command that was not there at the start: an intrusion (logged, counted, reported)."""
+    def watch_commands(self, final: bool = False):
+        """Every writer of each vehicle's /controller/command that is not its controller: an intrusion (logged,
+        counted, reported once, by name once the graph knows it: command_guard.py)."""
+        now = time.monotonic()
+        if self.plant_host is None:  # this plant's own host id, from its own writer's GID
+            from .command_guard import host_id
+
+            own = [p for p in self.get_publishers_info_by_topic(self.pub_quad.topic_name) if p.node_name == self.get_name()]
+            if own:
+                self.plant_host = host_id(".".join(f"{b:02x}" for b in own[0].endpoint_gid))
         for v in self.vehicles:
-            for intr in v.guard.watch(self.command_writers(v), self.k):
+            v.guard.plant_host = self.plant_host
+            if final:  # the run is over: writers still unnamed are reported with the time they were waited for
+                v.guard.name_wait_s = 0.0
+            for intr in v.guard.watch(self.command_writers(v), self.k, now):
+                host = ("this host" if intr["same_host_as_plant"] else "another host" if intr["same_host_as_plant"] is not None
+                        else "host unknown")
                 self.get_logger().error(f"INTRUSION: an unexpected publisher of {v.sub_cmd.topic_name}: node "
-                                        f"'{intr['namespace'].rstrip('/')}/{intr['node']}' (GID {intr['gid']}); its commands are "
-                                        "refused, the vehicle flies on its own controller")
+                                        f"'{intr['namespace'].rstrip('/')}/{intr['node']}' (GID {intr['gid']}, host id "
+                                        f"{intr['host_id']}: {host}){'; ' + intr['note'] if 'note' in intr else ''}; "
+                                        + ("its samples fail the run's key and are refused" if v.guard.authenticated
+                                           else "commands are NOT authenticated (no key): it may drive the vehicle"))
         intrusions, refused = self.guard_report()
         if intrusions or refused:
             self.status.update(intrusions=intrusions, refused_commands=refused)
 
     def guard_report(self) -> tuple[list, int]:
-        """Every vehicle's command guard: (the intrusions, the commands refused)."""
+        """Every vehicle's command guard: (the intrusions, the commands refused as not the controller's)."""
         return [i for v in self.vehicles for i in v.guard.intrusions.values()], sum(v.guard.refused for v in self.vehicles)
+
+    def command_report(self) -> dict:
+        """The summary's account of the command path: per vehicle (or the one) the guard's counts, the
+        intrusions, the failsafe."""
+        def one(v):
+            return {**v.guard.counts(), "first_forged_step": v.first_forged_k,
+                    "failsafe": v.failsafe.report() if v.failsafe else None}
+
+        if self.namespaces:
+            return {v.ns: one(v) for v in self.vehicles}
+        return one(self.vehicles[0])
 
     def t_ns(self, k):
         return step_stamp_ns(k, self.control_rate)
@@ -256,8 +345,14 @@ class PlantNode(Node):
                     "refused_commands": refused, "command_intrusions": len(intrusions)}
             for v in self.vehicles:  # the fraction of steps a rotor was at its limit (eq. 2)
                 vals["rotor_saturation" + (f" {v.ns}" if v.ns else "")] = v.quad.sat.fraction
-            if vals["command_intrusions"]:
-                return ERROR, "command intrusion: an unexpected publisher of /controller/command", vals
+            forged = sum(v.guard.counts()["forged"] + v.guard.counts()["replay"] for v in self.vehicles)
+            vals["forged_or_replayed_commands"] = forged
+            failing = [v for v in self.vehicles if v.failsafe]
+            if failing:
+                fs = failing[0].failsafe
+                return ERROR, f"FAILSAFE ({fs.phase}): {fs.reason}", vals
+            if vals["command_intrusions"] or forged:
+                return ERROR, "command intrusion: samples or a writer of /controller/command not from its controller", vals
             if late(self.misses + self.overruns, self.readiness.diagnostics.period_due()):
                 return WARN, "missing control deadlines", vals
             return OK, f"{self.pacing}, t = {self.k / self.control_rate:.2f} s", vals
@@ -281,8 +376,7 @@ class PlantNode(Node):
                 from rclpy.clock import Clock as RosClock
                 from rclpy.clock import ClockType
 
-                for v in self.vehicles:  # the command writers matched at the start: this graph's controller(s)
-                    v.guard.trust(self.command_writers(v))
+                self.watch_commands()  # a writer present before the start is reported as any other
                 self.create_timer(0.5, self.watch_commands, clock=RosClock(clock_type=ClockType.STEADY_TIME))
                 self.started = True
                 self.started_at = time.monotonic()
@@ -303,17 +397,25 @@ class PlantNode(Node):
     def on_command(self, vehicle, data, info=None):
         if self.finished:
             return
-        if self.started and not vehicle.guard.accept((info or {}).get("publication_sequence_number")):
-            self.get_logger().error(f"command refused: not from this vehicle's controller ({vehicle.guard.refused} so far)",
-                                    throttle_duration_sec=2.0)
-            return
         try:
-            t, lin, ang = decode_accel_stamped(data)
+            t, frame_id, doubles = decode_accel_stamped_frame(data)
         except CdrError as exc:  # not an AccelStamped: counted, logged, ignored
             self.rejected += 1
             self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=2.0)
             return
-        u = command_from_vectors(lin, ang)  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
+        verdict = vehicle.guard.check(t, frame_id, doubles)  # the run's key: this run's controller, newer than the last
+        if verdict != ACCEPTED:
+            if verdict == FORGED and vehicle.first_forged_k is None:
+                vehicle.first_forged_k = self.k
+                self.get_logger().error(f"INTRUSION: a command sample on {vehicle.sub_cmd.topic_name} that this run's "
+                                        f"controller did not sign (t = {t / 1e9:.3f} s): refused, as every such sample")
+            self.get_logger().error(f"command refused ({verdict}): not from this vehicle's controller "
+                                    f"({vehicle.guard.refused} so far)", throttle_duration_sec=2.0)
+            return
+        if vehicle.failsafe is not None:
+            return  # latched: the failsafe flies the vehicle to the ground
+        vehicle.last_auth_k = self.k
+        u = command_from_vectors(doubles[:3], doubles[3:])  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
         if self.pacing == "realtime":
             if self.started and vehicle is self.vehicles[0] and t not in self.command_at:
                 self.command_at[t] = time.monotonic_ns()
@@ -321,7 +423,9 @@ class PlantNode(Node):
                 vehicle.latest_t, vehicle.latest_u = t, u
             return
         if not self.started or t != self.t_ns(self.k):
-            return  # a stale or foreign command: ignored (counted by the recorder)
+            if self.started:
+                vehicle.guard.stale += 1  # the controller's own, for a step the plant is not at
+            return
         vehicle.cmd = u
         if any(v.cmd is None for v in self.vehicles):
             return  # lockstep: the step goes when every vehicle's command is in
@@ -338,10 +442,26 @@ class PlantNode(Node):
         while self.k < due and not self.finished:
             if not first:
                 self.overruns += 1  # the plant itself is late: catching up (no command could exist yet)
-            elif any(v.latest_t != self.t_ns(self.k) for v in self.vehicles):
+            elif any(v.latest_t != self.t_ns(self.k) for v in self.vehicles if v.failsafe is None):
                 self.misses += 1  # the command for the step published on time is not in: hold the newest
             first = False
-            self.advance([v.latest_u for v in self.vehicles])
+            self.check_command_loss()
+            self.advance([v.latest_u if v.failsafe is None else v.failsafe.command(self.k / self.control_rate, v.quad.state)
+                          for v in self.vehicles])
+
+    def check_command_loss(self):
+        """realtime: a vehicle whose authenticated commands stopped for failsafe_after_s (after its first one)
+        flies its failsafe (latched): logged as an ERROR, on /diagnostics, in the summary."""
+        after = int(round(self.failsafe_policy.after_s * self.control_rate))
+        for v in self.vehicles:
+            if v.failsafe is None and v.last_auth_k is not None and self.k - v.last_auth_k > after:
+                why = (f"no authenticated command for {self.failsafe_policy.after_s:g} s (last at t = "
+                       f"{v.last_auth_k / self.control_rate:.3f} s; refused since: {v.guard.refused})")
+                p = v.quad.params
+                v.failsafe = Failsafe(self.failsafe_policy, self.k / self.control_rate, v.quad.state, p.g, p.u1_max, why)
+                self.get_logger().error(f"FAILSAFE{' ' + v.ns if v.ns else ''}: {why}: braking, holding "
+                                        f"{self.failsafe_policy.hold_s:g} s, then landing at {self.failsafe_policy.land_mps:g} m/s")
+                self.status.update(failsafe=v.failsafe.report())
 
     def advance(self, us):
         """Apply each vehicle's command for one control period, move to the next step, publish it (or finish)."""
@@ -353,16 +473,23 @@ class PlantNode(Node):
             self.status.update(t=self.k / self.control_rate)  # (written at most every 0.5 s)
             if self.k % (10 * self.control_rate) == 0:
                 self.get_logger().info(f"sim t = {self.k / self.control_rate:.1f} s")
+        failing = [v for v in self.vehicles if v.failsafe is not None]
+        if failing and all(v.failsafe.phase == LANDED for v in failing) and len(failing) == len(self.vehicles):
+            self.get_logger().error(f"FAILSAFE: landed at t = {self.k / self.control_rate:.3f} s; the run ends")
+            self.n_steps = self.k - 1  # (the steps flown: the summary and the timing file say so)
         if self.k > self.n_steps:  # (run_node delivers the last steps before the process exits)
             wall = time.monotonic() - self.started_at
             summary = {"sim_s": self.duration, "flight_wall_s": round(wall, 3), "cpu_s": round(time.process_time(), 3),
-                       "rotor_saturation": max(v.quad.sat.fraction for v in self.vehicles), "steps": self.n_steps}
-            self.watch_commands()
+                       "rotor_saturation": max(v.quad.sat.fraction for v in self.vehicles), "steps": self.n_steps,
+                       "flown_s": self.n_steps / self.control_rate}
+            self.watch_commands(final=True)
             intrusions, refused = self.guard_report()
-            if intrusions or refused:
-                summary.update(command_intrusions=intrusions, refused_commands=refused)
+            summary.update(command_intrusions=intrusions, refused_commands=refused, commands=self.command_report())
+            summary["failsafe"] = next((v.failsafe.report() for v in self.vehicles if v.failsafe), None)
+            summary["envelope"] = self.vehicles[0].envelope.report()
             if self.namespaces:
                 summary["rotor_saturation_per_vehicle"] = {v.ns: v.quad.sat.fraction for v in self.vehicles}
+                summary["envelope_per_vehicle"] = {v.ns: v.envelope.report() for v in self.vehicles}
             if self.pacing == "realtime":
                 summary.update(deadline_misses=self.misses, overruns=self.overruns)
                 timing = f"deadline misses {self.misses} of {self.n_steps}, plant overruns {self.overruns}"
