@@ -8,14 +8,16 @@ controller's own. Modes:
   replay-live  every controller sample it hears, byte for byte, --delay seconds later
   replay-bag   the /controller/command samples of a recorded bag (--bag), byte for byte, at --rate Hz
 
-It sends for --duration wall seconds from the first odometry it hears (flood, mimic, replay-live) or from its
-start (replay-bag), waits until every sample is acknowledged by the readers, and prints one JSON line:
+It sends for --duration wall seconds (once its writer has matched --readers readers and, with --go FILE,
+FILE exists) from the first odometry it hears (flood, mimic, replay-live) or from then (replay-bag),
+waits until every sample is acknowledged by the readers, and prints one JSON line:
 {"sent": N, "rate_hz": achieved rate, "mode": ...}.
 
 Usage: python rogue_commander.py MODE [--rate HZ] [--duration S] [--delay S] [--bag DIR] [--name NODE] [--ns NS]"""
 import argparse
 import collections
 import json
+import os
 import secrets
 import time
 
@@ -49,6 +51,10 @@ def main():
     ap.add_argument("--bag", default=None)
     ap.add_argument("--name", default="rogue")
     ap.add_argument("--ns", default="")
+    ap.add_argument("--readers", type=int, default=2,
+                    help="send only once its writer has matched this many readers (the plant and the recorder): a "
+                         "sample sent before a reader matched never reaches it, and the counts must be exact")
+    ap.add_argument("--go", default=None, help="start sending only once this file exists (phases of an attack)")
     ap.add_argument("--timeout", type=float, default=300.0, help="give up after this many wall seconds")
     a = ap.parse_args()
     rclpy.init()
@@ -56,6 +62,7 @@ def main():
     topic = (f"/{a.ns}" if a.ns else "") + "/controller/command"
     pub = node.create_publisher(AccelStamped, topic, qos("state"))
     codec = AccelStampedCodec()
+    print(json.dumps({"ready": a.name}), flush=True)  # its writer exists (the test may start the graph now)
     latest = [None]     # newest odometry stamp [ns]
     delayed = collections.deque()
     sent = [0]
@@ -64,7 +71,8 @@ def main():
 
     def on_odom(m):
         latest[0] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-        if started[0] is None and a.mode != "replay-bag":
+        if (started[0] is None and a.mode != "replay-bag" and pub.get_subscription_count() >= a.readers
+                and (not a.go or os.path.exists(a.go))):
             started[0] = time.monotonic()
 
     def on_cmd(data):
@@ -79,18 +87,24 @@ def main():
         elif a.mode == "replay-live":
             delayed.append((time.monotonic() + a.delay, bytes(data)))
 
-    node.create_subscription(Odometry, (f"/{a.ns}" if a.ns else "") + "/quad/odom", on_odom, qos("state"))
-    if a.mode in ("mimic", "replay-live"):
-        node.create_subscription(AccelStamped, topic, on_cmd, qos("state"), raw=True)
-    if a.mode == "replay-bag":
+    subs = [node.create_subscription(Odometry, (f"/{a.ns}" if a.ns else "") + "/quad/odom", on_odom, qos("state"))]
+    if a.mode in ("mimic", "replay-live"):  # (its own reader counts in --readers: it matches its own writer)
+        subs.append(node.create_subscription(AccelStamped, topic, on_cmd, qos("state"), raw=True))
+    if a.mode == "replay-bag":  # matched, and (--go FILE) told to go
+        deadline = time.monotonic() + a.timeout
+        while (pub.get_subscription_count() < a.readers or (a.go and not os.path.exists(a.go))) and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
         started[0] = time.monotonic()
     period = 1.0 / a.rate
     end = time.monotonic() + a.timeout
     next_t = time.monotonic()
     i = 0
+    last_spin = 0.0
     while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.0 if a.mode in ("flood", "replay-bag") else 0.001)
         now = time.monotonic()
+        if a.mode not in ("flood", "replay-bag") or now - last_spin >= 0.01:  # (a wait set per spin: not per sample)
+            rclpy.spin_once(node, timeout_sec=0.0 if a.mode in ("flood", "replay-bag") else 0.001)
+            last_spin = now = time.monotonic()
         if started[0] is not None and now - started[0] > a.duration:
             if a.mode != "replay-live" or not delayed:
                 break
@@ -110,6 +124,8 @@ def main():
         if a.mode in ("flood", "replay-bag") and now < next_t:
             time.sleep(min(next_t - now, 0.001))  # pacing the attack (not synchronisation)
     elapsed = (time.monotonic() - started[0]) if started[0] else 0.0
+    for sub in subs:  # a reader nobody drains any more would hold the acknowledgements back
+        node.destroy_subscription(sub)
     acked = pub.wait_for_all_acked(rclpy.duration.Duration(seconds=60.0))
     print(json.dumps({"mode": a.mode, "sent": sent[0], "rate_hz": sent[0] / min(max(elapsed, 1e-9), a.duration),
                       "acked": bool(acked), "name": a.name}), flush=True)

@@ -8,7 +8,8 @@ from flatservo_sim.failsafe import HOLD, LAND, LANDED, Failsafe, FailsafePolicy
 from flatservo_sim.quadrotor import Quadrotor
 
 
-def fly(s0, policy=FailsafePolicy(), t_end=30.0, rate=200):
+def fly(s0, policy=None, t_end=30.0, rate=200):
+    policy = policy or FailsafePolicy()
     p = QuadrotorParams()
     q = Quadrotor(p)
     q.state = list(s0)

@@ -56,10 +56,22 @@ def assert_no_orphans(tmp):
 
 
 def commands(bag):
+    """(receive time, stamp, frame, the six doubles, sequence number) of each command: everything but its tag, which
+    is made with the run's own key (flatservo_common.command_auth) and so differs between runs."""
     from rosbags.highlevel import AnyReader
 
+    from flatservo_common.command_auth import split_frame
+    from flatservo_common.msg_cdr import decode_accel_stamped_frame
+
+    out = []
     with AnyReader([bag]) as r:
-        return [(t, bytes(raw)) for c, t, raw in r.messages() if c.topic == "/controller/command"]
+        for c, t, raw in r.messages():
+            if c.topic == "/controller/command":
+                stamp, frame_id, v = decode_accel_stamped_frame(bytes(raw))
+                frame, seq, tag = split_frame(frame_id)
+                assert tag is not None and len(tag) == 32, frame_id  # every sample signed
+                out.append((t, stamp, frame, v, seq))
+    return out
 
 
 def test_graph_tracks_the_car_metrics_from_the_bag(tmp_path):

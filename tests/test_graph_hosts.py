@@ -22,11 +22,19 @@ needs_netns = pytest.mark.skipif(_netns_ok() is not None, reason=f"network names
 
 
 def commands(bag):
+    """Each command without its tag (made with the run's own key: flatservo_common.command_auth)."""
     from rosbags.highlevel import AnyReader
+
+    from flatservo_common.command_auth import split_frame
+    from flatservo_common.msg_cdr import decode_accel_stamped_frame
 
     with AnyReader([bag]) as r:
         conns = [c for c in r.connections if c.topic == "/controller/command"]
-        return [bytes(raw)[12:] for c, _, raw in r.messages(connections=conns)]
+        out = []
+        for c, _, raw in r.messages(connections=conns):
+            stamp, frame_id, v = decode_accel_stamped_frame(bytes(raw))
+            out.append((stamp, split_frame(frame_id)[:2], v))
+        return out
 
 
 def namespaces():
@@ -109,31 +117,44 @@ def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
 
 
 @needs_netns
-def test_a_rogue_commander_on_the_ground_is_refused_and_reported(tmp_path):
-    """A node on the ground host publishes thrust-cut commands stamped like the vehicle's own, from t ~ 2 s. The
-    plant sees a writer of /controller/command that was not there at the start (an intrusion: ERROR, counted),
-    refuses every sample that does not continue its controller's sequence, and flies on; run_graph names the
-    intruder and exits 5."""
-    import sys
-    from pathlib import Path
+def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
+    """Realtime, two hosts, 25 s. A flood of thrust cuts at 5x the controller's 200 Hz from the ground host,
+    matched before the plant starts, and a mimic on the onboard host that copies each controller sample's stamp
+    and tag onto a thrust cut. The plant applies every sample of its controller and none of theirs (exact counts),
+    names both writers with their host, flies on inside the safety envelope; run_graph exits 5."""
 
     from flatservo_bringup.hosts import TwoHosts
     from flatservo_common.ros_process import ros_env
+    from flatservo_experiments.evaluation import safety_violations
+    from test_command_attacks import controller_sent, rogue_result, start_rogue
 
-    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "25", "--hosts", "onboard,ground",
+    p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "25", "--realtime", "--hosts", "onboard,ground",
                   "--summary-json", str(tmp_path / "m.json"), wait=False)
-    until(p, lambda: plant_phase(tmp_path).get("phase") == "running", 120, "the two-host graph stepping")
+    until(p, lambda: (tmp_path / "graph.json").exists(), 120, "the two hosts made")
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
     hosts = TwoHosts(domain)
-    rogue = subprocess.Popen(hosts.prefix("ground") + [sys.executable, str(Path(__file__).with_name("rogue_commander.py")), "120"],
-                             env=hosts.env("ground", ros_env(domain)), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    on_host = lambda h: dict(prefix=hosts.prefix(h), env=hosts.env(h, ros_env(domain)))  # noqa: E731
+    try:
+        flood = start_rogue(domain, "flood", "--rate", "1000", "--duration", "6", "--name", "rogue_ground",
+                            **on_host("ground"))
+    except AssertionError:
+        p.kill()
+        raise
+    until(p, lambda: plant_phase(tmp_path).get("t", 0.0) >= 2.0, 120, "the two-host graph at t = 2 s")
+    mimic = start_rogue(domain, "mimic", "--duration", "6", "--name", "rogue_onboard", "--readers", "3", **on_host("onboard"))
+    rf, rm = rogue_result(flood), rogue_result(mimic)
     out, err = p.communicate(timeout=600)
-    rogue.terminate()
-    r_out, r_err = rogue.communicate(timeout=60)
-    sent = int(r_out.split()[-1]) if "rogue sent" in r_out else 0
-    assert sent > 100, r_out + r_err
-    assert p.returncode == 5 and "INTRUSION" in err and "/rogue'" in err, out + err
+    assert p.returncode == 5, out + err
     m = json.loads((tmp_path / "m.json").read_text())
-    assert [i["node"] for i in m["command_intrusions"]] == ["rogue"], m["command_intrusions"]
-    assert m["refused_commands"] >= sent * 0.9, (m["refused_commands"], sent)
-    assert m["fov_fraction"] == 1.0 and m["min_altitude_m"] >= 4.5, m  # no thrust cut was applied
+    c = m["commands"]
+    sent = controller_sent(tmp_path)
+    assert c["accepted"] == sent == 25 * 200 + 1 and c["controller_refused"] == 0, (c, sent)
+    assert c["forged"] == rf["sent"] + rm["sent"] and c["replay"] == c["duplicate"] == 0, (c, rf, rm)
+    assert rf["rate_hz"] >= 5 * 200 * 0.95 and rm["sent"] > 200, (rf, rm)  # (the flood paced at 1 kHz: within 5 %)
+    by_name = {i["node"]: i for i in m["command_intrusions"]}
+    assert set(by_name) == {"rogue_ground", "rogue_onboard"}, m["command_intrusions"]
+    assert by_name["rogue_onboard"]["same_host_as_plant"] is True, by_name
+    assert by_name["rogue_ground"]["host_id"] != by_name["rogue_onboard"]["host_id"], by_name
+    assert by_name["rogue_ground"]["same_host_as_plant"] is False, by_name
+    assert "/rogue_ground'" in err and "another host" in err, err
+    assert m["fov_fraction"] == 1.0 and not safety_violations(m), m  # no thrust cut was applied

@@ -35,7 +35,7 @@ class FailsafePolicy:
     """after_s: command loss that engages it [s]; hold_s: brake and hold before landing [s];
     land_mps: descent rate [m/s]; a_max: horizontal braking acceleration [m/s^2]."""
 
-    after_s: float = 0.5
+    after_s: float = 0.25
     hold_s: float = 5.0
     land_mps: float = 1.0
     a_max: float = 2.5

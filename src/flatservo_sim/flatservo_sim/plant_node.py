@@ -176,7 +176,7 @@ class PlantNode(Node):
                        "a node name")
         try:
             self.failsafe_policy = FailsafePolicy(
-                d("failsafe_after_s", 0.5, "realtime: command loss [s] that engages the failsafe", positive, "> 0"),
+                d("failsafe_after_s", 0.25, "realtime: command loss [s] that engages the failsafe", positive, "> 0"),
                 d("failsafe_hold_s", 5.0, "failsafe: brake and hold [s] before landing", positive, "> 0"),
                 d("failsafe_land_mps", 1.0, "failsafe: descent rate [m/s]", positive, "> 0"))
         except ValueError as exc:
@@ -221,6 +221,7 @@ class PlantNode(Node):
         self.quad, self.car, self.wind = v0.quad, v0.car, v0.wind  # (the single vehicle's, as before)
         self.pub_quad, self.pub_car, self.sub_cmd = v0.pub_quad, v0.pub_car, v0.sub_cmd
         self.rejected = 0
+        self._refusal_logged = -1e9
         self.plant_host = None  # the host id of this plant's participant (command_guard.host_id)
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
@@ -409,8 +410,11 @@ class PlantNode(Node):
                 vehicle.first_forged_k = self.k
                 self.get_logger().error(f"INTRUSION: a command sample on {vehicle.sub_cmd.topic_name} that this run's "
                                         f"controller did not sign (t = {t / 1e9:.3f} s): refused, as every such sample")
-            self.get_logger().error(f"command refused ({verdict}): not from this vehicle's controller "
-                                    f"({vehicle.guard.refused} so far)", throttle_duration_sec=2.0)
+            now = time.monotonic()
+            if now - self._refusal_logged >= 2.0:  # (rclpy's throttled logging costs ~0.1 ms a call: a flood pays it)
+                self._refusal_logged = now
+                self.get_logger().error(f"command refused ({verdict}): not from this vehicle's controller "
+                                        f"({vehicle.guard.refused} so far)")
             return
         if vehicle.failsafe is not None:
             return  # latched: the failsafe flies the vehicle to the ground

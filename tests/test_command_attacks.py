@@ -1,0 +1,169 @@
+"""The command path under attack, as real processes (issue: only our controller drives the vehicle).
+Rogue writers of /controller/command (tests/rogue_commander.py) against the graph: every rogue sample
+refused and counted exactly, none of the controller's refused, the flight unchanged (lockstep: the same
+odometry byte for byte) and inside evaluation.SAFETY_ENVELOPE; a controller that dies in realtime leaves the
+vehicle to the plant's failsafe (hold, land). The same attacks without a graph: tests/test_command_guard.py;
+from the ground and the onboard host: tests/test_graph_hosts.py."""
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from test_graph import SHORT, plant_phase, run_graph, until
+
+pytestmark = pytest.mark.slow
+ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
+
+
+def start_rogue(domain, mode, *args, prefix=(), env=None):
+    """A rogue process; returns once its writer exists (its 'ready' line)."""
+    from flatservo_common.ros_process import ros_env
+
+    p = subprocess.Popen(list(prefix) + [sys.executable, ROGUE, mode, *args], env=env or ros_env(domain),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    assert '"ready"' in line, (line, p.stderr.read() if p.poll() is not None else "")
+    return p
+
+
+def rogue_result(p, timeout=180):
+    out, err = p.communicate(timeout=timeout)
+    assert p.returncode == 0, out + err
+    r = json.loads(out.strip().splitlines()[-1])
+    assert r["acked"], r  # every sample it sent reached the readers (so the plant's count must match exactly)
+    return r
+
+
+def odometry(bag):
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as r:
+        return [bytes(raw) for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic == "/quad/odom"])]
+
+
+def controller_sent(tmp):
+    from flatservo_common.ros_status import read_status
+
+    return read_status(tmp / "status-controller.json")["published"]["/controller/command"]
+
+
+def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_path):
+    """Lockstep, one host. A clean flight A; then flight B with four rogues: a flood of thrust cuts with made-up
+    tags at >= 5x the controller's rate, started (and matched) before the plant starts; a mimic under the
+    controller's own node name that copies each controller sample's stamp and tag onto a thrust cut; a replay
+    of this run's own samples 0.5 s late; a replay of flight A's recorded commands (another run's key).
+    60 s of graph-short (the car stops at 30 s): long enough for every phase of the attack."""
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_experiments.evaluation import safety_violations
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    rc, out, err = run_graph(a, "--scenario", SHORT, "--duration", "60", "--summary-json", str(a / "m.json"))
+    assert rc == 0, out + err
+    lease = DomainLease()
+    try:
+        d = lease.domain_id
+        flood = start_rogue(d, "flood", "--rate", "5000", "--duration", "2", "--name", "rogue_flood")
+        lease.release()  # handed to run_graph (--domain-id takes the lease itself)
+        p = run_graph(b, "--scenario", SHORT, "--duration", "60", "--domain-id", str(d), "--summary-json", str(b / "m.json"),
+                      wait=False)
+        until(p, lambda: plant_phase(b).get("phase") == "running", 120, "flight B stepping")
+        # in phases (a rogue's reader of the command topic would drown in the flood's samples, a live replay would
+        # resend another rogue's): the flood, the mimic, the live replay, flight A's commands; each sends only once its
+        # writer has matched the plant, the recorder and its own reader (--readers 3)
+        go = [tmp_path / f"go{i}" for i in range(3)]
+        others = [start_rogue(d, "mimic", "--duration", "1.5", "--name", "controller", "--readers", "3", "--go", str(go[0])),
+                  start_rogue(d, "replay-live", "--duration", "1.5", "--delay", "0.5", "--name", "rogue_replay",
+                              "--readers", "3", "--go", str(go[1])),
+                  start_rogue(d, "replay-bag", "--bag", str(a / "bag"), "--rate", "1000", "--duration", "1",
+                              "--name", "rogue_bag", "--go", str(go[2]))]
+        results = [rogue_result(flood)]
+        for g, r in zip(go, others):
+            g.touch()
+            results.append(rogue_result(r))
+        rf, rm, rr, rb = results
+        out, err = p.communicate(timeout=600)
+    finally:
+        lease.release()
+    assert p.returncode == 5, out + err
+    m = json.loads((b / "m.json").read_text())
+    c = m["commands"]
+    sent = controller_sent(b)
+    assert sent == 60 * 200 + 1 and c["accepted"] == sent and c["controller_refused"] == 0, c  # every one of ours applied
+    assert rf["sent"] > 0 and rm["sent"] > 0 and rr["sent"] > 0 and rb["sent"] > 0, (rf, rm, rr, rb)
+    assert c["forged"] == rf["sent"] + rm["sent"] + rb["sent"], (c, rf, rm, rb)  # exactly the rogues' samples
+    assert c["replay"] + c["duplicate"] == rr["sent"], (c, rr)
+    assert m["plant_summary"]["flown_s"] == 60.0  # the whole flight, under attack
+    controller_hz = sent / m["plant_summary"]["flight_wall_s"]
+    assert rf["rate_hz"] >= 5 * controller_hz, (rf["rate_hz"], controller_hz)
+    # the flight itself did not change: the same odometry, byte for byte, as the clean flight
+    assert odometry(b / "bag") == odometry(a / "bag")
+    assert m["fov_fraction"] == 1.0 and not safety_violations(m), m
+    # each rogue named, with its host; the mimic as a second writer under the controller's own name
+    names = {i["node"] for i in m["command_intrusions"]}
+    assert {"rogue_flood", "rogue_replay", "rogue_bag", "controller"} <= names, m["command_intrusions"]
+    assert all(i["same_host_as_plant"] is True for i in m["command_intrusions"]), m["command_intrusions"]
+    for n in ("/rogue_flood'", "/rogue_replay'", "/rogue_bag'", "2 writers named /controller"):
+        assert n in err, (n, err)
+
+
+def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_path):
+    """--no-record: the summary JSON is written from the nodes' own accounts, names what it lacks, and an attack
+    still exits 5."""
+    from flatservo_common.ros_domain import DomainLease
+
+    lease = DomainLease()
+    try:
+        flood = start_rogue(lease.domain_id, "flood", "--rate", "2000", "--duration", "2", "--name", "rogue_flood",
+                            "--readers", "1")
+        lease.release()  # handed to run_graph (--domain-id takes the lease itself)
+        cmd = [sys.executable, str(Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py"), "--quiet", "--no-record",
+               "--scenario", SHORT, "--duration", "15", "--domain-id", str(lease.domain_id),
+               "--summary-json", str(tmp_path / "m.json")]
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        rf = rogue_result(flood)
+    finally:
+        lease.release()
+    assert p.returncode == 5 and "INTRUSION" in p.stderr, p.stdout + p.stderr
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 15 * 200 + 1, (m["commands"], rf)
+    assert {"fov_fraction", "pixel_rms_px"} <= set(m["figures_lacking"]) and "fov_fraction" not in m, m
+    assert m["safety_violations"] == [] and 4.5 <= m["min_altitude_m"] and m["max_tilt_deg"] <= 38.0, m
+    assert [i["node"] for i in m["command_intrusions"]] == ["rogue_flood"], m["command_intrusions"]
+    assert not list(tmp_path.glob("runs/*/bag")), "nothing recorded"
+
+
+def test_a_controller_that_dies_in_flight_leaves_the_vehicle_to_the_failsafe(tmp_path):
+    """Realtime, a process per node: the controller killed (SIGKILL) at t ~ 8 s. The plant holds the last
+    command for failsafe_after_s, then brakes, holds failsafe_hold_s and lands; ERROR on /diagnostics; run_graph
+    names the reason and exits 5."""
+    from flatservo_experiments.evaluation import TILT_LIMIT_DEG, TILT_MARGIN_DEG
+
+    p = run_graph(tmp_path, "--scenario", SHORT, "--realtime", "--processes", "isolated",
+                  "--summary-json", str(tmp_path / "m.json"), wait=False)
+    until(p, lambda: plant_phase(tmp_path).get("t", 0.0) >= 8.0, 180, "the realtime flight at t = 8 s")
+    os.kill(json.loads((tmp_path / "pids.json").read_text())["controller"], signal.SIGKILL)
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 5, out + err
+    assert "FAILSAFE: no authenticated command for 0.25 s" in err and "node 'controller' died" in err, err
+    m = json.loads((tmp_path / "m.json").read_text())
+    fs = m["failsafe"]
+    assert fs["phase"] == "landed" and 8.0 <= fs["engaged_t_s"] <= 10.0, fs
+    # held for hold_s, then came down at land_mps from the hold altitude: not before, and not much after
+    z = fs["hold_point"][2]
+    assert fs["engaged_t_s"] + 5.0 + (z - 1.0) / 1.0 <= fs["landed_t_s"] <= fs["engaged_t_s"] + 5.0 + z / 1.0 + 3.0, fs
+    assert m["plant_summary"]["flown_s"] < 30.0 and m["max_tilt_deg"] <= TILT_LIMIT_DEG + TILT_MARGIN_DEG, m
+    assert m["rotor_saturation_fraction"] < 0.01, m
+    from rosbags.highlevel import AnyReader
+
+    levels = []
+    with AnyReader([tmp_path / "bag"]) as r:
+        for c, _, raw in r.messages(connections=[c for c in r.connections if c.topic == "/diagnostics"]):
+            msg = r.deserialize(raw, c.msgtype)
+            levels += [(int.from_bytes(s.level, "little") if isinstance(s.level, bytes) else int(s.level), s.message)
+                       for s in msg.status if "simulation" in s.name]
+    assert any(lv == 2 and "FAILSAFE" in text for lv, text in levels), levels[-5:]
