@@ -11,7 +11,8 @@ transport (image latency between two processes, flatservo's transport defaults o
 graph (the full node graph: lockstep, lockstep with a 40 ms image latency, --realtime; ~10 min),
 startup (30 graph starts), profile (py-spy on each process of a running graph), sweep (200 runs on
 this machine's cores), video (bag.py video on the default mission), tests (the suite on a fresh
-clone: counts and times), hosts (onboard and ground on two network namespaces: one host, two hosts, a link
+clone: counts and times), command (what authenticated commands cost: per sample, and the graph side by
+side with an earlier commit), hosts (onboard and ground on two network namespaces: one host, two hosts, a link
 outage, a 20 mbit link; root; ~6 min).
 """
 import argparse
@@ -467,12 +468,96 @@ def suite_tests(args):
     return out
 
 
-SUITES = {"tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup,
+COMMAND_AGAINST = "7e7f725"
+"""bench.py command: the commit before authenticated commands (issue 32), run side by side."""
+
+
+def _sign_verify_us(n: int = 20000) -> dict:
+    """Per sample: the controller's tag and encoding, the plant's decoding and check (flatservo_common.command_auth)."""
+    import time
+
+    from flatservo_common.command_auth import CommandSigner, CommandVerifier, new_key
+    from flatservo_common.msg_cdr import AccelStampedCodec, Vector6Codec, decode_accel_stamped, decode_accel_stamped_frame
+
+    key, v = new_key(), (0.0, 0.0, 9.81, 0.01, -0.02, 0.003)
+    signer, verifier, codec, plain = CommandSigner(key, "/controller/command", "base_link"), None, AccelStampedCodec(), Vector6Codec("base_link")
+    t0 = time.perf_counter()
+    signed = [codec.encode(k * 5_000_000, signer.frame_id(k * 5_000_000, v), v[:3], v[3:]) for k in range(n)]
+    t1 = time.perf_counter()
+    unsigned = [plain.encode(k * 5_000_000, v[:3], v[3:]) for k in range(n)]
+    t2 = time.perf_counter()
+    verifier = CommandVerifier(key, "/controller/command")
+    for data in signed:
+        t, f, d = decode_accel_stamped_frame(data)
+        verifier.check(t, f, d)
+    t3 = time.perf_counter()
+    for data in unsigned:
+        decode_accel_stamped(data)
+    t4 = time.perf_counter()
+    assert verifier.counts["accepted"] == n
+    us = lambda a, b: round((b - a) / n * 1e6, 2)  # noqa: E731
+    return {"sign_encode_us": us(t0, t1), "encode_unsigned_us": us(t1, t2), "decode_verify_us": us(t2, t3),
+            "decode_unsigned_us": us(t3, t4), "samples": n, "message_bytes_signed": len(signed[-1]),
+            "message_bytes_unsigned": len(unsigned[-1])}
+
+
+def suite_command(args):
+    """What authenticating the commands costs: per sample (sign + encode, decode + verify, against the unsigned
+    codec), and the graph side by side with COMMAND_AGAINST (--against) in one sitting, alternating: the lockstep
+    step round trip (plant: publish step k -> its command in) and the realtime end-to-end latency and deadline
+    misses, paper-4.2, 60 s each. The earlier commit runs from a git worktree on this checkout's .venv (its
+    packages first on PYTHONPATH)."""
+    import subprocess
+    import tempfile
+
+    from bootstrap import PACKAGES
+
+    figures = {"per_sample": _sign_verify_us(), "against": args.against}
+    print(f"  per sample: {figures['per_sample']}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        wt = tmp / "before"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(wt), args.against], check=True,
+                       capture_output=True)
+        try:
+            figures["against_commit"] = subprocess.run(["git", "-C", str(wt), "rev-parse", "HEAD"], capture_output=True,
+                                                       text=True, check=True).stdout.strip()
+            env_before = {**os.environ, "PYTHONPATH": os.pathsep.join(str(wt / "src" / p) for p in PACKAGES)}
+            rows = {}
+            for rep in range(2):
+                for pacing in ("lockstep", "realtime"):
+                    for label, cwd, env in (("before", wt, env_before), ("after", ROOT, dict(os.environ))):
+                        d = tmp / f"{label}-{pacing}-{rep}"
+                        out = d / "m.json"
+                        cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())",
+                               "--scenario", "paper-4.2", "--duration", "60", "--quiet", "--record", str(d / "bag"),
+                               "--summary-json", str(out)] + (["--realtime"] if pacing == "realtime" else [])
+                        r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+                        if r.returncode != 0 or not out.exists():
+                            raise SystemExit(f"{label} {pacing} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+                        m = json.loads(out.read_text())
+                        ps = m.get("plant_summary") or {}
+                        row = {"flight_wall_s": m.get("flight_wall_s"), "fov_fraction": m.get("fov_fraction"),
+                               "pixel_rms_px": m.get("pixel_rms_px")}
+                        if pacing == "lockstep":
+                            row.update({f"round_trip_ms_{k}": round(v, 3) for k, v in ps["round_trip_ms"].items()})
+                        else:
+                            row.update(latency_ms_median=m.get("latency_ms_median"), latency_ms_p99=m.get("latency_ms_p99"),
+                                       deadline_misses=m.get("deadline_misses"), steps=m.get("steps"))
+                        rows.setdefault(f"{label} {pacing}", []).append(row)
+                        print(f"  {label} {pacing} #{rep + 1}: {row}", flush=True)
+            figures["runs"] = rows
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], capture_output=True)
+    return figures
+
+
+SUITES = {"command": suite_command, "tests": suite_tests, "video": suite_video, "sweep": suite_sweep, "startup": suite_startup,
           "profile": suite_profile, "core": suite_core, "vision": suite_vision, "transport": suite_transport,
           "graph": suite_graph, "hosts": suite_hosts}
 
 
-TIMED = {"core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests", "hosts"}
+TIMED = {"command", "core", "vision", "transport", "graph", "startup", "profile", "sweep", "video", "tests", "hosts"}
 """Suites whose figures are timings: their record carries the machine's speed, taken before (and for
 graph, around) the measurement."""
 
@@ -486,6 +571,8 @@ def main(argv=None) -> int:
     p.add_argument("--bag", type=Path, default=None, help="video: the bag to render (default: record the default mission)")
     p.add_argument("--sweep-runs", type=int, default=200, metavar="N", help="sweep: runs of the sweep (default %(default)s)")
     p.add_argument("--serial-runs", type=int, default=20, metavar="N", help="sweep: runs of the serial reference (default %(default)s)")
+    p.add_argument("--against", default=COMMAND_AGAINST, metavar="COMMIT",
+                   help="command: the earlier commit to run side by side (default %(default)s)")
     p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")

@@ -9,6 +9,7 @@ timing is involved. PLACEMENT says in which document each block must appear.
 from __future__ import annotations
 
 import math
+import statistics
 
 BLOCKS = {}
 PLACEMENT = {"README.md": [], "docs/results.md": [], "docs/benchmarks.md": []}
@@ -926,6 +927,30 @@ def bench_hosts(R):
             "best effort to the ground at 5 Hz (received of sent), and the gaps in its stamps:\n\n"
             + table(("run", "deadline misses", "of the steps", "px RMS", "fov", "ground bag complete", "images to the ground",
                      "gaps in the ground's bag", "link MB/s to the ground"), body) + provenance(r))
+
+
+@block("bench-command", BENCH)
+def bench_command(R):
+    r = R["bench-command"]
+    f = r["figures"]
+    ps = f["per_sample"]
+    med = lambda rows, k: statistics.median(x[k] for x in rows if x.get(k) is not None)  # noqa: E731
+    runs = f["runs"]
+    lines = [(f"per sample ({ps['samples']} in a row)", f"{fmt(ps['encode_unsigned_us'])} + {fmt(ps['decode_unsigned_us'])} µs "
+              f"({ps['message_bytes_unsigned']} B)", f"{fmt(ps['sign_encode_us'])} + {fmt(ps['decode_verify_us'])} µs "
+              f"({ps['message_bytes_signed']} B)", "encode + decode (controller + plant)")]
+    for what, key in (("lockstep step round trip, median [ms]", "round_trip_ms_median"),
+                      ("lockstep step round trip, p90 [ms]", "round_trip_ms_p90"),
+                      ("lockstep flight wall time [s]", "flight_wall_s")):
+        lines.append((what, fmt(med(runs["before lockstep"], key)), fmt(med(runs["after lockstep"], key)), "median of the runs"))
+    for what, key in (("realtime end-to-end latency, median [ms]", "latency_ms_median"),
+                      ("realtime end-to-end latency, p99 [ms]", "latency_ms_p99"),
+                      ("realtime deadline misses (of 12,000 steps)", "deadline_misses")):
+        lines.append((what, fmt(med(runs["before realtime"], key)), fmt(med(runs["after realtime"], key)), "median of the runs"))
+    n = len(runs["after lockstep"])
+    return (f"paper-4.2, 60 s, {n} alternating runs each, {f['against']} (before: no tags) and this commit (after) side by "
+            "side in one sitting:\n\n" + table(("", f"before ({f['against']})", "after (signed commands)", ""), lines)
+            + provenance(r))
 
 
 @block("readme-hosts", "README.md")

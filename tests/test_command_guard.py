@@ -110,7 +110,7 @@ def test_writers_that_are_not_the_controller_are_named_once_and_unknown_names_ar
     other = ("01.0f.cc.cc.04", "_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_")
     assert g.watch([ours, other], 50, 5.0) == []
     late = g.watch([ours, other], 60, 10.5)  # never named: reported with its GID and host after the bound
-    assert [(i["node"], i["gid"], i["host_id"]) for i in late] == [("unknown after 5 s", "01.0f.cc.cc.04", "cccc")]
+    assert [(i["node"], i["gid"], i["host_id"]) for i in late] == [("unknown after 5.5 s", "01.0f.cc.cc.04", "cccc")]
     twin = g.watch([ours, ("01.0f.dd.dd.05", "controller", "/uav1")], 70, 11.0)  # a second writer under our name
     assert len(twin) == 2 and all("2 writers named /uav1/controller" in i["note"] for i in twin)
 
@@ -129,3 +129,20 @@ def test_the_key_comes_from_a_pipe_once_or_an_owner_only_file(tmp_path):
     assert ca.load_key({}) is None
     with pytest.raises(ca.CommandKeyError, match="cannot read"):
         ca.load_key({ca.ENV_FD: "not-a-number"})
+
+
+def test_the_kept_hmac_state_gives_the_documented_tag():
+    """CommandSigner's tag is HMAC-SHA256 over exactly the bytes docs/topics.md names (a user's controller can
+    write it from that text alone)."""
+    import hashlib
+    import hmac
+    import struct
+
+    key = ca.new_key()
+    s = ca.CommandSigner(key, "/uav1/controller/command", "uav1/base_link")
+    for k in range(3):
+        frame, seq, tag = ca.split_frame(s.frame_id(1_000_000_000 + k, HOVER))
+        msg = (b"flatservo/controller/command/v1\x00" + b"/uav1/controller/command\x00" + b"uav1/base_link\x00"
+               + struct.pack("<qQ6d", 1_000_000_000 + k, seq, *HOVER))
+        assert (frame, seq) == ("uav1/base_link", k + 1)
+        assert tag == hmac.new(key, msg, hashlib.sha256).digest()[:16].hex()

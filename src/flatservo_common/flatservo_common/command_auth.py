@@ -104,8 +104,27 @@ def key_pipe(key: bytes) -> int:
 
 
 def _tag(key: bytes, scope: str, frame: str, stamp_ns: int, seq: int, doubles) -> bytes:
+    """HMAC-SHA256 over the domain string, scope, frame, stamp, sequence number and the six doubles (docs/topics.md)."""
     msg = b"".join((_DOMAIN, scope.encode(), b"\x00", frame.encode(), b"\x00", _BODY.pack(stamp_ns, seq, *doubles)))
     return hmac.digest(key, msg, "sha256")[:TAG_BYTES]
+
+
+class _Tagger:
+    """_tag with the HMAC state after the constant prefix (domain, scope, frame) kept per frame: the same bytes."""
+
+    def __init__(self, key: bytes, scope: str):
+        self.key, self.scope, self._base = key, scope, {}
+
+    def __call__(self, frame: str, stamp_ns: int, seq: int, doubles) -> bytes:
+        base = self._base.get(frame)
+        if base is None:
+            if len(self._base) > 64:  # (frames are few; a flood of made-up ones must not grow this)
+                self._base.clear()
+            base = self._base[frame] = hmac.new(self.key, b"".join((_DOMAIN, self.scope.encode(), b"\x00", frame.encode(),
+                                                                    b"\x00")), "sha256")
+        h = base.copy()
+        h.update(_BODY.pack(stamp_ns, seq, *doubles))
+        return h.digest()[:TAG_BYTES]
 
 
 def split_frame(frame_id: str) -> tuple[str, int | None, str | None]:
@@ -125,10 +144,11 @@ class CommandSigner:
 
     def __init__(self, key: bytes, scope: str, frame: str):
         self.key, self.scope, self.frame, self.seq = key, scope, frame, 0
+        self._tag = _Tagger(key, scope)
 
     def frame_id(self, stamp_ns: int, doubles) -> str:
         self.seq += 1
-        return f"{self.frame}{MARK}{self.seq}:{_tag(self.key, self.scope, self.frame, stamp_ns, self.seq, doubles).hex()}"
+        return f"{self.frame}{MARK}{self.seq}:{self._tag(self.frame, stamp_ns, self.seq, doubles).hex()}"
 
 
 class CommandVerifier:
@@ -138,6 +158,7 @@ class CommandVerifier:
 
     def __init__(self, key: bytes, scope: str):
         self.key, self.scope = key, scope
+        self._tag = _Tagger(key, scope)
         self.last_seq, self.last_stamp, self.last_tag = 0, None, None
         self.counts = {ACCEPTED: 0, FORGED: 0, REPLAY: 0, DUPLICATE: 0}
 
@@ -145,7 +166,7 @@ class CommandVerifier:
         frame, seq, tag = split_frame(frame_id)
         verdict = FORGED
         if seq is not None and tag is not None and len(tag) == 2 * TAG_BYTES:
-            want = _tag(self.key, self.scope, frame, stamp_ns, seq, doubles).hex()
+            want = self._tag(frame, stamp_ns, seq, doubles).hex()
             if hmac.compare_digest(want, tag):
                 if seq == self.last_seq and tag == self.last_tag:
                     verdict = DUPLICATE

@@ -81,7 +81,7 @@ class CommandGuard:
             if node == UNKNOWN_NAME or not node:
                 first = self._pending.setdefault(gid, now)
                 if now - first >= self.name_wait_s:
-                    new.append(self._record(gid, f"unknown after {self.name_wait_s:g} s", "?", step, now))
+                    new.append(self._record(gid, f"unknown after {now - first:.1f} s", "?", step, now))
                 continue
             self._pending.pop(gid, None)
             if self._fqn((gid, node, ns)) != self.controller:
