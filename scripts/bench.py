@@ -480,7 +480,7 @@ def _sign_verify_us(n: int = 20000) -> dict:
     from flatservo_common.msg_cdr import AccelStampedCodec, Vector6Codec, decode_accel_stamped, decode_accel_stamped_frame
 
     key, v = new_key(), (0.0, 0.0, 9.81, 0.01, -0.02, 0.003)
-    signer, verifier, codec, plain = CommandSigner(key, "/controller/command", "base_link"), None, AccelStampedCodec(), Vector6Codec("base_link")
+    signer, codec, plain = CommandSigner(key, "/controller/command", "base_link"), AccelStampedCodec(), Vector6Codec("base_link")
     t0 = time.perf_counter()
     signed = [codec.encode(k * 5_000_000, signer.frame_id(k * 5_000_000, v), v[:3], v[3:]) for k in range(n)]
     t1 = time.perf_counter()
