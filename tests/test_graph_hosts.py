@@ -135,8 +135,9 @@ def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
     hosts = TwoHosts(domain)
     on_host = lambda h: dict(prefix=hosts.prefix(h), env=hosts.env(h, ros_env(domain)))  # noqa: E731
     try:
+        # (at nice 19: on a real ground station it has a computer of its own; here both hosts share 2 cores)
         flood = start_rogue(domain, "flood", "--rate", "1000", "--duration", "6", "--name", "rogue_ground",
-                            **on_host("ground"))
+                            prefix=hosts.prefix("ground") + ["nice", "-n", "19"], env=hosts.env("ground", ros_env(domain)))
     except AssertionError:
         p.kill()
         raise

@@ -12,7 +12,8 @@ steady-clock timer; if the plant itself falls behind it catches up and counts an
 applies the newest command it has; a step whose own command (stamped t_(k-1)) had not arrived in
 time is a deadline miss (the previous command is held; hover before the first). Steps integrated
 to catch up after the plant itself was late count as overruns, not misses. When no authenticated command
-has arrived for failsafe_after_s (after the first one), the vehicle flies its failsafe (flatservo_sim.failsafe:
+has arrived for failsafe_after_s (after the first live one: stamped within failsafe_after_s of the plant's
+time, not a start-up backlog), the vehicle flies its failsafe (flatservo_sim.failsafe:
 brake, hold failsafe_hold_s, land at failsafe_land_mps), latched; the run ends when it has landed (ERROR on
 /diagnostics, the reason in the summary: run_graph exits 5). In lockstep the plant's time stops with its
 controller (nothing to fail safe from): a silent controller is a stall (exit 3).
@@ -181,6 +182,7 @@ class PlantNode(Node):
                 d("failsafe_land_mps", 1.0, "failsafe: descent rate [m/s]", positive, "> 0"))
         except ValueError as exc:
             raise ParameterError(f"{exc}") from None
+        self.failsafe_ns = int(self.failsafe_policy.after_s * 1e9)
         try:
             key = load_key()  # the run's command key (command_auth): from the bring-up's pipe, never a parameter
         except CommandKeyError as exc:
@@ -418,7 +420,8 @@ class PlantNode(Node):
             return
         if vehicle.failsafe is not None:
             return  # latched: the failsafe flies the vehicle to the ground
-        vehicle.last_auth_k = self.k
+        if t >= self.t_ns(self.k) - self.failsafe_ns:  # a live command (not a start-up backlog): arms / feeds the failsafe
+            vehicle.last_auth_k = self.k
         u = command_from_vectors(doubles[:3], doubles[3:])  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
         if self.pacing == "realtime":
             if self.started and vehicle is self.vehicles[0] and t not in self.command_at:
