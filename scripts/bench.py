@@ -505,8 +505,8 @@ def suite_command(args):
     """What authenticating the commands costs: per sample (sign + encode, decode + verify, against the unsigned
     codec), and the graph side by side with COMMAND_AGAINST (--against) in one sitting, alternating: the lockstep
     step round trip (plant: publish step k -> its command in) and the realtime end-to-end latency and deadline
-    misses, paper-4.2, 60 s each. The earlier commit runs from a git worktree on this checkout's .venv (its
-    packages first on PYTHONPATH)."""
+    misses, paper-4.2, 60 s each, in ABBA order. The earlier commit runs from a git worktree on this checkout's
+    .venv (its packages first on PYTHONPATH)."""
     import subprocess
     import tempfile
 
@@ -524,28 +524,32 @@ def suite_command(args):
                                                        text=True, check=True).stdout.strip()
             env_before = {**os.environ, "PYTHONPATH": os.pathsep.join(str(wt / "src" / p) for p in PACKAGES)}
             rows = {}
-            for rep in range(2):
-                for pacing in ("lockstep", "realtime"):
-                    for label, cwd, env in (("before", wt, env_before), ("after", ROOT, dict(os.environ))):
-                        d = tmp / f"{label}-{pacing}-{rep}"
-                        out = d / "m.json"
-                        cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())",
-                               "--scenario", "paper-4.2", "--duration", "60", "--quiet", "--record", str(d / "bag"),
-                               "--summary-json", str(out)] + (["--realtime"] if pacing == "realtime" else [])
-                        r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
-                        if r.returncode != 0 or not out.exists():
-                            raise SystemExit(f"{label} {pacing} failed ({r.returncode}):\n{r.stderr[-3000:]}")
-                        m = json.loads(out.read_text())
-                        ps = m.get("plant_summary") or {}
-                        row = {"flight_wall_s": m.get("flight_wall_s"), "fov_fraction": m.get("fov_fraction"),
-                               "pixel_rms_px": m.get("pixel_rms_px")}
-                        if pacing == "lockstep":
-                            row.update({f"round_trip_ms_{k}": round(v, 3) for k, v in ps["round_trip_ms"].items()})
-                        else:
-                            row.update(latency_ms_median=m.get("latency_ms_median"), latency_ms_p99=m.get("latency_ms_p99"),
-                                       deadline_misses=m.get("deadline_misses"), steps=m.get("steps"))
-                        rows.setdefault(f"{label} {pacing}", []).append(row)
-                        print(f"  {label} {pacing} #{rep + 1}: {row}", flush=True)
+            sides = (("before", wt, env_before), ("after", ROOT, dict(os.environ)))
+            # ABBA: this machine's speed drifts over minutes (every run of a sitting slower than the one before, by
+            # up to 10 %, measured): alternating the order cancels a linear drift; lockstep 4 runs each, realtime 2
+            plan = [(rep, "lockstep", side) for rep in range(4) for side in (sides if rep % 2 == 0 else sides[::-1])]
+            plan += [(rep, "realtime", side) for rep in range(2) for side in (sides if rep % 2 == 0 else sides[::-1])]
+            for rep, pacing, (label, cwd, env) in plan:
+                d = tmp / f"{label}-{pacing}-{rep}"
+                out = d / "m.json"
+                cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())",
+                       "--scenario", "paper-4.2", "--duration", "60", "--quiet", "--record", str(d / "bag"),
+                       "--summary-json", str(out)] + (["--realtime"] if pacing == "realtime" else [])
+                r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+                if r.returncode != 0 or not out.exists():
+                    raise SystemExit(f"{label} {pacing} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+                m = json.loads(out.read_text())
+                ps = m.get("plant_summary") or {}
+                row = {"flight_wall_s": m.get("flight_wall_s"), "fov_fraction": m.get("fov_fraction"),
+                       "pixel_rms_px": m.get("pixel_rms_px"),
+                       "cpu_s_graph": round(sum(v for v in (m.get("cpu_s_per_process") or {}).values() if v), 2)}
+                if pacing == "lockstep":
+                    row.update({f"round_trip_ms_{k}": round(v, 3) for k, v in ps["round_trip_ms"].items()})
+                else:
+                    row.update(latency_ms_median=m.get("latency_ms_median"), latency_ms_p99=m.get("latency_ms_p99"),
+                               deadline_misses=m.get("deadline_misses"), steps=m.get("steps"))
+                rows.setdefault(f"{label} {pacing}", []).append(row)
+                print(f"  {label} {pacing} #{rep + 1}: {row}", flush=True)
             figures["runs"] = rows
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], capture_output=True)

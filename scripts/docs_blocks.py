@@ -941,15 +941,17 @@ def bench_command(R):
               f"({ps['message_bytes_signed']} B)", "encode + decode (controller + plant)")]
     for what, key in (("lockstep step round trip, median [ms]", "round_trip_ms_median"),
                       ("lockstep step round trip, p90 [ms]", "round_trip_ms_p90"),
-                      ("lockstep flight wall time [s]", "flight_wall_s")):
+                      ("lockstep flight wall time [s]", "flight_wall_s"),
+                      ("lockstep CPU of every process [s]", "cpu_s_graph")):
         lines.append((what, fmt(med(runs["before lockstep"], key)), fmt(med(runs["after lockstep"], key)), "median of the runs"))
     for what, key in (("realtime end-to-end latency, median [ms]", "latency_ms_median"),
                       ("realtime end-to-end latency, p99 [ms]", "latency_ms_p99"),
                       ("realtime deadline misses (of 12,000 steps)", "deadline_misses")):
         lines.append((what, fmt(med(runs["before realtime"], key)), fmt(med(runs["after realtime"], key)), "median of the runs"))
-    n = len(runs["after lockstep"])
-    return (f"paper-4.2, 60 s, {n} alternating runs each, {f['against']} (before: no tags) and this commit (after) side by "
-            "side in one sitting:\n\n" + table(("", f"before ({f['against']})", "after (signed commands)", ""), lines)
+    n, nr = len(runs["after lockstep"]), len(runs["after realtime"])
+    return (f"paper-4.2, 60 s, {n} lockstep and {nr} realtime runs each of {f['against']} (before: no tags) and this commit "
+            "(after), side by side in one sitting, in ABBA order (this machine slows down over a sitting):\n\n"
+            + table(("", f"before ({f['against']})", "after (signed commands)", ""), lines)
             + provenance(r))
 
 
