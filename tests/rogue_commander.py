@@ -69,6 +69,17 @@ def main():
     started = [None]
     to_send = bag_commands(a.bag) if a.mode == "replay-bag" else None
 
+    failed = [0]
+
+    def send(data) -> None:
+        """Publish, counting a sample only if it went out: a reliable keep-all writer whose readers lag (the plant,
+        the recorder) refuses a publish after its blocking time, and that sample was never sent."""
+        try:
+            pub.publish(data)
+            sent[0] += 1
+        except Exception:  # rclpy's RCLError (publish timed out): not sent
+            failed[0] += 1
+
     def on_odom(m):
         latest[0] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         if (started[0] is None and a.mode != "replay-bag" and pub.get_subscription_count() >= a.readers
@@ -82,8 +93,7 @@ def main():
         if v[2] == 0.0:  # a rogue's own thrust cut (ours or another rogue's): not the controller's
             return
         if a.mode == "mimic":
-            pub.publish(codec.encode(t, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
-            sent[0] += 1
+            send(codec.encode(t, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
         elif a.mode == "replay-live":
             delayed.append((time.monotonic() + a.delay, bytes(data)))
 
@@ -97,7 +107,7 @@ def main():
         started[0] = time.monotonic()
     period = 1.0 / a.rate
     end = time.monotonic() + a.timeout
-    next_t = time.monotonic()
+    next_t = None  # the pacing clock starts with the first sample (not with the process: no catch-up burst)
     i = 0
     last_spin = 0.0
     while time.monotonic() < end:
@@ -108,27 +118,28 @@ def main():
         if started[0] is not None and now - started[0] > a.duration:
             if a.mode != "replay-live" or not delayed:
                 break
+        if started[0] is not None and next_t is None:
+            next_t = now
         if a.mode == "flood" and started[0] is not None and now >= next_t and now - started[0] <= a.duration:
             i += 1
             frame = f"base_link{MARK}{10**9 + i}:{secrets.token_hex(16)}"
-            pub.publish(codec.encode(latest[0] or 0, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
-            sent[0] += 1
+            send(codec.encode(latest[0] or 0, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
             next_t += period
-        elif a.mode == "replay-bag" and now >= next_t and sent[0] < len(to_send) and now - started[0] <= a.duration:
-            pub.publish(to_send[sent[0]])
-            sent[0] += 1
+        elif a.mode == "replay-bag" and next_t is not None and now >= next_t and sent[0] + failed[0] < len(to_send) \
+                and now - started[0] <= a.duration:
+            send(to_send[sent[0] + failed[0]])
             next_t += period
         while delayed and delayed[0][0] <= now:
-            pub.publish(delayed.popleft()[1])
-            sent[0] += 1
-        if a.mode in ("flood", "replay-bag") and now < next_t:
+            send(delayed.popleft()[1])
+        if a.mode in ("flood", "replay-bag") and next_t is not None and now < next_t:
             time.sleep(min(next_t - now, 0.001))  # pacing the attack (not synchronisation)
     elapsed = (time.monotonic() - started[0]) if started[0] else 0.0
     for sub in subs:  # a reader nobody drains any more would hold the acknowledgements back
         node.destroy_subscription(sub)
     acked = pub.wait_for_all_acked(rclpy.duration.Duration(seconds=60.0))
     print(json.dumps({"mode": a.mode, "sent": sent[0], "rate_hz": sent[0] / min(max(elapsed, 1e-9), a.duration),
-                      "acked": bool(acked), "name": a.name}), flush=True)
+                      "acked": bool(acked), "name": a.name,
+                      "publish_failures": failed[0]}), flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
 

@@ -84,7 +84,8 @@ class _Vehicle:
         prefix = node.get_namespace() if ns is None else ns
         # who may command this vehicle (command_guard.py): the controller of its namespace, with the run's key
         self.guard = CommandGuard(key, self.sub_cmd.topic_name, f"{('/' + prefix.strip('/')).rstrip('/')}/{controller}")
-        self.last_auth_k = None  # the step at which the last accepted command arrived
+        self.last_auth_k = None  # the step at which the last live command arrived
+        self.live_wall = None    # realtime: steady s of that arrival (or of the end of the plant's own stall, if later)
         self.failsafe = None
         self.first_forged_k = None
         self.envelope = FlightEnvelope()
@@ -224,6 +225,7 @@ class PlantNode(Node):
         self.pub_quad, self.pub_car, self.sub_cmd = v0.pub_quad, v0.pub_car, v0.sub_cmd
         self.rejected = 0
         self._refusal_logged = -1e9
+        self._last_tick = None  # realtime: steady s of the last tick (check_command_loss)
         self.plant_host = None  # the host id of this plant's participant (command_guard.host_id)
         # wall-clock (steady) watchdog: with use_sim_time a ROS-time timer would wait for /clock,
         # which only advances once the run has started
@@ -421,7 +423,7 @@ class PlantNode(Node):
         if vehicle.failsafe is not None:
             return  # latched: the failsafe flies the vehicle to the ground
         if t >= self.t_ns(self.k) - self.failsafe_ns:  # a live command (not a start-up backlog): arms / feeds the failsafe
-            vehicle.last_auth_k = self.k
+            vehicle.last_auth_k, vehicle.live_wall = self.k, time.monotonic()
         u = command_from_vectors(doubles[:3], doubles[3:])  # (u1, u2 = theta_dd, u3 = phi_dd, u4), wire.py
         if self.pacing == "realtime":
             if self.started and vehicle is self.vehicles[0] and t not in self.command_at:
@@ -444,7 +446,9 @@ class PlantNode(Node):
 
     def tick(self):
         """realtime: integrate and publish every step that is due by the wall clock."""
-        due = int((time.monotonic() - self.t0) * self.control_rate)
+        now = time.monotonic()
+        due = int((now - self.t0) * self.control_rate)
+        self.check_command_loss(now)
         first = True
         while self.k < due and not self.finished:
             if not first:
@@ -452,16 +456,21 @@ class PlantNode(Node):
             elif any(v.latest_t != self.t_ns(self.k) for v in self.vehicles if v.failsafe is None):
                 self.misses += 1  # the command for the step published on time is not in: hold the newest
             first = False
-            self.check_command_loss()
             self.advance([v.latest_u if v.failsafe is None else v.failsafe.command(self.k / self.control_rate, v.quad.state)
                           for v in self.vehicles])
 
-    def check_command_loss(self):
-        """realtime: a vehicle whose authenticated commands stopped for failsafe_after_s (after its first one)
-        flies its failsafe (latched): logged as an ERROR, on /diagnostics, in the summary."""
-        after = int(round(self.failsafe_policy.after_s * self.control_rate))
+    def check_command_loss(self, now: float):
+        """realtime: a vehicle whose live authenticated commands stopped for failsafe_after_s of wall time (after
+        its first one) flies its failsafe (latched): logged as an ERROR, on /diagnostics, in the summary. A stall of
+        the plant's own process (its ticks more than failsafe_after_s / 2 apart: its callbacks, and the controller's
+        in the same process, could not run) is not the controller's silence: the count restarts after it."""
+        after = self.failsafe_policy.after_s
+        stalled = self._last_tick is not None and now - self._last_tick > after / 2
+        self._last_tick = now
         for v in self.vehicles:
-            if v.failsafe is None and v.last_auth_k is not None and self.k - v.last_auth_k > after:
+            if v.live_wall is not None and stalled:
+                v.live_wall = max(v.live_wall, now)
+            if v.failsafe is None and v.live_wall is not None and now - v.live_wall > after:
                 why = (f"no authenticated command for {self.failsafe_policy.after_s:g} s (last at t = "
                        f"{v.last_auth_k / self.control_rate:.3f} s; refused since: {v.guard.refused})")
                 p = v.quad.params
