@@ -103,14 +103,9 @@ def key_pipe(key: bytes) -> int:
     return r
 
 
-def _tag(key: bytes, scope: str, frame: str, stamp_ns: int, seq: int, doubles) -> bytes:
-    """HMAC-SHA256 over the domain string, scope, frame, stamp, sequence number and the six doubles (docs/topics.md)."""
-    msg = b"".join((_DOMAIN, scope.encode(), b"\x00", frame.encode(), b"\x00", _BODY.pack(stamp_ns, seq, *doubles)))
-    return hmac.digest(key, msg, "sha256")[:TAG_BYTES]
-
-
 class _Tagger:
-    """_tag with the HMAC state after the constant prefix (domain, scope, frame) kept per frame: the same bytes."""
+    """The tag: HMAC-SHA256 (first TAG_BYTES) over the domain string, scope, frame, stamp, sequence number and the
+    six doubles (docs/topics.md), with the HMAC state after the constant prefix (domain, scope, frame) kept per frame."""
 
     def __init__(self, key: bytes, scope: str):
         self.key, self.scope, self._base = key, scope, {}

@@ -127,6 +127,7 @@ class FlightEnvelope:
 
     def __init__(self):
         self.max_tilt_deg, self.min_altitude_m, self.max_altitude_m, self.max_speed_mps = 0.0, math.inf, -math.inf, 0.0
+        self._cos_max = 2.0  # the smallest cos(theta) cos(phi) so far (acos only when it changes)
 
     def add(self, s) -> None:
         c = math.cos(s[3]) * math.cos(s[4])
@@ -141,8 +142,6 @@ class FlightEnvelope:
         sp = math.hypot(s[6], s[7])
         if sp > self.max_speed_mps:
             self.max_speed_mps = sp
-
-    _cos_max = 2.0
 
     def report(self) -> dict:
         return {"max_tilt_deg": self.max_tilt_deg, "min_altitude_m": self.min_altitude_m,
@@ -350,13 +349,11 @@ class PlantNode(Node):
                     "refused_commands": refused, "command_intrusions": len(intrusions)}
             for v in self.vehicles:  # the fraction of steps a rotor was at its limit (eq. 2)
                 vals["rotor_saturation" + (f" {v.ns}" if v.ns else "")] = v.quad.sat.fraction
-            forged = sum(v.guard.counts()["forged"] + v.guard.counts()["replay"] for v in self.vehicles)
-            vals["forged_or_replayed_commands"] = forged
             failing = [v for v in self.vehicles if v.failsafe]
             if failing:
                 fs = failing[0].failsafe
                 return ERROR, f"FAILSAFE ({fs.phase}): {fs.reason}", vals
-            if vals["command_intrusions"] or forged:
+            if vals["command_intrusions"] or refused:
                 return ERROR, "command intrusion: samples or a writer of /controller/command not from its controller", vals
             if late(self.misses + self.overruns, self.readiness.diagnostics.period_due()):
                 return WARN, "missing control deadlines", vals
