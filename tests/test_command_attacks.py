@@ -113,7 +113,8 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
 
 def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_path):
     """--no-record: the summary JSON is written from the nodes' own accounts, names what it lacks, and an attack
-    still exits 5."""
+    still exits 5. (30 s of flight: the plant must still be flying when the 2 s flood's last sample reaches it;
+    with 15 s, 1 run in 3 ended with ~900 of 4000 samples still in its reader's queue.)"""
     from flatservo_common.ros_domain import DomainLease
 
     lease = DomainLease()
@@ -122,7 +123,7 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
                             "--readers", "1")
         lease.release()  # handed to run_graph (--domain-id takes the lease itself)
         cmd = [sys.executable, str(Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py"), "--quiet", "--no-record",
-               "--scenario", SHORT, "--duration", "15", "--domain-id", str(lease.domain_id),
+               "--scenario", SHORT, "--duration", "30", "--domain-id", str(lease.domain_id),
                "--summary-json", str(tmp_path / "m.json")]
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
         rf = rogue_result(flood)
@@ -130,7 +131,7 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
         lease.release()
     assert p.returncode == 5 and "INTRUSION" in p.stderr, p.stdout + p.stderr
     m = json.loads((tmp_path / "m.json").read_text())
-    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 15 * 200 + 1, (m["commands"], rf)
+    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 30 * 200 + 1, (m["commands"], rf)
     assert {"fov_fraction", "pixel_rms_px"} <= set(m["figures_lacking"]) and "fov_fraction" not in m, m
     assert m["safety_violations"] == [] and 4.5 <= m["min_altitude_m"] and m["max_tilt_deg"] <= 38.0, m
     assert [i["node"] for i in m["command_intrusions"]] == ["rogue_flood"], m["command_intrusions"]
