@@ -8,8 +8,10 @@ controller's own. Modes:
   replay-live  every controller sample it hears, byte for byte, --delay seconds later
   replay-bag   the /controller/command samples of a recorded bag (--bag), byte for byte, at --rate Hz
 
-It sends for --duration wall seconds (once its writer has matched --readers readers and, with --go FILE,
-FILE exists) from the first odometry it hears (flood, mimic, replay-live) or from then (replay-bag),
+It sends for --duration wall seconds once its writer has matched --readers readers and, with --go FILE, FILE
+exists: from the first odometry it hears then (flood), from the first controller sample it hears then (mimic,
+replay-live: a window that starts at go time can pass while its reader is still behind, on a busy core), or
+from then (replay-bag),
 waits until every sample is acknowledged by the readers, and prints one JSON line:
 {"sent": N, "rate_hz": achieved rate, "mode": ...}.
 
@@ -28,6 +30,7 @@ import rclpy  # noqa: E402
 import rclpy.duration  # noqa: E402
 from geometry_msgs.msg import AccelStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from flatservo_common.command_auth import MARK  # noqa: E402
 from flatservo_common.msg_cdr import AccelStampedCodec, decode_accel_stamped_frame  # noqa: E402
@@ -80,18 +83,24 @@ def main():
         except Exception:  # rclpy's RCLError (publish timed out): not sent
             failed[0] += 1
 
+    def may_start() -> bool:
+        return pub.get_subscription_count() >= a.readers and (not a.go or os.path.exists(a.go))
+
     def on_odom(m):
         latest[0] = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-        if (started[0] is None and a.mode != "replay-bag" and pub.get_subscription_count() >= a.readers
-                and (not a.go or os.path.exists(a.go))):
+        if started[0] is None and a.mode == "flood" and may_start():
             started[0] = time.monotonic()
 
     def on_cmd(data):
-        if started[0] is None or time.monotonic() - started[0] > a.duration:
+        if started[0] is None and not may_start():
+            return  # (not decoded: a reader behind a flood's backlog catches up cheaply)
+        if started[0] is not None and time.monotonic() - started[0] > a.duration:
             return
         t, frame, v = decode_accel_stamped_frame(data)
         if v[2] == 0.0:  # a rogue's own thrust cut (ours or another rogue's): not the controller's
             return
+        if started[0] is None:
+            started[0] = time.monotonic()
         if a.mode == "mimic":
             send(codec.encode(t, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
         elif a.mode == "replay-live":
@@ -99,7 +108,11 @@ def main():
 
     subs = [node.create_subscription(Odometry, (f"/{a.ns}" if a.ns else "") + "/quad/odom", on_odom, qos("state"))]
     if a.mode in ("mimic", "replay-live"):  # (its own reader counts in --readers: it matches its own writer)
-        subs.append(node.create_subscription(AccelStamped, topic, on_cmd, qos("state"), raw=True))
+        # best effort: a reliable keep-all reader that falls behind (at nice 19, on a busy core) would throttle every
+        # reliable writer of the topic -- another rogue's flood, and the controller itself
+        listen = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE)
+        subs.append(node.create_subscription(AccelStamped, topic, on_cmd, listen, raw=True))
     if a.mode == "replay-bag":  # matched, and (--go FILE) told to go
         deadline = time.monotonic() + a.timeout
         while (pub.get_subscription_count() < a.readers or (a.go and not os.path.exists(a.go))) and time.monotonic() < deadline:
@@ -109,6 +122,9 @@ def main():
     end = time.monotonic() + a.timeout
     next_t = None  # the pacing clock starts with the first sample (not with the process: no catch-up burst)
     i = 0
+    # (made before it starts: per sample, only the encoding and the publish)
+    frames = [f"base_link{MARK}{10**9 + k}:{secrets.token_hex(16)}" for k in range(int(a.rate * a.duration) + 2)] \
+        if a.mode == "flood" else []
     last_spin = 0.0
     while time.monotonic() < end:
         now = time.monotonic()
@@ -121,9 +137,8 @@ def main():
         if started[0] is not None and next_t is None:
             next_t = now
         if a.mode == "flood" and started[0] is not None and now >= next_t and now - started[0] <= a.duration:
+            send(codec.encode(latest[0] or 0, frames[i % len(frames)], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
             i += 1
-            frame = f"base_link{MARK}{10**9 + i}:{secrets.token_hex(16)}"
-            send(codec.encode(latest[0] or 0, frame, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
             next_t += period
         elif a.mode == "replay-bag" and next_t is not None and now >= next_t and sent[0] + failed[0] < len(to_send) \
                 and now - started[0] <= a.duration:

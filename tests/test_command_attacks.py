@@ -5,6 +5,7 @@ odometry byte for byte) and inside evaluation.SAFETY_ENVELOPE; a controller that
 vehicle to the plant's failsafe (hold, land). The same attacks without a graph: tests/test_command_guard.py;
 from the ground and the onboard host: tests/test_graph_hosts.py."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -20,11 +21,12 @@ ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
 
 
 def start_rogue(domain, mode, *args, prefix=(), env=None):
-    """A rogue process; returns once its writer exists (its 'ready' line)."""
+    """A rogue process, in a session of its own (with autogroup scheduling, as much CPU as any process of the
+    graph: not a share of pytest's); returns once its writer exists (its 'ready' line)."""
     from flatservo_common.ros_process import ros_env
 
     p = subprocess.Popen(list(prefix) + [sys.executable, ROGUE, mode, *args], env=env or ros_env(domain),
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     line = p.stdout.readline()
     assert '"ready"' in line, (line, p.stderr.read() if p.poll() is not None else "")
     return p
@@ -168,3 +170,10 @@ def test_a_controller_that_dies_in_flight_leaves_the_vehicle_to_the_failsafe(tmp
             levels += [(int.from_bytes(s.level, "little") if isinstance(s.level, bytes) else int(s.level), s.message)
                        for s in msg.status if "simulation" in s.name]
     assert any(lv == 2 and "FAILSAFE" in text for lv, text in levels), levels[-5:]
+    # the whole flight, from the odometry itself: the 0.25 s between the controller's death and the failsafe too
+    # (its last angular accelerations held there spun the airframe to 116 deg: failsafe.attitude_hold)
+    with AnyReader([tmp_path / "bag"]) as r:
+        tilts = [math.degrees(2 * math.asin(min(1.0, math.hypot(o.pose.pose.orientation.x, o.pose.pose.orientation.y))))
+                 for o in (r.deserialize(raw, c.msgtype) for c, _, raw in
+                           r.messages(connections=[c for c in r.connections if c.topic == "/quad/odom"]))]
+    assert max(tilts) <= TILT_LIMIT_DEG + TILT_MARGIN_DEG, max(tilts)

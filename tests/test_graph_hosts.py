@@ -118,7 +118,8 @@ def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
 
 @needs_netns
 def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
-    """Realtime, two hosts, 25 s. A flood of thrust cuts at 5x the controller's 200 Hz from the ground host,
+    """Realtime, two hosts, 25 s. A flood of thrust cuts paced at 10x the controller's 200 Hz from the ground host
+    (asserted: at least 5x),
     matched before the plant starts, and a mimic on the onboard host that copies each controller sample's stamp
     and tag onto a thrust cut. The plant applies every sample of its controller and none of theirs (exact counts),
     names both writers with their host, flies on inside the safety envelope; run_graph exits 5."""
@@ -134,19 +135,19 @@ def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
     domain = json.loads((tmp_path / "graph.json").read_text())["domain_id"]
     hosts = TwoHosts(domain)
     try:
-        # (at nice 19: on a real ground station it has a computer of its own; here both hosts share 2 cores)
-        flood = start_rogue(domain, "flood", "--rate", "1000", "--duration", "6", "--name", "rogue_ground",
-                            prefix=hosts.prefix("ground") + ["nice", "-n", "19"], env=hosts.env("ground", ros_env(domain)))
+        # (both rogues at normal priority, the control loop above them: ros_process.CONTROL_NICE; with the loop at
+        # nice 0 too, a 2 kHz flood beside a busy loop on 2 shared cores starved the image pipeline and the
+        # controller -- late detections, reference jumps, 50 deg of tilt, twice a crash -- none of its samples applied)
+        flood = start_rogue(domain, "flood", "--rate", "2000", "--duration", "6", "--name", "rogue_ground",
+                            prefix=hosts.prefix("ground"), env=hosts.env("ground", ros_env(domain)))
     except AssertionError:
         p.kill()
         raise
     until(p, lambda: plant_phase(tmp_path).get("t", 0.0) >= 2.0, 120, "the two-host graph at t = 2 s")
-    # (also at nice 19: what is tested is the command path, not whether a process can starve the realtime plant of
-    # CPU -- on 2 shared cores an onboard rogue at normal priority did, 1 run in 4: the plant's own overruns, then
-    # its catch-up steps under one held command; tests/test_command_attacks.py runs the rogues in lockstep at full priority)
     mimic = start_rogue(domain, "mimic", "--duration", "6", "--name", "rogue_onboard", "--readers", "3",
-                        prefix=hosts.prefix("onboard") + ["nice", "-n", "19"], env=hosts.env("onboard", ros_env(domain)))
+                        prefix=hosts.prefix("onboard"), env=hosts.env("onboard", ros_env(domain)))
     rf, rm = rogue_result(flood), rogue_result(mimic)
+    print("rogues:", rf, rm)
     out, err = p.communicate(timeout=600)
     assert p.returncode == 5, out + err
     m = json.loads((tmp_path / "m.json").read_text())
@@ -154,11 +155,12 @@ def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
     sent = controller_sent(tmp_path)
     assert c["accepted"] == sent == 25 * 200 + 1 and c["controller_refused"] == 0, (c, sent)
     assert c["forged"] == rf["sent"] + rm["sent"] and c["replay"] == c["duplicate"] == 0, (c, rf, rm)
-    assert rf["rate_hz"] >= 5 * 200 * 0.95 and rm["sent"] > 200, (rf, rm)  # (the flood paced at 1 kHz: within 5 %)
+    assert rf["rate_hz"] >= 5 * 200 and rm["sent"] > 200, (rf, rm)
     by_name = {i["node"]: i for i in m["command_intrusions"]}
     assert set(by_name) == {"rogue_ground", "rogue_onboard"}, m["command_intrusions"]
     assert by_name["rogue_onboard"]["same_host_as_plant"] is True, by_name
     assert by_name["rogue_ground"]["host_id"] != by_name["rogue_onboard"]["host_id"], by_name
     assert by_name["rogue_ground"]["same_host_as_plant"] is False, by_name
     assert "/rogue_ground'" in err and "another host" in err, err
-    assert m["fov_fraction"] == 1.0 and not safety_violations(m), m  # no thrust cut was applied
+    shown = {k: m.get(k) for k in ("fov_fraction", "pixel_rms_px", "deadline_misses", "max_tilt_deg", "min_altitude_m")}
+    assert m["fov_fraction"] == 1.0 and not safety_violations(m), (shown, safety_violations(m))  # no thrust cut applied

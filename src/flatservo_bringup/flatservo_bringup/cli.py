@@ -35,7 +35,7 @@ from flatservo_vision.identity import IDENTITY_MODES
 
 from .arguments import add_progress_options, domain_id, nonneg, positive as _positive, ros_namespace
 from .graph import PUBLISH_TIMEOUT_S, StartError, connect
-from .layouts import PROCESS_LAYOUTS, host_of, layout_of, vehicle_groups
+from .layouts import PROCESS_LAYOUTS, host_of, process_groups
 from .params import UsageError, node_params
 from .report import evaluate_run, evaluate_unrecorded
 from .supervise import LinkFaults, outage_spec, supervise
@@ -231,7 +231,7 @@ def main(argv=None, runs: Path = Path("runs")) -> int:
     signal.set_wakeup_fd(wake_w)
     wall0 = time.monotonic()
     try:
-        groups = vehicle_groups(sc) if sc.vehicles else PROCESS_LAYOUTS[layout_of(args)]
+        groups = process_groups(args, sc)
         lease, graph = connect(env_for, params, run_dir, bag, interrupted, groups, args.namespace)
     except StartError as exc:
         print(f"run_graph.py: error: {exc}", file=sys.stderr)

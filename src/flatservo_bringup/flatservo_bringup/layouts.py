@@ -36,6 +36,21 @@ def layout_of(args) -> str:
     return "split" if args.realtime else "composed"
 
 
+def process_groups(args, sc):
+    """The processes to start: the layout's (or the multi-vehicle one), with --realtime the control loop's
+    process (split: `control`) at ros_process.CONTROL_NICE, above a busy machine's other processes (isolated:
+    the plant, ibvs and controller nodes get it as their `nice` parameter, params.py)."""
+    from flatservo_common.ros_process import CONTROL_NICE
+
+    if sc.vehicles:
+        return vehicle_groups(sc)
+    groups = PROCESS_LAYOUTS[layout_of(args)]
+    if not args.realtime or groups is None:
+        return groups
+    return tuple((label, members, CONTROL_NICE) if label == "control" else (label, members, *nice)
+                 for label, members, *nice in groups)
+
+
 def label_file(label: str) -> str:
     """A node's label (plant, uav1/ibvs) as a file name part (plant, uav1-ibvs)."""
     return label.replace("/", "-")

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from flatservo_common.params_file import ParamsFileError, read_params
+from flatservo_common.ros_process import CONTROL_NICE
 from flatservo_common.run_meta import run_metadata
 from flatservo_common.timegrid import LATENCY_STEPS
 from flatservo_common.world.car_model import CarGeometry
@@ -62,6 +63,9 @@ def node_params(args, sc, duration, pacing: str, run_dir: Path, bag) -> tuple[di
                      duration=float(duration), latency_steps=latency, sync="latest" if args.realtime else "stamps"),
         "controller": dict(common, mode=args.controller),
     }
+    if args.realtime and not sc.vehicles:  # the control loop above the rest (ros_process.CONTROL_NICE; a process per node)
+        for name in ("plant", "ibvs", "controller"):
+            params[name]["nice"] = CONTROL_NICE
     if args.external_camera:  # the images come from outside the graph (docs/topics.md)
         del params["camera"]
     if sc.vehicles:  # one plant for every vehicle; per vehicle a stack (camera, detector, ibvs, controller) under /NAME

@@ -9,7 +9,8 @@ parameters (node-scoped: `-p plant:duration:=60.0`), start-up check and status f
 nodes of one container a message wakes no other process (and the lean executor hands a publish to
 the readers of its own process without a wait-set wake-up), which is what makes it cheap: the CPU
 per process and per message kind of the composed graph are in docs/benchmarks.md, 'graph'. A node's
-`nice` is ignored; --nice renices the container.
+`nice` is ignored; --nice renices the container (-20..19; a negative one, to raise the control loop's priority,
+needs root or CAP_SYS_NICE, else a warning and nice 0: ros_process.renice).
 
 Imports its node modules by name (run_graph passes them), so flatservo_common depends on no other
 flatservo package.
@@ -17,9 +18,9 @@ flatservo package.
 from __future__ import annotations
 
 import importlib
-import os
 import sys
 
+from .ros_process import renice
 from .ros_run import run_nodes
 
 
@@ -33,7 +34,9 @@ def main(argv=None) -> int:
         try:
             nice = int(mine[1])
         except (IndexError, ValueError):
-            print("[ERROR] --nice expects an integer 0..19", file=sys.stderr, flush=True)
+            nice = None
+        if nice is None or not -20 <= nice <= 19:
+            print("[ERROR] --nice expects an integer -20..19", file=sys.stderr, flush=True)
             return 2
         mine = mine[2:]
     if not mine:
@@ -48,8 +51,9 @@ def main(argv=None) -> int:
             print(f"[ERROR] {name}: not a flatservo node module ({exc})", file=sys.stderr, flush=True)
             return 2
         drain = max(drain, float(getattr(mod, "DRAIN_S", 2.0)))
-    if nice:
-        os.nice(nice)
+    why = renice(nice)
+    if why:
+        print(f"[WARN] {why}", file=sys.stderr, flush=True)
     return run_nodes(makers, [argv[0]] + ros, drain)
 
 

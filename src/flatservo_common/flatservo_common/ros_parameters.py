@@ -3,7 +3,6 @@ parameter, what it must be and what was given (run_nodes prints it and the proce
 from __future__ import annotations
 
 import math
-import os
 
 from . import ros_process
 
@@ -89,13 +88,17 @@ def declare_double_array(node, name: str, description: str = "") -> list:
 
 
 def declare_nice(node, default: int) -> int:
-    """A `nice` parameter (0..19) added to the process's CPU niceness. The image pipeline and the
-    recorder run nicer than the control loop (plant, ibvs, controller: 0) so that on a machine
-    with few cores the 200 Hz loop is scheduled first; they have queues (reliable, keep-all)."""
-    nice = declare(node, "nice", default, "added CPU niceness of this process (0: none; ignored in a container)",
-                   lambda v: 0 <= v <= 19, "0..19")
+    """A `nice` parameter (-20..19) added to the process's CPU niceness. The image pipeline and the
+    recorder run nicer than the control loop (plant, ibvs, controller: 0; --realtime:
+    ros_process.CONTROL_NICE) so that on a machine with few cores the 200 Hz loop is scheduled first;
+    they have queues (reliable, keep-all). A negative one without the permission to raise priority: a
+    warning, and the process runs on at its niceness (ros_process.renice)."""
+    nice = declare(node, "nice", default, "added CPU niceness of this process (0: none; negative: higher priority, "
+                   "needs root or CAP_SYS_NICE; ignored in a container)", lambda v: -20 <= v <= 19, "-20..19")
     if nice and not ros_process.COMPOSED:
-        os.nice(nice)
+        why = ros_process.renice(nice)
+        if why:
+            node.get_logger().warn(why)
     return nice
 
 

@@ -16,7 +16,7 @@ from flatservo_common.kinematics import odometry_to_state
 from flatservo_common.command_auth import CommandKeyError, CommandSigner, load_key
 from flatservo_common.msg_cdr import AccelStampedCodec, JointTrajectoryCodec, Vector6Codec, decode_odometry
 from flatservo_common.ros_endpoints import publisher, subscription
-from flatservo_common.ros_parameters import declare, ParameterError, positive
+from flatservo_common.ros_parameters import declare, declare_nice, ParameterError, positive
 from flatservo_common.ros_run import run_node
 from flatservo_common.ros_conv import stamp_to_ns
 from flatservo_common.timegrid import UNMATCHED_RETENTION_NS
@@ -35,6 +35,7 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__("controller")
         mode = declare(self, "mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
+        declare_nice(self, 0)  # (--realtime: ros_process.CONTROL_NICE, above the rest of the machine)
         self.rate = declare(self, "control_rate", 200, "control rate [Hz]", lambda v: v >= 200, ">= 200")
         cfg = mode_config(mode)
         fg, ag = cfg.flatness_gains, cfg.altitude_gains

@@ -66,7 +66,7 @@ from flatservo_common.msg_cdr import JointTrajectoryCodec, decode_odometry, deco
 from flatservo_common.world.profiles import sinsum_from_params
 from flatservo_common.ros_exits import EXIT_STALL
 from flatservo_common.ros_endpoints import publisher, subscription
-from flatservo_common.ros_parameters import declare, declare_double_array, nonneg, ParameterError, positive
+from flatservo_common.ros_parameters import declare, declare_nice, declare_double_array, nonneg, ParameterError, positive
 from flatservo_common.ros_run import run_node
 from flatservo_common.ros_conv import pose_from_odometry_tuples, stamp_to_ns
 from flatservo_common.timegrid import LATENCY_STEPS, UNMATCHED_RETENTION_NS, FrameSchedule, Latency, step_stamp_ns
@@ -91,6 +91,7 @@ class IBVSNode(Node):
         super().__init__("ibvs")
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         mode = d("mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
+        declare_nice(self, 0)  # (--realtime: ros_process.CONTROL_NICE, above the rest of the machine)
         self.control_rate = d("control_rate", 200, "odometry/control rate [Hz]", lambda v: v >= 200, ">= 200")
         cam_rate = d("camera_rate", 30.0, "camera frame rate [Hz of pose time]", positive, "> 0")
         latency = d("latency_steps", LATENCY_STEPS, "fixed image-pipeline latency [control steps]", lambda v: v >= 0, ">= 0")

@@ -11,6 +11,12 @@ own state, as PX4's offboard-loss failsafe or ArduPilot's GUIDED timeout would:
 
 It is latched (as an autopilot's failsafe): commands that arrive again later are not applied.
 
+**Before it engages** (a command late by more than HOLD_STEPS control steps, up to `after_s`): eq. 1's inputs u2..u4
+are angular *accelerations*, so holding the last command would keep the airframe spinning up -- measured, a controller
+killed in a manoeuvre left 0.25 s of its last theta_dd: 116 deg of tilt before the failsafe could act. The plant
+holds the last thrust u1 and the attitude it has (`attitude_hold`: u2..u4 damp the angular rates), as an autopilot's
+attitude loop keeps its last setpoint when its offboard rate commands go stale.
+
 The law, on the state of eq. 1 (x, y, z, theta, phi, psi, ...): desired accelerations from PD loops,
 a = kp (p_h - p) - kd v (|a_xy| <= a_max; while braking a = -KV v), a_z = kpz (z_r - z) + kdz (z_r_dot - z_dot); thrust
 u1 = (g + a_z) / (cos theta cos phi) (eq. 1's z row); the small-angle inverse of eq. 1's x and y rows,
@@ -45,6 +51,17 @@ class FailsafePolicy:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"failsafe {name} must be > 0, got {v!r}")
+
+
+HOLD_STEPS = 2
+"""Control steps (10 ms at 200 Hz) for which a late command is held as it is (a deadline miss: the controller's
+next sample is on its way); after that, attitude_hold until the command comes or the failsafe engages."""
+
+
+def attitude_hold(u, s) -> tuple[float, float, float, float]:
+    """u = (u1, u2, u3, u4) held stale on state s (eq. 1's order): the last thrust u1; theta_dd, phi_dd, psi_dd
+    = -KDA theta_dot, -KDA phi_dot, -KDY psi_dot (Failsafe's gains: the rates decay in ~1/16 s, the attitude stays)."""
+    return (u[0], -Failsafe.KDA * s[9], -Failsafe.KDA * s[10], -Failsafe.KDY * s[11])
 
 
 class Failsafe:

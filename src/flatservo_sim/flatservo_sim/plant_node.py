@@ -38,7 +38,7 @@ from flatservo_common.command_auth import ACCEPTED, FORGED, CommandKeyError, loa
 from flatservo_common.msg_cdr import OdometryCodec, PoseArrayCodec, decode_accel_stamped_frame, encode_clock
 from flatservo_common.ros_exits import EXIT_STALL
 from flatservo_common.ros_endpoints import publisher, subscription
-from flatservo_common.ros_parameters import declare, nonneg, ParameterError, positive
+from flatservo_common.ros_parameters import declare, declare_nice, nonneg, ParameterError, positive
 from flatservo_common.ros_qos import qos
 from flatservo_common.ros_readiness import GraphReadiness
 from flatservo_common.ros_run import run_node
@@ -52,7 +52,7 @@ from rclpy.node import Node
 
 from .car import Car
 from .command_guard import CommandGuard
-from .failsafe import LANDED, Failsafe, FailsafePolicy
+from .failsafe import HOLD_STEPS, LANDED, Failsafe, FailsafePolicy, attitude_hold
 from .quadrotor import Quadrotor
 
 CLOCK_EVERY_STEPS = 4
@@ -153,6 +153,7 @@ class PlantNode(Node):
         super().__init__("plant")
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         name = d("scenario", "paper-4.2", "scenario name or YAML path")
+        declare_nice(self, 0)  # (--realtime: ros_process.CONTROL_NICE, above the rest of the machine)
         self.seed = d("seed", 0, "gust seed", lambda v: v >= 0, ">= 0")
         wind = d("wind", -1.0, "mean wind [m/s] (-1: the scenario's)", lambda v: v == -1.0 or nonneg(v), ">= 0 or -1")
         dur = d("duration", -1.0, "simulated seconds (-1: the scenario's)", lambda v: v == -1.0 or positive(v), "> 0 or -1")
@@ -453,8 +454,15 @@ class PlantNode(Node):
             elif any(v.latest_t != self.t_ns(self.k) for v in self.vehicles if v.failsafe is None):
                 self.misses += 1  # the command for the step published on time is not in: hold the newest
             first = False
-            self.advance([v.latest_u if v.failsafe is None else v.failsafe.command(self.k / self.control_rate, v.quad.state)
+            self.advance([self.held_command(v) if v.failsafe is None else v.failsafe.command(self.k / self.control_rate, v.quad.state)
                           for v in self.vehicles])
+
+    def held_command(self, v):
+        """realtime: the newest command; late by more than HOLD_STEPS steps, its thrust with the attitude held
+        (failsafe.attitude_hold: its angular accelerations would spin the airframe up)."""
+        if v.latest_t >= 0 and self.t_ns(self.k) - v.latest_t > HOLD_STEPS * 1_000_000_000 // self.control_rate:
+            return attitude_hold(v.latest_u, v.quad.state)
+        return v.latest_u
 
     def check_command_loss(self, now: float):
         """realtime: a vehicle whose live authenticated commands stopped for failsafe_after_s of wall time (after
