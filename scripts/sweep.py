@@ -40,6 +40,10 @@ def build_parser():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", type=Path, default=None, metavar="YAML", help="a sweep file (flags given as well override it)")
     p.add_argument("--scenario", action="append", default=None, help="scenario name or file (repeatable; default paper-4.2)")
+    p.add_argument("--worlds", type=int, default=None, metavar="N",
+                   help="N generated worlds (generated:DIFFICULTY:SEED, seeds from --worlds-seed), instead of the scenarios")
+    p.add_argument("--worlds-seed", type=int, default=0, metavar="S", help="the first generated world's seed (default 0)")
+    p.add_argument("--difficulty", default="default", help="generated worlds' difficulty: easy, default or hard")
     p.add_argument("--controller", action="append", default=None, help="paper, improved or classic (repeatable; default improved)")
     p.add_argument("--runs", type=int, default=None, help="runs per grid cell (Monte Carlo; default 1)")
     p.add_argument("--seed", type=int, default=None, help="master seed (default 0)")
@@ -75,6 +79,11 @@ def spec_from_args(args) -> SweepSpec:
     spec = SweepSpec.from_dict(d)
     if args.scenario:
         spec.scenarios = args.scenario
+    if args.worlds is not None:  # generated worlds instead of (or with --scenario, besides) named ones
+        from flatservo_experiments.sweep import world_names
+
+        worlds = world_names(args.worlds, args.worlds_seed, args.difficulty)
+        spec.scenarios = (args.scenario or []) + worlds
     if args.controller:
         spec.controllers = args.controller
     if args.runs is not None:
@@ -93,13 +102,19 @@ def spec_from_args(args) -> SweepSpec:
             raise SweepError(f"--gain {g!r}: expected NAME=SPEC")
         spec.axes["gain." + name.strip()] = parse_axis("gain." + name.strip(), text)
     spec.__post_init__()
-    from flatservo_common.world.scenario import ScenarioError, load_scenario
+    from flatservo_common.world.scenario import GENERATED_PREFIX, ScenarioError, load_scenario, parse_generated_name
     from flatservo_control.modes import MODES
 
     for c in spec.controllers:
         if c not in MODES:
             raise SweepError(f"unknown controller {c!r}; choose from {', '.join(MODES)}")
     for s in spec.scenarios:
+        if s.startswith(GENERATED_PREFIX):  # checked by name: generating 1,000 worlds here would take minutes
+            try:
+                parse_generated_name(s)
+            except ScenarioError as exc:
+                raise SweepError(str(exc)) from None
+            continue
         try:
             sc = load_scenario(s)
         except ScenarioError as exc:

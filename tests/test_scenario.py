@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 
+from flatservo_common.world.plausibility import bodies_overlap
 from flatservo_common.world.scenario import ScenarioError, list_scenarios, load_scenario
 
 GOOD = """
@@ -240,20 +241,3 @@ def test_the_look_alike_scenarios_are_there_and_plausible():
             for i in range(len(poses)):
                 for j in range(i + 1, len(poses)):
                     assert not bodies_overlap(poses[i], poses[j]), (name, t, i, j)
-
-
-def bodies_overlap(a, b, half=(2.1, 0.9)) -> bool:
-    import numpy as np
-
-    def corners(p):
-        x, y, th = p
-        c, s = math.cos(th), math.sin(th)
-        return np.array([(x + c * dx - s * dy, y + s * dx + c * dy) for dx in (-half[0], half[0]) for dy in (-half[1], half[1])])
-
-    ca, cb = corners(a), corners(b)
-    for th in (a[2], a[2] + math.pi / 2, b[2], b[2] + math.pi / 2):
-        axis = np.array([math.cos(th), math.sin(th)])
-        pa, pb = ca @ axis, cb @ axis
-        if pa.max() < pb.min() or pb.max() < pa.min():
-            return False
-    return True

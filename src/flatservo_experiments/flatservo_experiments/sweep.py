@@ -112,15 +112,36 @@ class SweepSpec:
     @staticmethod
     def from_dict(d: dict) -> "SweepSpec":
         """A sweep file's content: {scenarios: [..], controllers: [..], runs, seed, duration, render,
-        axes: {NAME: values | 'A:B' | 'A:B:N' | {uniform: [A, B]}}}."""
-        allowed = {"scenarios", "controllers", "runs", "seed", "duration", "render", "axes"}
+        axes: {NAME: values | 'A:B' | 'A:B:N' | {uniform: [A, B]}}, worlds: {count, seed, difficulty}} (worlds:
+        generated ones, besides the scenarios)."""
+        allowed = {"scenarios", "controllers", "runs", "seed", "duration", "render", "axes", "worlds"}
         bad = set(d) - allowed
         if bad:
             raise SweepError(f"unknown key(s) in the sweep file: {', '.join(sorted(bad))}; allowed: {', '.join(sorted(allowed))}")
         axes = {k: parse_axis(k, v) for k, v in (d.get("axes") or {}).items()}
-        sc, ctl = d.get("scenarios", ["paper-4.2"]), d.get("controllers", ["improved"])
+        sc, ctl = d.get("scenarios", ["paper-4.2"] if not d.get("worlds") else []), d.get("controllers", ["improved"])
+        if d.get("worlds"):  # {count, seed, difficulty}: generated worlds
+            w = d["worlds"]
+            if not isinstance(w, dict) or set(w) - {"count", "seed", "difficulty"} or "count" not in w:
+                raise SweepError(f"worlds: expected {{count, seed, difficulty}}, got {w!r}")
+            sc = ([sc] if isinstance(sc, str) else list(sc)) + world_names(int(w["count"]), int(w.get("seed", 0)),
+                                                                         str(w.get("difficulty", "default")))
         return SweepSpec([sc] if isinstance(sc, str) else list(sc), [ctl] if isinstance(ctl, str) else list(ctl), axes,
                          int(d.get("runs", 1)), int(d.get("seed", 0)), d.get("duration"), bool(d.get("render", False)))
+
+
+def world_names(count: int, first_seed: int = 0, difficulty: str = "default") -> list[str]:
+    """The scenario names of `count` generated worlds, seeds first_seed.. (flatservo_common.world.generate)."""
+    from flatservo_common.world.generate import knobs
+    from flatservo_common.world.scenario import generated_name
+
+    if count < 1 or first_seed < 0:
+        raise SweepError(f"worlds: count must be >= 1 and the first seed >= 0, got {count}, {first_seed}")
+    try:
+        knobs(difficulty)
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
+    return [generated_name(difficulty, first_seed + i) for i in range(count)]
 
 
 def derive_seed(master: int, *parts) -> int:
@@ -206,7 +227,7 @@ def configure(scenario, controller: str, params: dict, seed: int, duration=None,
         cfg.latency_steps = int(p["latency_steps"])
         if cfg.latency_steps < 0:
             raise SweepError(f"latency_steps must be >= 0, got {cfg.latency_steps}")
-    noise = float(p.get("pixel_noise", 0.0))
+    noise = float(p.get("pixel_noise", 0.0 if render else scenario.point_noise_px))  # a world's camera.point_noise_px
     if render:
         from flatservo_vision.pipeline import RenderedMeasurement
         from flatservo_vision.scene import RenderParams

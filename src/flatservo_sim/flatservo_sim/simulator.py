@@ -155,9 +155,10 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     # detector node's flatservo_vision.identity.TargetLock); a marker target is told by its tag id
     lock = None
     if traffic and cfg.measure_fn is None and scenario.target.kind == "hood":
-        from flatservo_vision.identity import make_selector
+        from flatservo_vision.identity import LockParams, make_selector
 
-        lock = make_selector(cfg.identity)
+        # the lock's measurement model is the measurement's noise: a gate drawn for 0.5 px refuses 2 px noisy points
+        lock = make_selector(cfg.identity, LockParams(meas_sigma_px=max(LockParams.meas_sigma_px, cfg.point_noise_px)))
     area_m2 = scenario.target.area_m2(geom)
     measurements = deque()  # (stamp t_f [ns], t_f, u, v, pose at t_f, area)
     wall0 = time.perf_counter()

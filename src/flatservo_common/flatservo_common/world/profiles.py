@@ -7,6 +7,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 
 @dataclass(frozen=True)
@@ -92,9 +93,14 @@ class WheelProfile:
     windows: tuple = ()
     table: tuple = ()
 
+    @cached_property
+    def _times(self) -> list:
+        """The table's sample times (once: a lookup is a bisection, not a pass over the table)."""
+        return [row[0] for row in self.table]
+
     def __call__(self, t: float) -> tuple[float, float]:
         if self.table:
-            ts = [row[0] for row in self.table]
+            ts = self._times
             if t <= ts[0]:
                 return self.table[0][1], self.table[0][2]
             if t >= ts[-1]:

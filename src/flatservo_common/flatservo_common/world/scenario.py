@@ -14,7 +14,7 @@ scenarios/paper-4.2.yaml for a commented example):
                                    # into wheel speeds by eq. 36 with the default CarGeometry (exact)
     wind: {speed, direction_deg, gusts, sigma_h, sigma_w, tau}           # optional
     occluders: [{kind: bridge|gantry|trees, x, y, length, width, height, yaw_deg}]   # optional
-    camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed},
+    camera: {latency_s, faults: {drop_rate, drop_bursts: [[t0, t1], ...], seed}, point_noise_px,
              width, height, fx, fy, cx, cy [px], rate [Hz]}                   # optional
     evaluation: {settle_s, targets: {METRIC: "<= X" | ">= X"}}            # optional; targets: the verdict
     target: {kind: hood | marker, id: 0..586, size_m: 0.1..0.8}         # optional: what marks P (car_model.TargetSpec;
@@ -28,7 +28,11 @@ scenarios/paper-4.2.yaml for a commented example):
 
 SUM is a number or {offset, slope, terms: [{amp, w | w_pi, phase}]} (profiles.SinusoidSum).
 camera.latency_s is the image pipeline latency (rounded to control steps; simulate.py and
-run_graph.py --latency-steps override it).
+run_graph.py --latency-steps override it). camera.point_noise_px: Gaussian noise [px, 1 sigma per axis] on
+the measured image point of the projection model (the in-process simulator without --render; a sweep's
+pixel_noise axis overrides it).
+
+`load_scenario("generated:DIFFICULTY:SEED")` is the generated world of that seed (generate.py).
 """
 from __future__ import annotations
 
@@ -94,6 +98,7 @@ class Scenario:
     vehicle: str = ""                                           # this scenario's vehicle name in a multi-vehicle file
     target: TargetSpec = field(default_factory=TargetSpec)      # what marks P: the orange hood or an AprilTag
     traffic: tuple = ()                                         # TrafficCar: look-alike cars (identity lock)
+    point_noise_px: float = 0.0                                 # camera.point_noise_px: noise on the projected point
 
     def traffic_marker_ids(self) -> tuple:
         """With a marker target: the tag id each look-alike carries (TargetSpec.look_alike_id)."""
@@ -286,7 +291,7 @@ class _Reader:
         return tuple(out)
 
     def camera(self, data, key):
-        self.mapping(data, key, {"latency_s", "faults"} | set(CAMERA_KEYS))
+        self.mapping(data, key, {"latency_s", "faults", "point_noise_px"} | set(CAMERA_KEYS))
         latency = self.number(data, key, "latency_s", nonneg=True) if "latency_s" in data else None
         model = {}
         for k in CAMERA_KEYS:
@@ -318,7 +323,8 @@ class _Reader:
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
                 self.fail(f"{fk}.seed", f"expected an integer >= 0, got {seed!r}")
             faults = CameraFaults(rate, tuple(bl), seed)
-        return latency, faults, model
+        noise = self.number(data, key, "point_noise_px", 0.0, nonneg=True)
+        return latency, faults, model, noise
 
     def traffic(self, data, key) -> tuple:
         import re
@@ -396,7 +402,8 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
         r.fail("wheels", "give exactly one of 'wheels' (wheel speeds) or 'motion' (speed and yaw rate)")
     wheels = r.wheels(data["wheels"], "wheels") if "wheels" in data else r.motion(data["motion"], "motion")
     occluders = r.occluders(data["occluders"], "occluders") if data.get("occluders") is not None else ()
-    latency, faults, cam_model = r.camera(data["camera"], "camera") if data.get("camera") is not None else (None, CameraFaults(), {})
+    latency, faults, cam_model, noise = (r.camera(data["camera"], "camera") if data.get("camera") is not None
+                                         else (None, CameraFaults(), {}, 0.0))
     wind = WindParams()
     if "wind" in data and data["wind"] is not None:
         w = r.mapping(data["wind"], "wind", {"speed", "direction_deg", "gusts", "sigma_h", "sigma_w", "tau"})
@@ -426,7 +433,7 @@ def parse_scenario(data, source: str = "<scenario>") -> Scenario:
     traffic = r.traffic(data["traffic"], "traffic") if data.get("traffic") is not None else ()
     return Scenario(name, model, duration, alt, quad0, car0, wheels, wind, settle, str(desc), source,
                     occluders, faults, latency, tuple(targets), tuple(sorted(cam_model.items())), target=target,
-                    traffic=traffic)
+                    traffic=traffic, point_noise_px=noise)
 
 
 def _parse_vehicles(data: dict, source: str) -> Scenario:
@@ -463,12 +470,46 @@ def _parse_vehicles(data: dict, source: str) -> Scenario:
     return replace(first, vehicles=tuple(out))
 
 
+GENERATED_PREFIX = "generated:"
+
+
+def generated_name(difficulty: str, seed: int) -> str:
+    """The scenario name of a generated world: generated:DIFFICULTY:SEED."""
+    return f"{GENERATED_PREFIX}{difficulty}:{int(seed)}"
+
+
+def parse_generated_name(name: str) -> tuple[str, int]:
+    """"generated:DIFFICULTY:SEED" -> (difficulty, seed); ScenarioError if malformed (checked without generating)."""
+    from .generate import DIFFICULTIES
+
+    parts = str(name).split(":")
+    if len(parts) != 3 or parts[0] + ":" != GENERATED_PREFIX or not parts[2].isdigit():
+        raise ScenarioError(f"{name!r}: a generated world is named generated:DIFFICULTY:SEED (e.g. generated:default:7)")
+    if parts[1] not in DIFFICULTIES:
+        raise ScenarioError(f"{name!r}: difficulty must be one of {', '.join(DIFFICULTIES)}, got {parts[1]!r}")
+    return parts[1], int(parts[2])
+
+
+def load_generated(name: str) -> Scenario:
+    """"generated:DIFFICULTY:SEED" -> that generated world (ScenarioError on a malformed name or a bad difficulty)."""
+    from .generate import WorldError, generate_world
+
+    difficulty, seed = parse_generated_name(name)
+    try:
+        return parse_scenario(generate_world(seed, difficulty), name)
+    except WorldError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
 def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    """A scenario by name (scenarios/<name>.yaml) or by path to a YAML file."""
+    """A scenario by name (scenarios/<name>.yaml), by path to a YAML file, or a generated world
+    ("generated:DIFFICULTY:SEED", generate.py)."""
+    if str(name_or_path).startswith(GENERATED_PREFIX):
+        return load_generated(str(name_or_path))
     p = Path(name_or_path)
     if not (p.suffix in (".yaml", ".yml") or p.exists()):
         p = SCENARIO_DIR / f"{name_or_path}.yaml"
