@@ -967,3 +967,77 @@ def readme_hosts(R):
                      f"{fmt(x['fov_fraction'])}" + (f", ground bag complete {fmt(x['bag_complete'])}" if bps else "")
                      + (f", {img[0]} of {img[1]} images" if img else "") + (f", {bps / 1e6:.2f} MB/s over the link" if bps else ""))
     return "- " + "\n- ".join(parts) + "\n" + provenance(r)
+
+
+# ---- generated worlds (issue 33) ----------------------------------------------------------------
+CONVENTIONS = "docs/conventions.md"
+PLACEMENT.setdefault(CONVENTIONS, [])
+
+
+@block("conventions-worlds", CONVENTIONS)
+def conventions_worlds(R):
+    """The generator's knobs per difficulty, from the code (flatservo_common.world.generate.DIFFICULTIES)."""
+    from flatservo_common.world.generate import OCCLUDER_SIZES, knobs_table
+
+    rows = knobs_table()
+    names = [k for k in rows[0] if k not in ("difficulty", "manoeuvres")]
+    unit = {"duration": "s", "v_max": "m/s", "v_min": "m/s", "accel": "m/s²", "brake_hard": "m/s²", "jerk": "m/s³",
+            "lat_max": "m/s²", "yaw_acc": "rad/s²", "angle_max_deg": "deg", "wind_max": "m/s", "noise_px_max": "px",
+            "altitude": "m", "altitude_amp_max": "m"}
+    body = [(f"`{n}`" + (f" [{unit[n]}]" if n in unit else ""),) + tuple(
+        "–".join(fmt(x) for x in r[n]) if isinstance(r[n], (list, tuple)) else fmt(r[n]) for r in rows) for n in names]
+    body.append(("manoeuvres (weight)",) + tuple(", ".join(f"{m} ({w})" for m, w in r["manoeuvres"]) for r in rows))
+    occ = "; ".join(f"{k}: length {fmt(a[0])}–{fmt(a[1])} m, width {fmt(b[0])}–{fmt(b[1])} m, height {fmt(c[0])}–{fmt(c[1])} m"
+                    for k, (a, b, c) in OCCLUDER_SIZES.items())
+    return (table(("knob",) + tuple(r["difficulty"] for r in rows), body)
+            + f"\nOccluders (every difficulty, heights also ≤ the lowest altitude setpoint − 1.5 m): {occ}.\n"
+            "\n*Rendered from `flatservo_common/world/generate.py` (`DIFFICULTIES`, `OCCLUDER_SIZES`) by "
+            "`python3 scripts/make_results.py --render`.*\n")
+
+
+def _world_failure(r) -> str:
+    why = []
+    if r.get("status") != "ok":
+        return "run failed"
+    if r.get("fov_fraction") != 1:
+        why.append(f"P lost (fov {fmt(r.get('fov_fraction'))}, {fmt(r.get('time_lost_s'))} s not tracking)")
+    if r.get("wrong_target_frames"):
+        why.append(f"wrong target ({r['wrong_target_frames']} frames)")
+    why += [f"envelope: {v}" for v in _violations(r)]
+    return "; ".join(why) or "-"
+
+
+def _worlds_set(rec, label: str) -> tuple:
+    from flatservo_experiments.sweep_report import rate_text, summarise
+
+    rows = rec["figures"]["rows"]
+    seeds = sorted(int(r["scenario"].rsplit(":", 1)[1]) for r in rows)
+    s = summarise(rows)
+    bad = [r for r in rows if not r.get("success")]
+    lost = sum(1 for r in bad if r.get("fov_fraction") != 1)
+    wrong = sum(1 for r in bad if r.get("wrong_target_frames"))
+    env = sum(1 for r in bad if _violations(r))
+    ok_px = [r["pixel_rms_px"] for r in rows if r.get("success") and r.get("pixel_rms_px") is not None]
+    p90 = statistics.quantiles(ok_px, n=10)[-1] if len(ok_px) >= 2 else math.nan
+    return (label, f"{seeds[0]}–{seeds[-1]}", len(rows), rate_text(s), lost, wrong, env, fmt(p90))
+
+
+def _worst_worlds(rec, n: int = 10) -> list:
+    rows = [r for r in rec["figures"]["rows"] if not r.get("success")]
+    rows.sort(key=lambda r: (r.get("fov_fraction") if r.get("fov_fraction") is not None else -1, -(r.get("pixel_rms_px") or 0)))
+    return [(r["scenario"], fmt(r.get("fov_fraction")), fmt(r.get("pixel_rms_px")), _world_failure(r), f"`{r['command']}`")
+            for r in rows[:n]]
+
+
+@block("sweep-worlds", RESULTS)
+def sweep_worlds(R):
+    """Generated worlds, projection model, improved: the tuning set and the report set (never looked at while tuning)."""
+    tune, rep = R["sweep-worlds-tune"], R["sweep-worlds-report"]
+    head = ("set", "seeds", "runs", "success [Wilson 95 %]", "P lost", "wrong target", "outside the envelope",
+            "px RMS p90 (successful runs)")
+    text = (f"Tuning set: {_cmd_line(tune)}. Report set: {_cmd_line(rep)}.\n\n"
+            + table(head, [_worlds_set(tune, "tuning"), _worlds_set(rep, "report")])
+            + "\nEach world brings its own point noise (0–3 px), latency, drops and wind (`docs/conventions.md`, "
+              "\"Generated worlds\").\n\n**The ten worst worlds of the report set**, with the command that reproduces each:\n\n"
+            + table(("world", "fov", "px RMS", "what failed", "reproduce"), _worst_worlds(rep)))
+    return text + provenance(tune, rep)

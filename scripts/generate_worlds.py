@@ -5,6 +5,7 @@ a scenario is taken (simulate.py, run_graph.py, sweep.py) is the same world with
 
     python3 scripts/generate_worlds.py --count 20 --seed 1000 --out worlds/          # worlds/world-default-01000.yaml ...
     python3 scripts/generate_worlds.py --count 5 --difficulty hard --out worlds/ --check   # and read each back
+    python3 scripts/generate_worlds.py --count 6 --seed 1000 --out worlds/ --map docs/figures/worlds.png   # and draw them
 """
 import argparse
 import sys
@@ -46,6 +47,7 @@ def main(argv=None) -> int:
     p.add_argument("--difficulty", choices=list(DIFFICULTIES), default="default")
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
     p.add_argument("--check", action="store_true", help="read every file back and check it again (plausibility.py)")
+    p.add_argument("--map", type=Path, default=None, metavar="PNG", help="also draw the worlds from above (at most 9)")
     args = p.parse_args(argv)
     if args.count < 1 or args.seed < 0:
         print("generate_worlds.py: error: --count must be >= 1 and --seed >= 0", file=sys.stderr)
@@ -73,6 +75,11 @@ def main(argv=None) -> int:
                 return 1
         print(f"{path}: {world['description']}")
     print(f"{args.count} world(s) in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    if args.map:
+        from flatservo_experiments.plots import world_map
+
+        seeds = range(args.seed, args.seed + min(args.count, 9))
+        print(f"map: {world_map([load_scenario(str(args.out / file_name(args.difficulty, s))) for s in seeds], args.map)}")
     return 0
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
-DOCUMENTS = ("README.md", "docs/results.md", "docs/benchmarks.md")
+DOCUMENTS = ("README.md", "docs/results.md", "docs/benchmarks.md", "docs/conventions.md")
 BLOCK = re.compile(r"^<!-- generated:([\w.-]+) -->\n(.*?)^<!-- /generated:\1 -->$", re.S | re.M)
 MARKER = re.compile(r"^<!-- (/?)generated:([\w.-]+) -->$", re.M)
 

@@ -111,3 +111,44 @@ def write_figures(frames: dict, ticks: dict, meta: dict, out_dir) -> list[Path]:
         fig.suptitle(f"Target loss ({tag})"); fig.tight_layout()
         files.append(out / "target_loss.png"); fig.savefig(files[-1], dpi=90); plt.close(fig)
     return files
+
+
+def world_map(scenarios, path) -> Path:
+    """Generated (or any) worlds seen from above, one panel each: the target's path (thick, its start a dot),
+    every look-alike's (thin), the occluders (filled rectangles, their kind's colour). -> the PNG's path."""
+    import numpy as np
+
+    from flatservo_common.world.occlusion import OCCLUDER_KINDS
+    from flatservo_common.world.plausibility import scenario_tracks
+
+    plt = _plt()
+    n = len(scenarios)
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 5.0 * rows), squeeze=False)
+    for ax, sc in zip(axes.flat, scenarios):
+        tracks = scenario_tracks(sc, dt=0.1)
+        for o in sc.occluders:
+            c = o.corners()
+            ax.fill(c[:, 0], c[:, 1], color=np.array(OCCLUDER_KINDS[o.kind]) / 255, alpha=0.7, label=o.kind)
+        ax.plot(tracks[0]["x"], tracks[0]["y"], color="tab:orange", lw=2.5, label="target")
+        ax.plot(tracks[0]["x"][:1], tracks[0]["y"][:1], "o", color="tab:orange")
+        for tc, tr in zip(sc.traffic, tracks[1:]):
+            ax.plot(tr["x"], tr["y"], lw=1.0, label=tc.name)
+        ax.set_aspect("equal", "datalim")
+        ax.set_title(f"{sc.name} (wind {np.hypot(*sc.wind.mean[:2]):.1f} m/s)", fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        handles, labels = ax.get_legend_handles_labels()
+        seen = {}
+        for h, lab in zip(handles, labels):
+            seen.setdefault(lab, h)
+        ax.legend(seen.values(), seen.keys(), fontsize=7, loc="best")
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path

@@ -347,9 +347,11 @@ def _traffic_car(rng, k: Knobs, road: "_Road", target_track: dict, hidden_times:
     kind = str(rng.choice(("follower", "leader", "parallel", "crossing")))
     v_typ = float(max(np.percentile(target_track["v"], 90), 2.0))
     v_top = 0.9 * CarLimits().v_max
+    moving = target_track["t"][np.argmax(target_track["v"] > 0.01)]
+    go = (t >= moving).astype(float)  # look-alikes wait while the target does (it is acquired first)
     if kind == "follower":  # behind the target in its lane (IDM); half of them pull out and overtake
-        s0 = -float(rng.uniform(8.0, 20.0))
-        v_des = np.full_like(t, min(v_typ * float(rng.uniform(1.0, 1.3)), v_top))
+        s0 = -float(rng.uniform(11.0, 25.0))  # out of the acquisition zone (plausibility.ACQUIRE_SEPARATION_M)
+        v_des = go * min(v_typ * float(rng.uniform(1.0, 1.3)), v_top)
         if rng.random() < 0.5:
             tp, T = float(rng.uniform(8.0, k.duration - 15.0)), float(rng.uniform(3.0, 5.0))
             side = float(rng.choice([-1.0, 1.0]))
@@ -361,13 +363,14 @@ def _traffic_car(rng, k: Knobs, road: "_Road", target_track: dict, hidden_times:
         x, y, th = road.pose(_drive(road, t, s0, v_des, 0.0, k, s_T))
         return kind, x, y, th
     if kind == "leader":  # ahead of the target in its lane, a little faster
-        s = _drive(road, t, float(rng.uniform(10.0, 25.0)), np.full_like(t, min(v_typ * float(rng.uniform(1.05, 1.3)), v_top)), 0.0, k)
+        s = _drive(road, t, float(rng.uniform(15.0, 35.0)), go * min(v_typ * float(rng.uniform(1.2, 1.5)), v_top), 0.0, k)
         x, y, th = road.pose(s)
         return kind, x, y, th
     if kind == "parallel":  # the next lane, slower or faster (an overtake)
         kf = float(rng.uniform(0.8, 1.3))
         d = float(rng.choice([-1.0, 1.0])) * LANE_M
-        s = _drive(road, t, float(rng.uniform(-20.0, 20.0)), np.full_like(t, min(v_typ * kf, v_top)), d, k)
+        s0 = float(rng.choice([-1.0, 1.0]) * rng.uniform(9.0, 25.0))  # out of the acquisition zone
+        s = _drive(road, t, s0, go * min(v_typ * kf, v_top), d, k)
         x, y, th = road.pose(s, d)
         return ("overtake" if kf > 1.05 else "parallel"), x, y, th
     # crossing: a straight road across the target's path, timed to pass within 2 m of it (bumper to bumper)
