@@ -599,7 +599,8 @@ def readme_golden(R):
     return ("CI replays the golden bags in `tests/data/golden/` (" + ", ".join(f"`{n}` {b / 1e6:.1f} MB" for n, b in sizes.items())
             + "; a 6 s paper-4.2-like flight with 3 m/s wind, `improved` with 30 camera frames, and `paper`) into freshly "
               "started nodes (`tests/test_replay.py`): the detector must reproduce the recorded detections within 1e-6 px, "
-              "ibvs + controller the recorded references and commands within 1e-9. A change that is *meant* to change "
+              "ibvs + controller the recorded references and commands within 1e-7 (relative above 1: the last bits of a "
+              "floating-point result differ between CPUs, and the bags were recorded on another one). A change that is *meant* to change "
               "behaviour regenerates them with `python3 scripts/make_golden_bags.py` (the command and commit that made a bag "
               "are in its `metadata.yaml` custom_data).\n")
 

@@ -300,7 +300,7 @@ def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
 
 
 @pytest.mark.parametrize("module, param", [("flatservo_sim.plant_node", "pacing:=fast"), ("flatservo_control.ibvs_node", "sync:=soon"),
-                                           ("flatservo_bags.recorder_node", "nice:=-5"), ("flatservo_sim.plant_node",
+                                           ("flatservo_bags.recorder_node", "nice:=-21"), ("flatservo_sim.plant_node",
                                                                                          "step_timeout_s:=-1.0"),
                                            ("flatservo_control.controller_node", "ky:=[1.0,-2.0,3.0,4.0]"),
                                            ("flatservo_control.controller_node", "k12:=-1.0")])
