@@ -43,9 +43,10 @@ def file_name(difficulty: str, seed: int) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--count", type=int, required=True, help="how many worlds")
-    p.add_argument("--seed", type=int, default=0, help="the first world's seed (the next ones: seed + 1, ...)")
-    p.add_argument("--difficulty", choices=list(DIFFICULTIES), default="default")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--seed", type=int, default=0, help="the first world's seed (the next ones: seed + 1, ...; default: %(default)s)")
+    p.add_argument("--difficulty", choices=list(DIFFICULTIES), default="default",
+                   help="the distributions (docs/conventions.md 'Generated worlds'; default: %(default)s)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="where the scenario files go (world-DIFFICULTY-SEED.yaml)")
     p.add_argument("--check", action="store_true", help="read every file back and check it again (plausibility.py)")
     p.add_argument("--map", type=Path, default=None, metavar="PNG", help="also draw the worlds from above (at most 9)")
     args = p.parse_args(argv)

@@ -43,7 +43,7 @@ def build_parser():
     p.add_argument("--worlds", type=int, default=None, metavar="N",
                    help="N generated worlds (generated:DIFFICULTY:SEED, seeds from --worlds-seed), instead of the scenarios")
     p.add_argument("--worlds-seed", type=int, default=0, metavar="S", help="the first generated world's seed (default 0)")
-    p.add_argument("--difficulty", default="default", help="generated worlds' difficulty: easy, default or hard")
+    p.add_argument("--difficulty", default="default", help="generated worlds' difficulty: easy, default or hard (default: %(default)s)")
     p.add_argument("--controller", action="append", default=None, help="paper, improved or classic (repeatable; default improved)")
     p.add_argument("--runs", type=int, default=None, help="runs per grid cell (Monte Carlo; default 1)")
     p.add_argument("--seed", type=int, default=None, help="master seed (default 0)")
