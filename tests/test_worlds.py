@@ -140,3 +140,25 @@ def test_the_look_alike_library_never_overlaps():
 def test_car_limits_defaults_are_plausible_road_values():
     c = CarLimits()
     assert c.lat_max == pytest.approx(0.5 * 9.81) and c.turn_radius_min == 5.0 and c.brake_max <= 0.85 * 9.81
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", (0, 1, 2, 3))
+def test_a_handful_of_generated_worlds_fly_as_their_sweep_record_says(seed):
+    """Flies the tuning set's first worlds in-process, exactly as `sweep.py --worlds` does (the row's own seed),
+    and finds the record's figures again (docs/data/sweep-worlds-tune.json: a flight change that did not rerun the
+    sweep fails here), inside the safety envelope and never on a look-alike, whether the world succeeded or not."""
+    import json
+    from pathlib import Path
+
+    from flatservo_experiments.sweep import run_point
+
+    rec = json.loads((Path(__file__).resolve().parents[1] / "docs" / "data" / "sweep-worlds-tune.json").read_text())
+    want = next(r for r in rec["figures"]["rows"] if r["scenario"] == f"generated:default:{seed}")
+    got = run_point({k: want[k] for k in ("scenario", "controller", "run", "seed")})
+    assert got["status"] == "ok", got.get("error")
+    assert got["success"] == want["success"] and not got["safety_violations"], (got["success"], got["safety_violations"])
+    assert not got.get("wrong_target_frames"), got.get("wrong_target_frames")
+    for key in ("fov_fraction", "pixel_rms_px", "max_tilt_deg", "min_altitude_m"):
+        g, w = (math.nan if x is None else float(x) for x in (got.get(key), want.get(key)))  # a record keeps NaN as null
+        assert (math.isnan(g) and math.isnan(w)) or math.isclose(g, w, rel_tol=1e-6, abs_tol=1e-9), (key, g, w)
