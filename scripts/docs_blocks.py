@@ -1033,12 +1033,15 @@ def _worst_worlds(rec, n: int = 10) -> list:
 @block("sweep-worlds", RESULTS)
 def sweep_worlds(R):
     """Generated worlds, projection model, improved: the tuning set and the report set (never looked at while tuning)."""
-    tune, rep = R["sweep-worlds-tune"], R["sweep-worlds-report"]
-    head = ("set", "seeds", "runs", "success [Wilson 95 %]", "P lost", "wrong target", "outside the envelope",
+    tune, rep, hard = R["sweep-worlds-tune"], R["sweep-worlds-report"], R["sweep-worlds-hard"]
+    head = ("set", "difficulty", "seeds", "runs", "success [Wilson 95 %]", "P lost", "wrong target", "outside the envelope",
             "px RMS p90 (successful runs)")
-    text = (f"Tuning set: {_cmd_line(tune)}. Report set: {_cmd_line(rep)}.\n\n"
-            + table(head, [_worlds_set(tune, "tuning"), _worlds_set(rep, "report")])
-            + "\nEach world brings its own point noise (0–3 px), latency, drops and wind (`docs/conventions.md`, "
-              "\"Generated worlds\").\n\n**The ten worst worlds of the report set**, with the command that reproduces each:\n\n"
+    sets = [(tune, "tuning", "default"), (rep, "report", "default"), (hard, "hard (no target: where the limit is)", "hard")]
+    text = (f"Tuning set: {_cmd_line(tune)}. Report set: {_cmd_line(rep)}. Hard: {_cmd_line(hard)} (not looked at while "
+            "tuning either).\n\n"
+            + table(head, [(lab, diff) + _worlds_set(rec, lab)[1:] for rec, lab, diff in sets])
+            + "\nEach world brings its own point noise (0–3 px at default, 0–4 at hard), latency, drops and wind "
+              "(`docs/conventions.md`, \"Generated worlds\").\n\n**The ten worst worlds of the report set**, with the command "
+              "that reproduces each:\n\n"
             + table(("world", "fov", "px RMS", "what failed", "reproduce"), _worst_worlds(rep)))
-    return text + provenance(tune, rep)
+    return text + provenance(tune, rep, hard)
