@@ -82,6 +82,17 @@ def test_hosts_flags_are_checked(tmp_path):
     assert rc == 2 and "needs --realtime" in err, err
 
 
+def link_recovery_s() -> float:
+    """How long after the link came up again the ground still missed images, in the record of `bench.py hosts`
+    (docs/data/bench-hosts.json: its run with an outage; the end of the images' gap minus the up event's sim time)."""
+    from pathlib import Path
+
+    rec = json.loads((Path(__file__).resolve().parents[1] / "docs" / "data" / "bench-hosts.json").read_text())
+    runs = [r for r in rec["figures"]["runs"].values() if r.get("link_events")]
+    assert runs, "docs/data/bench-hosts.json has no run with an outage"
+    return max(max(b for _, b in r["bag_gaps"]["/camera/image_raw/compressed"]) - r["link_events"][-1]["sim_t"] for r in runs)
+
+
 def realtime(tmp, name, *extra):
     d = tmp / name
     d.mkdir()
@@ -108,8 +119,16 @@ def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
     gaps = out["bag_gaps"].get("/camera/image_raw/compressed", [])
     assert any(a <= 9.0 and b >= 10.5 for a, b in gaps), out["bag_gaps"]  # the images of the outage: gone, and said
     assert set(out["bag_gaps"]) <= {"/camera/image_raw/compressed"}, out["bag_gaps"]
+    # the rest there: images are lost only from the link going down until it has recovered after coming up again
+    # (best effort: nothing is resent); how long that recovery takes is what docs/data/bench-hosts.json measured
+    # (its 10 s outage: the gap ended 1.6 s after the link came up), allowed twice here
+    down, up = (e["sim_t"] for e in out["link_events"])
+    recovery = 2.0 * link_recovery_s()
+    assert all(down - 0.2 <= a and b <= up + recovery for a, b in gaps), (gaps, down, up, recovery)
     got, sent = out["link_images_received"]["/camera/image_raw/compressed"]
-    assert sent - 20 <= got < sent, (got, sent)  # ~15 images of 3 s at 5 Hz lost, the rest there
+    rate = (sent - 1) / 20.0  # the images' rate to the ground (--ground-image-hz), from what the run sent in its 20 s
+    lost_at_most = round((up + recovery - down) * rate) + 1
+    assert sent - lost_at_most <= got < sent, (got, sent, lost_at_most)
     rc, thin, log = realtime(tmp_path, "thin", "--link-rate", "20mbit")
     assert rc == 0 and thin["fov_fraction"] == 1.0 and thin["bag_complete"] and not thin["bag_gaps"], log
     assert thin["pixel_rms_px"] <= base["pixel_rms_px"] + 1.0 and thin["deadline_misses"] <= base["deadline_misses"] + 100, thin
