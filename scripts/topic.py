@@ -26,6 +26,8 @@ def main(argv=None) -> int:
     sub = p.add_subparsers(dest="cmd", required=True)
     ls = sub.add_parser("list")
     ls.add_argument("-t", "--show-types", action="store_true", help="also print each topic's message type")
+    ls.add_argument("--spin-time", type=float, default=2.0, metavar="S",
+                    help="how long to let discovery fill the graph before listing, as ros2 topic list's (default: %(default)s)")
     ec = sub.add_parser("echo")
     ec.add_argument("topic", help="topic name, e.g. /vision/target")
     ec.add_argument("--once", action="store_true", help="print one message and exit")
@@ -59,7 +61,7 @@ def main(argv=None) -> int:
     ex.add_node(node)
     try:
         if a.cmd == "list":
-            end = time.monotonic() + 2.0  # let discovery fill the graph
+            end = time.monotonic() + max(0.0, a.spin_time)  # let discovery fill the graph (no end to wait on: a list)
             while time.monotonic() < end:
                 ex.spin_once(timeout_sec=0.1)
             for name, types in sorted(node.get_topic_names_and_types()):

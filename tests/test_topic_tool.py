@@ -2,6 +2,7 @@
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -33,8 +34,16 @@ def test_topic_list_echo_hz():
     spinner.start()
     tool = [sys.executable, str(ROOT / "scripts" / "topic.py"), "--domain-id", str(ros.lease.domain_id)]
     try:
-        r = subprocess.run(tool + ["list", "-t"], env=ros.env, capture_output=True, text=True, timeout=60)
-        assert r.returncode == 0 and "/quad/odom [nav_msgs/msg/Odometry]" in r.stdout, r.stdout + r.stderr
+        # a list is what discovery has found within its spin time: on a loaded machine that may not be our
+        # publisher yet, so list again until it is there (the condition itself), within a bound
+        end = time.monotonic() + 60.0
+        while True:
+            r = subprocess.run(tool + ["list", "-t", "--spin-time", "1"], env=ros.env, capture_output=True, text=True,
+                               timeout=60)
+            assert r.returncode == 0, r.stderr
+            if "/quad/odom [nav_msgs/msg/Odometry]" in r.stdout or time.monotonic() > end:
+                break
+        assert "/quad/odom [nav_msgs/msg/Odometry]" in r.stdout, f"topic.py list: /quad/odom not listed within 60 s: {r.stdout}"
         r = subprocess.run(tool + ["echo", "/quad/odom", "--once"], env=ros.env, capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr
         assert "header:\n  stamp:\n    sec: 0" in r.stdout and "frame_id: world" in r.stdout and r.stdout.rstrip().endswith("---")
