@@ -35,6 +35,7 @@ from flatservo_vision.identity import STATUS_CODES, Candidate
 
 from .car import Car
 from .quadrotor import Quadrotor
+from .visible_part import MIN_AREA_PX, visible_blobs, visible_fraction
 
 
 @dataclass
@@ -91,19 +92,28 @@ def frame_visibility(camera: PinholeCamera, geom: CarGeometry, occluders, quad_p
     return u, v, depth, seen, vis
 
 
-def projected_candidate(camera: PinholeCamera, geom: CarGeometry, area_m2: float, u: float, v: float, depth: float):
-    """The projection-only model's blob of a car whose P is visible at (u, v) from `depth` [m]: the hood's image
-    under the gimbal's similarity (area area_m2 (f/Z)^2, length and width the hood's times f/Z), as
-    identity.Candidate."""
+def projected_candidate(camera: PinholeCamera, geom: CarGeometry, area_m2: float, u: float, v: float, depth: float,
+                        fraction: float = 1.0):
+    """The projection-only model's blob of a car's hood seen at (u, v) from `depth` [m]: the hood's image
+    under the gimbal's similarity (area area_m2 (f/Z)^2, length and width the hood's times f/Z), times the visible
+    `fraction` of it (visible_part) for the area, as identity.Candidate."""
     k = math.sqrt(camera.fx * camera.fy) / depth
     a, b = geom.hood_end - geom.hood_start, geom.hood_width
-    return Candidate(u, v, area_m2 * k * k, max(a, b) * k, min(a, b) * k)
+    full = area_m2 * k * k
+    return Candidate(u, v, full if fraction >= 1.0 else full * fraction, max(a, b) * k, min(a, b) * k)
+
+
+def detected_blobs(camera: PinholeCamera, geom: CarGeometry, occluders, quad_pose, car_pose, u: float, v: float) -> list:
+    """The projection-only model's detections of one car's hood: its visible parts (visible_part.visible_blobs) of
+    at least the detector's smallest blob (visible_part.MIN_AREA_PX), largest first; (u, v) the exact image of P
+    (NaN off the image), kept as the centroid when nothing clips the hood."""
+    return [b for b in visible_blobs(camera, geom, occluders, quad_pose, car_pose, exact_uv=(u, v)) if b.area >= MIN_AREA_PX]
 
 
 class _Recorder:
     def __init__(self):
         self.frames = {k: [] for k in ("t", "u", "v", "depth", "in_view", "visible", "u_meas", "v_meas", "area", "car_x",
-                                       "car_y", "car_theta", "lock", "traffic_u", "traffic_v")}
+                                       "car_y", "car_theta", "lock", "traffic_u", "traffic_v", "fraction")}
         self.ticks = {k: [] for k in ("t", "state", "ref_x", "ref_y", "ref_z", "ref_psi", "gen", "u_cmd",
                                       "u_applied", "car", "target_state", "target_sigma")}
 
@@ -160,6 +170,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         # the lock's measurement model is the measurement's noise: a gate drawn for 0.5 px refuses 2 px noisy points
         lock = make_selector(cfg.identity, LockParams(meas_sigma_px=max(LockParams.meas_sigma_px, cfg.point_noise_px)))
     area_m2 = scenario.target.area_m2(geom)
+    hood_target = scenario.target.kind == "hood"
     measurements = deque()  # (stamp t_f [ns], t_f, u, v, pose at t_f, area)
     wall0 = time.perf_counter()
 
@@ -179,23 +190,41 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             pose = camera_pose()
             u, v, depth, seen, vis = frame_visibility(cam, geom, scenario.occluders, pose, car.pose)  # ground truth
             others = [frame_visibility(cam, geom, scenario.occluders, pose, cp) for cp in poses]
-            area, code = math.nan, 0
+            area, code, fraction = math.nan, 0, (1.0 if vis else 0.0)
             if cfg.measure_fn is None:
-                um, vm = (u, v) if vis else (math.nan, math.nan)
-                if noise_rng is not None and vis:
+                # what the detector would see: the largest visible part of the hood (visible_part), P's exact image
+                # when nothing clips the hood; a marker target is its point, seen or not
+                blobs = detected_blobs(cam, geom, scenario.occluders, pose, car.pose, u, v) if hood_target else None
+                if blobs is not None:
+                    fraction = visible_fraction(blobs)
+                found = bool(blobs) if blobs is not None else vis
+                um, vm = ((blobs[0].u, blobs[0].v) if blobs else (u, v)) if found else (math.nan, math.nan)
+                if blobs:  # the blob's area, as the detector's (the estimator refuses a partial one: ibvs min_area_ratio)
+                    area = blobs[0].area
+                if noise_rng is not None and found:
                     du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
                     um, vm = um + du, vm + dv
-                if lock is not None:  # the target first, then the look-alikes: each visible one a blob
-                    cands = [projected_candidate(cam, geom, area_m2, um, vm, depth)] if vis else []
-                    for ou, ov, od, _, ovis in others:
-                        if ovis:
+                if lock is not None:  # the target first, then the look-alikes: each visible blob a candidate
+                    cands = [projected_candidate(cam, geom, area_m2, um, vm, depth, blobs[0].fraction)] if found else []
+                    if found:  # the target's other blobs (an occluder cut its hood in two), as hood_candidates sees them
+                        for b in blobs[1:]:
+                            bu, bv = b.u, b.v
                             if noise_rng is not None:
                                 du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
-                                ou, ov = ou + du, ov + dv
-                            cands.append(projected_candidate(cam, geom, area_m2, ou, ov, od))
+                                bu, bv = bu + du, bv + dv
+                            cands.append(projected_candidate(cam, geom, area_m2, bu, bv, depth, b.fraction))
+                    for cp, (ou, ov, od, _, _) in zip(poses, others):
+                        oblobs = detected_blobs(cam, geom, scenario.occluders, pose, cp, ou, ov)
+                        for b in oblobs:
+                            bu, bv = b.u, b.v
+                            if noise_rng is not None:
+                                du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
+                                bu, bv = bu + du, bv + dv
+                            cands.append(projected_candidate(cam, geom, area_m2, bu, bv, od, b.fraction))
                     sel = lock.select(t, cands, gen.desired_px)
                     code = STATUS_CODES[sel.status]
                     um, vm = (cands[sel.index].u, cands[sel.index].v) if sel.index is not None else (math.nan, math.nan)
+                    area = cands[sel.index].area if sel.index is not None else math.nan
             else:
                 um, vm, *rest = cfg.measure_fn(t, pose, car.pose, poses) if traffic else cfg.measure_fn(t, pose, car.pose)
                 area = rest[0] if rest else math.nan
@@ -205,7 +234,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
             fr["traffic_v"].append([o[1] for o in others])
             fr["t"].append(t); fr["u"].append(u); fr["v"].append(v)
             fr["depth"].append(depth); fr["in_view"].append(1.0 if seen else 0.0); fr["visible"].append(1.0 if vis else 0.0)
-            fr["u_meas"].append(um); fr["v_meas"].append(vm)
+            fr["u_meas"].append(um); fr["v_meas"].append(vm); fr["fraction"].append(fraction)
             fr["car_x"].append(car.pose[0]); fr["car_y"].append(car.pose[1]); fr["car_theta"].append(car.pose[2])
             fr["area"].append(area)
             measurements.append((t_ns, t, um, vm, pose, area))

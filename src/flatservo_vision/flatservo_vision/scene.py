@@ -117,6 +117,37 @@ def marker_texture(marker_id: int) -> np.ndarray:
     return out
 
 
+def car_faces(g: CarGeometry) -> list:
+    """The car's faces in drawing order: (colour, (N, 3) corners in the car frame: x forward from the axle, y left,
+    z up); the hood is face 3, the glass and the roof (drawn over it) follow. Shared with the projection model's
+    visible part of the hood (flatservo_sim.visible_part)."""
+    L0, L1 = -g.rear_overhang, g.length - g.rear_overhang
+    hw = g.width / 2
+    hh, rh = g.hood_height, g.roof_height
+    ws = 0.55                      # windshield / rear window run
+    cowl = g.hood_start - 0.05     # windshield base: 5 cm behind the hood (wiper cowl)
+    r0, r1 = L0 + 0.75, cowl - ws  # roof from r0 to r1
+    rw = hw - 0.2
+
+    def box(x0, x1, y, z):
+        return np.array([[x0, -y, z], [x1, -y, z], [x1, y, z], [x0, y, z]], float)
+
+    faces = [
+        (SHADOW_RGB, box(L0 + 0.15, L1 + 0.15, hw + 0.05, 0.0) + [0.25, -0.25, 0.0]),
+        (BODY_SIDE_RGB, box(L0, L1, hw, 0.35)),
+        (BODY_RGB, box(L0 + 0.05, L1 - 0.05, hw - 0.04, hh)),
+        (HOOD_RGB, box(g.hood_start, g.hood_end, g.hood_width / 2, hh)),
+        (GLASS_RGB, np.array([[cowl, -rw - 0.05, hh], [cowl, rw + 0.05, hh],
+                              [r1, rw, rh], [r1, -rw, rh]], float)),                 # windshield
+        (GLASS_RGB, np.array([[r0 - ws, -rw - 0.05, hh], [r0 - ws, rw + 0.05, hh],
+                              [r0, rw, rh], [r0, -rw, rh]], float)),                 # rear window
+        (GLASS_RGB, np.array([[r0, rw + 0.05, hh], [r1, rw + 0.05, hh], [r1, rw, rh], [r0, rw, rh]], float)),
+        (GLASS_RGB, np.array([[r0, -rw - 0.05, hh], [r1, -rw - 0.05, hh], [r1, -rw, rh], [r0, -rw, rh]], float)),
+        (ROOF_RGB, box(r0, r1, rw, rh)),
+    ]
+    return faces
+
+
 class SceneRenderer:
     """render(quad_pose (x, y, z, psi), car_pose (x_v, y_v, theta_v)) -> HxWxC uint8 image."""
 
@@ -153,33 +184,7 @@ class SceneRenderer:
 
     # ---- car model --------------------------------------------------------------------------
     def _car_faces(self):
-        """(colour, (N, 3) corners in the car frame: x forward from the axle, y left, z up)."""
-        g = self.car
-        L0, L1 = -g.rear_overhang, g.length - g.rear_overhang
-        hw = g.width / 2
-        hh, rh = g.hood_height, g.roof_height
-        ws = 0.55                      # windshield / rear window run
-        cowl = g.hood_start - 0.05     # windshield base: 5 cm behind the hood (wiper cowl)
-        r0, r1 = L0 + 0.75, cowl - ws  # roof from r0 to r1
-        rw = hw - 0.2
-
-        def box(x0, x1, y, z):
-            return np.array([[x0, -y, z], [x1, -y, z], [x1, y, z], [x0, y, z]], float)
-
-        faces = [
-            (SHADOW_RGB, box(L0 + 0.15, L1 + 0.15, hw + 0.05, 0.0) + [0.25, -0.25, 0.0]),
-            (BODY_SIDE_RGB, box(L0, L1, hw, 0.35)),
-            (BODY_RGB, box(L0 + 0.05, L1 - 0.05, hw - 0.04, hh)),
-            (HOOD_RGB, box(g.hood_start, g.hood_end, g.hood_width / 2, hh)),
-            (GLASS_RGB, np.array([[cowl, -rw - 0.05, hh], [cowl, rw + 0.05, hh],
-                                  [r1, rw, rh], [r1, -rw, rh]], float)),                 # windshield
-            (GLASS_RGB, np.array([[r0 - ws, -rw - 0.05, hh], [r0 - ws, rw + 0.05, hh],
-                                  [r0, rw, rh], [r0, -rw, rh]], float)),                 # rear window
-            (GLASS_RGB, np.array([[r0, rw + 0.05, hh], [r1, rw + 0.05, hh], [r1, rw, rh], [r0, rw, rh]], float)),
-            (GLASS_RGB, np.array([[r0, -rw - 0.05, hh], [r1, -rw - 0.05, hh], [r1, -rw, rh], [r0, -rw, rh]], float)),
-            (ROOF_RGB, box(r0, r1, rw, rh)),
-        ]
-        return faces
+        return car_faces(self.car)
 
     def _world(self, car_pose, pts):
         x, y, th = car_pose
