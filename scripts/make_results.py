@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 from records import check, machine_speed, make_record, render_all, save  # noqa: E402
 
 SECTIONS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "graph", "library-graph", "default-run",
-            "marker", "guard-rows", "lookalikes", "lookalikes-graph")
+            "marker", "guard-rows", "lookalikes", "lookalikes-graph", "visible-part")
 GRAPH = ("graph", "library-graph", "default-run", "marker", "lookalikes-graph")
 IN_PROCESS = ("main", "ablation", "vision", "library", "hoods", "models", "px-time", "lookalikes")
 LIBRARY = ("stop-and-go", "u-turns", "slalom", "gusty", "occlusion", "frame-drops", "latency", "fast-weave", "lane-change",
@@ -488,11 +488,78 @@ def section_px_time():
     return {"runs": out, "figure": str(PX_TIME_FIGURE.relative_to(ROOT)), "sweep_record_utc": sweep["utc"]}
 
 
+AGREEMENT_WORLDS = range(0, 200)  # the tuning set's worlds (a check of the measurement model, nothing tuned on it)
+AGREEMENT_EVERY = 15  # besides every frame where the model clips the hood: every 15th frame (whole hoods)
+
+
+def _agreement_world(seed: int) -> list:
+    """One generated world flown with the projection model (its own wind, latency, noise, drops), then, at the poses
+    of that flight, the renderer + single-car hood detector against the projection model's visible part and against
+    the earlier model (P's exact image when P itself is visible): one row per compared frame."""
+    from flatservo_common.world.scenario import generated_name, load_scenario
+    from flatservo_experiments.sweep import configure
+    from flatservo_sim.simulator import detected_blobs, frame_visibility, run
+    from flatservo_vision.detector import HoodDetector
+    from flatservo_vision.scene import RenderParams, SceneRenderer
+
+    sc, cfg = configure(load_scenario(generated_name("default", seed)), "improved", {}, seed)
+    log = run(sc, cfg)
+    fr, tk = log.frames, log.ticks
+    states = np.asarray(tk["state"])
+    renderer, det = SceneRenderer(cfg.camera, cfg.car, RenderParams(seed=seed), sc.occluders), HoodDetector()
+    rows = []
+    for i in range(len(fr["t"])):
+        if not (fr["fraction"][i] != 1.0 or i % AGREEMENT_EVERY == 0):
+            continue
+        k = int(np.searchsorted(tk["t"], fr["t"][i]))
+        if k >= len(tk["t"]) or abs(tk["t"][k] - fr["t"][i]) > 1e-9:
+            continue
+        s = states[k]
+        pose, car = (s[0], s[1], s[2], s[5]), (fr["car_x"][i], fr["car_y"][i], fr["car_theta"][i])
+        u, v, _, _, vis = frame_visibility(cfg.camera, cfg.car, sc.occluders, pose, car)
+        blobs = detected_blobs(cfg.camera, cfg.car, sc.occluders, pose, car, u, v)
+        d = det.detect(renderer.render(pose, car))
+        clipped = not blobs or blobs[0].fraction < 1.0 or len(blobs) > 1
+        rows.append((seed, float(fr["t"][i]), clipped, d.visible, bool(blobs), vis,
+                     math.hypot(d.u - blobs[0].u, d.v - blobs[0].v) if d.visible and blobs else math.nan,
+                     math.hypot(d.u - u, d.v - v) if d.visible and vis else math.nan,
+                     blobs[0].fraction if blobs else 0.0))
+    return rows
+
+
+def section_visible_part():
+    """Rendered vs projection model on 200 generated worlds: the point the detector finds in the rendered frame
+    against the projection model's visible part of the hood (and against the earlier model, P's exact image), at
+    the same poses. Whole hoods: every 15th frame; clipped ones (an occluder, the car's own glass, the border): all."""
+    import multiprocessing
+
+    with multiprocessing.Pool(2) as pool:
+        rows = [r for rs in pool.map(_agreement_world, AGREEMENT_WORLDS, chunksize=4) for r in rs]
+
+    def pcts(x):
+        x = np.asarray([a for a in x if math.isfinite(a)])
+        return {"n": int(x.size), **({f"p{q}": float(np.percentile(x, q)) for q in (50, 90, 99)} | {"max": float(x.max())}
+                                     if x.size else {})}
+
+    out = {"worlds": [AGREEMENT_WORLDS.start, AGREEMENT_WORLDS.stop - 1], "every": AGREEMENT_EVERY, "frames": len(rows)}
+    for name, sel in (("whole", [r for r in rows if not r[2]]), ("clipped", [r for r in rows if r[2]])):
+        out[name] = {"frames": len(sel), "new_px": pcts(r[6] for r in sel), "old_px": pcts(r[7] for r in sel),
+                     "both_see": sum(1 for r in sel if r[3] and r[4]), "only_detector": sum(1 for r in sel if r[3] and not r[4]),
+                     "only_model": sum(1 for r in sel if r[4] and not r[3]), "neither": sum(1 for r in sel if not r[3] and not r[4]),
+                     "old_only_detector": sum(1 for r in sel if r[3] and not r[5]),
+                     "old_only_model": sum(1 for r in sel if r[5] and not r[3])}
+        print(f"  visible-part {name}: {out[name]}", flush=True)
+    worst = sorted((r for r in rows if math.isfinite(r[6])), key=lambda r: -r[6])[:5]
+    out["worst"] = [{"world": r[0], "t": r[1], "new_px": r[6], "fraction": r[8]} for r in worst]
+    return out
+
+
 RUNNERS = {"px-time": section_px_time,
            "main": section_main, "ablation": section_ablation, "vision": section_vision, "library": section_library,
            "hoods": section_hoods, "models": section_models, "graph": section_graph, "library-graph": section_library_graph,
            "default-run": section_default_run, "marker": section_marker, "guard-rows": section_guard_rows,
-           "lookalikes": section_lookalikes, "lookalikes-graph": section_lookalikes_graph}
+           "lookalikes": section_lookalikes, "lookalikes-graph": section_lookalikes_graph,
+           "visible-part": section_visible_part}
 TIMED = {"main", "ablation", "vision", "library", "graph", "library-graph", "default-run", "marker"}  # their rows carry real-time factors
 
 

@@ -51,3 +51,32 @@ def test_the_single_car_detector_switches_cars_on_rendered_images():
     """What the lock is for: the largest blob, on the same frames, jumps between the target and its twin."""
     m, _ = simulate("parallel-lanes", "largest", render=True)
     assert m["wrong_target_frames"] > 100 and m["id_switches"] > 10 and not success(m), m
+
+
+def test_the_locks_motion_model_covers_the_image_acceleration_of_p_on_generated_worlds():
+    """identity.LockParams.accel_px: the white-acceleration model's sigma over one frame, sqrt(q * rate), is above the
+    99th percentile of the true image acceleration of P (second differences of its exact image over consecutive visible
+    frames) on three worlds of the tuning set, and the gate (gate_sigma of it) above the largest; the old
+    1,500 px^2/s^3 (212 px/s^2 at 30 Hz) is below that percentile."""
+    import numpy as np
+
+    from flatservo_common.world.scenario import generated_name
+    from flatservo_vision.identity import LockParams
+
+    acc = []
+    for seed in (0, 1, 2):
+        sc, cfg = configure(load_scenario(generated_name("default", seed)), "improved", {}, seed)
+        fr = run(sc, cfg).frames
+        t, u, v, ok = fr["t"], fr["u"], fr["v"], fr["visible"] > 0.5
+        for i in range(1, len(t) - 1):
+            if ok[i - 1] and ok[i] and ok[i + 1]:
+                d0, d1 = t[i] - t[i - 1], t[i + 1] - t[i]
+                a = [2 * ((x[i + 1] - x[i]) / d1 - (x[i] - x[i - 1]) / d0) / (d0 + d1) for x in (u, v)]
+                acc.append(float(np.hypot(*a)))
+        rate = cfg.camera_rate
+    p99, worst = float(np.percentile(acc, 99)), max(acc)
+    lock = LockParams()
+    sigma_a = float(np.sqrt(lock.accel_px * rate))
+    assert len(acc) > 3000
+    assert sigma_a > p99 > np.sqrt(1500.0 * rate), (p99, sigma_a)
+    assert lock.gate_sigma * sigma_a > worst, (worst, sigma_a)

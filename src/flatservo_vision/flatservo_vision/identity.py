@@ -69,7 +69,10 @@ class Selection:
 
 @dataclass
 class LockParams:
-    accel_px: float = 1500.0      # white-acceleration spectral density of the image point [px^2/s^3]
+    accel_px: float = 50000.0     # white-acceleration spectral density of the image point [px^2/s^3]: at 30 Hz an
+    #                               acceleration sigma sqrt(q * rate) ~ 1,225 px/s^2, above the largest true image
+    #                               acceleration of P on the tuning worlds (tests/test_lookalikes.py checks it; 1,500
+    #                               lagged a braking or weaving car's point out of its own gate and lost it for good)
     meas_sigma_px: float = 0.5    # the detector's point noise [px]
     gate_sigma: float = 3.5       # Mahalanobis gate [sigma] (chi^2, 2 dof: 3.5 sigma ~ 99.8 %)
     ambiguity_margin: float = 2.0  # a second candidate within this many sigma of the best: ambiguous
@@ -84,10 +87,16 @@ class LockParams:
     #                               library starts with P 50-140 px from the desired point) ...
     acquire_margin_px: float = 60.0  # ... and clearly the nearest: the second at least this much farther (a car
     #                                  in the next lane, 3 m aside, is ~170 px away at 8 m altitude, ~290 px at 5 m)
+    partial_tolerance: float = 0.12  # a selected blob smaller than the track's whole-hood area by more than this share
+    #                                  is partial (an occluder's edge or the border over the hood): it is the target's
+    #                                  point but its centroid slides, so it updates the track only with partial_sigma_px
+    #                                  and teaches it no area (a shrinking blob must not become the new normal)
+    partial_sigma_px: float = 25.0   # the partial blob's measurement sigma [px]: about a quarter of a hood at 5 m
 
     def __post_init__(self):
         for name in ("accel_px", "meas_sigma_px", "gate_sigma", "ambiguity_margin", "size_tolerance", "max_gate_px",
-                     "acquire_px", "acquire_margin_px", "reacquire_tolerance", "reacquire_after"):
+                     "acquire_px", "acquire_margin_px", "reacquire_tolerance", "reacquire_after", "partial_tolerance",
+                     "partial_sigma_px"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"TargetLock parameter {name} must be > 0, got {v!r}")
@@ -106,6 +115,7 @@ class TargetLock:
         q = self.p.accel_px
         self._meas = LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.eye(2) * self.p.meas_sigma_px ** 2)
         self._pred = KalmanPredictor(CombinedLinearGaussianTransitionModel([ConstantVelocity(q), ConstantVelocity(q)]))
+        self._meas_partial = LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.eye(2) * self.p.partial_sigma_px ** 2)
         self._upd = KalmanUpdater(self._meas)
         self._hyp = DistanceHypothesiser(self._pred, self._upd, measure=Mahalanobis(), missed_distance=self.p.gate_sigma)
         self.track = None
@@ -135,6 +145,11 @@ class TargetLock:
                 if not 1.0 / tol <= theirs / mine <= tol:
                     return False
         return True
+
+    def _partial(self, c: Candidate) -> bool:
+        """Is the candidate's blob smaller than the track's whole-hood area by more than partial_tolerance?"""
+        return (math.isfinite(self.area) and math.isfinite(c.area) and self.area > 0
+                and c.area < self.area / (1.0 + self.p.partial_tolerance))
 
     def _learn(self, c: Candidate, k: float = 0.2):
         if math.isfinite(c.area):
@@ -192,14 +207,24 @@ class TargetLock:
             self._count(AMBIGUOUS)
             return Selection(None, AMBIGUOUS, (pu, pv), idx)
         best = gated[0]
+        c = cands[idx[0]]
+        partial = self._partial(c)
         if self.missed >= self.p.reacquire_after:
             # re-locked after a coast or a hold: the velocity the prediction carried is stale (the camera kept
             # moving on the flight's own estimate); restart it at the candidate, as a first lock
-            self.track.append(self._fresh(t, cands[idx[0]]))
+            self.track.append(self._fresh(t, c))
+        elif partial:  # the target's, but its centroid slides with the occluder's edge: barely moves the track
+            from stonesoup.types.detection import Detection
+            from stonesoup.types.hypothesis import SingleHypothesis
+
+            det = Detection(best.measurement.state_vector, timestamp=best.measurement.timestamp,
+                            measurement_model=self._meas_partial, metadata=best.measurement.metadata)
+            self.track.append(self._upd.update(SingleHypothesis(prediction, det)))
         else:
             self.track.append(self._upd.update(best))
         self.missed = 0
-        self._learn(cands[idx[0]])
+        if not partial:
+            self._learn(c)
         self._count(LOCKED)
         return Selection(idx[0], LOCKED, (pu, pv), idx)
 

@@ -2,10 +2,10 @@
 
 Occluder: a horizontal rectangle at a height (a bridge deck, a gantry sign, a row of tree
 crowns), visual only (nothing collides with it). It hides P when the ray from the camera centre to
-P crosses the rectangle: the renderer draws the same rectangle (scene.SceneRenderer) and the
-projection-only measurement model uses `hidden`, so `simulate.py` with and without `--render`
-sees the same losses (the rendered detector also sees partial occlusions of the hood, which bias
-its centroid before P itself is covered).
+P crosses the rectangle (`hidden`: the ground truth of the evaluation). The renderer draws the same
+rectangle (scene.SceneRenderer), and the projection-only measurement model subtracts its image from the
+hood's (flatservo_sim.visible_part), so `simulate.py` with and without `--render` sees the same partial
+occlusions: the centroid biased towards the uncovered part, the hood still found while P is covered.
 
 CameraFaults: frames the camera drops (never published). Whether a frame is dropped depends only
 on (seed, frame stamp) through a fixed hash, so the in-process simulator, the camera node and the
