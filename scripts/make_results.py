@@ -11,7 +11,8 @@ documents' generated blocks from the records (scripts/records.py, scripts/docs_b
 Sections: main (paper-4.2 / 4.1 in both modes, with the analysis of the runs the text quotes), ablation,
 vision (--render), library (the scenario library, in-process), hoods (detected / expected hood area),
 models (which target motion model predicts P best), graph, library-graph and default-run (through the
-node graph; with --graph or --only; default-run is the README's first screen).
+node graph; with --graph or --only; default-run is the README's first screen), visible-part (rendered against the
+projection model's visible part of the hood on 200 generated worlds; --only, about 6 minutes on 2 cores).
 """
 import argparse
 import dataclasses
