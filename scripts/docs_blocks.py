@@ -1056,7 +1056,7 @@ def results_visible_part(R):
         return " / ".join(fmt(d.get(k)) for k in ("p50", "p90", "p99", "max")) if d.get("n") else "-"
 
     rows = []
-    for name, what in (("whole", "the whole hood in view (every %d-th frame)" % f["every"]),
+    for name, what in (("whole", "the whole hood in view (every %dth frame)" % f["every"]),
                        ("clipped", "clipped: an occluder, the car's glass or the border over the hood, or none of it left")):
         c = f[name]
         rows.append([what, c["frames"], c["new_px"]["n"], q(c["new_px"]), c["old_px"]["n"], q(c["old_px"]),
@@ -1065,9 +1065,12 @@ def results_visible_part(R):
                       for w in f["worst"])
     return ("Rendered against projection at the same poses: generated worlds "
             f"{f['worlds'][0]}–{f['worlds'][1]} (default difficulty) flown with the projection model, each frame where the "
-            "model clips the hood and every %d-th other frame rendered and run through the single-car hood detector; the "
+            "model clips the hood and every %dth other frame rendered and run through the single-car hood detector; the "
             "detected point against the projection model's (its visible part, now) and against the earlier model's (P's "
             "exact image whenever P itself is visible), in px, p50 / p90 / p99 / max.\n\n" % f["every"]
             + table(["frames", "count", "visible part: n", "visible part: px", "P's image (before): n", "P's image: px",
                      "seen only by detector / only by the visible part", "only by detector / only by P's image"], rows)
-            + f"\nThe largest differences of the visible part: {worst}.\n" + provenance(r))
+            + f"\nOf the clipped frames, {f['clipped']['neither']} show no hood to either (P under an occluder or out of the "
+              f"image). The largest differences of the visible part, each with at most {pct(max(w['fraction'] for w in f['worst']))} "
+              f"of the hood in view (a sliver whose anti-aliased edge pixels fail the detector's colour threshold): {worst}.\n"
+            + provenance(r))
