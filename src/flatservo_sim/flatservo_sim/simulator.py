@@ -174,6 +174,13 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     measurements = deque()  # (stamp t_f [ns], t_f, u, v, pose at t_f, area)
     wall0 = time.perf_counter()
 
+    def noisy(u_px, v_px):
+        """The point with the configured point noise (its own stream, one draw of two a point), or as it is."""
+        if noise_rng is None:
+            return u_px, v_px
+        du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
+        return u_px + du, v_px + dv
+
     def camera_pose():
         if kinematic:
             return gen.x, gen.y, alt.value(t) + loop2.climb.s[0], gen.psi
@@ -201,26 +208,16 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
                 um, vm = ((blobs[0].u, blobs[0].v) if blobs else (u, v)) if found else (math.nan, math.nan)
                 if blobs:  # the blob's area, as the detector's (the estimator refuses a partial one: ibvs min_area_ratio)
                     area = blobs[0].area
-                if noise_rng is not None and found:
-                    du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
-                    um, vm = um + du, vm + dv
+                if found:
+                    um, vm = noisy(um, vm)
                 if lock is not None:  # the target first, then the look-alikes: each visible blob a candidate
                     cands = [projected_candidate(cam, geom, area_m2, um, vm, depth, blobs[0].fraction)] if found else []
                     if found:  # the target's other blobs (an occluder cut its hood in two), as hood_candidates sees them
-                        for b in blobs[1:]:
-                            bu, bv = b.u, b.v
-                            if noise_rng is not None:
-                                du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
-                                bu, bv = bu + du, bv + dv
-                            cands.append(projected_candidate(cam, geom, area_m2, bu, bv, depth, b.fraction))
+                        cands += [projected_candidate(cam, geom, area_m2, *noisy(b.u, b.v), depth, b.fraction)
+                                  for b in blobs[1:]]
                     for cp, (ou, ov, od, _, _) in zip(poses, others):
-                        oblobs = detected_blobs(cam, geom, scenario.occluders, pose, cp, ou, ov)
-                        for b in oblobs:
-                            bu, bv = b.u, b.v
-                            if noise_rng is not None:
-                                du, dv = noise_rng.normal(0.0, cfg.point_noise_px, 2)
-                                bu, bv = bu + du, bv + dv
-                            cands.append(projected_candidate(cam, geom, area_m2, bu, bv, od, b.fraction))
+                        cands += [projected_candidate(cam, geom, area_m2, *noisy(b.u, b.v), od, b.fraction)
+                                  for b in detected_blobs(cam, geom, scenario.occluders, pose, cp, ou, ov)]
                     sel = lock.select(t, cands, gen.desired_px)
                     code = STATUS_CODES[sel.status]
                     um, vm = (cands[sel.index].u, cands[sel.index].v) if sel.index is not None else (math.nan, math.nan)

@@ -168,28 +168,28 @@ def blobs_of(pieces: list[np.ndarray]) -> list[tuple[float, float, float]]:
 
 
 @functools.lru_cache(maxsize=8)
-def _faces_over_hood(geom) -> tuple:
-    """The car's faces the renderer draws after the hood (scene.car_faces: the glass and the roof), car frame."""
+def _hood_and_over(geom) -> tuple[np.ndarray, tuple]:
+    """The renderer's hood face and every face it draws after it (the glass and the roof) stacked in one (N, 3)
+    car-frame array (scene.car_faces), and each face's row span in it: one projection a call."""
     from flatservo_vision.scene import car_faces
 
-    return tuple(pts for _, pts in car_faces(geom)[4:])
+    faces = [pts for _, pts in car_faces(geom)[3:]]
+    ends = np.cumsum([len(f) for f in faces])
+    return np.vstack(faces), tuple(zip(np.r_[0, ends[:-1]], ends))
 
 
 # ---- the hood in the image ---------------------------------------------------------------------------------
-def hood_corners_world(geom, car_pose) -> np.ndarray:
-    """(4, 3) world corners of the hood rectangle (the renderer's hood face, scene.SceneRenderer)."""
-    x, y, th = car_pose
-    c, s = math.cos(th), math.sin(th)
-    hw = geom.hood_width / 2
-    pts = ((geom.hood_start, -hw), (geom.hood_end, -hw), (geom.hood_end, hw), (geom.hood_start, hw))
-    return np.array([[x + c * a - s * b, y + s * a + c * b, geom.hood_height] for a, b in pts])
 
 
 def visible_blobs(camera, geom, occluders, quad_pose, car_pose, exact_uv=None) -> list[Blob]:
     """Connected visible parts of the car's hood seen from quad_pose = (x, y, z, psi), largest first
     (empty when none is left). exact_uv: the exact image of P (camera.project), returned unchanged as
     the centroid when nothing clips the hood."""
-    uvz = camera.project_many(hood_corners_world(geom, car_pose), quad_pose)
+    from flatservo_vision.scene import car_to_world
+
+    pts, spans = _hood_and_over(geom)
+    all_uvz = camera.project_many(car_to_world(car_pose, pts), quad_pose)
+    uvz = all_uvz[spans[0][0]:spans[0][1]]
     if not np.all(uvz[:, 2] > 1e-9):
         return []
     hood = ccw(uvz[:, :2])
@@ -199,11 +199,8 @@ def visible_blobs(camera, geom, occluders, quad_pose, car_pose, exact_uv=None) -
     lo_u, lo_v, hi_u, hi_v = -0.5, -0.5, camera.width - 0.5, camera.height - 0.5
     inside = bool(np.all((hood[:, 0] >= lo_u) & (hood[:, 0] <= hi_u) & (hood[:, 1] >= lo_v) & (hood[:, 1] <= hi_v)))
     holes = []
-    x, y, th = car_pose
-    c, s = math.cos(th), math.sin(th)
-    for pts in _faces_over_hood(geom):  # the glass and the roof, drawn over the hood (seen from far behind the car)
-        world = np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1], pts[:, 2]])
-        fuvz = camera.project_many(world, quad_pose)
+    for i0, i1 in spans[1:]:  # the glass and the roof, drawn over the hood (seen from far behind the car)
+        fuvz = all_uvz[i0:i1]
         if np.all(fuvz[:, 2] > 1e-9):
             holes.append(ccw(fuvz[:, :2]))
     cam_z = quad_pose[2]
@@ -216,9 +213,7 @@ def visible_blobs(camera, geom, occluders, quad_pose, car_pose, exact_uv=None) -
                                        or h[:, 1].max() <= hood[:, 1].min() or h[:, 1].min() >= hood[:, 1].max())]
     if inside and not holes and exact_uv is not None:
         return [Blob(float(exact_uv[0]), float(exact_uv[1]), full, full)]
-    window = np.array([[lo_u, lo_v], [hi_u, lo_v], [hi_u, hi_v], [lo_u, hi_v]], float)
-    if signed_area(window) < 0:
-        window = window[::-1].copy()
+    window = np.array([[lo_u, lo_v], [hi_u, lo_v], [hi_u, hi_v], [lo_u, hi_v]], float)  # counter-clockwise
     start = hood if inside else clip_convex(hood, window)
     if len(start) < 3:
         return []

@@ -148,6 +148,13 @@ def car_faces(g: CarGeometry) -> list:
     return faces
 
 
+def car_to_world(car_pose, pts: np.ndarray) -> np.ndarray:
+    """(N, 3) car-frame points (car_faces) -> world, for the car at car_pose (x_v, y_v, theta_v)."""
+    x, y, th = car_pose
+    c, s = math.cos(th), math.sin(th)
+    return np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1], pts[:, 2]])
+
+
 class SceneRenderer:
     """render(quad_pose (x, y, z, psi), car_pose (x_v, y_v, theta_v)) -> HxWxC uint8 image."""
 
@@ -187,9 +194,7 @@ class SceneRenderer:
         return car_faces(self.car)
 
     def _world(self, car_pose, pts):
-        x, y, th = car_pose
-        c, s = math.cos(th), math.sin(th)
-        return np.column_stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1], pts[:, 2]])
+        return car_to_world(car_pose, pts)
 
     def hood_polygon_px(self, quad_pose, car_pose) -> np.ndarray:
         """(4, 2) exact image corners of the hood (for tests and evaluation)."""
