@@ -29,8 +29,63 @@ ensure_venv()
 from records import machine, machine_speed, make_record, render_all, save  # noqa: E402
 
 
+CORE_DRIVER = """
+import json, sys, time
+from flatservo_common.world.scenario import load_scenario
+from flatservo_sim.simulator import SimConfig, run
+mode, seconds = sys.argv[1], float(sys.argv[2])
+sc = load_scenario("paper-4.2")
+t0, c0 = time.perf_counter(), time.process_time()
+run(sc, SimConfig(mode=mode, duration=seconds))
+print(json.dumps({"wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}))
+"""
+"""One in-process run, timed around run() alone (imports excluded), the same text for both trees: it uses
+only what both commits have (load_scenario, SimConfig(mode, duration), run)."""
+
+
+def _side_by_side_core(args, modes=("improved", "paper", "classic"), seconds=60.0, reps=4):
+    """paper-4.2, `seconds` in-process per mode, the tree at --against and this one, each run in a fresh
+    process, ABBA order (cancels a linear drift of the machine's speed), with the frozen probe before and after."""
+    import statistics
+    import subprocess
+    import tempfile
+
+    import machine_probe
+    from bootstrap import PACKAGES
+
+    out = {"against": args.against, "seconds": seconds, "reps": reps, "probe_before": machine_probe.probe()}
+    with tempfile.TemporaryDirectory() as tmp:
+        wt = Path(tmp) / "before"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(wt), args.against], check=True,
+                       capture_output=True)
+        try:
+            out["against_commit"] = subprocess.run(["git", "-C", str(wt), "rev-parse", "HEAD"], capture_output=True,
+                                                   text=True, check=True).stdout.strip()
+            sides = [(label, {**os.environ, "PYTHONPATH": os.pathsep.join(str(tree / "src" / p) for p in PACKAGES)})
+                     for label, tree in (("before", wt), ("after", ROOT))]
+            modes_out = {}
+            for mode in modes:
+                walls = {"before": [], "after": []}
+                for rep in range(reps):
+                    for label, env in (sides if rep % 2 == 0 else sides[::-1]):
+                        r = subprocess.run([sys.executable, "-c", CORE_DRIVER, mode, str(seconds)], env=env,
+                                           capture_output=True, text=True)
+                        if r.returncode != 0:
+                            raise SystemExit(f"core {label} {mode} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+                        walls[label].append(round(json.loads(r.stdout.strip().splitlines()[-1])["wall_s"], 3))
+                        print(f"  {mode:9s} {label:6s} #{rep + 1}: {walls[label][-1]} s for {seconds:g} s", flush=True)
+                modes_out[mode] = {"before_s": walls["before"], "after_s": walls["after"],
+                                   "speedup": round(statistics.median(walls["before"]) / statistics.median(walls["after"]), 3)}
+            out["modes"] = modes_out
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], capture_output=True)
+    out["probe_after"] = machine_probe.probe()
+    return out
+
+
 def suite_core(args):
-    """Real-time factor of the full in-process paper-4.2 run (improved, no wind, 200 s)."""
+    """Real-time factor of the full in-process paper-4.2 run (improved, no wind, 200 s); then, side by side with
+    --against in one sitting (_side_by_side_core), 60 s of each mode."""
     from flatservo_experiments.evaluation import evaluate
     from flatservo_common.world.scenario import load_scenario
     from flatservo_sim.simulator import SimConfig, run
@@ -44,8 +99,10 @@ def suite_core(args):
         m = evaluate(log.frames, log.ticks, log.meta)
         results[label] = {"wall_s": round(m["wall_s"], 3), "realtime_factor": round(m["realtime_factor"], 1)}
         print(f"  paper-4.2 {label:15s} 200 s simulated in {m['wall_s']:.2f} s wall -> {m['realtime_factor']:.1f}x real time")
-    return {"realtime_factor": results["improved"]["realtime_factor"], "wall_s": results["improved"]["wall_s"],
-            "runs": results, "target_realtime_factor": 50}
+    figures = {"realtime_factor": results["improved"]["realtime_factor"], "wall_s": results["improved"]["wall_s"],
+               "runs": results, "target_realtime_factor": 50}
+    figures["side_by_side"] = _side_by_side_core(args)
+    return figures
 
 
 def suite_vision(args):
@@ -576,7 +633,7 @@ def main(argv=None) -> int:
     p.add_argument("--sweep-runs", type=int, default=200, metavar="N", help="sweep: runs of the sweep (default %(default)s)")
     p.add_argument("--serial-runs", type=int, default=20, metavar="N", help="sweep: runs of the serial reference (default %(default)s)")
     p.add_argument("--against", default=COMMAND_AGAINST, metavar="COMMIT",
-                   help="command: the earlier commit to run side by side (default %(default)s)")
+                   help="command, core: the earlier commit to run side by side (default %(default)s)")
     p.add_argument("--profile-s", type=int, default=20, metavar="S", help="profile: wall seconds to sample (default: %(default)s)")
     args = p.parse_args(argv)
     print(f"bench {args.suite} on {machine()}")

@@ -47,12 +47,36 @@ def met(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
+def _speed_value(s: dict) -> str:
+    if "probe_s" in s:
+        return f"probe {s['probe_s']} s"
+    return f"{s['core_realtime_factor']}x"
+
+
+def _speed_what(s: dict) -> str:
+    if "probe_s" in s:
+        return f"{s['what']}, sha {s['sha256']}"
+    return f"{s['what']}: the old yardstick, the project's own core, which moves with the code it measures"
+
+
 def speed_text(speed) -> str:
+    """A record's machine speed: the frozen probe (scripts/machine_probe.py: seconds of a fixed workload,
+    lower is faster) or, in records taken before it existed, the old yardstick named as such."""
     if not speed:
         return ""
     if isinstance(speed, list):
-        return " / ".join(f"{s['core_realtime_factor']}x" for s in speed) + f" ({speed[0]['what']}; before / after)"
-    return f"{speed['core_realtime_factor']}x ({speed['what']})"
+        return " / ".join(_speed_value(s) for s in speed) + f" ({_speed_what(speed[0])}; before / after)"
+    return f"{_speed_value(speed)} ({_speed_what(speed)})"
+
+
+def per_probe(seconds, rec) -> str:
+    """A timing [s] as a multiple of its record's probe (empty when the record has none): comparable between
+    machines and sittings, as the raw seconds are not."""
+    sp = rec.get("machine_speed")
+    sp = sp[0] if isinstance(sp, list) else sp
+    if not sp or "probe_s" not in sp or seconds is None:
+        return ""
+    return f" ({seconds / sp['probe_s']:.1f} probes)"
 
 
 def when(rec) -> str:
@@ -70,7 +94,26 @@ def provenance(*recs, lead: str = "Measured") -> str:
                      + (f"; machine speed {sp}" if sp else "") + f" (record `docs/data/{rec['name']}.json`)")
         if rec.get("note"):
             parts[-1] += f". {rec['note']}"
+        parts[-1] += stale_text(rec)
     return "\n*" + ".*\n*".join(parts) + ".*\n"
+
+
+def stale_text(rec) -> str:
+    """'. **Stale** ...' when files its figures depend on (records.DEPENDS) changed since its commit."""
+    files = rec.get("_stale")
+    if files is None:
+        return ". Whether it is current is unknown: its commit is not in this checkout's history"
+    if not files:
+        return ""
+    tops = {}
+    for f in files:
+        parts = f.split("/")
+        key = "/".join(parts[:2]) if parts[0] in ("src", "scripts") and len(parts) > 2 else (
+            parts[0] if len(parts) > 1 else f)
+        tops[key] = tops.get(key, 0) + 1
+    where = ", ".join(f"{k} ({n})" for k, n in sorted(tops.items(), key=lambda kv: -kv[1]))
+    return (f". **Stale**: {len(files)} file(s) its figures depend on changed since that commit ({where}); "
+            "rerun the command above to bring it current")
 
 
 def table(head, rows) -> str:
@@ -89,11 +132,20 @@ BENCH = "docs/benchmarks.md"
 def bench_core(R):
     r = R["bench-core"]
     f = r["figures"]
-    rows = [(k, v["wall_s"], f"{v['realtime_factor']}x") for k, v in f["runs"].items()]
+    rows = [(k, f"{v['wall_s']}{per_probe(v['wall_s'], r)}", f"{v['realtime_factor']}x") for k, v in f["runs"].items()]
     t = f["target_realtime_factor"]
-    return (table(("run (paper-4.2, 200 s, plant 1 kHz, control 200 Hz, camera 30 Hz)", "wall [s]", "real-time factor"), rows)
-            + f"\nTarget: >= {t}x for the improved run ({met(f['realtime_factor'] >= t)}: {f['realtime_factor']}x).\n"
-            + provenance(r))
+    text = (table(("run (paper-4.2, 200 s, plant 1 kHz, control 200 Hz, camera 30 Hz)", "wall [s]", "real-time factor"), rows)
+            + f"\nTarget: >= {t}x for the improved run ({met(f['realtime_factor'] >= t)}: {f['realtime_factor']}x).\n")
+    sbs = f.get("side_by_side")
+    if sbs:
+        pb, pa = sbs["probe_before"]["probe_s"], sbs["probe_after"]["probe_s"]
+        rows = [(m, " / ".join(f"{w:g}" for w in v["before_s"]), " / ".join(f"{w:g}" for w in v["after_s"]),
+                 f"{v['speedup']:g}x") for m, v in sbs["modes"].items()]
+        text += (f"\nSide by side with `{sbs['against_commit'][:7]}` in the same sitting (paper-4.2, {sbs['seconds']:g} s "
+                 f"in-process, wall time of the run alone, each run a fresh process, ABBA order; probe {pb} s before, {pa} s "
+                 "after):\n\n" + table(("mode", f"{sbs['against_commit'][:7]} [s]", "this commit [s]",
+                                           "speed-up (median before / median after)"), rows))
+    return text + provenance(r)
 
 
 @block("bench-vision", BENCH)
@@ -154,7 +206,7 @@ def bench_graph(R):
     j = f["platform_jitter"]
     miss_pp = 100 * f["deadline_misses"] / f["steps"]
     late_pp = 100 * j["late_over_5ms"] / j["ticks"]
-    speed = r.get("machine_speed") or [{"core_realtime_factor": None}] * 2
+    speed = r.get("machine_speed") or [{"core_realtime_factor": None, "what": ""}] * 2
     rows = [("lockstep wall time, 200 s paper-4.2 (render + detect + record, 640x480 / 30 Hz), whole run", f"{f['wall_s']} s", "-"),
             ("real-time factor, whole run (start-up and bag closing included)", f"{f['realtime_factor']}x",
              f">= 4x, goal 5x ({met(f['realtime_factor'] >= 4)})"),
@@ -170,8 +222,8 @@ def bench_graph(R):
              ("`--realtime` deadline misses (command not back before the next 5 ms step)",
               f"{f['deadline_misses']} of {f['steps']} (+ {f['plant_overruns']} plant overruns)",
               f"<= platform late ticks + 1 pp ({met(miss_pp <= late_pp + 1)})"),
-             ("machine speed: the in-process core on 60 s of paper-4.2, just before / after the lockstep run",
-              f"{speed[0]['core_realtime_factor']}x / {speed[1]['core_realtime_factor']}x", "-"),
+             ("machine speed just before / after the lockstep run (" + _speed_what(speed[0]) + ")",
+              f"{_speed_value(speed[0])} / {_speed_value(speed[1])}", "-"),
              ("platform: bare Python 200 Hz sleep loop, ticks > 5 ms late",
               f"{j['late_over_5ms']} of {j['ticks']} (p99 {j['lateness_ms_p99']} ms, max {j['lateness_ms_max']} ms)", "-")]
     procs = len(f["cpu_s_per_process"])

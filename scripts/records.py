@@ -69,16 +69,14 @@ def machine() -> str:
     return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def machine_speed(seconds: float = 60.0) -> dict:
-    """This machine's speed right now: the in-process core's real-time factor on `seconds` of
-    paper-4.2 (improved, projection only). Taken beside every timing measurement."""
-    from flatservo_common.world.scenario import load_scenario
-    from flatservo_experiments.evaluation import evaluate
-    from flatservo_sim.simulator import SimConfig, run
+def machine_speed() -> dict:
+    """This machine's speed right now: the frozen probe (scripts/machine_probe.py, which imports nothing of
+    the project), taken beside every timing measurement. Until issue 34 this ran the project's own core
+    (paper-4.2, improved), so a slower controller read as a slower machine; records taken then keep that
+    yardstick's figure (`core_realtime_factor`) and say so when rendered."""
+    import machine_probe
 
-    log = run(load_scenario("paper-4.2"), SimConfig(mode="improved", duration=seconds))
-    rtf = evaluate(log.frames, log.ticks, log.meta)["realtime_factor"]
-    return {"core_realtime_factor": round(float(rtf), 1), "what": f"in-process core, {seconds:g} s of paper-4.2, improved"}
+    return machine_probe.probe()
 
 
 def make_record(name: str, command: str, figures: dict, *, speed: dict | list | None = None, note: str = "",
@@ -115,6 +113,51 @@ def save(rec: dict, root: Path = ROOT) -> Path:
     return path
 
 
+IN_PROCESS_SRC = ("src", ":(exclude)src/*/*/*_node.py", ":(exclude)src/flatservo_common/flatservo_common/ros_*.py",
+                  ":(exclude)src/flatservo_bringup", ":(exclude)src/flatservo_bags")
+"""The code an in-process run executes: the packages without the ROS edge (the nodes, the ros_* modules, the
+bring-up and the bag tools)."""
+GRAPH_RECORDS = ("results-graph", "results-library-graph", "results-default-run", "results-marker",
+                 "results-lookalikes-graph")
+"""results-* records measured through the node graph (they depend on the whole of src/)."""
+
+DEPENDS = (  # (record-name prefix, what its figures depend on: git pathspecs); the first matching prefix wins
+    ("history-", ()),  # a history record describes the past on purpose
+    *((name, ("src", "scenarios", "requirements.txt", "scripts/make_results.py", "scripts/run_graph.py"))
+      for name in GRAPH_RECORDS),
+    ("bench-tests", ("src", "tests", "scenarios", "sweeps", "requirements.txt", "pytest.ini", "scripts/test.py")),
+    ("bench-", ("src", "scenarios", "requirements.txt", "scripts/bench.py", "scripts/run_graph.py")),
+    ("sweep-", (*IN_PROCESS_SRC, "scenarios", "sweeps", "requirements.txt", "scripts/sweep.py")),
+    ("results-", (*IN_PROCESS_SRC, "scenarios", "requirements.txt", "scripts/make_results.py",
+                  "scripts/compare_target_models.py")),
+)
+"""What each record's figures depend on. Conservative: a whole package tree counts, so a change anywhere under
+src/ marks every record that ran the code stale until it is rerun (or its block says so)."""
+
+
+def depends(name: str) -> tuple:
+    for prefix, paths in DEPENDS:
+        if name.startswith(prefix):
+            return paths
+    return ("src", "scenarios", "requirements.txt")
+
+
+def stale_files(rec: dict, root: Path = ROOT) -> list | None:
+    """The files its figures depend on (`depends`) that differ between the record's commit and HEAD ([] when
+    current; None when that commit is not in this checkout's history). Changes uncommitted when it was
+    taken cannot be known: a dirty record counts as measured at its commit."""
+    paths = depends(rec["name"])
+    if not paths or rec.get("history") or rec.get("commit") in (None, "unknown"):
+        return []
+    cmd = ["git", "diff", "--name-only", rec["commit"], "HEAD", "--", *paths]
+    r = subprocess.run(cmd, cwd=root, capture_output=True, text=True)
+    if r.returncode != 0 and Path(root).resolve() != ROOT:  # a copy of the documents outside any checkout (the
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)  # tests' scratch trees): judged by this one
+    if r.returncode != 0:
+        return None
+    return [f for f in r.stdout.splitlines() if f.strip()]
+
+
 class Records:
     """The records of a tree, loaded on demand: records["bench-core"] -> dict, or MissingRecord."""
 
@@ -135,6 +178,7 @@ class Records:
             for key in ("name", "command", "utc", "commit", "figures"):
                 if key not in rec:
                     raise RecordError(f"{path.relative_to(self.root)} has no '{key}'")
+            rec["_stale"] = stale_files(rec, self.root)  # rendered by docs_blocks.provenance
             self._cache[name] = rec
         self.used.add(name)
         return self._cache[name]

@@ -120,3 +120,26 @@ def test_reference_packing_round_trips_with_the_measurement_stamp_and_target_sta
         unpack_reference(values[:-1])
     with pytest.raises(ValueError, match="target_state"):
         unpack_reference(values[:-2] + [7.0, 0.0])
+
+
+def test_a_blob_a_little_smaller_than_this_tracks_whole_hoods_is_refused_as_partial():
+    """Whole hoods of a rendered run show ~1.013 of the geometric area (anti-aliasing). A blob cut by 11 % (a
+    bridge's edge: 3.5 px of centroid at 8 m) is above the geometric floor (0.9) but below the learnt share by
+    more than area_tolerance + the half-pixel band: refused. A whole one is still taken; without a learnt
+    share (the first detections) only the floor applies."""
+    from flatservo_control.modes import mode_config
+
+    params = mode_config("improved").ibvs_params()
+    gen = DynamicIBVS(CAM, params, (0.0, 0.0, 0.0))
+    pose = (0.0, 0.0, 8.0, 0.0)
+    expected = CAM.fx * CAM.fy * params.hood_area / (8.0 - params.hood_height) ** 2
+    u, v = gen.desired_px
+    assert gen.measure(0.0, u, v, pose, area=0.92 * expected)          # nothing learnt: the floor only
+    for k in range(1, 60):
+        assert gen.measure(k / 30, u, v, pose, area=1.013 * expected * (1 + 0.004 * math.sin(k)))
+    assert abs(gen.area_share - 1.013) < 0.01
+    assert not gen.measure(60 / 30, u, v, pose, area=0.89 * 1.013 * expected)
+    assert gen.rejections["partial"] == 1
+    assert gen.measure(61 / 30, u, v, pose, area=0.985 * 1.013 * expected)  # noise-sized: taken
+    floor = 1.013 * (1 - params.area_tolerance - 2 / math.sqrt(expected))
+    assert 0.9 < floor < 0.97

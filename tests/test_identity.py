@@ -122,3 +122,81 @@ def test_the_detector_reports_every_hood_blob():
     best = HoodDetector().detect(img)  # the single-target detector: the largest blob, the same point
     assert (best.u, best.v) == pytest.approx((c[0].u, c[0].v))
     assert hood_candidates(np.full((48, 64, 3), 90, np.uint8)) == []
+
+
+def run_near(paths, frames, near, hidden, seed=0, areas=None):
+    """As run(), the expected image point `near` passed to every update (the long-loss re-acquisition);
+    areas(k, i): a car's blob area at frame k (None: the default)."""
+    rng = np.random.default_rng(seed)
+    lock = TargetLock()
+    out = []
+    for k in range(frames):
+        cars = [(i, p(k)) for i, p in enumerate(paths) if p(k) is not None and not hidden(k, i)]
+        cands = [blob(u, v, rng, **({} if areas is None or areas(k, i) is None else {"area": areas(k, i)}))
+                 for i, (u, v) in cars]
+        sel = lock.acquire(0.0, cands, paths[0](0)) if k == 0 else lock.update(k * DT, cands, near)
+        out.append((sel.status, None if sel.index is None else cars[sel.index][0]))
+    return out, lock
+
+
+def test_after_a_long_loss_it_relocks_where_the_flight_expects_the_target():
+    """The car is hidden for 4 s and comes back 150 px from the expected point (the flight's prediction was
+    off by ~1.5 m): far outside the coasting gate, inside the grown zone -- re-locked on steady frames."""
+    p = LockParams()
+    near = (428.0, 240.0)
+    target = lambda k: (428.0, 240.0) if k < 30 else (578.0, 240.0)  # noqa: E731
+    hidden = lambda k, i: 30 <= k < 150  # noqa: E731
+    out, lock = run_near([target], 220, near, hidden)
+    first = next(k for k in range(150, 220) if out[k][0] == LOCKED)
+    zone_open = 30 + (p.relock_after_s + (150 - p.gate_sigma * p.max_gate_px) / p.relock_rate_px) / DT
+    assert first <= max(150, zone_open) + p.relock_frames  # as soon as it is steady (and the zone reaches it)
+    assert all(out[k] == (LOCKED, 0) for k in range(first, 220))
+    assert lock.relocks == 1
+    # without the expected point (update without near) the lock keeps coasting, as before
+    out2, _ = run([target], 220, hidden=hidden)
+    assert all(s == COASTING for s, _ in out2[150:])
+
+
+def test_a_look_alike_outside_the_grown_zone_is_never_taken_and_two_in_it_are_not_guessed():
+    near = (428.0, 240.0)
+    # the twin 3 m aside at 8 m altitude (170 px) while the target is hidden 1.6 s (bridge-swap): zone 72 px
+    target = lambda k: (428.0, 240.0)  # noqa: E731
+    twin = lambda k: (428.0, 410.0)  # noqa: E731
+    out, _ = run_near([target, twin], 100, near, lambda k, i: i == 0 and 20 <= k < 68)
+    assert wrong(out) == [] and out[80] == (LOCKED, 0)
+    # after 6 s both inside the zone, 40 px apart around the expected point: no re-lock on either
+    a = lambda k: (428.0, 240.0) if k < 20 else (448.0, 300.0)  # noqa: E731
+    b = lambda k: (448.0, 180.0) if k >= 20 else None  # noqa: E731
+    out, lock = run_near([a, b], 260, near, lambda k, i: 20 <= k < 200)
+    assert all(car is None for _, car in out[200:]) and lock.relocks == 0
+
+
+def test_a_hood_emerging_from_under_a_bridge_is_relocked_whole_not_as_its_sliver():
+    """After a 4.3 s loss the car comes out 150 px from the expected point (outside the coasting gate, inside the
+    grown zone); its blob grows 3x a frame as the hood comes out (495 -> 1500 -> 2650 -> ... px^2): not steady,
+    not taken; once whole, re-locked and its area learnt whole."""
+    near = (428.0, 240.0)
+    target = lambda k: (428.0, 240.0) if k < 30 else (578.0, 240.0)  # noqa: E731
+    grow = [495.0, 1500.0, 2650.0, 3800.0, 13400.0 * 0.9]
+    areas = lambda k, i: grow[k - 160] if 160 <= k < 160 + len(grow) else None  # noqa: E731
+    out, lock = run_near([target], 190, near, lambda k, i: 30 <= k < 160, areas=areas)
+    first = next(k for k in range(160, 190) if out[k][0] == LOCKED)
+    assert first == 160 + len(grow) - 1 + LockParams().relock_frames - 1  # the whole blob and two more, steady
+    assert lock.relocks == 1 and lock.area > 0.85 * 13400.0
+
+
+def test_the_long_loss_zone_never_grows_past_the_first_locks_reach_and_closes():
+    """4 s into a loss the zone is the first lock's acquire_px (200 px), not the whole image: a lone look-alike
+    335 px from the expected point (tuning world 78, before the cap) is not taken; 9.6 s into it one 198 px
+    away (tuning world 11) is not either -- the zone has closed (relock_until_s)."""
+    near = (428.0, 240.0)
+    target = lambda k: (428.0, 240.0) if k < 30 else None  # noqa: E731
+    other = lambda k: (173.0, 22.0) if k >= 150 else None  # noqa: E731
+    out, lock = run_near([target, other], 250, near, lambda k, i: False)
+    assert wrong(out) == [] and lock.relocks == 0
+    late = lambda k: (326.0, 410.0) if k >= 318 else None  # noqa: E731
+    out, lock = run_near([target, late], 400, near, lambda k, i: False)
+    assert wrong(out) == [] and lock.relocks == 0
+    early = lambda k: (326.0, 410.0) if k >= 150 else None  # noqa: E731  (the same car 4 s into it: taken)
+    out, lock = run_near([target, early], 250, near, lambda k, i: False)
+    assert lock.relocks == 1

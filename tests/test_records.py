@@ -126,3 +126,22 @@ def test_the_deterministic_figures_of_the_records_still_reproduce():
     got = evaluate(log.frames, log.ticks, log.meta)
     for key in ("fov_fraction", "pixel_rms_px", "pixel_max_px", "position_rms_m", "max_tilt_deg", "generated_vs_car_rms_m"):
         assert math.isclose(got[key], want[key], rel_tol=1e-9, abs_tol=1e-12), (key, got[key], want[key])
+
+
+def test_a_record_older_than_the_code_it_depends_on_renders_as_stale():
+    """records.stale_files: a record taken at the commit before the last change under src/ has that change
+    as stale files, and its provenance line says **Stale**; one taken at HEAD is current and says nothing."""
+    last = subprocess.run(["git", "log", "-1", "--format=%H", "--", "src"], cwd=ROOT, capture_output=True,
+                          text=True, check=True).stdout.strip()
+    changed = subprocess.run(["git", "diff", "--name-only", f"{last}~1", last, "--", "src"], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout.split()
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+    old = {"name": "results-main", "commit": f"{last}~1"}
+    now = {"name": "results-main", "commit": head}
+    files = records.stale_files(old)
+    assert changed and set(changed) <= set(files)
+    assert records.stale_files(now) == []
+    assert records.stale_files({"name": "history-x", "commit": f"{last}~1"}) == []      # history on purpose
+    assert records.stale_files({"name": "results-main", "commit": "0" * 40}) is None  # not in this history
+    assert "**Stale**" in docs_blocks.stale_text({**old, "_stale": files})
+    assert docs_blocks.stale_text({**now, "_stale": []}) == ""

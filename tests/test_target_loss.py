@@ -7,6 +7,7 @@ import pytest
 
 from flatservo_control.generator import TrajectoryGenerator
 from flatservo_control.ibvs import TargetEstimator
+from flatservo_control.target_models import IMMTargetEstimator
 from flatservo_control.modes import mode_config
 from flatservo_control.target_loss import (PREDICTING, SEARCHING, TRACKING, AltitudeOffset, LossPolicy,
                                            LossPolicyError, TargetTracker)
@@ -162,3 +163,24 @@ def test_the_generator_climbs_while_searching_and_returns_to_z_d():
     assert z[:300].max() == pytest.approx(5.0, abs=0.05)   # tracking: z_d
     assert z[int(9.5 * 200)] > 9.0                          # searching: near the 10 m ceiling
     assert z[-1] < 9.0 and np.all(np.diff(z[int(10.5 * 200):]) <= 1e-9)  # descending again, monotonically
+
+
+def test_predicting_coasts_on_a_decaying_bounded_acceleration_not_the_filters_cubic():
+    """A track whose last detection was biased (a hood sliding under a bridge's edge: the estimate brakes at
+    -9 m/s^2 with a jerk) coasts with that acceleration clamped at target_accel_max_mps2 and decaying with
+    coast_accel_tau_s, no jerk: over the prediction horizon its speed changes by at most a_max tau, where the
+    filter's own extrapolation reverses the car."""
+    p = LossPolicy()
+    est = IMMTargetEstimator(0.005)
+    tr = TargetTracker(p, lambda: est, latency_s=0.0)
+    feed(tr, 0.0, 2.0, straight)
+    tr.measure(2.0, (8.0 - 0.035, 0.0))   # one biased detection, 3.5 cm behind (3.5 px at 1 cm/px)
+    _, _, a, *_ = est.at(2.0)
+    t_end = 2.0 + p.track_timeout_s + p.predict_horizon_s
+    cubic = est.at(t_end)[1][0]
+    state, (P, v, a_c, *rest), _ = tr.step(t_end - 1e-3)
+    assert state == PREDICTING
+    assert abs(v[0] - est.at(2.0)[1][0]) <= p.target_accel_max_mps2 * p.coast_accel_tau_s + 1e-9
+    assert abs(a_c[0]) <= p.target_accel_max_mps2 * math.exp(-(t_end - 1e-3 - 2.0) / p.coast_accel_tau_s) + 1e-9
+    assert all(x == (0.0, 0.0) for x in rest)          # no jerk: nothing for the feed-forward to extrapolate
+    assert a[0] < -1.0 and cubic < v[0] - 1.0           # the biased point did brake the filter, its cubic more

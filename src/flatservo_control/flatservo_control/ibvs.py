@@ -57,6 +57,11 @@ MIN_DEPTH_M = 0.1
 """A detection taken from less than this above the hood plane is refused (back-projection guard)."""
 
 
+AREA_SHARE_ALPHA = 0.05
+"""Weight of one accepted detection in the learnt share of the expected hood area (DynamicIBVS.measure):
+about 20 frames, so a hood sliding under an edge over a few frames barely moves it."""
+
+
 @dataclass(frozen=True)
 class IBVSParams:
     """gains: eq. 17 (paper: k1 = k2 = 28). desired_px: the desired image of P (Fig. 5) [px]; None (the
@@ -96,6 +101,8 @@ class IBVSParams:
     hood_area: float = CarGeometry().hood_area  # hood area [m^2]
     min_area_ratio: float = 0.0  # improved: detections whose blob is smaller than this share of the hood's
     #                              expected image area are refused ('partial': occluded or clipped, biased)
+    area_tolerance: float = 0.0  # improved: ... or smaller than the share whole hoods of this track have shown
+    #                              by more than this (+ the half-pixel band 2/sqrt(area_px)); see measure
     omega_max: float = math.inf  # bound on |omega_r| [rad/s] (improved mode)
     v_r_max: float = math.inf    # bound on |v_r| [m/s] (improved mode)
 
@@ -237,6 +244,7 @@ class DynamicIBVS:
         self.guard_hits = 0
         self.rate_limited = 0
         self._fresh = False
+        self.area_share = None  # whole hoods' share of the expected image area, learnt (see measure)
         self._held = (0.0, 0.0, math.nan, math.nan)
         self._search_depth = None  # improved: the virtual camera's depth while SEARCHING (see step)
 
@@ -257,6 +265,15 @@ class DynamicIBVS:
         (fx fy A / Z^2 at the known depth: partly occluded or clipped by the border, so its centroid is
         biased; improved mode), and a detection outside the tracker's gate. Returns True when
         accepted (a candidate of a tentative track counts as accepted input, not as a rejection).
+
+        Partial blobs (improved, area_tolerance > 0): whole hoods show a steady share s of the expected
+        area (rendered: 1.006-1.02, anti-aliased edges; projection: 1), learnt as `area_share`, a
+        running mean (weight AREA_SHARE_ALPHA) over accepted detections. A blob is refused when its
+        share is below max(min_area_ratio, s (1 - area_tolerance - 2 / sqrt(A_px))), A_px the
+        expected area: 2 / sqrt(A_px) is a half-pixel band around a square blob of that area (what
+        pixel noise and anti-aliasing move). A blob cut by 10 % (a bridge's edge) shifts its centroid
+        by 5 % of the hood's length, 3.5 px at 8 m, which the filter reads as -9 m/s^2: before the
+        learnt share, min_area_ratio (0.9 of the geometric area) let it through whenever s > 1.
         """
         why = None
         depth = quad_pose[2] - self.p.hood_height if math.isfinite(quad_pose[2]) else math.nan
@@ -266,14 +283,24 @@ class DynamicIBVS:
             why = "off_image"
         elif not depth > MIN_DEPTH_M:
             why = "geometry"
-        elif (self.p.min_area_ratio > 0 and math.isfinite(area)
-              and area < self.p.min_area_ratio * self.camera.fx * self.camera.fy * self.p.hood_area / depth ** 2):
-            why = "partial"
+        share = math.nan
+        if why is None and self.p.min_area_ratio > 0 and math.isfinite(area):
+            expected = self.camera.fx * self.camera.fy * self.p.hood_area / depth ** 2
+            share = area / expected
+            floor = self.p.min_area_ratio
+            if self.area_share is not None and self.p.area_tolerance > 0:
+                floor = max(floor, self.area_share * (1.0 - self.p.area_tolerance - 2.0 / math.sqrt(expected)))
+            if share < floor:
+                why = "partial"
         if why is None:
             xy = self.camera.backproject_to_height(u, v, quad_pose, self.p.hood_height)
-            if self.tracker.measure(t, xy) == "gated":
+            verdict = self.tracker.measure(t, xy)
+            if verdict == "gated":
                 why = "gated"
             else:
+                if verdict == "accepted" and math.isfinite(share):
+                    a = self.area_share
+                    self.area_share = share if a is None else a + AREA_SHARE_ALPHA * (share - a)
                 cam = self.camera
                 self.tracker.image_position(t, (u - cam.cx) / (cam.width / 2), (v - cam.cy) / (cam.height / 2))
         if why is not None:

@@ -86,6 +86,10 @@ TILT_GUARD_RATE = 30.0
 MIN_AREA_RATIO = 0.9
 """improved: a detection whose blob has less than this share of the hood's expected image area is
 refused as partial (ibvs.IBVSParams.min_area_ratio; measured ratios of unoccluded hoods in docs/results.md)."""
+AREA_TOLERANCE = 0.04
+"""improved: ... and one whose share falls below what this track's whole hoods showed by more than this
+(plus a half-pixel band: ibvs.DynamicIBVS.measure): 4 % of the hood cut biases its centroid by 2 % of the
+hood's length (~1.5 px at 8 m); the whole hoods' shares of a rendered run vary by +-1 %."""
 OMEGA_R_MAX = 5.0
 """improved: bound on the virtual robot's |omega_r| [rad/s] (ibvs.IBVSParams.omega_max): above any car
 (eq. 37's spins at up to 4 rad/s; the library's cars <= 1.2 rad/s), far below what eq. 16's singularity asks."""
@@ -129,7 +133,8 @@ class ModeConfig:
         return IBVSParams(gains=self.ibvs_gains, compensate=self.compensate,
                           hold_between_frames=not self.compensate, loss=self.loss,
                           omega_max=OMEGA_R_MAX if bounded else math.inf, v_r_max=2 * self.v_max if bounded else math.inf,
-                          min_area_ratio=MIN_AREA_RATIO if bounded else 0.0, **{**est, **overrides})
+                          min_area_ratio=MIN_AREA_RATIO if bounded else 0.0,
+                          area_tolerance=AREA_TOLERANCE if bounded else 0.0, **{**est, **overrides})
 
     def smoother_params(self) -> SmootherParams:
         return SmootherParams(a_max=self.a_max, psi_dd_max=self.psi_dd_max, v_max=self.v_max, j_max=self.j_max,

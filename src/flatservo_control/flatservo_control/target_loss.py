@@ -8,8 +8,9 @@ is fed with:
 * TRACKING   -- accepted detections are recent: P and its velocity/acceleration are the filter's
                prediction at t (what the improved mode always did).
 * PREDICTING -- no accepted detection for more than `track_timeout_s` (measured on the frames'
-               stamps, pipeline latency allowed for): the filter coasts on its motion model for at
-               most `predict_horizon_s`, its covariance growing; `confirm_frames` consistent
+               stamps, pipeline latency allowed for): the estimate coasts for at most
+               `predict_horizon_s` (its acceleration decaying, no jerk: `_coast`), the filter's
+               covariance growing; `confirm_frames` consistent
                detections inside the gate of that prediction resume TRACKING (the track is updated
                with them; a single one is not trusted: at low altitude a random pixel falls inside
                a 2 m gate often).
@@ -60,6 +61,13 @@ class LossPolicy:
         the track is PREDICTING; 0.15 s is 4.5 frames at 30 Hz, so a single dropped or
         undetected frame does not count as a loss.
     predict_horizon_s: how long the motion model may coast without a measurement.
+    coast_accel_tau_s / target_accel_max_mps2: how it coasts. The estimate at the newest accepted
+        detection is carried on with its acceleration clamped to target_accel_max_mps2 (above every
+        car's: a hard brake 7.5 m/s^2, 0.5 g sideways; world/plausibility.py) and decaying with the
+        time constant coast_accel_tau_s (the mean of Singer's manoeuvre model: the acceleration a
+        first-order Markov process), its jerk dropped. The filter's own extrapolation carries the
+        last jerk on as a cubic: a single biased detection as the hood slides under a bridge (a
+        3.5 px step, read as -9 m/s^2 and -40 m/s^3) reversed the predicted car within 0.3 s.
     search_ceiling_m: altitude the search climbs to (z_d(t) is never lowered by the search).
     climb_rate_mps / descend_rate_mps: limits of the altitude offset's rate.
     drift_tau_s: time constant of the decaying velocity while SEARCHING.
@@ -81,6 +89,8 @@ class LossPolicy:
     enabled: bool = True
     track_timeout_s: float = 0.15
     predict_horizon_s: float = 1.0
+    coast_accel_tau_s: float = 0.5
+    target_accel_max_mps2: float = 8.0
     search_ceiling_m: float = 10.0
     climb_rate_mps: float = 3.0
     descend_rate_mps: float = 1.0
@@ -98,7 +108,8 @@ class LossPolicy:
     def __post_init__(self):
         for name in ("track_timeout_s", "predict_horizon_s", "search_ceiling_m", "climb_rate_mps",
                      "descend_rate_mps", "drift_tau_s", "gate_floor_m", "gate_chi2", "target_speed_max_mps",
-                     "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s", "drift_min_track_s"):
+                     "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s", "drift_min_track_s",
+                     "coast_accel_tau_s", "target_accel_max_mps2"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise LossPolicyError(f"target-loss parameter {name} must be a positive finite number, got {v!r}")
@@ -177,7 +188,7 @@ class TargetTracker:
 
     # ---- measurements ---------------------------------------------------------------------------
     def _gate(self, t: float, xy) -> bool:
-        p = self.est.at(t)[0]
+        p = self._coast(t)[0] if self.state == PREDICTING else self.est.at(t)[0]
         var = self.est.position_var(t)
         f2 = self.p.gate_floor_m ** 2
         d2 = sum((xy[i] - p[i]) ** 2 / (var[i] + self.est.r2 + f2) for i in range(2))
@@ -266,11 +277,11 @@ class TargetTracker:
         horizon = self.p.track_timeout_s + self.p.predict_horizon_s
         if age <= horizon:
             self._set(t, TRACKING if age <= self.p.track_timeout_s else PREDICTING)
-            pva = self.est.at(t) if self.state == TRACKING else self._clamped(self.est.at(t))
+            pva = self.est.at(t) if self.state == TRACKING else self._clamped(self._coast(t))
             return self.state, pva, math.sqrt(max(self.est.position_var(t)))
         if self.state != SEARCHING or self.hold is None:
             t_s = self.t_last + self.latency + horizon
-            p_s = self._clamped(self.est.at(t_s))[0]
+            p_s = self._clamped(self._coast(t_s))[0]
             # the velocity seen last (not extrapolated), and only from a track old enough to trust it
             v_s = self._clamped(self.est.at(self.t_last))[1]
             if self.t_last - self.t_acquired < self.p.drift_min_track_s:
@@ -306,6 +317,23 @@ class TargetTracker:
                 self.guard, self.guard_since = False, None
         else:
             self.guard_since = None
+
+    def _coast(self, t: float):
+        """PREDICTING: the estimate at the newest accepted detection carried on to t with Singer's
+        mean motion (LossPolicy.coast_accel_tau_s): a(s) = a0 e^(-s/tau), no jerk, so
+        v = v0 + a0 tau (1 - e^(-s/tau)) and p = p0 + v0 s + a0 tau (s - tau (1 - e^(-s/tau))),
+        |a0| clamped to target_accel_max_mps2."""
+        p0, v0, a0, *rest = self.est.at(self.t_last)
+        s = max(0.0, t - self.t_last)
+        n, amax = math.hypot(*a0), self.p.target_accel_max_mps2
+        if n > amax:
+            a0 = (a0[0] * amax / n, a0[1] * amax / n)
+        tau = self.p.coast_accel_tau_s
+        e = math.exp(-s / tau)
+        dv, dp = tau * (1 - e), tau * (s - tau * (1 - e))
+        out = ((p0[0] + v0[0] * s + a0[0] * dp, p0[1] + v0[1] * s + a0[1] * dp),
+               (v0[0] + a0[0] * dv, v0[1] + a0[1] * dv), (a0[0] * e, a0[1] * e))
+        return out + tuple((0.0, 0.0) for _ in rest)
 
     def _clamped(self, pva):
         """A prediction with its speed bounded by target_speed_max_mps (coasting on a noisy

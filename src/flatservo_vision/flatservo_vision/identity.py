@@ -13,8 +13,22 @@ answer. `TargetLock` keeps the one it locked onto, frame after frame, from the d
   Mahalanobis distance within `ambiguity_margin` of the best) -- two cars side by side, a crossing -- the
   lock does not guess: it predicts, reports no selection and holds until only one remains plausible;
 * loss: no candidate in the gate -- the track coasts on its prediction (its gate widens with the motion
-  model's uncertainty, capped at `max_gate_px`) and re-locks only on a candidate that passes the gate; it
-  never jumps to a car that fails it, however long the loss.
+  model's uncertainty, capped at `max_gate_px`) and re-locks on a candidate that passes the gate;
+* long loss: after `relock_after_s` without an update the image-space prediction means nothing (the camera
+  has flown the flight's own prediction and search, which keeps the predicted P at the expected image point
+  `near`): the lock re-acquires around `near`, in a zone that starts at the coasting gate (gate_sigma *
+  max_gate_px) and grows at `relock_rate_px` per second of loss (the flight's position uncertainty grows with
+  the time lost too) up to the first lock's `acquire_px` (unbounded, it covered the whole image after 9 s
+  and took a lone look-alike in a corner: tuning world 78), taking only a candidate that is the one in the
+  zone, clearly the nearest to `near` (acquire_margin_px), shaped like the track's hood (aspect within
+  reacquire_tolerance; not the area: the search climbs) and steady: `relock_frames` such frames in a row,
+  each blob within reacquire_tolerance of the previous one's area and within the coasting gate of its point
+  (a hood emerging from under a bridge grows by 3x a frame: its sliver is not taken, and is not learnt as
+  the hood's area). Before (issue 33): the lock never re-locked outside its 42 px gate; on the tuning
+  worlds 88 of the 91 failures never re-acquired P (world 10: the car back in the image for 0.6 s,
+  refused). A look-alike 3 m aside (170 px at 8 m) is out of the zone for the first
+  relock_after_s + (170 - 42) / relock_rate_px seconds. The zone closes `relock_until_s` after the last
+  update: later, a lone hood near the expected point is no evidence of identity (only the gate re-locks).
 
 The first lock: `acquire(t, candidates, near)` takes the one candidate within `acquire_px` of `near`
 (the image point where the target is expected: the desired image point at the start), refusing while
@@ -92,11 +106,20 @@ class LockParams:
     #                                  point but its centroid slides, so it updates the track only with partial_sigma_px
     #                                  and teaches it no area (a shrinking blob must not become the new normal)
     partial_sigma_px: float = 25.0   # the partial blob's measurement sigma [px]: about a quarter of a hood at 5 m
+    relock_after_s: float = 1.0      # a loss this long re-acquires around the expected point (module docstring):
+    #                                  the flight's own prediction horizon (track timeout 0.15 s + 1 s)
+    relock_rate_px: float = 50.0     # ... in a zone growing this fast [px/s]: 1 m/s of the car's speed unknown at 8 m
+    relock_frames: int = 3           # ... on this many steady frames in a row
+    relock_until_s: float = 6.0      # ... and no longer than this after the last update: by then a car at 6 m/s is
+    #                                  36 m from where it was lost (the footprint at 10 m is 15 x 11 m), and a lone hood
+    #                                  near the expected point says nothing of whose it is (tuning worlds 11 and 78: a
+    #                                  look-alike taken 9.6 s into a loss)
 
     def __post_init__(self):
         for name in ("accel_px", "meas_sigma_px", "gate_sigma", "ambiguity_margin", "size_tolerance", "max_gate_px",
                      "acquire_px", "acquire_margin_px", "reacquire_tolerance", "reacquire_after", "partial_tolerance",
-                     "partial_sigma_px"):
+                     "partial_sigma_px", "relock_after_s", "relock_rate_px", "relock_frames",
+                     "relock_until_s"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"TargetLock parameter {name} must be > 0, got {v!r}")
@@ -120,9 +143,12 @@ class TargetLock:
         self._hyp = DistanceHypothesiser(self._pred, self._upd, measure=Mahalanobis(), missed_distance=self.p.gate_sigma)
         self.track = None
         self.missed = 0  # frames since the last update (coasting, holding)
+        self.t_update = math.nan  # stamp of the last update (or lock)
+        self._run = []  # the long-loss re-acquisition's steady candidates in a row: [(u, v, area)]
         self.area = self.aspect = math.nan
         self.status = UNLOCKED
         self.counts = {LOCKED: 0, AMBIGUOUS: 0, COASTING: 0, UNLOCKED: 0}
+        self.relocks = 0  # long-loss re-acquisitions
 
     @staticmethod
     def _stamp(t: float):
@@ -171,10 +197,37 @@ class TargetLock:
         c = candidates[close[0]]
         self.track = Track([self._fresh(t, c)])
         self.missed = 0
+        self.t_update = t
         self.area = self.aspect = math.nan
         self._learn(c, 1.0)
         self._count(LOCKED)
         return Selection(close[0], LOCKED, (c.u, c.v), tuple(close))
+
+    def _relock(self, t: float, cands, near, lost_s: float):
+        """The long-loss re-acquisition (module docstring): the index of the one candidate shaped like the
+        track's hood within the grown zone around `near` and clearly the nearest, or None."""
+        zone = min(self.p.acquire_px,
+                   self.p.gate_sigma * self.p.max_gate_px + self.p.relock_rate_px * (lost_s - self.p.relock_after_s))
+        tol = 1.0 + self.p.reacquire_tolerance
+        d = sorted((math.hypot(c.u - near[0], c.v - near[1]), i) for i, c in enumerate(cands)
+                   if not (math.isfinite(self.aspect) and math.isfinite(c.aspect))
+                   or 1.0 / tol <= c.aspect / self.aspect <= tol)
+        if not d or d[0][0] > zone or (len(d) > 1 and d[1][0] - d[0][0] < self.p.acquire_margin_px):
+            self._run = []
+            return None
+        c = cands[d[0][1]]
+        if self._run:
+            u0, v0, a0 = self._run[-1]
+            steady = (math.hypot(c.u - u0, c.v - v0) <= self.p.gate_sigma * self.p.max_gate_px
+                      and (not (math.isfinite(a0) and math.isfinite(c.area) and a0 > 0)
+                           or 1.0 / tol <= c.area / a0 <= tol))
+            if not steady:
+                self._run = []
+        self._run.append((c.u, c.v, c.area))
+        if len(self._run) < self.p.relock_frames:
+            return None
+        self._run = []
+        return d[0][1]
 
     def _fresh(self, t, c: Candidate):
         """A track state at the candidate, its velocity unknown (0 +- 20 px/s)."""
@@ -184,24 +237,40 @@ class TargetLock:
         s2 = self.p.meas_sigma_px ** 2
         return GaussianState(StateVector([c.u, 0.0, c.v, 0.0]), np.diag([s2, 400.0, s2, 400.0]), timestamp=self._stamp(t))
 
-    def update(self, t: float, candidates) -> Selection:
-        """The selected candidate of the frame at t (after acquire)."""
+    def update(self, t: float, candidates, near=None) -> Selection:
+        """The selected candidate of the frame at t (after acquire); near: the expected image point (the
+        long-loss re-acquisition's centre; None: no re-acquisition outside the gate)."""
         if self.track is None:
             raise RuntimeError("TargetLock.update before a successful acquire")
         cands = list(candidates)
         hyps = self._hyp.hypothesise(self.track, self._detections(t, cands), self._stamp(t))
         prediction = hyps[0].prediction
         pu, pv = float(prediction.state_vector[0, 0]), float(prediction.state_vector[2, 0])
-        gated = [h for h in hyps if h.measurement and float(h.distance) <= self.p.gate_sigma
+        dist = self._distances(prediction, hyps)
+        gated = [h for h in hyps if h.measurement and dist[id(h)] <= self.p.gate_sigma
                  and self._looks_alike(cands[h.measurement.metadata["i"]])]
-        gated.sort(key=lambda h: float(h.distance))
+        gated.sort(key=lambda h: dist[id(h)])
         idx = tuple(h.measurement.metadata["i"] for h in gated)
         if not gated:
+            lost_s = t - self.t_update
+            if near is not None and self.p.relock_after_s <= lost_s <= self.p.relock_until_s:
+                i = self._relock(t, cands, near, lost_s)
+                if i is not None:
+                    from stonesoup.types.track import Track
+
+                    c = cands[i]
+                    self.track = Track([self._fresh(t, c)])
+                    self.missed, self.t_update = 0, t
+                    self.area = math.nan  # the altitude may have changed: learnt again from this blob
+                    self._learn(c, 1.0)
+                    self.relocks += 1
+                    self._count(LOCKED)
+                    return Selection(i, LOCKED, (pu, pv), (i,))
             self.track.append(self._capped(prediction))
             self.missed += 1
             self._count(COASTING)
             return Selection(None, COASTING, (pu, pv), ())
-        if len(gated) > 1 and float(gated[1].distance) - float(gated[0].distance) < self.p.ambiguity_margin:
+        if len(gated) > 1 and dist[id(gated[1])] - dist[id(gated[0])] < self.p.ambiguity_margin:
             self.track.append(self._capped(prediction))  # hold: predict until only one is plausible
             self.missed += 1
             self._count(AMBIGUOUS)
@@ -222,7 +291,7 @@ class TargetLock:
             self.track.append(self._upd.update(SingleHypothesis(prediction, det)))
         else:
             self.track.append(self._upd.update(best))
-        self.missed = 0
+        self.missed, self.t_update = 0, t
         if not partial:
             self._learn(c)
         self._count(LOCKED)
@@ -236,9 +305,24 @@ class TargetLock:
         self._t_last = t
         if self.track is None:
             return self.acquire(t, candidates, near)
-        return self.update(t, candidates)
+        return self.update(t, candidates, near)
 
     _t_last = -math.inf
+
+    def _distances(self, prediction, hyps) -> dict:
+        """Mahalanobis distance of each hypothesis' measurement from the prediction, its position covariance capped
+        at max_gate_px (the hypothesiser's own distance uses the uncapped prediction: while coasting, the velocity's
+        growing variance enters the predicted position's at every step, and the gate would grow past the cap,
+        ~94 px after 4 s instead of 42)."""
+        P = np.array(self._capped(prediction).covar, dtype=float)[np.ix_((0, 2), (0, 2))]
+        S_inv = np.linalg.inv(P + np.eye(2) * self.p.meas_sigma_px ** 2)
+        x = np.array([float(prediction.state_vector[0, 0]), float(prediction.state_vector[2, 0])])
+        out = {}
+        for h in hyps:
+            if h.measurement:
+                nu = np.array(h.measurement.state_vector, dtype=float).ravel() - x
+                out[id(h)] = math.sqrt(float(nu @ S_inv @ nu))
+        return out
 
     def _capped(self, state):
         """A coasting prediction whose position uncertainty is capped at max_gate_px (1 sigma)."""
