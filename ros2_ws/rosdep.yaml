@@ -35,3 +35,12 @@ python3-stonesoup-pip:
   ubuntu:
     pip:
       packages: [stonesoup]
+# numba (flatservo_common.jit, the compiled core), added 2026-12-24 without a look at rosdistro (not reachable
+# from here; the distributions' python3-numba is older than the pinned 0.68.1): pip's.
+python3-numba-pip:
+  debian:
+    pip:
+      packages: [numba]
+  ubuntu:
+    pip:
+      packages: [numba]

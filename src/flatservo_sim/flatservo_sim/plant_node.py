@@ -114,9 +114,7 @@ class _Vehicle:
 
     def step(self, u, dt: float, sub_steps: int):
         if self.wind.active:
-            for _ in range(sub_steps):
-                s = self.quad.state
-                self.quad.step(u, dt, self.wind.force(self.wind.step(dt), (s[6], s[7], s[8])))
+            self.quad.step_wind(u, dt, self.wind, steps=sub_steps)
         else:
             self.quad.step(u, dt, steps=sub_steps)
 

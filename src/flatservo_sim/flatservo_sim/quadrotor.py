@@ -14,9 +14,12 @@ import math
 from dataclasses import dataclass, field
 
 
+import numpy as np
+
 from flatservo_common.kinematics import QuadState
 from flatservo_common.world.vehicle import QuadrotorParams
 
+from .plant_kernels import rk4_steps, rk4_wind_steps
 
 
 @dataclass
@@ -31,7 +34,8 @@ class SaturationStats:
 
 @dataclass
 class Quadrotor:
-    """eq. 1 integrated with fixed-step RK4 (default 1 kHz); inputs held over a step."""
+    """eq. 1 integrated with fixed-step RK4 (default 1 kHz); inputs held over a step. The state is a plain list in
+    eq. 1's order; params are read once (a changed params object needs a new Quadrotor)."""
 
     params: QuadrotorParams = field(default_factory=QuadrotorParams)
     state: list = field(default_factory=lambda: [0.0] * 12)
@@ -44,6 +48,7 @@ class Quadrotor:
         self.last_thrusts = (0.0,) * 4
         self.last_u = (0.0,) * 4
         self._realised = None  # (command object, realisable result) of the held command
+        self._c = None  # plant_kernels' drag coefficients (_coefficients)
 
     # ---- eq. 2 --------------------------------------------------------------------------
     def realisable(self, u) -> tuple[tuple, tuple, bool]:
@@ -68,7 +73,8 @@ class Quadrotor:
     def derivative(self, s, u, force) -> list:
         """eq. 1 right-hand side, plus an external force (wind) [N] in world axes.
 
-        Reference implementation; `step` integrates the same equations with an unrolled RK4.
+        Reference implementation; `step` integrates the same equations with the compiled unrolled RK4
+        (plant_kernels), operation for operation as `step_reference` on this.
         """
         p = self.params
         m = p.mass
@@ -89,66 +95,46 @@ class Quadrotor:
             u4 - K6 * wps / I3,
         ]
 
-    def step(self, u, dt: float, force=(0.0, 0.0, 0.0), steps: int = 1) -> None:
-        """Apply the commanded u (clipped by the rotor limits) for `steps` RK4 steps of dt."""
+    def _apply(self, u, steps: int) -> tuple:
+        """The rotor-limited u for the next `steps` steps (eq. 2), with the saturation bookkeeping."""
         ua, T, saturated = self.realisable(u)
         self.last_u, self.last_thrusts = ua, T
         self.sat.steps += steps
         if saturated:
             self.sat.saturated_steps += steps
+        return tuple(float(a) for a in ua)
+
+    def _coefficients(self) -> tuple:
+        """(c1..c6) of plant_kernels: K1..K3 / m, l K4 / I1, l K5 / I2, K6 / I3."""
+        if self._c is None:
+            p = self.params
+            m = p.mass
+            K1, K2, K3, K4, K5, K6 = p.drag
+            I1, I2, I3 = p.inertia
+            self._c = (K1 / m, K2 / m, K3 / m, p.arm * K4 / I1, p.arm * K5 / I2, K6 / I3)
+        return self._c
+
+    def step(self, u, dt: float, force=(0.0, 0.0, 0.0), steps: int = 1) -> None:
+        """Apply the commanded u (clipped by the rotor limits) for `steps` RK4 steps of dt with a constant external
+        force [N] (plant_kernels.rk4_steps, compiled)."""
+        ua = self._apply(u, steps)
         p = self.params
         m = p.mass
-        K1, K2, K3, K4, K5, K6 = p.drag
-        I1, I2, I3 = p.inertia
-        c1, c2, c3 = K1 / m, K2 / m, K3 / m
-        c4, c5, c6 = p.arm * K4 / I1, p.arm * K5 / I2, K6 / I3
         fx, fy, fz = force[0] / m, force[1] / m, force[2] / m - p.g
-        u1, u2, u3, u4 = ua
-        cos, sin = math.cos, math.sin
-        x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = self.state
-        h2, h6 = dt / 2.0, dt / 6.0
+        s = rk4_steps(tuple(map(float, self.state)), *ua, *self._coefficients(), fx, fy, fz, float(dt), int(steps), self.ground)
+        self.state = list(s)
 
-        def acc(th, ph, ps, vx, vy, vz):
-            cth, sth, cph, sph, cps, sps = cos(th), sin(th), cos(ph), sin(ph), cos(ps), sin(ps)
-            return (u1 * (cps * sth * cph + sps * sph) - c1 * vx + fx,
-                    u1 * (sps * sth * cph - cps * sph) - c2 * vy + fy,
-                    u1 * cth * cph - c3 * vz + fz)
-
-        for _ in range(steps):
-            # stage 1
-            a1 = acc(th, ph, ps, vx, vy, vz)
-            b1 = (u2 - c4 * wth, u3 - c5 * wph, u4 - c6 * wps)
-            # stage 2
-            vx2, vy2, vz2 = vx + h2 * a1[0], vy + h2 * a1[1], vz + h2 * a1[2]
-            w2 = (wth + h2 * b1[0], wph + h2 * b1[1], wps + h2 * b1[2])
-            a2 = acc(th + h2 * wth, ph + h2 * wph, ps + h2 * wps, vx2, vy2, vz2)
-            b2 = (u2 - c4 * w2[0], u3 - c5 * w2[1], u4 - c6 * w2[2])
-            # stage 3
-            vx3, vy3, vz3 = vx + h2 * a2[0], vy + h2 * a2[1], vz + h2 * a2[2]
-            w3 = (wth + h2 * b2[0], wph + h2 * b2[1], wps + h2 * b2[2])
-            a3 = acc(th + h2 * w2[0], ph + h2 * w2[1], ps + h2 * w2[2], vx3, vy3, vz3)
-            b3 = (u2 - c4 * w3[0], u3 - c5 * w3[1], u4 - c6 * w3[2])
-            # stage 4
-            vx4, vy4, vz4 = vx + dt * a3[0], vy + dt * a3[1], vz + dt * a3[2]
-            w4 = (wth + dt * b3[0], wph + dt * b3[1], wps + dt * b3[2])
-            a4 = acc(th + dt * w3[0], ph + dt * w3[1], ps + dt * w3[2], vx4, vy4, vz4)
-            b4 = (u2 - c4 * w4[0], u3 - c5 * w4[1], u4 - c6 * w4[2])
-            # combine (position derivatives are the stage velocities)
-            x += h6 * (vx + 2 * vx2 + 2 * vx3 + vx4)
-            y += h6 * (vy + 2 * vy2 + 2 * vy3 + vy4)
-            z += h6 * (vz + 2 * vz2 + 2 * vz3 + vz4)
-            th += h6 * (wth + 2 * w2[0] + 2 * w3[0] + w4[0])
-            ph += h6 * (wph + 2 * w2[1] + 2 * w3[1] + w4[1])
-            ps += h6 * (wps + 2 * w2[2] + 2 * w3[2] + w4[2])
-            vx += h6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
-            vy += h6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
-            vz += h6 * (a1[2] + 2 * a2[2] + 2 * a3[2] + a4[2])
-            wth += h6 * (b1[0] + 2 * b2[0] + 2 * b3[0] + b4[0])
-            wph += h6 * (b1[1] + 2 * b2[1] + 2 * b3[1] + b4[1])
-            wps += h6 * (b1[2] + 2 * b2[2] + 2 * b3[2] + b4[2])
-            if self.ground and z < 0.0:
-                z, vz = 0.0, max(vz, 0.0)
-        self.state = [x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps]
+    def step_wind(self, u, dt: float, wind, steps: int = 1) -> None:
+        """Apply u for `steps` RK4 steps of dt in `wind` (a world.wind.Wind, advanced by one gust step a plant step;
+        its drag on the velocity at each step's start held over the step): plant_kernels.rk4_wind_steps, compiled."""
+        ua = self._apply(u, steps)
+        a, b = wind.coefficients(dt)
+        normals = wind.normals(steps) if wind.p.gusts else np.zeros((steps, 3))
+        p = self.params
+        s, wind.gust = rk4_wind_steps(tuple(map(float, self.state)), *ua, *self._coefficients(), float(p.mass), float(p.g), float(dt),
+                                      self.ground, tuple(float(x) for x in wind.p.mean), wind.gust, a, b,
+                                      tuple(float(x) for x in wind.sigma), normals, wind.k_drag)
+        self.state = list(s)
 
     def step_reference(self, u, dt: float, force=(0.0, 0.0, 0.0)) -> None:
         """One textbook RK4 step on `derivative` (used by tests to check `step`)."""

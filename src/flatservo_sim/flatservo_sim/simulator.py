@@ -263,13 +263,13 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
         # ---- plant ---------------------------------------------------------------------
         if kinematic:
             n += 1
-        elif windy:  # wind force depends on the velocity: one RK4 step at a time
-            quad.step(u_cmd, dt, wind.force(wind.step(dt), quad.velocity))
-            n += 1
-        else:  # no external force: integrate up to the next event in one call
+        else:  # integrate up to the next event (control step or the end) in one compiled call
             nxt = min((n // ctrl_every + 1) * ctrl_every, n_ticks)
             k = max(1, nxt - n)
-            quad.step(u_cmd, dt, steps=k)
+            if windy:  # the gusts advance and the drag is taken on the velocity at every RK4 step, inside the kernel
+                quad.step_wind(u_cmd, dt, wind, steps=k)
+            else:
+                quad.step(u_cmd, dt, steps=k)
             n += k
     wall = time.perf_counter() - wall0
     frames, ticks = rec.arrays()

@@ -55,9 +55,16 @@ class Blob:
 
 
 # ---- convex polygons: (N, 2) arrays, counter-clockwise ---------------------------------------------------
+@functools.lru_cache(maxsize=64)
+def _next_index(n: int) -> np.ndarray:
+    """[1, 2, ..., n - 1, 0]: a[_next_index(len(a))] is np.roll(a, -1), the same values, without np.roll's cost."""
+    return np.r_[1:n, 0] if n else np.zeros(0, int)
+
+
 def signed_area(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    nxt = _next_index(len(poly))
+    return 0.5 * float(np.dot(x, y[nxt]) - np.dot(y, x[nxt]))
 
 
 def ccw(poly: np.ndarray) -> np.ndarray:
@@ -68,7 +75,8 @@ def ccw(poly: np.ndarray) -> np.ndarray:
 def area_centroid(poly: np.ndarray) -> tuple[float, float, float]:
     """(area, c_u, c_v) of a simple polygon by the shoelace moments."""
     x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    nxt = _next_index(len(poly))
+    xn, yn = x[nxt], y[nxt]
     cross = x * yn - xn * y
     a = 0.5 * float(cross.sum())
     if abs(a) < _EPS_AREA:
@@ -119,6 +127,17 @@ def subtract_convex(poly: np.ndarray, hole: np.ndarray) -> list[np.ndarray]:
         if len(rest) < 3 or area_centroid(rest)[0] <= _EPS_AREA:
             return pieces
     return pieces  # what is left inside every edge is under the hole
+
+
+def _separated(p: np.ndarray, q: np.ndarray) -> bool:
+    """Do two convex counter-clockwise polygons overlap in no area? (Separating axis: all of one's vertices on
+    or right of one of the other's edge lines.)"""
+    for a, b in ((p, q), (q, p)):
+        d = a[_next_index(len(a))] - a
+        side = d[:, :1] * (b[None, :, 1] - a[:, None, 1]) - d[:, 1:] * (b[None, :, 0] - a[:, None, 0])
+        if bool(np.any(np.all(side <= 0.0, axis=1))):
+            return True
+    return False
 
 
 def _share_edge(p: np.ndarray, q: np.ndarray, tol: float = 1e-7) -> bool:
@@ -211,7 +230,7 @@ def visible_blobs(camera, geom, occluders, quad_pose, car_pose, exact_uv=None) -
     # the bounding boxes are enough to skip what is nowhere near the hood
     holes = [h for h in holes if not (h[:, 0].max() <= hood[:, 0].min() or h[:, 0].min() >= hood[:, 0].max()
                                        or h[:, 1].max() <= hood[:, 1].min() or h[:, 1].min() >= hood[:, 1].max())]
-    if inside and not holes and exact_uv is not None:
+    if inside and exact_uv is not None and all(_separated(hood, h) for h in holes):  # nothing over it, at most touching
         return [Blob(float(exact_uv[0]), float(exact_uv[1]), full, full)]
     window = np.array([[lo_u, lo_v], [hi_u, lo_v], [hi_u, hi_v], [lo_u, hi_v]], float)  # counter-clockwise
     start = hood if inside else clip_convex(hood, window)

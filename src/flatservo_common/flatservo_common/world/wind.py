@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flatservo_common.jit import kernel
+
 
 @dataclass(frozen=True)
 class WindParams:
@@ -36,7 +38,28 @@ class WindParams:
         return WindParams(mean=(speed * math.cos(d), speed * math.sin(d), 0.0), gusts=gusts)
 
 
+@kernel
+def gust_next(gx, gy, gz, a, b, sx, sy, sz, n0, n1, n2):
+    """One step of the gusts' Gauss-Markov process: g' = a g + sigma b n per axis (module docstring)."""
+    return a * gx + sx * b * n0, a * gy + sy * b * n1, a * gz + sz * b * n2
+
+
+@kernel
+def drag_force(k_drag, wx, wy, wz, vx, vy, vz):
+    """Quadratic drag [N] of the air's velocity w relative to the airframe's v: k_drag |w - v| (w - v),
+    k_drag = rho CdA / 2."""
+    rx, ry, rz = wx - vx, wy - vy, wz - vz
+    k = k_drag * math.sqrt(rx * rx + ry * ry + rz * rz)
+    return k * rx, k * ry, k * rz
+
+
 class Wind:
+    """The wind of one run: its gusts' state and their seeded normal draws (one row of three a plant step, drawn
+    from PCG64 in blocks of 4096 rows). `step`/`force` go one plant step at a time; the plant's compiled
+    integrator (flatservo_sim.plant_kernels.rk4_wind_steps) runs the same kernels over `normals(k)`."""
+
+    BLOCK = 4096
+
     def __init__(self, params: WindParams, seed: int = 0):
         self.p = params
         self.rng = np.random.Generator(np.random.PCG64(seed))
@@ -44,17 +67,33 @@ class Wind:
         sh = params.sigma_h if params.sigma_h is not None else 0.2 * speed
         sw = params.sigma_w if params.sigma_w is not None else sh / 2
         self.sigma = (sh, sh, sw) if params.gusts else (0.0, 0.0, 0.0)
-        self.gust = [0.0, 0.0, 0.0]
+        self.gust = (0.0, 0.0, 0.0)
+        self.k_drag = 0.5 * params.rho * params.cda
         self._dt = None
-        self._a = 0.0
-        self._noise = iter(())
+        self._ab = (0.0, 0.0)
+        self._block = np.zeros((0, 3))
+        self._i = 0
 
-    def _normals(self):
-        try:
-            return next(self._noise)
-        except StopIteration:  # draw in blocks: one numpy call per 4096 steps
-            self._noise = iter(self.rng.standard_normal((4096, 3)).tolist())
-            return next(self._noise)
+    def normals(self, k: int) -> np.ndarray:
+        """The next k rows of the gusts' normal draws, (k, 3), the same stream whatever the k's."""
+        rows = []
+        while k > 0:
+            if self._i == len(self._block):  # draw in blocks: one numpy call per 4096 steps
+                self._block, self._i = self.rng.standard_normal((self.BLOCK, 3)), 0
+            take = min(k, len(self._block) - self._i)
+            rows.append(self._block[self._i:self._i + take])
+            self._i += take
+            k -= take
+        return rows[0] if len(rows) == 1 else np.concatenate(rows) if rows else np.zeros((0, 3))
+
+    def coefficients(self, dt: float) -> tuple[float, float]:
+        """(a, b) of the gust process for a step dt: a = exp(-dt / tau), b = sqrt(1 - a^2); (0, 0) without gusts."""
+        if not self.p.gusts:
+            return 0.0, 0.0
+        if dt != self._dt:
+            a = math.exp(-dt / self.p.tau)
+            self._dt, self._ab = dt, (a, math.sqrt(1 - a * a))
+        return self._ab
 
     @property
     def active(self) -> bool:
@@ -66,19 +105,12 @@ class Wind:
     def step(self, dt: float) -> tuple:
         """Advance the gust process by dt; return the wind velocity [m/s]."""
         if self.p.gusts:
-            if dt != self._dt:
-                self._dt, self._a = dt, math.exp(-dt / self.p.tau)
-            a = self._a
-            b = math.sqrt(1 - a * a)
-            n = self._normals()
-            self.gust = [a * g + s * b * k for g, s, k in zip(self.gust, self.sigma, n)]
+            a, b = self.coefficients(dt)
+            n = self.normals(1)[0]
+            self.gust = gust_next(*self.gust, a, b, *self.sigma, float(n[0]), float(n[1]), float(n[2]))
         m = self.p.mean
         return m[0] + self.gust[0], m[1] + self.gust[1], m[2] + self.gust[2]
 
     def force(self, wind_velocity, body_velocity) -> tuple:
         """Drag force [N] of the relative air velocity on the airframe."""
-        rx = wind_velocity[0] - body_velocity[0]
-        ry = wind_velocity[1] - body_velocity[1]
-        rz = wind_velocity[2] - body_velocity[2]
-        k = 0.5 * self.p.rho * self.p.cda * math.sqrt(rx * rx + ry * ry + rz * rz)
-        return k * rx, k * ry, k * rz
+        return drag_force(self.k_drag, *(float(w) for w in wind_velocity), *(float(v) for v in body_velocity))
