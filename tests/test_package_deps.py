@@ -13,7 +13,8 @@ ORDER = ("flatservo_common", "flatservo_vision", "flatservo_control", "flatservo
          "flatservo_bringup")
 ROSDEP = {"numpy": "python3-numpy", "yaml": "python3-yaml", "cv2": "python3-opencv", "rosbags": "python3-rosbags-pip",
           "mcap": "python3-mcap-pip", "matplotlib": "python3-matplotlib", "lz4": "python3-lz4-pip",
-          "PIL": "python3-pil", "numba": "python3-numba-pip", "backports": "python3-backports-zstd-pip", "stonesoup": "python3-stonesoup-pip",
+          "PIL": "python3-pil",
+          "numba": "python3-numba-pip", "backports": "python3-backports-zstd-pip", "stonesoup": "python3-stonesoup-pip",
           "compression": None}  # compression.zstd: the standard library from Python 3.14 on, no key
 UPSTREAM = {  # rosdep keys of ros/rosdistro's rosdep/python.yaml (checked 2026-08-22) -> the PyPI distributions they stand for
     "python3-numpy": {"numpy"}, "python3-yaml": {"PyYAML"}, "python3-opencv": {"opencv-python", "opencv-python-headless"},

@@ -131,10 +131,10 @@ def test_the_deterministic_figures_of_the_records_still_reproduce():
 def test_a_record_older_than_the_code_it_depends_on_renders_as_stale():
     """records.stale_files: a record taken at the commit before the last change under src/ has that change
     as stale files, and its provenance line says **Stale**; one taken at HEAD is current and says nothing."""
-    last = subprocess.run(["git", "log", "-1", "--format=%H", "--", "src"], cwd=ROOT, capture_output=True,
+    last = subprocess.run(["git", "log", "-1", "--format=%H", "--", *records.depends("results-main")], cwd=ROOT, capture_output=True,
                           text=True, check=True).stdout.strip()
-    changed = subprocess.run(["git", "diff", "--name-only", f"{last}~1", last, "--", "src"], cwd=ROOT,
-                             capture_output=True, text=True, check=True).stdout.split()
+    changed = subprocess.run(["git", "diff", "--name-only", f"{last}~1", last, "--", *records.depends("results-main")],
+                             cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()  # what it depends on
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
     old = {"name": "results-main", "commit": f"{last}~1"}
     now = {"name": "results-main", "commit": head}

@@ -23,6 +23,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from flatservo_common.jit import kernel
+
 
 def derivatives(jet):
     """[f, f', f'', ...] from the normalised coefficients."""
@@ -45,15 +49,29 @@ def trailer(p_ders, d_ders, psi0: float, order: int = 4):
 
     The expansion is incremental (per control step, so it is written out): at order k the heading's
     coefficient psi[k+1] follows from psi_dot = (P_dot . n) / d with the sin / cos jets known up to k,
-    which then gain their order k + 1 (the recurrences of `sincos`, one coefficient at a time)."""
-    px = from_derivatives([p[0] for p in p_ders], order)
-    py = from_derivatives([p[1] for p in p_ders], order)
-    d = from_derivatives(d_ders, order)
-    vx = [(k + 1) * px[k + 1] for k in range(order)]
-    vy = [(k + 1) * py[k + 1] for k in range(order)]
-    psi = [psi0]
-    S, C = [math.sin(psi0)], [math.cos(psi0)]
-    R = []
+    which then gain their order k + 1 (the recurrences of `sincos`, one coefficient at a time); compiled
+    (_trailer, a flatservo_common.jit kernel)."""
+    px = np.array(from_derivatives([p[0] for p in p_ders], order))
+    py = np.array(from_derivatives([p[1] for p in p_ders], order))
+    d = np.array(from_derivatives(d_ders, order))
+    cx, cy, psi = _trailer(px, py, d, float(psi0), order)
+    return [(float(a), float(b)) for a, b in zip(cx, cy)], derivatives(psi.tolist())
+
+
+@kernel
+def _trailer(px, py, d, psi0, order):
+    """trailer's expansion on the jets px, py, d (arrays of order + 1 normalised coefficients): returns
+    (cx, cy, psi), c's derivatives 0..order and psi's normalised coefficients 0..order."""
+    vx = np.empty(order)
+    vy = np.empty(order)
+    for k in range(order):
+        vx[k] = (k + 1) * px[k + 1]
+        vy[k] = (k + 1) * py[k + 1]
+    psi = np.empty(order + 1)
+    S = np.empty(order + 1)
+    C = np.empty(order + 1)
+    R = np.empty(order)
+    psi[0], S[0], C[0] = psi0, math.sin(psi0), math.cos(psi0)
     d0 = d[0]
     for k in range(order):
         acc = 0.0
@@ -62,24 +80,25 @@ def trailer(p_ders, d_ders, psi0: float, order: int = 4):
         for j in range(1, k + 1):                     # (.. / d)_k
             acc -= d[j] * R[k - j]
         r = acc / d0
-        R.append(r)
-        psi.append(r / (k + 1))
+        R[k] = r
+        psi[k + 1] = r / (k + 1)
         m = k + 1                                     # sin / cos gain their order m
         sm = cm = 0.0
         for j in range(1, m + 1):
             w = j * psi[j]
             sm += w * C[m - j]
             cm -= w * S[m - j]
-        S.append(sm / m)
-        C.append(cm / m)
-    out = []
+        S[m] = sm / m
+        C[m] = cm / m
+    cx = np.empty(order + 1)
+    cy = np.empty(order + 1)
     f = 1.0
     for k in range(order + 1):
         if k:
             f *= k
-        cx, cy = px[k], py[k]
+        x, y = px[k], py[k]
         for j in range(k + 1):
-            cx -= d[j] * C[k - j]
-            cy -= d[j] * S[k - j]
-        out.append((cx * f, cy * f))
-    return out, derivatives(psi)
+            x -= d[j] * C[k - j]
+            y -= d[j] * S[k - j]
+        cx[k], cy[k] = x * f, y * f
+    return cx, cy, psi
