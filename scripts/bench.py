@@ -37,10 +37,14 @@ mode, seconds = sys.argv[1], float(sys.argv[2])
 sc = load_scenario("paper-4.2")
 t0, c0 = time.perf_counter(), time.process_time()
 run(sc, SimConfig(mode=mode, duration=seconds))
-print(json.dumps({"wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}))
+t1 = time.perf_counter()
+run(sc, SimConfig(mode=mode, duration=seconds))
+print(json.dumps({"wall_s": t1 - t0, "cpu_s": time.process_time() - c0, "warm_s": time.perf_counter() - t1}))
 """
-"""One in-process run, timed around run() alone (imports excluded), the same text for both trees: it uses
-only what both commits have (load_scenario, SimConfig(mode, duration), run)."""
+"""Two in-process runs in one fresh process, each timed around run() alone (imports excluded): the first (what
+one `simulate.py` run pays: it includes loading the compiled kernels from their cache, or whatever else a first
+run does) and the second, the same again (what each further run of a sweep worker pays). The same text for both
+trees: it uses only what both commits have (load_scenario, SimConfig(mode, duration), run)."""
 
 
 def _side_by_side_core(args, modes=("improved", "paper", "classic"), seconds=60.0, reps=4):
@@ -66,16 +70,23 @@ def _side_by_side_core(args, modes=("improved", "paper", "classic"), seconds=60.
             modes_out = {}
             for mode in modes:
                 walls = {"before": [], "after": []}
+                warms = {"before": [], "after": []}
                 for rep in range(reps):
                     for label, env in (sides if rep % 2 == 0 else sides[::-1]):
                         r = subprocess.run([sys.executable, "-c", CORE_DRIVER, mode, str(seconds)], env=env,
                                            capture_output=True, text=True)
                         if r.returncode != 0:
                             raise SystemExit(f"core {label} {mode} failed ({r.returncode}):\n{r.stderr[-3000:]}")
-                        walls[label].append(round(json.loads(r.stdout.strip().splitlines()[-1])["wall_s"], 3))
-                        print(f"  {mode:9s} {label:6s} #{rep + 1}: {walls[label][-1]} s for {seconds:g} s", flush=True)
+                        got = json.loads(r.stdout.strip().splitlines()[-1])
+                        walls[label].append(round(got["wall_s"], 3))
+                        warms[label].append(round(got["warm_s"], 3))
+                        print(f"  {mode:9s} {label:6s} #{rep + 1}: {walls[label][-1]} s first run, {warms[label][-1]} s second,"
+                              f" for {seconds:g} s", flush=True)
+                med = statistics.median
                 modes_out[mode] = {"before_s": walls["before"], "after_s": walls["after"],
-                                   "speedup": round(statistics.median(walls["before"]) / statistics.median(walls["after"]), 3)}
+                                   "speedup": round(med(walls["before"]) / med(walls["after"]), 3),
+                                   "before_warm_s": warms["before"], "after_warm_s": warms["after"],
+                                   "speedup_warm": round(med(warms["before"]) / med(warms["after"]), 3)}
             out["modes"] = modes_out
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(wt)], capture_output=True)

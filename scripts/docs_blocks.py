@@ -139,12 +139,18 @@ def bench_core(R):
     sbs = f.get("side_by_side")
     if sbs:
         pb, pa = sbs["probe_before"]["probe_s"], sbs["probe_after"]["probe_s"]
-        rows = [(m, " / ".join(f"{w:g}" for w in v["before_s"]), " / ".join(f"{w:g}" for w in v["after_s"]),
-                 f"{v['speedup']:g}x") for m, v in sbs["modes"].items()]
+        join = lambda ws: " / ".join(f"{w:g}" for w in ws)  # noqa: E731
+        rows = []
+        for m, v in sbs["modes"].items():
+            rows.append((f"{m}, first run", join(v["before_s"]), join(v["after_s"]), f"{v['speedup']:g}x"))
+            if "speedup_warm" in v:
+                rows.append((f"{m}, second run", join(v["before_warm_s"]), join(v["after_warm_s"]), f"{v['speedup_warm']:g}x"))
         text += (f"\nSide by side with `{sbs['against_commit'][:7]}` in the same sitting (paper-4.2, {sbs['seconds']:g} s "
-                 f"in-process, wall time of the run alone, each run a fresh process, ABBA order; probe {pb} s before, {pa} s "
-                 "after):\n\n" + table(("mode", f"{sbs['against_commit'][:7]} [s]", "this commit [s]",
-                                           "speed-up (median before / median after)"), rows))
+                 f"in-process, wall time of the run alone; each process a fresh one that runs it twice: the first run pays "
+                 f"what a single `simulate.py` run pays, loading the compiled kernels included, the second what each further "
+                 f"run of a sweep worker pays; ABBA order; probe {pb} s before, {pa} s after):\n\n"
+                 + table(("mode", f"{sbs['against_commit'][:7]} [s]", "this commit [s]",
+                          "speed-up (median before / median after)"), rows))
     return text + provenance(r)
 
 

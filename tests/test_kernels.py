@@ -1,4 +1,5 @@
 """The compiled core (flatservo_common.jit): compiled = interpreted bit for bit, and a cache that never runs stale code."""
+import math
 import os
 import random
 import subprocess
@@ -120,3 +121,25 @@ def test_a_changed_imported_kernel_is_compiled_again_never_loaded_stale(tmp_path
 def test_module_files_follows_imports_transitively():
     files = {p.name for p in jit.module_files(plant_kernels.__file__)}
     assert {"plant_kernels.py", "jit.py", "wind.py"} <= files
+
+
+def test_the_flatness_law_compiled_gives_the_interpreters_bits():
+    """flatness._control_step (the whole controller step: observer, eq. 3-5, eq. 28-35, tilt barrier, desaturation)
+    and the flat map, compiled and run by CPython, on random states and references in both variants."""
+    if not jit.ENABLED:
+        return
+    from flatservo_control import flatness as fl
+
+    rows = QuadrotorParams().unmixer_rows
+    rnd = random.Random(11)
+    R = lambda n, s: tuple(rnd.uniform(-s, s) for _ in range(n))  # noqa: E731
+    for i in range(400):
+        state = (*R(2, 3), rnd.uniform(1, 8), *R(2, 0.6), *R(7, 2))
+        s = rnd.choice((0.5, 3.0, 15.0))
+        rz = (rnd.uniform(2, 8), *R(4, 1))
+        args = (state, R(5, s), R(5, s), rz, R(3, 1), 0.005, 9.81, 10.0, 25.0, (4.0, 16.0), (32.0, 384.0, 2048.0, 4096.0),
+                (32.0, 384.0, 2048.0, 4096.0), i % 2 == 0, 30.0, 9.81, i % 3 != 0, 6.0, 9.0, R(3, 1), R(3, 0.5), i % 5 != 0,
+                math.tan(math.radians(30)), math.tan(math.radians(25)), 12.0, 12.0, i % 4 != 0, rows, 0.5, 7.0)
+        assert fl._control_step(*args) == fl._control_step.py_func(*args)
+        fm = (R(5, s), R(5, s), rz, R(3, 1), 9.81)
+        assert fl._flat_map(*fm) == fl._flat_map.py_func(*fm)

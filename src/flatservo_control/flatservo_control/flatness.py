@@ -23,6 +23,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from flatservo_common.jit import kernel
+from flatservo_common.world.vehicle import thrusts
+
 from .gains import AltitudeGains, FlatnessGains, TABLE1
 
 G0 = 9.81
@@ -46,7 +49,8 @@ class FlatReference:
     psi: tuple = (0.0,) * 3
 
 
-def wrap_angle(a: float) -> float:
+@kernel
+def wrap_angle(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -55,36 +59,40 @@ def wrap_angle(a: float) -> float:
 # ---------------------------------------------------------------------------------------
 def altitude_new_input(zd, z: float, z_dot: float, gains: AltitudeGains) -> float:
     """eq. 5: Nu_z = z_dd_d + k11 (z_dot_d - z_dot) + k12 (z_d - z); zd = (z_d, z_dot_d, z_dd_d, ...)."""
-    return zd[2] + gains.k11 * (zd[1] - z_dot) + gains.k12 * (zd[0] - z)
+    return _nu_z(float(zd[0]), float(zd[1]), float(zd[2]), float(z), float(z_dot), float(gains.k11), float(gains.k12))
 
 
-def altitude_thrust(nu_z: float, theta: float, phi: float, g: float = G0, disturbance_z: float = 0.0) -> float:
+@kernel
+def _nu_z(zd0, zd1, zd2, z, z_dot, k11, k12):
+    return zd2 + k11 * (zd1 - z_dot) + k12 * (zd0 - z)  # eq. 5
+
+
+@kernel
+def altitude_thrust(nu_z, theta, phi, g=G0, disturbance_z=0.0):
     """eq. 3: u1 = (Nu_z + g) / (cos theta cos phi), guarded so cos theta cos phi != 0.
 
     disturbance_z is an estimated external vertical acceleration to cancel (0 in the paper).
     """
     c = math.cos(theta) * math.cos(phi)
-    c = max(c, COS_TILT_MIN)
+    if COS_TILT_MIN > c:  # max(c, COS_TILT_MIN), as Python's max
+        c = COS_TILT_MIN
     return (nu_z + g - disturbance_z) / c
 
 
 # ---------------------------------------------------------------------------------------
 # The exact flat map of the x/y chain
 # ---------------------------------------------------------------------------------------
-def _M(psi):
-    c, s = math.cos(psi), math.sin(psi)
-    return c, s  # M = [[c, s], [s, -c]]
+@kernel
+def _Mv(c, s, v0, v1):
+    return c * v0 + s * v1, s * v0 - c * v1  # M = [[c, s], [s, -c]]
 
 
-def _Mv(c, s, v):
-    return c * v[0] + s * v[1], s * v[0] - c * v[1]
+@kernel
+def _Mpv(c, s, v0, v1):
+    return -s * v0 + c * v1, c * v0 + s * v1  # M'(psi) = dM/dpsi = [[-s, c], [c, s]]
 
 
-def _Mpv(c, s, v):
-    # M'(psi) = dM/dpsi = [[-s, c], [c, s]]
-    return -s * v[0] + c * v[1], c * v[0] + s * v[1]
-
-
+@kernel
 def w_and_rate(theta, phi, theta_d, phi_d):
     """w = (tan theta, tan phi / cos theta) and its time derivative from angles and rates."""
     ct, tt = math.cos(theta), math.tan(theta)
@@ -95,18 +103,20 @@ def w_and_rate(theta, phi, theta_d, phi_d):
     return w, wd
 
 
+@kernel
 def translational_chain(theta, phi, psi, theta_d, phi_d, psi_d, G, G_d):
     """Model (x_dd, y_dd) and (x_ddd, y_ddd) from attitude, rates and G = Nu_z + g (eq. 28)."""
-    c, s = _M(psi)
+    c, s = math.cos(psi), math.sin(psi)
     w, wd = w_and_rate(theta, phi, theta_d, phi_d)
-    Mw = _Mv(c, s, w)
-    Mpw = _Mpv(c, s, w)
-    Mwd = _Mv(c, s, wd)
+    Mw = _Mv(c, s, w[0], w[1])
+    Mpw = _Mpv(c, s, w[0], w[1])
+    Mwd = _Mv(c, s, wd[0], wd[1])
     acc = (G * Mw[0], G * Mw[1])
-    jerk = tuple(G_d * Mw[i] + G * (psi_d * Mpw[i] + Mwd[i]) for i in range(2))
+    jerk = (G_d * Mw[0] + G * (psi_d * Mpw[0] + Mwd[0]), G_d * Mw[1] + G * (psi_d * Mpw[1] + Mwd[1]))
     return acc, jerk
 
 
+@kernel
 def angle_accels_for_snap(theta, phi, psi, theta_d, phi_d, psi_d, psi_dd, G, G_d, G_dd, snap):
     """Exact inverse: (theta_dd, phi_dd) that give (x^(4), y^(4)) = snap.
 
@@ -114,15 +124,15 @@ def angle_accels_for_snap(theta, phi, psi, theta_d, phi_d, psi_d, psi_dd, G, G_d
                           + G (psi_dd M' w - psi_d^2 M w + 2 psi_d M' w_d + M w_dd),
     solved for w_dd (M^-1 = M), then w_dd = J (theta_dd, phi_dd) + h solved for the angles.
     """
-    c, s = _M(psi)
+    c, s = math.cos(psi), math.sin(psi)
     w, wd = w_and_rate(theta, phi, theta_d, phi_d)
-    Mw, Mpw, Mwd, Mpwd = _Mv(c, s, w), _Mpv(c, s, w), _Mv(c, s, wd), _Mpv(c, s, wd)
-    rest = tuple(
-        snap[i] - G_dd * Mw[i] - 2 * G_d * (psi_d * Mpw[i] + Mwd[i])
-        - G * (psi_dd * Mpw[i] - psi_d * psi_d * Mw[i] + 2 * psi_d * Mpwd[i])
-        for i in range(2)
-    )
-    wdd = _Mv(c, s, (rest[0] / G, rest[1] / G))
+    Mw, Mpw = _Mv(c, s, w[0], w[1]), _Mpv(c, s, w[0], w[1])
+    Mwd, Mpwd = _Mv(c, s, wd[0], wd[1]), _Mpv(c, s, wd[0], wd[1])
+    r0 = (snap[0] - G_dd * Mw[0] - 2 * G_d * (psi_d * Mpw[0] + Mwd[0])
+          - G * (psi_dd * Mpw[0] - psi_d * psi_d * Mw[0] + 2 * psi_d * Mpwd[0]))
+    r1 = (snap[1] - G_dd * Mw[1] - 2 * G_d * (psi_d * Mpw[1] + Mwd[1])
+          - G * (psi_dd * Mpw[1] - psi_d * psi_d * Mw[1] + 2 * psi_d * Mpwd[1]))
+    wdd = _Mv(c, s, r0 / G, r1 / G)
     ct, tt = math.cos(theta), math.tan(theta)
     cp, tp = math.cos(phi), math.tan(phi)
     sec_t, sec2_p = 1.0 / ct, 1.0 / (cp * cp)
@@ -130,7 +140,7 @@ def angle_accels_for_snap(theta, phi, psi, theta_d, phi_d, psi_d, psi_dd, G, G_d
     theta_dd = wdd[0] * ct * ct - 2.0 * tt * theta_d * theta_d
     # beta = tan(phi) sec(theta)
     h_beta = (2 * sec2_p * tp * sec_t * phi_d * phi_d + 2 * sec2_p * sec_t * tt * theta_d * phi_d
-              + tp * (sec_t * tt * tt + sec_t ** 3) * theta_d * theta_d)
+              + tp * (sec_t * tt * tt + math.pow(sec_t, 3.0)) * theta_d * theta_d)
     phi_dd = (wdd[1] - tp * sec_t * tt * theta_dd - h_beta) / (sec2_p * sec_t)
     return theta_dd, phi_dd
 
@@ -141,26 +151,36 @@ def flat_map(ref: FlatReference, g: float = G0):
     Returns (state12, (u1, u2, u3, u4)): eq. 29 for theta, phi; their rates; eq. 30/31 for
     u2, u3 (computed exactly, not by numeric differentiation); u4 = psi_dd; u1 from eq. 3.
     """
-    G, G_d, G_dd = ref.z[2] + g, ref.z[3], ref.z[4]
-    psi, psi_d, psi_dd = ref.psi
-    a, j = (ref.x[2], ref.y[2]), (ref.x[3], ref.y[3])
-    c, s = _M(psi)
-    w = _Mv(c, s, (a[0] / G, a[1] / G))                         # eq. 29
-    Mpa = _Mpv(c, s, a)
-    Mj = _Mv(c, s, j)
-    Ma = _Mv(c, s, a)
-    wd = tuple(psi_d * Mpa[i] / G + Mj[i] / G - Ma[i] * G_d / (G * G) for i in range(2))
+    state, u = _flat_map(_floats(ref.x, 5), _floats(ref.y, 5), _floats(ref.z, 5), _floats(ref.psi, 3), float(g))
+    return list(state), u
+
+
+def _floats(v, n: int) -> tuple:
+    return tuple(float(a) for a in v[:n])
+
+
+@kernel
+def _flat_map(rx, ry, rz, rpsi, g):
+    G, G_d, G_dd = rz[2] + g, rz[3], rz[4]
+    psi, psi_d, psi_dd = rpsi
+    a0, a1, j0, j1 = rx[2], ry[2], rx[3], ry[3]
+    c, s = math.cos(psi), math.sin(psi)
+    w = _Mv(c, s, a0 / G, a1 / G)                                # eq. 29
+    Mpa = _Mpv(c, s, a0, a1)
+    Mj = _Mv(c, s, j0, j1)
+    Ma = _Mv(c, s, a0, a1)
+    wd0 = psi_d * Mpa[0] / G + Mj[0] / G - Ma[0] * G_d / (G * G)
+    wd1 = psi_d * Mpa[1] / G + Mj[1] / G - Ma[1] * G_d / (G * G)
     theta = math.atan(w[0])
     phi = math.atan(w[1] * math.cos(theta))
     ct, tt = math.cos(theta), math.tan(theta)
     cp, tp = math.cos(phi), math.tan(phi)
-    theta_d = wd[0] * ct * ct
-    phi_d = (wd[1] - tp / ct * tt * theta_d) / (1.0 / (cp * cp) / ct)
+    theta_d = wd0 * ct * ct
+    phi_d = (wd1 - tp / ct * tt * theta_d) / (1.0 / (cp * cp) / ct)
     theta_dd, phi_dd = angle_accels_for_snap(theta, phi, psi, theta_d, phi_d, psi_d, psi_dd,
-                                             G, G_d, G_dd, (ref.x[4], ref.y[4]))
+                                             G, G_d, G_dd, (rx[4], ry[4]))
     u1 = G / (ct * cp)
-    state = [ref.x[0], ref.y[0], ref.z[0], theta, phi, psi,
-             ref.x[1], ref.y[1], ref.z[1], theta_d, phi_d, psi_d]
+    state = (rx[0], ry[0], rz[0], theta, phi, psi, rx[1], ry[1], rz[1], theta_d, phi_d, psi_d)
     return state, (u1, theta_dd, phi_dd, psi_dd)
 
 
@@ -171,26 +191,39 @@ def flat_map(ref: FlatReference, g: float = G0):
 class DisturbanceObserver:
     """Estimates the unmodelled acceleration d (wind, drag, rotor saturation) from the measured
     velocity:  v_hat' = a_model + d_hat + l1 (v - v_hat),  d_hat' = l2 (v - v_hat),
-    l1 = 2 w_o, l2 = w_o^2 (double pole at -w_o). a_model = u1 R e3 - g e3 (eq. 1, no drag)."""
+    l1 = 2 w_o, l2 = w_o^2 (double pole at -w_o). a_model = u1 R e3 - g e3 (eq. 1, no drag).
+    The update is the kernel _observe (FlatnessController.compute runs it inside its own kernel)."""
 
     omega: float = 20.0
     v_hat: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
     d_hat: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
     initialised: bool = False
 
+    @property
+    def poles(self) -> tuple[float, float]:
+        """(l1, l2) = (2 w_o, w_o^2)."""
+        return 2 * self.omega, self.omega ** 2
+
     def update(self, dt, velocity, a_model) -> None:
-        if not self.initialised:
-            self.v_hat = list(velocity)
-            self.initialised = True
-            return
-        l1, l2 = 2 * self.omega, self.omega ** 2
-        for i in range(3):
-            e = velocity[i] - self.v_hat[i]
-            self.v_hat[i] += dt * (a_model[i] + self.d_hat[i] + l1 * e)
-            self.d_hat[i] += dt * l2 * e
+        v_hat, d_hat, self.initialised = _observe(float(dt), _floats(velocity, 3), _floats(a_model, 3), *self.poles,
+                                                  tuple(self.v_hat), tuple(self.d_hat), self.initialised)
+        self.v_hat, self.d_hat = list(v_hat), list(d_hat)
 
 
-def model_acceleration(state, u1, g: float = G0):
+@kernel
+def _observe(dt, v, a, l1, l2, v_hat, d_hat, initialised):
+    """One observer step: returns (v_hat, d_hat, initialised); the first step only takes the velocity."""
+    if not initialised:
+        return v, d_hat, True
+    e0, e1, e2 = v[0] - v_hat[0], v[1] - v_hat[1], v[2] - v_hat[2]
+    v_new = (v_hat[0] + dt * (a[0] + d_hat[0] + l1 * e0), v_hat[1] + dt * (a[1] + d_hat[1] + l1 * e1),
+             v_hat[2] + dt * (a[2] + d_hat[2] + l1 * e2))
+    d_new = (d_hat[0] + dt * l2 * e0, d_hat[1] + dt * l2 * e1, d_hat[2] + dt * l2 * e2)
+    return v_new, d_new, True
+
+
+@kernel
+def model_acceleration(state, u1, g=G0):
     th, ph, ps = state[3], state[4], state[5]
     cth, sth, cph, sph, cps, sps = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph), math.cos(ps), math.sin(ps)
     return (u1 * (cps * sth * cph + sps * sph), u1 * (sps * sth * cph - cps * sph), u1 * cth * cph - g)
@@ -241,93 +274,132 @@ class FlatnessController:
         self._desat = RotorBudget(self.vehicle) if self.vehicle is not None else None
 
     def compute(self, state, ref: FlatReference, dt: float):
-        """Inputs (u1, u2, u3, u4) for the measured 12-state `state` and the reference."""
-        x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = state
-        g = self.g
-        d = (0.0, 0.0, 0.0)
-        if self.observer is not None:
-            self.observer.update(dt, (vx, vy, vz), model_acceleration(state, self._last_u1, g))
-            d = tuple(self.observer.d_hat)
-        kg = self.altitude_gains
-        # --- loop 1: eq. 5, eq. 3 ---------------------------------------------------------
-        nu_z = altitude_new_input(ref.z, z, vz, kg)
-        u1 = altitude_thrust(nu_z, th, ph, g, d[2])
-        if u1 > self.u1_max:
-            u1 = self.u1_max
-            self.u1_clipped += 1
-        # G = u1 cos(theta)cos(phi) and its derivatives along the closed altitude loop
-        # (z_dd = Nu_z once the estimated vertical disturbance is cancelled):
-        G = nu_z + g - d[2]
-        nu_z_d = ref.z[3] + kg.k11 * (ref.z[2] - nu_z) + kg.k12 * (ref.z[1] - vz)
-        nu_z_dd = ref.z[4] + kg.k11 * (ref.z[3] - nu_z_d) + kg.k12 * (ref.z[2] - nu_z)
-        # --- yaw: eq. 35 third line -------------------------------------------------------
-        k41, k42 = self.gains.kpsi
-        u4 = ref.psi[2] + k41 * (ref.psi[1] - wps) + k42 * wrap_angle(ref.psi[0] - ps)
-        # --- x/y chain --------------------------------------------------------------------
-        acc_thrust, jerk = translational_chain(th, ph, ps, wth, wph, wps, G, nu_z_d)
-        acc = (acc_thrust[0] + d[0], acc_thrust[1] + d[1])
-        kx, ky = self.gains.kx, self.gains.ky
-        corr = (
-            kx[0] * (ref.x[3] - jerk[0]) + kx[1] * (ref.x[2] - acc[0]) + kx[2] * (ref.x[1] - vx) + kx[3] * (ref.x[0] - x),
-            ky[0] * (ref.y[3] - jerk[1]) + ky[1] * (ref.y[2] - acc[1]) + ky[2] * (ref.y[1] - vy) + ky[3] * (ref.y[0] - y),
-        )
-        if self.variant == "exact":
-            snap = (ref.x[4] + corr[0], ref.y[4] + corr[1])
-            if self._tan_cap < math.inf:
-                snap = self.tilt_barrier(acc_thrust, jerk, snap, G, nu_z_d, nu_z_dd)
-            u2, u3 = angle_accels_for_snap(th, ph, ps, wth, wph, wps, u4, G, nu_z_d, nu_z_dd, snap)
-        else:
-            _, (_, u2d, u3d, _) = flat_map(ref, g)                     # eq. 31 (sin fixed)
-            c, s = math.cos(ps), math.sin(ps)
-            u2 = u2d + (c * corr[0] + s * corr[1]) / g                 # eq. 34-35, psi restored
-            u3 = u3d + (s * corr[0] - c * corr[1]) / g                 # roll sign fixed
-        if self._desat is not None:
-            u1, u2, u3, u4 = self._desat.fit(u1, u2, u3, u4)
-            self.desaturated += self._desat.last_scaled
-        self._last_u1 = u1
-        return u1, u2, u3, u4
+        """Inputs (u1, u2, u3, u4) for the measured 12-state `state` and the reference: one call of the compiled
+        step (_control_step) with this controller's gains, limits and memory (observer, counters)."""
+        obs, desat, kg, gains = self.observer, self._desat, self.altitude_gains, self.gains
+        l1, l2 = obs.poles if obs is not None else (0.0, 0.0)
+        out = _control_step(
+            _floats(state, 12), _floats(ref.x, 5), _floats(ref.y, 5), _floats(ref.z, 5), _floats(ref.psi, 3), float(dt),
+            float(self.g), float(kg.k11), float(kg.k12), _floats(gains.kpsi, 2), _floats(gains.kx, 4), _floats(gains.ky, 4),
+            self.variant == "exact", float(self.u1_max), float(self._last_u1),
+            obs is not None, l1, l2, tuple(obs.v_hat) if obs else (0.0,) * 3, tuple(obs.d_hat) if obs else (0.0,) * 3,
+            obs.initialised if obs else False,
+            self._tan_cap, self._tan_guard, float(self.barrier_rate), float(self.guard_rate),
+            desat is not None, desat.rows if desat else ((0.0,) * 4,) * 4, desat.lo if desat else 0.0,
+            desat.hi if desat else 0.0)
+        u, v_hat, d_hat, initialised, clipped, limited, bound_active, scaled = out
+        if obs is not None:
+            obs.v_hat, obs.d_hat, obs.initialised = list(v_hat), list(d_hat), initialised
+        self.u1_clipped += clipped
+        self.tilt_limited += limited
+        self.tilt_bound_active += bound_active
+        if desat is not None:
+            desat.last_scaled = scaled
+            self.desaturated += scaled
+        self._last_u1 = u[0]
+        return u
 
     def tilt_barrier(self, r, rd, snap, G: float, G_d: float = 0.0, G_dd: float = 0.0):
-        """The tilt never beyond tilt_cap_deg, whatever the reference or the wind asks (improved mode).
-        r = G M w is the thrust's horizontal acceleration (eq. 28 without the disturbance), rd its
-        derivative, snap its second derivative as commanded, G = u1 cos(theta) cos(phi) with its
-        derivatives G_d, G_dd along the closed altitude loop (eq. 5); tan(tilt) = |r| / G. Two
-        second-order control barrier functions (h'' + 2 l h' + l^2 h >= 0, l = barrier_rate), both met by
-        cutting the snap's component along r (they bound the same scalar r . s; the tighter one acts):
-        * horizontal acceleration, h = A^2 - |r|^2 with A = G tan(cap) at the present G (held constant):
-          r . s <= l^2 h / 2 - |rd|^2 - 2 l r . rd. While G rises (a climb) it also keeps |r| from
-          following G up at once.
-        * from tilt_guard_deg on, the tilt itself, h = T^2 - |q|^2 with q = r / G, |q| = tan(tilt), T = tan(cap):
-          q' = (r' - q G') / G, q'' = (s - 2 q' G' - q G'') / G, hence
-          q . s <= G (l^2 h / 2 - |q'|^2 - 2 l q . q') + 2 (q . q') G' + |q|^2 G''.
-          Without it the tilt passed the cap whenever G fell near it -- thrust easing off after a climb
-          in strong wind: 39.5 deg in the wind Monte Carlo (wind 9.7 m/s, seed 1715426881). Only near the
-          cap: lower down, in a fast altitude transient (G' = -24 m/s^3 at start-up), it cut the
-          horizontal acceleration at 7 deg of tilt, for no safety the first barrier did not already give.
-        What is cut is tracking: the quadrotor gives up position (and pixels) before tilt."""
-        rr = r[0] * r[0] + r[1] * r[1]
-        if rr <= 1e-12 or G <= 1e-6:
-            return snap
-        lam = self.barrier_rate
-        A = G * self._tan_cap
-        bound = lam * lam * (A * A - rr) / 2 - (rd[0] * rd[0] + rd[1] * rd[1]) - 2 * lam * (r[0] * rd[0] + r[1] * rd[1])
-        qq = rr / (G * G)
-        if qq >= self._tan_guard * self._tan_guard:
-            q0, q1 = r[0] / G, r[1] / G
-            qd0, qd1 = (rd[0] - q0 * G_d) / G, (rd[1] - q1 * G_d) / G
-            q_qd = q0 * qd0 + q1 * qd1
-            h = self._tan_cap * self._tan_cap - qq
-            lq = self.guard_rate
-            bound_q = G * (G * (lq * lq * h / 2 - (qd0 * qd0 + qd1 * qd1) - 2 * lq * q_qd) + 2 * q_qd * G_d + qq * G_dd)
-            if bound_q < bound:
-                bound = bound_q
-                self.tilt_bound_active += 1
-        rs = r[0] * snap[0] + r[1] * snap[1]
-        if rs <= bound:
-            return snap
-        self.tilt_limited += 1
-        k = (rs - bound) / rr
-        return snap[0] - k * r[0], snap[1] - k * r[1]
+        """The tilt never beyond tilt_cap_deg (_tilt_barrier, whose docstring says how), with this controller's
+        counters."""
+        s0, s1, limited, bound_active = _tilt_barrier(float(r[0]), float(r[1]), float(rd[0]), float(rd[1]), float(snap[0]),
+                                                      float(snap[1]), float(G), float(G_d), float(G_dd), self._tan_cap,
+                                                      self._tan_guard, float(self.barrier_rate), float(self.guard_rate))
+        self.tilt_limited += limited
+        self.tilt_bound_active += bound_active
+        return s0, s1
+
+
+@kernel
+def _control_step(state, rx, ry, rz, rpsi, dt, g, k11, k12, kpsi, kx, ky, exact, u1_max, last_u1, has_obs, l1, l2,
+                  v_hat, d_hat, obs_init, tan_cap, tan_guard, barrier_rate, guard_rate, has_desat, rows, lo, hi):
+    """FlatnessController.compute, compiled: returns ((u1, u2, u3, u4), v_hat, d_hat, observer initialised,
+    u1 clipped, tilt limited, tilt bound active, desaturated) -- the last four 0 or 1, the controller's counters."""
+    x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = state
+    d0 = d1 = d2 = 0.0
+    if has_obs:
+        v_hat, d_hat, obs_init = _observe(dt, (vx, vy, vz), model_acceleration(state, last_u1, g), l1, l2, v_hat, d_hat,
+                                          obs_init)
+        d0, d1, d2 = d_hat
+    # --- loop 1: eq. 5, eq. 3 ---------------------------------------------------------
+    nu_z = _nu_z(rz[0], rz[1], rz[2], z, vz, k11, k12)
+    u1 = altitude_thrust(nu_z, th, ph, g, d2)
+    clipped = 0
+    if u1 > u1_max:
+        u1 = u1_max
+        clipped = 1
+    # G = u1 cos(theta)cos(phi) and its derivatives along the closed altitude loop
+    # (z_dd = Nu_z once the estimated vertical disturbance is cancelled):
+    G = nu_z + g - d2
+    nu_z_d = rz[3] + k11 * (rz[2] - nu_z) + k12 * (rz[1] - vz)
+    nu_z_dd = rz[4] + k11 * (rz[3] - nu_z_d) + k12 * (rz[2] - nu_z)
+    # --- yaw: eq. 35 third line -------------------------------------------------------
+    u4 = rpsi[2] + kpsi[0] * (rpsi[1] - wps) + kpsi[1] * wrap_angle(rpsi[0] - ps)
+    # --- x/y chain --------------------------------------------------------------------
+    acc_thrust, jerk = translational_chain(th, ph, ps, wth, wph, wps, G, nu_z_d)
+    acc0, acc1 = acc_thrust[0] + d0, acc_thrust[1] + d1
+    corr0 = kx[0] * (rx[3] - jerk[0]) + kx[1] * (rx[2] - acc0) + kx[2] * (rx[1] - vx) + kx[3] * (rx[0] - x)
+    corr1 = ky[0] * (ry[3] - jerk[1]) + ky[1] * (ry[2] - acc1) + ky[2] * (ry[1] - vy) + ky[3] * (ry[0] - y)
+    limited = bound_active = 0
+    if exact:
+        s0, s1 = rx[4] + corr0, ry[4] + corr1
+        if tan_cap < math.inf:
+            s0, s1, limited, bound_active = _tilt_barrier(acc_thrust[0], acc_thrust[1], jerk[0], jerk[1], s0, s1, G, nu_z_d,
+                                                          nu_z_dd, tan_cap, tan_guard, barrier_rate, guard_rate)
+        u2, u3 = angle_accels_for_snap(th, ph, ps, wth, wph, wps, u4, G, nu_z_d, nu_z_dd, (s0, s1))
+    else:
+        u2d, u3d = _flat_map(rx, ry, rz, rpsi, g)[1][1:3]              # eq. 31 (sin fixed)
+        c, s = math.cos(ps), math.sin(ps)
+        u2 = u2d + (c * corr0 + s * corr1) / g                         # eq. 34-35, psi restored
+        u3 = u3d + (s * corr0 - c * corr1) / g                         # roll sign fixed
+    scaled = 0
+    if has_desat:
+        u1, u2, u3, u4, scaled = _fit(rows, lo, hi, u1, u2, u3, u4)
+    return (u1, u2, u3, u4), v_hat, d_hat, obs_init, clipped, limited, bound_active, scaled
+
+
+@kernel
+def _tilt_barrier(r0, r1, rd0, rd1, s0, s1, G, G_d, G_dd, tan_cap, tan_guard, lam, lq):
+    """The tilt never beyond the cap (tan_cap = tan(tilt_cap_deg)), whatever the reference or the wind asks
+    (improved mode); returns (snap, limited, bound_active).
+    r = G M w is the thrust's horizontal acceleration (eq. 28 without the disturbance), rd its
+    derivative, snap = (s0, s1) its second derivative as commanded, G = u1 cos(theta) cos(phi) with its
+    derivatives G_d, G_dd along the closed altitude loop (eq. 5); tan(tilt) = |r| / G. Two
+    second-order control barrier functions (h'' + 2 l h' + l^2 h >= 0, l = barrier_rate), both met by
+    cutting the snap's component along r (they bound the same scalar r . s; the tighter one acts):
+    * horizontal acceleration, h = A^2 - |r|^2 with A = G tan(cap) at the present G (held constant):
+      r . s <= l^2 h / 2 - |rd|^2 - 2 l r . rd. While G rises (a climb) it also keeps |r| from
+      following G up at once.
+    * from tilt_guard_deg on (tan_guard), the tilt itself, h = T^2 - |q|^2 with q = r / G, |q| = tan(tilt),
+      T = tan(cap), at the rate lq = guard_rate:
+      q' = (r' - q G') / G, q'' = (s - 2 q' G' - q G'') / G, hence
+      q . s <= G (l^2 h / 2 - |q'|^2 - 2 l q . q') + 2 (q . q') G' + |q|^2 G''.
+      Without it the tilt passed the cap whenever G fell near it -- thrust easing off after a climb
+      in strong wind: 39.5 deg in the wind Monte Carlo (wind 9.7 m/s, seed 1715426881). Only near the
+      cap: lower down, in a fast altitude transient (G' = -24 m/s^3 at start-up), it cut the
+      horizontal acceleration at 7 deg of tilt, for no safety the first barrier did not already give.
+    What is cut is tracking: the quadrotor gives up position (and pixels) before tilt."""
+    rr = r0 * r0 + r1 * r1
+    if rr <= 1e-12 or G <= 1e-6:
+        return s0, s1, 0, 0
+    A = G * tan_cap
+    bound = lam * lam * (A * A - rr) / 2 - (rd0 * rd0 + rd1 * rd1) - 2 * lam * (r0 * rd0 + r1 * rd1)
+    qq = rr / (G * G)
+    bound_active = 0
+    if qq >= tan_guard * tan_guard:
+        q0, q1 = r0 / G, r1 / G
+        qd0, qd1 = (rd0 - q0 * G_d) / G, (rd1 - q1 * G_d) / G
+        q_qd = q0 * qd0 + q1 * qd1
+        h = tan_cap * tan_cap - qq
+        bound_q = G * (G * (lq * lq * h / 2 - (qd0 * qd0 + qd1 * qd1) - 2 * lq * q_qd) + 2 * q_qd * G_d + qq * G_dd)
+        if bound_q < bound:
+            bound = bound_q
+            bound_active = 1
+    rs = r0 * s0 + r1 * s1
+    if rs <= bound:
+        return s0, s1, 0, bound_active
+    k = (rs - bound) / rr
+    return s0 - k * r0, s1 - k * r1, 1, bound_active
 
 
 class RotorBudget:
@@ -336,40 +408,61 @@ class RotorBudget:
     roll and pitch acceleration (u2, u3 scaled together, so the tilt direction is kept), then
     thrust -- instead of letting the rotors clip each thrust independently, which turns an
     over-demand into an arbitrary torque and, held for a few steps, into a loss of attitude. Each
-    stage keeps the largest fraction of its input that fits (the thrusts are linear in it)."""
+    stage keeps the largest fraction of its input that fits (the thrusts are linear in it). The work is
+    the kernel _fit, on the plant's own inverse of eq. 2 (flatservo_common.world.vehicle.thrusts)."""
 
     MARGIN = 0.005  # of the thrust range, kept free: a command on the limit stays inside it after rounding
 
     def __init__(self, vehicle):
         span = vehicle.thrust_max - vehicle.thrust_min
         self.lo, self.hi = vehicle.thrust_min + self.MARGIN * span, vehicle.thrust_max - self.MARGIN * span
-        self._thrusts = vehicle.thrusts_for  # the inverse of eq. 2, the plant's own (flatservo_common.world.vehicle)
+        self.rows = vehicle.unmixer_rows
+        self._thrusts = vehicle.thrusts_for
         self.last_scaled = 0
 
-    def _largest(self, base, full) -> float:
-        """The largest k in [0, 1] with base + k (full - base) inside the limits (0 if none)."""
-        k = 1.0
-        for b, f in zip(self._thrusts(base), self._thrusts(full)):
-            d = f - b
-            if f > self.hi and d > 0:
-                k = min(k, max(0.0, (self.hi - b) / d))
-            elif f < self.lo and d < 0:
-                k = min(k, max(0.0, (self.lo - b) / d))
-        return k
-
-    def _inside(self, u) -> bool:
-        T = self._thrusts(u)
-        return min(T) >= self.lo and max(T) <= self.hi
-
     def fit(self, u1, u2, u3, u4):
-        if self._inside((u1, u2, u3, u4)):
-            self.last_scaled = 0
-            return u1, u2, u3, u4
-        self.last_scaled = 1
-        if self._inside((u1, u2, u3, 0.0)):      # yaw acceleration first
-            return u1, u2, u3, self._largest((u1, u2, u3, 0.0), (u1, u2, u3, u4)) * u4
-        if self._inside((u1, 0.0, 0.0, 0.0)):    # then roll and pitch, together
-            k = self._largest((u1, 0.0, 0.0, 0.0), (u1, u2, u3, 0.0))
-            return u1, k * u2, k * u3, 0.0
-        T0 = self._thrusts((u1, 0.0, 0.0, 0.0))[0]  # the bare thrust (equal on every rotor) does not fit
-        return u1 * min(max(T0, self.lo), self.hi) / T0 if T0 else u1, 0.0, 0.0, 0.0
+        *u, self.last_scaled = _fit(self.rows, self.lo, self.hi, float(u1), float(u2), float(u3), float(u4))
+        return tuple(u)
+
+
+@kernel
+def _largest(rows, lo, hi, b1, b2, b3, b4, f1, f2, f3, f4):
+    """The largest k in [0, 1] with base + k (full - base) inside the limits (0 if none)."""
+    k = 1.0
+    tb, tf = thrusts(rows, b1, b2, b3, b4), thrusts(rows, f1, f2, f3, f4)
+    for i in range(4):
+        b, f = tb[i], tf[i]
+        d = f - b
+        if f > hi and d > 0:
+            m = (hi - b) / d
+            m = m if m > 0.0 else 0.0  # max(0.0, m), as Python's max (0.0 unless m > 0.0)
+            k = m if m < k else k      # min(k, m), as Python's min
+        elif f < lo and d < 0:
+            m = (lo - b) / d
+            m = m if m > 0.0 else 0.0
+            k = m if m < k else k
+    return k
+
+
+@kernel
+def _inside(rows, lo, hi, u1, u2, u3, u4):
+    T = thrusts(rows, u1, u2, u3, u4)
+    return min(T[0], T[1], T[2], T[3]) >= lo and max(T[0], T[1], T[2], T[3]) <= hi
+
+
+@kernel
+def _fit(rows, lo, hi, u1, u2, u3, u4):
+    """RotorBudget.fit: returns (u1, u2, u3, u4, 1 if anything was given up else 0)."""
+    if _inside(rows, lo, hi, u1, u2, u3, u4):
+        return u1, u2, u3, u4, 0
+    if _inside(rows, lo, hi, u1, u2, u3, 0.0):      # yaw acceleration first
+        return u1, u2, u3, _largest(rows, lo, hi, u1, u2, u3, 0.0, u1, u2, u3, u4) * u4, 1
+    if _inside(rows, lo, hi, u1, 0.0, 0.0, 0.0):    # then roll and pitch, together
+        k = _largest(rows, lo, hi, u1, 0.0, 0.0, 0.0, u1, u2, u3, 0.0)
+        return u1, k * u2, k * u3, 0.0, 1
+    T0 = thrusts(rows, u1, 0.0, 0.0, 0.0)[0]  # the bare thrust (equal on every rotor) does not fit
+    if T0:
+        c = lo if lo > T0 else T0  # max(T0, lo)
+        c = hi if hi < c else c    # min(., hi)
+        return u1 * c / T0, 0.0, 0.0, 0.0, 1
+    return u1, 0.0, 0.0, 0.0, 1

@@ -8,6 +8,8 @@ from functools import cached_property
 
 import numpy as np
 
+from flatservo_common.jit import kernel
+
 G = 9.81
 
 
@@ -57,7 +59,7 @@ class QuadrotorParams:
     def thrusts_for(self, u) -> tuple:
         """Inverse of eq. 2: the rotor thrusts T1..T4 that realise u = (u1, u2, u3, u4) (before clipping)."""
         u1, u2, u3, u4 = u
-        return tuple(a * u1 + b * u2 + c * u3 + d * u4 for a, b, c, d in self.unmixer_rows)
+        return thrusts(self.unmixer_rows, float(u1), float(u2), float(u3), float(u4))
 
     def mixer(self) -> np.ndarray:
         """eq. 2 as a matrix: u = M @ T."""
@@ -69,3 +71,11 @@ class QuadrotorParams:
             [-arm / I2, arm / I2, arm / I2, -arm / I2],
             [C / I3, -C / I3, C / I3, -C / I3],
         ])
+
+
+@kernel
+def thrusts(rows, u1, u2, u3, u4):
+    """Inverse of eq. 2 on the rows of the unmixer (QuadrotorParams.unmixer_rows): T_i = row_i . (u1, u2, u3, u4)."""
+    r0, r1, r2, r3 = rows
+    return (r0[0] * u1 + r0[1] * u2 + r0[2] * u3 + r0[3] * u4, r1[0] * u1 + r1[1] * u2 + r1[2] * u3 + r1[3] * u4,
+            r2[0] * u1 + r2[1] * u2 + r2[2] * u3 + r2[3] * u4, r3[0] * u1 + r3[1] * u2 + r3[2] * u3 + r3[3] * u4)
