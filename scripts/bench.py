@@ -112,8 +112,38 @@ def suite_core(args):
         print(f"  paper-4.2 {label:15s} 200 s simulated in {m['wall_s']:.2f} s wall -> {m['realtime_factor']:.1f}x real time")
     figures = {"realtime_factor": results["improved"]["realtime_factor"], "wall_s": results["improved"]["wall_s"],
                "runs": results, "target_realtime_factor": 50}
+    figures["first_compile"] = _first_compile()
     figures["side_by_side"] = _side_by_side_core(args)
     return figures
+
+
+FIRST_RUN = """
+import json, time
+from flatservo_common.world.scenario import load_scenario
+from flatservo_sim.simulator import SimConfig, run
+t0 = time.perf_counter()
+run(load_scenario("paper-4.2"), SimConfig(mode="improved", duration=0.5))
+print(json.dumps({"first_run_s": time.perf_counter() - t0}))
+"""
+
+
+def _first_compile(reps: int = 2) -> dict:
+    """What compiling the kernels costs (flatservo_common.jit): a 0.5 s run in a fresh process with an empty kernel
+    cache (FLATSERVO_JIT_CACHE a new directory: every kernel compiled and saved), then again on that cache (loaded);
+    the difference is the one-off compile of a checkout (or of a changed kernel module)."""
+    import subprocess
+    import tempfile
+
+    out = {"compile_s": [], "cached_s": []}
+    for _ in range(reps):
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "FLATSERVO_JIT_CACHE": cache}
+            for key in ("compile_s", "cached_s"):
+                r = subprocess.run([sys.executable, "-c", FIRST_RUN], env=env, capture_output=True, text=True, check=True)
+                out[key].append(round(json.loads(r.stdout.strip().splitlines()[-1])["first_run_s"], 3))
+    out["extra_s"] = round(min(out["compile_s"]) - min(out["cached_s"]), 2)
+    print(f"  first compile: {out['compile_s']} s with an empty cache, {out['cached_s']} s cached -> {out['extra_s']} s once")
+    return out
 
 
 def suite_vision(args):

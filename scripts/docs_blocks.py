@@ -136,6 +136,11 @@ def bench_core(R):
     t = f["target_realtime_factor"]
     text = (table(("run (paper-4.2, 200 s, plant 1 kHz, control 200 Hz, camera 30 Hz)", "wall [s]", "real-time factor"), rows)
             + f"\nTarget: >= {t}x for the improved run ({met(f['realtime_factor'] >= t)}: {f['realtime_factor']}x).\n")
+    fc = f.get("first_compile")
+    if fc:
+        text += (f"\nFirst compile of the kernels (a 0.5 s run in a fresh process, empty kernel cache / the cache it left): "
+                 f"{' / '.join(f'{a:g}' for a in fc['compile_s'])} s against {' / '.join(f'{a:g}' for a in fc['cached_s'])} s: "
+                 f"{fc['extra_s']:g} s once a checkout (and again for a changed kernel module).\n")
     sbs = f.get("side_by_side")
     if sbs:
         pb, pa = sbs["probe_before"]["probe_s"], sbs["probe_after"]["probe_s"]
@@ -632,7 +637,17 @@ def readme_default_run(R):
               f"the 200 s, {images}), the nodes' logs and status files "
               f"are in `runs/<time>/` (`--plots DIR` adds the "
               f"paper-style figures). `python3 scripts/simulate.py` gives the same summary in-process in "
-              f"{_minutes(core['figures']['runs']['improved']['wall_s'])}.\n" + provenance(r, core, *([tests] if tests else [])))
+              f"{_minutes(core['figures']['runs']['improved']['wall_s'])}.\n" + _compile_note(core)
+            + provenance(r, core, *([tests] if tests else [])))
+
+
+def _compile_note(core) -> str:
+    fc = core["figures"].get("first_compile")
+    if not fc:
+        return ""
+    return (f"\nThe first run of a checkout also compiles the core's kernels (numba, `flatservo_common/jit.py`): about "
+            f"{fc['extra_s']:g} s once, then they load from `~/.cache/flatservo/numba` (a changed kernel module compiles "
+            "again).\n")
 
 
 @block("readme-tests", README)

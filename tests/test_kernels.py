@@ -143,3 +143,31 @@ def test_the_flatness_law_compiled_gives_the_interpreters_bits():
         assert fl._control_step(*args) == fl._control_step.py_func(*args)
         fm = (R(5, s), R(5, s), rz, R(3, 1), 9.81)
         assert fl._flat_map(*fm) == fl._flat_map.py_func(*fm)
+
+
+_RUN = """
+import hashlib, sys
+import numpy as np
+from flatservo_common.world.scenario import load_scenario
+from flatservo_sim.simulator import SimConfig, run
+log = run(load_scenario("paper-4.2").with_wind(6.0), SimConfig(mode=sys.argv[1], duration=4.0, seed=2))
+h = hashlib.sha256()
+for k in ("state", "u_cmd", "u_applied", "gen"):
+    h.update(np.ascontiguousarray(np.asarray(log.ticks[k], float)).tobytes())
+for k in ("u_meas", "v_meas", "area"):
+    h.update(np.ascontiguousarray(np.asarray(log.frames[k], float)).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_a_closed_loop_run_compiled_equals_the_same_run_interpreted(tmp_path):
+    """4 s of paper-4.2 in gusty wind, each mode: the flight's every state, command and measurement with the kernels
+    compiled and with FLATSERVO_JIT=0 (the same functions run by CPython), bit for bit."""
+    for mode in ("improved", "paper", "classic"):
+        digests = []
+        for flag in ("1", "0"):
+            env = {**os.environ, "FLATSERVO_JIT": flag}
+            r = subprocess.run([sys.executable, "-c", _RUN, mode], env=env, capture_output=True, text=True, timeout=600)
+            assert r.returncode == 0, r.stderr[-2000:]
+            digests.append(r.stdout.strip())
+        assert digests[0] == digests[1], mode
