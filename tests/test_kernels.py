@@ -119,7 +119,7 @@ def test_a_changed_imported_kernel_is_compiled_again_never_loaded_stale(tmp_path
 
 
 def test_module_files_follows_imports_transitively():
-    files = {p.name for p in jit.module_files(plant_kernels.__file__)}
+    files = {p.name for p in jit.module_files(plant_kernels.__file__, plant_kernels.__name__)}
     assert {"plant_kernels.py", "jit.py", "wind.py"} <= files
 
 

@@ -40,10 +40,11 @@ def cache_root() -> Path:
     return Path(base) / "flatservo" / "numba"
 
 
-def _imported_modules(path: Path) -> set[str]:
-    """The flatservo modules a source file imports at any level (absolute and relative imports)."""
+def _imported_modules(path: Path, module: str) -> set[str]:
+    """The flatservo modules a source file (the module named `module`) imports at any level (absolute and
+    relative imports)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
-    package = _module_name(path).rpartition(".")[0]
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -59,41 +60,34 @@ def _imported_modules(path: Path) -> set[str]:
     return {m for m in out if m.split(".")[0].startswith("flatservo")}
 
 
-def _module_name(path: Path) -> str:
-    for name, mod in list(sys.modules.items()):
-        if getattr(mod, "__file__", None) and Path(mod.__file__).resolve() == path.resolve():
-            return name
-    return path.stem
-
-
-def module_files(module_file: str | os.PathLike) -> list[Path]:
-    """The file itself and every flatservo module's file it imports, transitively (sorted)."""
-    seen, todo = set(), [Path(module_file).resolve()]
+def module_files(module_file: str | os.PathLike, module: str) -> list[Path]:
+    """The file of `module` itself and every flatservo module's file it imports, transitively (sorted)."""
+    seen, todo = set(), [(Path(module_file).resolve(), module)]
     while todo:
-        path = todo.pop()
+        path, name = todo.pop()
         if path in seen:
             continue
         seen.add(path)
-        for name in _imported_modules(path):
+        for imported in _imported_modules(path, name):
             try:
-                spec = importlib.util.find_spec(name)
+                spec = importlib.util.find_spec(imported)
             except (ImportError, ValueError):  # `from pkg import function`: not a module
                 continue
             if spec is not None and spec.origin and spec.origin.endswith(".py"):
-                todo.append(Path(spec.origin).resolve())
+                todo.append((Path(spec.origin).resolve(), imported))
     return sorted(seen)
 
 
-def source_digest(module_file: str | os.PathLike) -> str:
+def source_digest(module_file: str | os.PathLike, module: str) -> str:
     """The first 16 hex digits of the SHA-256 over module_files' names and bytes: its cache directory's name."""
     h = hashlib.sha256()
-    for path in module_files(module_file):
+    for path in module_files(module_file, module):
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
 
-def cache_dir_for(module_file: str | os.PathLike) -> Path:
-    return cache_root() / f"{Path(module_file).stem}-{source_digest(module_file)}"
+def cache_dir_for(module_file: str | os.PathLike, module: str) -> Path:
+    return cache_root() / f"{Path(module_file).stem}-{source_digest(module_file, module)}"
 
 
 _DIRS: dict[str, str | None] = {}  # module file -> its cache directory (one digest a module a process; None: no cache)
@@ -109,7 +103,7 @@ def kernel(fn):
 
     module_file = sys.modules[fn.__module__].__file__
     if module_file not in _DIRS:
-        d = cache_dir_for(module_file)
+        d = cache_dir_for(module_file, fn.__module__)
         try:
             d.mkdir(parents=True, exist_ok=True)
             _DIRS[module_file] = str(d) if os.access(d, os.W_OK) else None

@@ -265,6 +265,7 @@ class FlatnessController:
         if self.variant not in ("paper", "exact"):
             raise ValueError(f"controller variant must be 'paper' or 'exact', got {self.variant!r}")
         self._last_u1 = self.g
+        self._static = None  # compute's converted constants
         self.u1_clipped = 0
         self.desaturated = 0
         self.tilt_limited = 0
@@ -276,16 +277,27 @@ class FlatnessController:
     def compute(self, state, ref: FlatReference, dt: float):
         """Inputs (u1, u2, u3, u4) for the measured 12-state `state` and the reference: one call of the compiled
         step (_control_step) with this controller's gains, limits and memory (observer, counters)."""
-        obs, desat, kg, gains = self.observer, self._desat, self.altitude_gains, self.gains
-        l1, l2 = obs.poles if obs is not None else (0.0, 0.0)
+        obs, desat = self.observer, self._desat
+        st = self._static
+        if (st is None or st[0] is not self.gains or st[1] is not self.altitude_gains or st[2] != self.u1_max
+                or st[3] != self.variant):  # the constants, converted once (again when one is replaced)
+            kg, gains = self.altitude_gains, self.gains
+            self._static = (gains, kg, self.u1_max, self.variant, (float(self.g), float(kg.k11), float(kg.k12), tuple(map(float, gains.kpsi)),
+                                  tuple(map(float, gains.kx)), tuple(map(float, gains.ky)), self.variant == "exact",
+                                  float(self.u1_max)))
+        g, k11, k12, kpsi, kx, ky, exact, u1_max = self._static[4]
+        if obs is not None:
+            l1, l2 = obs.poles
+            v_hat, d_hat, initialised = tuple(obs.v_hat), tuple(obs.d_hat), obs.initialised
+        else:
+            l1 = l2 = 0.0
+            v_hat = d_hat = _ZERO3
+            initialised = False
         out = _control_step(
-            _floats(state, 12), _floats(ref.x, 5), _floats(ref.y, 5), _floats(ref.z, 5), _floats(ref.psi, 3), float(dt),
-            float(self.g), float(kg.k11), float(kg.k12), _floats(gains.kpsi, 2), _floats(gains.kx, 4), _floats(gains.ky, 4),
-            self.variant == "exact", float(self.u1_max), float(self._last_u1),
-            obs is not None, l1, l2, tuple(obs.v_hat) if obs else (0.0,) * 3, tuple(obs.d_hat) if obs else (0.0,) * 3,
-            obs.initialised if obs else False,
-            self._tan_cap, self._tan_guard, float(self.barrier_rate), float(self.guard_rate),
-            desat is not None, desat.rows if desat else ((0.0,) * 4,) * 4, desat.lo if desat else 0.0,
+            tuple(map(float, state)), tuple(map(float, ref.x)), tuple(map(float, ref.y)), tuple(map(float, ref.z)),
+            tuple(map(float, ref.psi)), float(dt), g, k11, k12, kpsi, kx, ky, exact, u1_max, float(self._last_u1),
+            obs is not None, l1, l2, v_hat, d_hat, initialised, self._tan_cap, self._tan_guard, float(self.barrier_rate),
+            float(self.guard_rate), desat is not None, desat.rows if desat else _ZERO44, desat.lo if desat else 0.0,
             desat.hi if desat else 0.0)
         u, v_hat, d_hat, initialised, clipped, limited, bound_active, scaled = out
         if obs is not None:
@@ -308,6 +320,10 @@ class FlatnessController:
         self.tilt_limited += limited
         self.tilt_bound_active += bound_active
         return s0, s1
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
+_ZERO44 = ((0.0,) * 4,) * 4
 
 
 @kernel

@@ -35,7 +35,7 @@ from flatservo_vision.camera import PinholeCamera
 from flatservo_common.world.car_model import CarGeometry
 
 from .gains import IBVSGains
-from .taylor import trailer
+from .taylor import trailer_feedforward
 from .target_loss import SEARCHING, LossPolicy, TargetTracker
 
 NOMINAL_DEPTH_M = 4.0
@@ -369,8 +369,7 @@ class DynamicIBVS:
                 bounded = True
             if self.p.compensate and not bounded:  # the converged law's trajectory, differentiated (taylor.py)
                 d_ders = [self.x_star * (zd[0] - self.p.hood_height)] + [self.x_star * a for a in zd[1:5]]
-                c_ders, psi_ders = trailer((P, vP, aP, *higher), d_ders, self.psi)
-                acc_ff, jerk_ff, snap_ff, psi_dd_ff = c_ders[2], c_ders[3], c_ders[4], psi_ders[2]
+                acc_ff, jerk_ff, snap_ff, psi_dd_ff = trailer_feedforward((P, vP, aP, *higher), d_ders, self.psi)
             self._held, self._fresh = (v_r, omega_r, x_m, y_m), False
         psi_dot = -omega_r                      # omega_r turns about the downward optical axis
         out = IBVSOutput(t, self.x, self.y, self.psi, v_r * math.cos(self.psi), v_r * math.sin(self.psi),

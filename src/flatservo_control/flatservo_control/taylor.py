@@ -51,11 +51,44 @@ def trailer(p_ders, d_ders, psi0: float, order: int = 4):
     coefficient psi[k+1] follows from psi_dot = (P_dot . n) / d with the sin / cos jets known up to k,
     which then gain their order k + 1 (the recurrences of `sincos`, one coefficient at a time); compiled
     (_trailer, a flatservo_common.jit kernel)."""
-    px = np.array(from_derivatives([p[0] for p in p_ders], order))
-    py = np.array(from_derivatives([p[1] for p in p_ders], order))
-    d = np.array(from_derivatives(d_ders, order))
-    cx, cy, psi = _trailer(px, py, d, float(psi0), order)
-    return [(float(a), float(b)) for a, b in zip(cx, cy)], derivatives(psi.tolist())
+    cx, cy, psi = _trailer_ders(*_padded(p_ders, d_ders, order), float(psi0), order)
+    return list(zip(cx.tolist(), cy.tolist())), psi.tolist()
+
+
+def trailer_feedforward(p_ders, d_ders, psi0: float):
+    """The feed-forward ibvs.DynamicIBVS.step takes from `trailer` (order 4): c's acceleration, jerk and snap and
+    psi's acceleration, ((ax, ay), (jx, jy), (sx, sy), psi_dd)."""
+    cx, cy, psi = _trailer_ders(*_padded(p_ders, d_ders, 4), float(psi0), 4)
+    return (float(cx[2]), float(cy[2])), (float(cx[3]), float(cy[3])), (float(cx[4]), float(cy[4])), float(psi[2])
+
+
+def _padded(p_ders, d_ders, order: int):
+    """P's x and y derivatives and d's, each a tuple of order + 1 floats (missing ones zero; extra ones dropped)."""
+    pad = (0.0,) * (order + 1)
+    px = (*(float(p[0]) for p in p_ders[:order + 1]), *pad)[:order + 1]
+    py = (*(float(p[1]) for p in p_ders[:order + 1]), *pad)[:order + 1]
+    d = (*(float(a) for a in d_ders[:order + 1]), *pad)[:order + 1]
+    return px, py, d
+
+
+@kernel
+def _trailer_ders(px_d, py_d, d_d, psi0, order):
+    """trailer on derivatives: the jets of P's x and y and of d from their derivatives (from_derivatives), the
+    expansion (_trailer), and c's derivatives and psi's (derivatives) back; tuples of order + 1 floats in."""
+    n = order + 1
+    px, py, d = np.empty(n), np.empty(n), np.empty(n)
+    f = 1.0
+    for k in range(n):
+        if k:
+            f *= k
+        px[k], py[k], d[k] = px_d[k] / f, py_d[k] / f, d_d[k] / f
+    cx, cy, psi = _trailer(px, py, d, psi0, order)
+    f = 1.0
+    for k in range(n):
+        if k:
+            f *= k
+        psi[k] = psi[k] * f
+    return cx, cy, psi
 
 
 @kernel
