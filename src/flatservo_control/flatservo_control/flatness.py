@@ -282,9 +282,9 @@ class FlatnessController:
         if (st is None or st[0] is not self.gains or st[1] is not self.altitude_gains or st[2] != self.u1_max
                 or st[3] != self.variant):  # the constants, converted once (again when one is replaced)
             kg, gains = self.altitude_gains, self.gains
-            self._static = (gains, kg, self.u1_max, self.variant, (float(self.g), float(kg.k11), float(kg.k12), tuple(map(float, gains.kpsi)),
-                                  tuple(map(float, gains.kx)), tuple(map(float, gains.ky)), self.variant == "exact",
-                                  float(self.u1_max)))
+            consts = (float(self.g), float(kg.k11), float(kg.k12), tuple(map(float, gains.kpsi)), tuple(map(float, gains.kx)),
+                      tuple(map(float, gains.ky)), self.variant == "exact", float(self.u1_max))
+            self._static = (gains, kg, self.u1_max, self.variant, consts)
         g, k11, k12, kpsi, kx, ky, exact, u1_max = self._static[4]
         if obs is not None:
             l1, l2 = obs.poles
