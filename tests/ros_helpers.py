@@ -83,6 +83,30 @@ class RosTestContext:
                 return fut.result().values
             assert time.monotonic() < end, f"{node}: no answer to get_parameters {list(names)} within {timeout:g} s\n{log()}"
 
+    def set_parameters(self, node: str, params: dict, timeout: float = 30.0, log=lambda: ""):
+        """What `ros2 param set` does, one parameter a request: {name: value} -> [SetParametersResult] in order."""
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=timeout), f"{node}: no parameter services within {timeout:g} s\n{log()}"
+        out = []
+        for name, value in params.items():
+            fut = client.set_parameters([Parameter(name, value=value)])
+            assert self.spin_until(fut.done, timeout), f"{node}: no answer to set_parameters {name} within {timeout:g} s\n{log()}"
+            out.append(fut.result().results[0])
+        return out
+
+    def describe_parameters(self, node: str, names, timeout: float = 30.0, log=lambda: ""):
+        """What `ros2 param describe` does: the ParameterDescriptors of `names`."""
+        from rclpy.parameter_client import AsyncParameterClient
+
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=timeout), f"{node}: no parameter services within {timeout:g} s\n{log()}"
+        fut = client.describe_parameters(list(names))
+        assert self.spin_until(fut.done, timeout), f"{node}: no answer to describe_parameters within {timeout:g} s\n{log()}"
+        return fut.result().descriptors
+
     def close(self) -> None:
         self.node.destroy_node()
         self.executor.shutdown()

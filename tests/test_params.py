@@ -146,3 +146,77 @@ def test_print_params_is_a_file_run_graph_takes_back(tmp_path):
     f.write_text(yaml.safe_dump(doc))
     r = run_graph("--duration", "1", "--no-record", "--namespace", "uav1", "--params", str(f))
     assert r.returncode == 2 and "parameter 'k1' = -1.0 is refused" in r.stderr, r.stderr
+
+
+def test_a_live_set_is_applied_or_refused_with_its_reason_never_accepted_and_ignored(tmp_path):
+    """`ros2 param set` on running nodes (the parameter services, as ros2cli calls them): a gain is applied (an
+    integer taken as the double), a value the start-up would refuse is refused with the same reason, a
+    non-Hurwitz gain set is refused with the root, and a parameter taken at start is read-only (its descriptor says
+    so and a set answers why)."""
+    from ros_helpers import NodeProcess, RosTestContext
+
+    ros = RosTestContext()
+    ibvs = NodeProcess("flatservo_control.ibvs_node", ros.env, tmp_path)
+    ctrl = NodeProcess("flatservo_control.controller_node", ros.env, tmp_path)
+    try:
+        ok, neg, rate = ros.set_parameters("ibvs", {"k1": 5, "k2": -3.0, "control_rate": 250}, log=ibvs.text)
+        assert ok.successful, ok.reason
+        assert not neg.successful and "parameter 'k2' = -3.0 is refused: must be > 0 (eq. 17)" in neg.reason, neg.reason
+        assert not rate.successful and "read-only parameter: control_rate" in rate.reason, rate.reason  # rclpy's own answer
+        k1, k2, cr = ros.get_parameters("ibvs", ["k1", "k2", "control_rate"], log=ibvs.text)
+        assert (k1.type, k1.double_value, k2.double_value, cr.integer_value) == (3, 5.0, 28.0, 200)
+        d_k1, d_rate = ros.describe_parameters("ibvs", ["k1", "control_rate"], log=ibvs.text)
+        assert not d_k1.read_only and d_rate.read_only
+        bad, good, mode = ros.set_parameters("controller", {"kx": [1.0, -1.0, 1.0, 1.0], "k11": 12, "mode": "paper"},
+                                             log=ctrl.text)
+        assert not bad.successful and "x-channel gains" in bad.reason, bad.reason
+        assert good.successful and not mode.successful and "read-only" in mode.reason, (good.reason, mode.reason)
+        (k11,) = ros.get_parameters("controller", ["k11"], log=ctrl.text)
+        assert k11.double_value == 12.0
+        assert "parameter 'k1' set to 5.0 (applied)" in ibvs.text() and "parameter 'k11' set to 12.0 (applied)" in ctrl.text()
+    finally:
+        ibvs.stop()
+        ctrl.stop()
+        ros.close()
+
+
+def test_a_live_gain_reaches_the_law_it_names():
+    """In-process (the callbacks the parameter service calls): k1 on a running ibvs node changes the eq. 17 law's
+    gain, kx and k12 on the controller its eq. 35 and eq. 5 gains; a refused set leaves them as they were."""
+    import os
+
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_process import ros_env
+    from flatservo_control.controller_node import ControllerNode
+    from flatservo_control.ibvs_node import IBVSNode
+
+    with DomainLease() as lease:
+        env = ros_env(lease.domain_id)
+        saved = {k: os.environ.get(k) for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE")}
+        os.environ.update({k: env[k] for k in saved})
+        rclpy.init(domain_id=lease.domain_id)
+        try:
+            ibvs, ctrl = IBVSNode(), ControllerNode()
+            r = ibvs.set_parameters_atomically([Parameter("k1", value=7.5)])
+            assert r.successful and ibvs.mode.ibvs_gains.k1 == 7.5 and ibvs.mode.ibvs_gains.k2 == 28.0
+            r = ctrl.set_parameters_atomically([Parameter("kx", value=[8.0, 24.0, 32.0, 16.0])])
+            assert r.successful and ctrl.ctrl.gains.kx == (8.0, 24.0, 32.0, 16.0)
+            before = ctrl.ctrl.gains
+            r = ctrl.set_parameters_atomically([Parameter("ky", value=[1.0, 1.0, 1.0, -1.0])])
+            assert not r.successful and "y-channel gains" in r.reason and ctrl.ctrl.gains is before
+            r = ctrl.set_parameters_atomically([Parameter("k12", value=30.0)])
+            assert r.successful and ctrl.ctrl.altitude_gains.k12 == 30.0
+            r = ibvs.set_parameters_atomically([Parameter("latency_steps", value=3)])
+            assert not r.successful and "read-only" in r.reason and ibvs.lag.steps != 3
+            ibvs.destroy_node()
+            ctrl.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v

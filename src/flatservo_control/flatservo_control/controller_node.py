@@ -37,15 +37,22 @@ class ControllerNode(Node):
         mode = declare(self, "mode", "improved", "controller mode", lambda v: v in MODES, f"one of {MODES}")
         declare_nice(self, 0)  # (--realtime: ros_process.CONTROL_NICE, above the rest of the machine)
         self.rate = declare(self, "control_rate", 200, "control rate [Hz]", lambda v: v >= 200, ">= 200")
+        self.mode = mode
         cfg = mode_config(mode)
         fg, ag = cfg.flatness_gains, cfg.altitude_gains
         four = lambda v: len(v) == 4 and all(math.isfinite(a) for a in v)  # noqa: E731
-        kx = declare(self, "kx", [float(a) for a in fg.kx], "eq. 35 x gains k21..k24 (default: the mode's)", four, "four numbers")
-        ky = declare(self, "ky", [float(a) for a in fg.ky], "eq. 35 y gains k31..k34 (default: the mode's)", four, "four numbers")
-        kpsi = declare(self, "kpsi", [float(a) for a in fg.kpsi], "eq. 35 yaw gains k41, k42 (default: the mode's)",
-                       lambda v: len(v) == 2, "two numbers")
-        k11 = declare(self, "k11", float(ag.k11), "eq. 5 altitude gain k11", positive, "must be > 0 (eq. 5)")
-        k12 = declare(self, "k12", float(ag.k12), "eq. 5 altitude gain k12", positive, "must be > 0 (eq. 5)")
+        self.ctrl = None
+        live = lambda name: (lambda v: self.set_gain(name, v))  # noqa: E731
+        kx = declare(self, "kx", [float(a) for a in fg.kx], "eq. 35 x gains k21..k24 (default: the mode's; live)", four,
+                     "four numbers", live=live("kx"))
+        ky = declare(self, "ky", [float(a) for a in fg.ky], "eq. 35 y gains k31..k34 (default: the mode's; live)", four,
+                     "four numbers", live=live("ky"))
+        kpsi = declare(self, "kpsi", [float(a) for a in fg.kpsi], "eq. 35 yaw gains k41, k42 (default: the mode's; live)",
+                       lambda v: len(v) == 2, "two numbers", live=live("kpsi"))
+        k11 = declare(self, "k11", float(ag.k11), "eq. 5 altitude gain k11 (live)", positive, "must be > 0 (eq. 5)",
+                      live=live("k11"))
+        k12 = declare(self, "k12", float(ag.k12), "eq. 5 altitude gain k12 (live)", positive, "must be > 0 (eq. 5)",
+                      live=live("k12"))
         for names, make in ((("kx", "ky", "kpsi"), lambda: FlatnessGains(tuple(kx), tuple(ky), tuple(kpsi))),
                             (("k11", "k12"), lambda: AltitudeGains(k11, k12))):
             try:
@@ -77,6 +84,21 @@ class ControllerNode(Node):
         if key is None:
             self.get_logger().warn("no command key (FLATSERVO_COMMAND_KEY_FD / _FILE): commands go out unsigned; a plant "
                                    "with a key refuses them (docs/topics.md, 'Authenticated commands')")
+
+    def set_gain(self, name: str, value) -> None:
+        """A live set of a tracking (kx, ky, kpsi: eq. 35) or altitude (k11, k12: eq. 5) gain: the gains are rebuilt
+        (refused, GainError, when the error dynamics would not be Hurwitz) and the controller takes them from the next
+        step on. classic mode has no eq. 35 chain: its kx, ky, kpsi are refused."""
+        ctrl = self.ctrl
+        if ctrl is None:  # still declaring: the start-up values, checked there
+            return
+        if name in ("k11", "k12"):
+            attr = "altitude_gains" if hasattr(ctrl, "altitude_gains") else "kz"
+            setattr(ctrl, attr, dataclasses.replace(getattr(ctrl, attr), **{name: float(value)}))
+            return
+        if not isinstance(getattr(ctrl, "gains", None), FlatnessGains):
+            raise ParameterError(f"mode {self.mode!r} has no eq. 35 gains ({type(ctrl).__name__})")
+        ctrl.gains = dataclasses.replace(ctrl.gains, **{name: tuple(float(a) for a in value)})
 
     def reject(self, what: str, why) -> None:
         self.rejected += 1

@@ -105,8 +105,10 @@ class IBVSNode(Node):
                       lambda v: v in ("stamps", "latest"), "'stamps' or 'latest'")
         self.meas_sigma = d("meas_sigma_px", DETECTOR_SIGMA_PX, "the detector's nominal noise [px, 1 sigma] (improved's "
                             "target estimator; noisier detections are learnt from the innovations)", positive, "> 0")
-        k1 = d("k1", 28.0, "eq. 17 gain k1", positive, "must be > 0 (eq. 17)")
-        k2 = d("k2", 28.0, "eq. 17 gain k2", positive, "must be > 0 (eq. 17)")
+        k1 = d("k1", 28.0, "eq. 17 gain k1 (live: applied from the next reference on)", positive, "must be > 0 (eq. 17)",
+               live=lambda v: self.set_ibvs_gain("k1", v))
+        k2 = d("k2", 28.0, "eq. 17 gain k2 (live: applied from the next reference on)", positive, "must be > 0 (eq. 17)",
+               live=lambda v: self.set_ibvs_gain("k2", v))
         # the target: what the node knows of the car it follows (its geometry; not the simulated world)
         geom = CarGeometry()
         self.hood_height = d("target_hood_height", geom.hood_height, "height of the tracked point (hood centre) above "
@@ -176,6 +178,18 @@ class IBVSNode(Node):
         # sync=latest: the end of a wait for a frame's detection (hold_max_s); armed by reset(), one shot
         self.hold_timer = self.create_timer(max(self.hold_max, 1e-4), self.release_hold, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.hold_timer.cancel()
+
+    def set_ibvs_gain(self, name: str, value: float) -> None:
+        """A live set of k1 or k2 (eq. 17): the mode's gains and, once it runs, the generator's law take it."""
+        import dataclasses
+
+        from .gains import IBVSGains
+
+        gains = dataclasses.replace(self.mode.ibvs_gains, **{name: value})  # GainError (a ValueError) if refused
+        self.mode = dataclasses.replace(self.mode, ibvs_gains=gains)
+        if self.gen is not None:
+            law = self.gen.ibvs
+            law.p = dataclasses.replace(law.p, gains=IBVSGains(gains.k1, gains.k2))
 
     def diagnostic_sources(self):
         """/diagnostics (ros_diagnostics.Diagnostics): the target, the altitude geofence, the inputs' freshness."""
