@@ -27,6 +27,7 @@ from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from .gains import AltitudeGains, FlatnessGains, GainError
+from .flatness import FlatReference
 from .generator import REFERENCE_NAMES, unpack_reference
 from .modes import MODES, mode_config
 
@@ -65,6 +66,8 @@ class ControllerNode(Node):
             cfg = dataclasses.replace(cfg, **{field: gains})
         p = QuadrotorParams()
         self.ctrl = cfg.controller(u1_max=p.u1_max, g=p.g, vehicle=p)
+        # the compiled kernels (flatservo_common.jit) loaded now, by a scratch controller, not in the first step
+        cfg.controller(u1_max=p.u1_max, g=p.g, vehicle=p).compute([0.0, 0.0, 5.0] + [0.0] * 9, FlatReference(), 0.005)
         self.odom, self.refs = {}, {}
         self.psi = None
         self.rejected = 0

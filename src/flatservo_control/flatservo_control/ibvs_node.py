@@ -79,6 +79,7 @@ from .gains import GainError
 from .generator import REFERENCE_NAMES, make_generator, pack_reference
 from .ibvs import desired_px
 from .modes import DETECTOR_SIGMA_PX, MODES, mode_config
+from .taylor import trailer_feedforward
 from .target_loss import STATE_NAMES
 
 HOLD_MAX_S = 0.001
@@ -141,6 +142,7 @@ class IBVSNode(Node):
         if why:
             raise ParameterError(f"{self.get_name()}: parameters 'altitude_*' are refused: {why}")
         self.fence = AltitudeFence(floor, ceiling)
+        trailer_feedforward(((0.0, 0.0), (1.0, 0.0), (0.0, 0.0)), [1.0], 0.0)  # its kernel loaded now, not in the first step
         self.dropped_frames = set()  # stamps the camera said it lost (/camera/frame_dropped), not yet consumed
         self.frames_dropped = 0
         self.camera = None  # the intrinsics: from /camera/camera_info (one source)

@@ -70,6 +70,7 @@ class _Vehicle:
     def __init__(self, node, ns, sc, seed: int, on_command, key, controller: str):
         x0, y0, z0, psi0 = sc.quad_initial
         self.ns = ns
+        Quadrotor.warm_up()  # the compiled kernels loaded now, not in the first step
         self.quad = Quadrotor(QuadrotorParams())
         self.quad.state = [x0, y0, z0, 0.0, 0.0, psi0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         self.car = Car(sc.wheels, pose=sc.car_initial)

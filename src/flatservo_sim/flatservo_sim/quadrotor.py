@@ -136,6 +136,16 @@ class Quadrotor:
                                       tuple(float(x) for x in wind.sigma), normals, wind.k_drag)
         self.state = list(s)
 
+    @staticmethod
+    def warm_up() -> None:
+        """Load the compiled kernels (flatservo_common.jit) now, on a scratch plant in a scratch wind, so that the first
+        real step does not pay it (a node calls this at start: otherwise its first step takes ~0.2 s longer)."""
+        from flatservo_common.world.wind import Wind, WindParams
+
+        q = Quadrotor()
+        q.step((q.params.g, 0.0, 0.0, 0.0), 1e-3, steps=2)
+        q.step_wind((q.params.g, 0.0, 0.0, 0.0), 1e-3, Wind(WindParams.from_speed(3.0, gusts=True)), steps=2)
+
     def step_reference(self, u, dt: float, force=(0.0, 0.0, 0.0)) -> None:
         """One textbook RK4 step on `derivative` (used by tests to check `step`)."""
         ua = self.realisable(u)[0]
