@@ -220,3 +220,21 @@ def test_a_live_gain_reaches_the_law_it_names():
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
+
+
+def test_the_defaults_file_and_the_parameter_tables_are_what_the_declarations_give(tmp_path):
+    """ros2_ws/config/defaults.yaml and docs/parameters.md, regenerated from the six nodes' declarations, equal the
+    checked-in files; the defaults file is a parameter file run_graph takes (--params) and its live gains are the
+    ones docs/topics.md names."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import param_defaults
+
+    decl = param_defaults.declarations()
+    assert set(decl) == {"plant", "camera", "detector", "ibvs", "controller", "recorder"}
+    assert param_defaults.YAML.read_text() == param_defaults.render_yaml(decl), "run python3 scripts/param_defaults.py"
+    assert param_defaults.DOC.read_text() == param_defaults.render_doc(decl), "run python3 scripts/param_defaults.py"
+    live = {(n, p["name"]) for n, ps in decl.items() for p in ps if p["live"]}
+    assert live == {("ibvs", "k1"), ("ibvs", "k2"), ("controller", "kx"), ("controller", "ky"), ("controller", "kpsi"),
+                    ("controller", "k11"), ("controller", "k12")}
+    r = run_graph("--print-params", "--params", str(param_defaults.YAML))
+    assert r.returncode == 0, r.stdout + r.stderr
