@@ -103,3 +103,32 @@ def test_classic_follows_paper_4_2_in_closed_loop():
     assert m["fov_fraction"] == 1.0
     assert m["pixel_rms_px"] < 1.0, m["pixel_rms_px"]     # measured 0.03 px (200 s, no wind)
     assert not safety_violations(m), safety_violations(m)
+
+
+@pytest.mark.parametrize("mode", ["paper", "improved", "classic"])
+def test_every_modes_controller_keeps_the_controller_contract(mode):
+    """contract.Controller, the same checks for each mode's controller: it is one (runtime-checked Protocol), a hover
+    reference at the hover state gives four finite inputs with u1 = g and no torque, a reference 1 m ahead in x moving at
+    1 m/s (classic tracks the velocity, the others both) tilts towards it (pitch acceleration > 0, eq. 28:
+    x_dd = G tan(theta) at psi = 0) and a reference far above clips u1
+    (counted); state and reference are not changed."""
+    from flatservo_common.world.vehicle import QuadrotorParams
+    from flatservo_control.contract import Controller
+    from flatservo_control.modes import mode_config
+
+    p = QuadrotorParams()
+    make = lambda: mode_config(mode).controller(u1_max=p.u1_max, g=p.g, vehicle=p)  # noqa: E731
+    ctrl = make()
+    assert isinstance(ctrl, Controller)
+    hover = [0.0, 0.0, 5.0] + [0.0] * 9
+    ref = FlatReference(z=(5.0, 0.0, 0.0, 0.0, 0.0))
+    u = ctrl.compute(list(hover), ref, 0.005)
+    assert len(u) == 4 and all(isinstance(a, float) and math.isfinite(a) for a in u)
+    assert u[0] == pytest.approx(p.g, rel=1e-9) and max(abs(a) for a in u[1:]) < 1e-9
+    state = list(hover)
+    ahead = FlatReference(x=(1.0, 1.0, 0.0, 0.0, 0.0), z=(5.0, 0.0, 0.0, 0.0, 0.0))
+    u = make().compute(state, ahead, 0.005)
+    assert u[1] > 0 and state == hover and ahead.x == (1.0, 1.0, 0.0, 0.0, 0.0)
+    far = make()
+    u = far.compute(list(hover), FlatReference(z=(500.0, 0.0, 0.0, 0.0, 0.0)), 0.005)
+    assert u[0] <= p.u1_max + 1e-9 and far.u1_clipped == 1
