@@ -567,7 +567,7 @@ def suite_tests(args):
 
 
 COMMAND_AGAINST = "7e7f725"
-"""bench.py command: the commit before authenticated commands (issue 32), run side by side."""
+"""bench.py command: the commit before authenticated commands (docs/decisions.md), run side by side."""
 
 
 def _sign_verify_us(n: int = 20000) -> dict:

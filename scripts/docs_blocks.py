@@ -247,7 +247,8 @@ def bench_graph(R):
               f"{f['realtime_frames_never_used']}.\n"
             + f"\nLockstep: {cpu:.0f} CPU-s for 200 s of flight on 2 cores (so at most {2 * 200 / cpu:.2f}x at this cost), "
               f"{procs} processes ({', '.join(f['cpu_s_per_process'])}), bag chunks {f['compression']}. What keeps the "
-              "CPU down (issue 10): every message between processes wakes a thread in the receiving one, so the five "
+              "CPU down (docs/decisions.md, *Speed of the graph*): every message between processes wakes a thread in the "
+              "receiving one, so the five "
               "nodes of the 200 Hz loop run composed in one process (`--processes`, flatservo_common.ros_container) and the "
               "recorder in its own; the 200 Hz messages are hand-encoded CDR (flatservo_common.msg_cdr) instead of "
               "rclpy's generic conversion; the ground texture is pre-wrapped (no BORDER_WRAP in the warp); in a process, "
@@ -299,7 +300,8 @@ def bench_profile(R):
 def bench_profile_history(R):
     r = R["history-bench-profile-2026-12-14"]
     f = r["figures"]
-    return (f"The profile issue 10's speed work started from (one process per node, rclpy's message conversion, zstd 3 "
+    return (f"The profile the graph's speed work (docs/decisions.md) started from (one process per node, rclpy's message "
+            f"conversion, zstd 3 "
             f"chunks): py-spy, {f['seconds']:g} s of a lockstep flight, {f['rate_hz']} samples/s per node.\n\n"
             + table(("node", "busy", "most samples, own time"), _profile_rows(f["processes"])) + provenance(r))
 
@@ -468,7 +470,8 @@ def _graph_transport(f) -> str:
         ok = gc["fov_fraction"] == 1 and gc["pixel_rms_px"] <= 1
         out += (f"\n**The detector on the JPEG stream** (`{c['command']}`, camera quality 90): fov {fmt(gc['fov_fraction'])}, "
                 f"pixel RMS {fmt(gc['pixel_rms_px'])} px (raw stream: {fmt(g['pixel_rms_px'])}), max {fmt(gc['pixel_max_px'])} px, "
-                f"flight {fmt(gc['flight_realtime_factor'])}x real time; issue 24's target fov 1.0 and ≤ 1 px RMS: {met(ok)}.\n")
+                f"flight {fmt(gc['flight_realtime_factor'])}x real time; the look-alike target (docs/decisions.md) fov 1.0 and "
+                f"≤ 1 px RMS: {met(ok)}.\n")
     b = f.get("before")
     if b:
         g, bg = f["graph"], b["graph"]
@@ -478,7 +481,7 @@ def _graph_transport(f) -> str:
                 f"{b['commit'][:10]}, which recorded {b['recorded_images']}): bag {_size(b['bag_bytes'])} → {_size(f['bag_bytes'])}; "
                 f"tracking figures {'identical' if same else 'changed'} (pixel RMS {fmt(bg['pixel_rms_px'])} → "
                 f"{fmt(g['pixel_rms_px'])} px); flight {fmt(bg['flight_realtime_factor'])}x → "
-                f"{fmt(g['flight_realtime_factor'])}x real time ({d_rtf:+.1f} %; issue 24: within 10 %: {met(abs(d_rtf) <= 10)}).\n")
+                f"{fmt(g['flight_realtime_factor'])}x real time ({d_rtf:+.1f} %; target: within 10 %: {met(abs(d_rtf) <= 10)}).\n")
     return out
 
 
@@ -755,7 +758,7 @@ def _violations(r) -> list[str]:
 
 @block("sweep-compare-library", RESULTS)
 def sweep_compare_library(R):
-    """The library, one run per scenario and controller, against issue 22's rule: improved px RMS <= classic's
+    """The library, one run per scenario and controller, against the library rule (docs/decisions.md): improved px RMS <= classic's
     (or both <= 0.1 px), fov 1.0, inside the envelope; stop-and-go <= 10 px."""
     rec = R["sweep-compare-library"]
     rows = rec["figures"]["rows"]
@@ -776,7 +779,7 @@ def sweep_compare_library(R):
                          pct(i.get("rotor_saturation_fraction"), 2), met(ok) + extra))
     head = ("scenario", "improved px RMS", "classic px RMS", "improved fov", "improved max tilt [deg]", "improved rotor sat.",
             "rule (improved ≤ classic or both ≤ 0.1 px; fov 1; envelope; stop-and-go ≤ 10 px)")
-    return (f"{_cmd_line(rec)}\n\n" + sweep_library_table(rec) + "\n**Against issue 22's rule** "
+    return (f"{_cmd_line(rec)}\n\n" + sweep_library_table(rec) + "\n**Against the library rule** (docs/decisions.md) "
             f"({wins} of {len(scen)} scenarios met):\n\n" + table(head, verdicts)
             + "\n![pixel RMS and tilt per run](sweeps/compare-library/distributions.png)\n" + provenance(rec))
 
@@ -814,7 +817,8 @@ def sweep_compare_latency_noise(R):
                            f"{met(ok)} (worst run {fmt(worst)} px)")
     return (f"{_cmd_line(rec)} (pixel noise: Gaussian, per frame, on the measured image point).\n\n"
             + sweep_by_cells(rec, ("latency_steps", "pixel_noise"))
-            + ("\n**Against issue 22's noise target**, improved: " + "; ".join(verdict) + ".\n" if verdict else "")
+            + ("\n**Against the noise target** (docs/decisions.md, *The library rule*), improved: " + "; ".join(verdict) + ".\n"
+               if verdict else "")
             + "\n![success rate and pixel RMS vs pixel noise](sweeps/compare-latency-noise/by_pixel_noise.png)\n" + provenance(rec))
 
 
@@ -856,7 +860,8 @@ def sweep_wind_mc(R):
     rows = rec["figures"]["rows"]
     ok = sum(1 for r in rows if r.get("success"))
     fov_all = all(r.get("fov_fraction") == 1 for r in rows)
-    verdict = (f"**Against issue 22's wind target** (at least 99.9 % of the 1,000 runs successful, i.e. at most one outside "
+    verdict = (f"**Against the wind target** (docs/decisions.md, *The library rule*) (at least 99.9 % of the 1,000 runs "
+               f"successful, i.e. at most one outside "
                f"the envelope, and fov 1.0 in all): {ok} of {len(rows)} successful, {rate_text(summarise(rows))} (Wilson 95 %); "
                f"fov 1.0 in {sum(1 for r in rows if r.get('fov_fraction') == 1)} of {len(rows)}: "
                f"{met(len(rows) >= 1000 and len(rows) - ok <= len(rows) // 1000 and fov_all)}.\n\n")
@@ -904,7 +909,7 @@ def sweep_claim(R):
     return "\n".join(lines) + "\n" + provenance(lib, wind, ln)
 
 
-# ---- look-alike cars (issue 24) -------------------------------------------------------------------
+# ---- look-alike cars (docs/decisions.md) -------------------------------------------------------------------
 _ID_COLS = ("fov_fraction", "pixel_rms_px", "wrong_target_frames", "id_switches", "ambiguous_s", "lock_coasting_s", "losses",
             "max_tilt_deg")
 
@@ -1043,7 +1048,7 @@ def readme_hosts(R):
     return "- " + "\n- ".join(parts) + "\n" + provenance(r)
 
 
-# ---- generated worlds (issue 33) ----------------------------------------------------------------
+# ---- generated worlds (docs/decisions.md) ----------------------------------------------------------------
 CONVENTIONS = "docs/conventions.md"
 PLACEMENT.setdefault(CONVENTIONS, [])
 

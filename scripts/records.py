@@ -71,7 +71,8 @@ def machine() -> str:
 
 def machine_speed() -> dict:
     """This machine's speed right now: the frozen probe (scripts/machine_probe.py, which imports nothing of
-    the project), taken beside every timing measurement. Until issue 34 this ran the project's own core
+    the project), taken beside every timing measurement. Until the frozen probe (docs/decisions.md, *A yardstick that
+    does not move with the code*) this ran the project's own core
     (paper-4.2, improved), so a slower controller read as a slower machine; records taken then keep that
     yardstick's figure (`core_realtime_factor`) and say so when rendered."""
     import machine_probe

@@ -1,4 +1,4 @@
-"""Onboard and ground on two hosts (issue 25): `run_graph.py --hosts onboard,ground` runs the graph in two
+"""Onboard and ground on two hosts (docs/decisions.md, *Two hosts*): `run_graph.py --hosts onboard,ground` runs the graph in two
 network namespaces joined by a veth pair (flatservo_bringup.hosts), the recorder on the ground, discovery by
 static peers. Slow tier; needs root (CI runs as root) -- skipped, saying so, elsewhere."""
 import json

@@ -1,7 +1,7 @@
 """Look-alike cars through the node graph (slow tier, lockstep, render + detect): the plant publishes the
 look-alikes on /traffic/poses, the camera draws them, the detector reports every blob on /vision/candidates and
 keeps the target with the identity lock; the bag holds it all (the look-alikes' /tf included) and its evaluation
-scores identity. Two of the library's look-alike scenarios, as issue 24 asks."""
+scores identity. Two of the library's look-alike scenarios, as docs/decisions.md (*Look-alike cars*) asks."""
 import json
 
 import numpy as np

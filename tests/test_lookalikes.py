@@ -1,4 +1,4 @@
-"""Look-alike cars (issue 24, part 3): the library's traffic scenarios in-process. On the exact projection (fast
+"""Look-alike cars (docs/decisions.md): the library's traffic scenarios in-process. On the exact projection (fast
 tier) the identity lock keeps the target in all five and a rival without a gate is measured to fail where the
 target is hidden next to its twin; with the renderer + detector in the loop (slow tier) the lock holds on real
 pixels, where the single-car detector (the largest blob) is measured to switch cars."""

@@ -1,7 +1,7 @@
 """README 'Security notes' says the Fast DDS of our ROS wheels is built without DDS-Security, so SROS2 cannot be
 enforced here. That is checked, not assumed: the library has none of the security plugins' names and carries
 Fast DDS's 'security is disabled' message. If a wheel update brings DDS-Security, this fails and the README's
-note (and issue 25's command-path design) must be revisited."""
+note (and the command path's design, docs/decisions.md) must be revisited."""
 import glob
 import os
 import sys

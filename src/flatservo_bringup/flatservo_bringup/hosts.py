@@ -1,4 +1,4 @@
-"""Two hosts on one machine (issue 25): Linux network namespaces joined by a veth pair, for the onboard /
+"""Two hosts on one machine (docs/decisions.md, *Two hosts*): Linux network namespaces joined by a veth pair, for the onboard /
 ground split of the graph (`run_graph.py --hosts onboard,ground`). No ROS imports; runs `ip` and `tc` (root).
 
 Each namespace has its own network stack: its own loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST finds

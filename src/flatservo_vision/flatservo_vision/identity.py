@@ -1,4 +1,4 @@
-"""Keep the identity of the target among look-alike candidates (issue 24, part 3). No ROS imports.
+"""Keep the identity of the target among look-alike candidates (docs/decisions.md, *Look-alike cars*). No ROS imports.
 
 A look-alike car of the same colour and size makes a second hood blob; the largest blob is then no
 answer. `TargetLock` keeps the one it locked onto, frame after frame, from the detector's candidates
@@ -24,7 +24,7 @@ answer. `TargetLock` keeps the one it locked onto, frame after frame, from the d
   reacquire_tolerance; not the area: the search climbs) and steady: `relock_frames` such frames in a row,
   each blob within reacquire_tolerance of the previous one's area and within the coasting gate of its point
   (a hood emerging from under a bridge grows by 3x a frame: its sliver is not taken, and is not learnt as
-  the hood's area). Before (issue 33): the lock never re-locked outside its 42 px gate; on the tuning
+  the hood's area). Before the generated worlds: the lock never re-locked outside its 42 px gate; on the tuning
   worlds 88 of the 91 failures never re-acquired P (world 10: the car back in the image for 0.6 s,
   refused). A look-alike 3 m aside (170 px at 8 m) is out of the zone for the first
   relock_after_s + (170 - 42) / relock_rate_px seconds. The zone closes `relock_until_s` after the last
