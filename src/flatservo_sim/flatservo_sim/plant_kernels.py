@@ -19,56 +19,50 @@ from flatservo_common.world.wind import drag_force, gust_next
 
 
 @kernel
+def _acc(th, ph, ps, vx, vy, vz, u1, c1, c2, c3, fx, fy, fz):
+    """eq. 1's translational accelerations at attitude (theta, phi, psi) and velocity v."""
+    cth, sth, cph, sph, cps, sps = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph), math.cos(ps), math.sin(ps)
+    return (u1 * (cps * sth * cph + sps * sph) - c1 * vx + fx,
+            u1 * (sps * sth * cph - cps * sph) - c2 * vy + fy,
+            u1 * cth * cph - c3 * vz + fz)
+
+
+@kernel
 def _rk4(s, u1, u2, u3, u4, c1, c2, c3, c4, c5, c6, fx, fy, fz, dt, ground):
     """One RK4 step of eq. 1 from the 12-tuple s with inputs and external acceleration held; returns the 12-tuple."""
     x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = s
     h2, h6 = dt / 2.0, dt / 6.0
     # stage 1
-    cth, sth, cph, sph, cps, sps = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph), math.cos(ps), math.sin(ps)
-    a1x = u1 * (cps * sth * cph + sps * sph) - c1 * vx + fx
-    a1y = u1 * (sps * sth * cph - cps * sph) - c2 * vy + fy
-    a1z = u1 * cth * cph - c3 * vz + fz
-    b1x, b1y, b1z = u2 - c4 * wth, u3 - c5 * wph, u4 - c6 * wps
+    a1 = _acc(th, ph, ps, vx, vy, vz, u1, c1, c2, c3, fx, fy, fz)
+    b1 = (u2 - c4 * wth, u3 - c5 * wph, u4 - c6 * wps)
     # stage 2
-    vx2, vy2, vz2 = vx + h2 * a1x, vy + h2 * a1y, vz + h2 * a1z
-    w2x, w2y, w2z = wth + h2 * b1x, wph + h2 * b1y, wps + h2 * b1z
-    t, p, q = th + h2 * wth, ph + h2 * wph, ps + h2 * wps
-    cth, sth, cph, sph, cps, sps = math.cos(t), math.sin(t), math.cos(p), math.sin(p), math.cos(q), math.sin(q)
-    a2x = u1 * (cps * sth * cph + sps * sph) - c1 * vx2 + fx
-    a2y = u1 * (sps * sth * cph - cps * sph) - c2 * vy2 + fy
-    a2z = u1 * cth * cph - c3 * vz2 + fz
-    b2x, b2y, b2z = u2 - c4 * w2x, u3 - c5 * w2y, u4 - c6 * w2z
+    v2 = (vx + h2 * a1[0], vy + h2 * a1[1], vz + h2 * a1[2])
+    w2 = (wth + h2 * b1[0], wph + h2 * b1[1], wps + h2 * b1[2])
+    a2 = _acc(th + h2 * wth, ph + h2 * wph, ps + h2 * wps, v2[0], v2[1], v2[2], u1, c1, c2, c3, fx, fy, fz)
+    b2 = (u2 - c4 * w2[0], u3 - c5 * w2[1], u4 - c6 * w2[2])
     # stage 3
-    vx3, vy3, vz3 = vx + h2 * a2x, vy + h2 * a2y, vz + h2 * a2z
-    w3x, w3y, w3z = wth + h2 * b2x, wph + h2 * b2y, wps + h2 * b2z
-    t, p, q = th + h2 * w2x, ph + h2 * w2y, ps + h2 * w2z
-    cth, sth, cph, sph, cps, sps = math.cos(t), math.sin(t), math.cos(p), math.sin(p), math.cos(q), math.sin(q)
-    a3x = u1 * (cps * sth * cph + sps * sph) - c1 * vx3 + fx
-    a3y = u1 * (sps * sth * cph - cps * sph) - c2 * vy3 + fy
-    a3z = u1 * cth * cph - c3 * vz3 + fz
-    b3x, b3y, b3z = u2 - c4 * w3x, u3 - c5 * w3y, u4 - c6 * w3z
+    v3 = (vx + h2 * a2[0], vy + h2 * a2[1], vz + h2 * a2[2])
+    w3 = (wth + h2 * b2[0], wph + h2 * b2[1], wps + h2 * b2[2])
+    a3 = _acc(th + h2 * w2[0], ph + h2 * w2[1], ps + h2 * w2[2], v3[0], v3[1], v3[2], u1, c1, c2, c3, fx, fy, fz)
+    b3 = (u2 - c4 * w3[0], u3 - c5 * w3[1], u4 - c6 * w3[2])
     # stage 4
-    vx4, vy4, vz4 = vx + dt * a3x, vy + dt * a3y, vz + dt * a3z
-    w4x, w4y, w4z = wth + dt * b3x, wph + dt * b3y, wps + dt * b3z
-    t, p, q = th + dt * w3x, ph + dt * w3y, ps + dt * w3z
-    cth, sth, cph, sph, cps, sps = math.cos(t), math.sin(t), math.cos(p), math.sin(p), math.cos(q), math.sin(q)
-    a4x = u1 * (cps * sth * cph + sps * sph) - c1 * vx4 + fx
-    a4y = u1 * (sps * sth * cph - cps * sph) - c2 * vy4 + fy
-    a4z = u1 * cth * cph - c3 * vz4 + fz
-    b4x, b4y, b4z = u2 - c4 * w4x, u3 - c5 * w4y, u4 - c6 * w4z
+    v4 = (vx + dt * a3[0], vy + dt * a3[1], vz + dt * a3[2])
+    w4 = (wth + dt * b3[0], wph + dt * b3[1], wps + dt * b3[2])
+    a4 = _acc(th + dt * w3[0], ph + dt * w3[1], ps + dt * w3[2], v4[0], v4[1], v4[2], u1, c1, c2, c3, fx, fy, fz)
+    b4 = (u2 - c4 * w4[0], u3 - c5 * w4[1], u4 - c6 * w4[2])
     # combine (position derivatives are the stage velocities)
-    x += h6 * (vx + 2.0 * vx2 + 2.0 * vx3 + vx4)
-    y += h6 * (vy + 2.0 * vy2 + 2.0 * vy3 + vy4)
-    z += h6 * (vz + 2.0 * vz2 + 2.0 * vz3 + vz4)
-    th += h6 * (wth + 2.0 * w2x + 2.0 * w3x + w4x)
-    ph += h6 * (wph + 2.0 * w2y + 2.0 * w3y + w4y)
-    ps += h6 * (wps + 2.0 * w2z + 2.0 * w3z + w4z)
-    vx += h6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x)
-    vy += h6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y)
-    vz += h6 * (a1z + 2.0 * a2z + 2.0 * a3z + a4z)
-    wth += h6 * (b1x + 2.0 * b2x + 2.0 * b3x + b4x)
-    wph += h6 * (b1y + 2.0 * b2y + 2.0 * b3y + b4y)
-    wps += h6 * (b1z + 2.0 * b2z + 2.0 * b3z + b4z)
+    x += h6 * (vx + 2.0 * v2[0] + 2.0 * v3[0] + v4[0])
+    y += h6 * (vy + 2.0 * v2[1] + 2.0 * v3[1] + v4[1])
+    z += h6 * (vz + 2.0 * v2[2] + 2.0 * v3[2] + v4[2])
+    th += h6 * (wth + 2.0 * w2[0] + 2.0 * w3[0] + w4[0])
+    ph += h6 * (wph + 2.0 * w2[1] + 2.0 * w3[1] + w4[1])
+    ps += h6 * (wps + 2.0 * w2[2] + 2.0 * w3[2] + w4[2])
+    vx += h6 * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0])
+    vy += h6 * (a1[1] + 2.0 * a2[1] + 2.0 * a3[1] + a4[1])
+    vz += h6 * (a1[2] + 2.0 * a2[2] + 2.0 * a3[2] + a4[2])
+    wth += h6 * (b1[0] + 2.0 * b2[0] + 2.0 * b3[0] + b4[0])
+    wph += h6 * (b1[1] + 2.0 * b2[1] + 2.0 * b3[1] + b4[1])
+    wps += h6 * (b1[2] + 2.0 * b2[2] + 2.0 * b3[2] + b4[2])
     if ground and z < 0.0:  # z >= 0 contact; `0.0 > vz` is Python's max(vz, 0.0) exactly (keeps -0.0 and NaN)
         z = 0.0
         if 0.0 > vz:
