@@ -55,7 +55,7 @@ def controller_sent(tmp):
 
 def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_path):
     """Lockstep, one host. A clean flight A; then flight B with four rogues: a flood of thrust cuts with made-up
-    tags at >= 5x the controller's rate, started (and matched) before the plant starts; a mimic under the
+    tags at >= 5x the controller's rate (6x flight A's), started (and matched) before the plant starts; a mimic under the
     controller's own node name that copies each controller sample's stamp and tag onto a thrust cut; a replay
     of this run's own samples 0.5 s late; a replay of flight A's recorded commands (another run's key).
     60 s of graph-short (the car stops at 30 s): long enough for every phase of the attack."""
@@ -66,10 +66,14 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
     a.mkdir(), b.mkdir()
     rc, out, err = run_graph(a, "--scenario", SHORT, "--duration", "60", "--summary-json", str(a / "m.json"))
     assert rc == 0, out + err
+    # the flood at 6x the rate the controller reached in flight A (the graph's speed is this machine's and this
+    # code's: a fixed rate would turn into less than 5x when the loop gets faster), at least 5 kHz
+    ma = json.loads((a / "m.json").read_text())
+    flood_hz = max(5000, math.ceil(6 * controller_sent(a) / ma["plant_summary"]["flight_wall_s"]))
     lease = DomainLease()
     try:
         d = lease.domain_id
-        flood = start_rogue(d, "flood", "--rate", "5000", "--duration", "2", "--name", "rogue_flood")
+        flood = start_rogue(d, "flood", "--rate", str(flood_hz), "--duration", "2", "--name", "rogue_flood")
         lease.release()  # handed to run_graph (--domain-id takes the lease itself)
         p = run_graph(b, "--scenario", SHORT, "--duration", "60", "--domain-id", str(d), "--summary-json", str(b / "m.json"),
                       wait=False)
