@@ -91,11 +91,20 @@ class RosTestContext:
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=timeout), f"{node}: no parameter services within {timeout:g} s\n{log()}"
         out = []
-        for name, value in params.items():
-            fut = client.set_parameters([Parameter(name, value=value)])
-            assert self.spin_until(fut.done, timeout), f"{node}: no answer to set_parameters {name} within {timeout:g} s\n{log()}"
+        for name, value in params.items():  # asked again every 5 s, as get_parameters (a set to the same value is idempotent)
+            fut = self._ask(lambda: client.set_parameters([Parameter(name, value=value)]), timeout,
+                            f"{node}: no answer to set_parameters {name} within {timeout:g} s", log)
             out.append(fut.result().results[0])
         return out
+
+    def _ask(self, request, timeout: float, what: str, log):
+        """A service request sent again every 5 s until it is answered or `timeout` passes (AssertionError `what`)."""
+        end = time.monotonic() + timeout
+        while True:
+            fut = request()
+            if self.spin_until(fut.done, min(5.0, max(0.0, end - time.monotonic()))):
+                return fut
+            assert time.monotonic() < end, f"{what}\n{log()}"
 
     def describe_parameters(self, node: str, names, timeout: float = 30.0, log=lambda: ""):
         """What `ros2 param describe` does: the ParameterDescriptors of `names`."""
@@ -103,8 +112,8 @@ class RosTestContext:
 
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=timeout), f"{node}: no parameter services within {timeout:g} s\n{log()}"
-        fut = client.describe_parameters(list(names))
-        assert self.spin_until(fut.done, timeout), f"{node}: no answer to describe_parameters within {timeout:g} s\n{log()}"
+        fut = self._ask(lambda: client.describe_parameters(list(names)), timeout,
+                        f"{node}: no answer to describe_parameters within {timeout:g} s", log)
         return fut.result().descriptors
 
     def close(self) -> None:
