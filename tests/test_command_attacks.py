@@ -119,25 +119,39 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
 
 def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_path):
     """--no-record: the summary JSON is written from the nodes' own accounts, names what it lacks, and an attack
-    still exits 5. (30 s of flight: the plant must still be flying when the 2 s flood's last sample reaches it;
-    with 15 s, 1 run in 3 ended with ~900 of 4000 samples still in its reader's queue.)"""
+    still exits 5. The 2 s flood starts once the plant is stepping and the flight is 60 s (about 10 s of wall time
+    here): the plant must still be flying when the flood's last sample reaches it (a flood started with the graph
+    could outlast a lockstep flight as the loop got faster: 370 of 4,000 samples counted, once)."""
     from flatservo_common.ros_domain import DomainLease
+    from flatservo_common.ros_status import read_status
 
+    go = tmp_path / "go"
     lease = DomainLease()
     try:
         flood = start_rogue(lease.domain_id, "flood", "--rate", "2000", "--duration", "2", "--name", "rogue_flood",
-                            "--readers", "1")
+                            "--readers", "1", "--go", str(go))
         lease.release()  # handed to run_graph (--domain-id takes the lease itself)
-        cmd = [sys.executable, str(Path(__file__).resolve().parents[1] / "scripts" / "run_graph.py"), "--quiet", "--no-record",
-               "--scenario", SHORT, "--duration", "30", "--domain-id", str(lease.domain_id),
+        # run_graph's own code with its runs/ in tmp_path (run_graph.py keeps them in the checkout): the status file
+        # to wait on and the check that nothing was recorded both look there
+        cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())", "--quiet", "--no-record",
+               "--scenario", SHORT, "--duration", "60", "--domain-id", str(lease.domain_id),
                "--summary-json", str(tmp_path / "m.json")]
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                             start_new_session=True)
+
+        def stepping():
+            files = list(tmp_path.glob("runs/*/status-plant.json"))
+            return bool(files) and read_status(files[0]).get("phase") == "running"
+
+        until(p, stepping, 120, "the plant stepping")
+        go.touch()
         rf = rogue_result(flood)
+        out, err = p.communicate(timeout=600)
     finally:
         lease.release()
-    assert p.returncode == 5 and "INTRUSION" in p.stderr, p.stdout + p.stderr
+    assert p.returncode == 5 and "INTRUSION" in err, out + err
     m = json.loads((tmp_path / "m.json").read_text())
-    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 30 * 200 + 1, (m["commands"], rf)
+    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 60 * 200 + 1, (m["commands"], rf)
     assert {"fov_fraction", "pixel_rms_px"} <= set(m["figures_lacking"]) and "fov_fraction" not in m, m
     assert m["safety_violations"] == [] and 4.5 <= m["min_altitude_m"] and m["max_tilt_deg"] <= 38.0, m
     assert [i["node"] for i in m["command_intrusions"]] == ["rogue_flood"], m["command_intrusions"]
