@@ -207,7 +207,7 @@ def test_rotor_budget_gives_up_yaw_first_then_tilt_acceleration():
     u = b.fit(12.0, 150.0, 30.0, 3.0)          # pitch and roll beyond: scaled together, yaw dropped
     assert u[3] == 0.0 and u[1] / u[2] == pytest.approx(5.0) and u[1] < 150.0
     for cmd in ((12.0, 150.0, 30.0, 3.0), (30.0, 0.0, 0.0, 0.0), (2.0, -80.0, 80.0, -9.0)):
-        T = b._thrusts(b.fit(*cmd))
+        T = p.thrusts_for(b.fit(*cmd))
         assert min(T) >= p.thrust_min and max(T) <= p.thrust_max
 
 

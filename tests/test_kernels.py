@@ -36,7 +36,7 @@ def test_compiled_kernels_give_the_interpreters_bits():
         want = plant_kernels.rk4_steps.py_func(s, *u, *c, *f, 1e-3, steps, ground)  # the kernel run by CPython
         assert got == want
         n = np.asarray([[rnd.gauss(0, 1) for _ in range(3)] for _ in range(steps)])
-        wargs = (s, *u, *c, 1.5, 9.81, 1e-3, ground, (3.0, -1.0, 0.2), (0.1, 0.2, -0.1), 0.9995, 0.0316, (1.0, 1.0, 0.5), n, 0.0306)
+        wargs = (s, *u, *c, 1.5, 9.81, 1e-3, steps, ground, (3.0, -1.0, 0.2), (0.1, 0.2, -0.1), 0.9995, 0.0316, (1.0, 1.0, 0.5), n, 0.0306)
         assert plant_kernels.rk4_wind_steps(*wargs) == plant_kernels.rk4_wind_steps.py_func(*wargs)
         g = tuple(rnd.uniform(-1, 1) for _ in range(11))
         assert gust_next(*g) == gust_next.py_func(*g)

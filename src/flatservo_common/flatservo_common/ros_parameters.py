@@ -47,16 +47,9 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
         items = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else None
         if items is None or not all(number(v) for v in items):
             raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
-        if not all(isinstance(v, float) for v in items):
-            from rclpy.parameter import Parameter
-
-            node.set_parameters([Parameter(name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in items])])
         value = [float(v) for v in items]
     elif is_float and number(value) and not isinstance(value, float):
-        from rclpy.parameter import Parameter
-
-        value = float(value)
-        node.set_parameters([Parameter(name, Parameter.Type.DOUBLE, value)])  # served (ros2 param get/dump) as the double it is
+        value = float(value)  # served (ros2 param get/dump) as the double it is: _Registry.add re-declares it so
     if type(value) is not type(default) and not (isinstance(default, list)):
         raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
     if check is not None and not check(value):

@@ -137,13 +137,13 @@ class VelocityController:
     docstring): compute(state, ref, dt) -> (u1, u2, u3, u4) with the FlatnessController's interface."""
 
     def __init__(self, gains: ClassicGains, altitude_gains, a_max: float, g: float = G0, u1_max: float = math.inf):
-        self.k, self.kz, self.a_max, self.g, self.u1_max = gains, altitude_gains, a_max, g, u1_max
+        self.k, self.altitude_gains, self.a_max, self.g, self.u1_max = gains, altitude_gains, a_max, g, u1_max
         self.u1_clipped = 0
 
     def compute(self, state, ref: FlatReference, dt: float):
         x, y, z, th, ph, ps, vx, vy, vz, wth, wph, wps = state
         k, g = self.k, self.g
-        nu_z = altitude_new_input(ref.z, z, vz, self.kz)                    # eq. 5
+        nu_z = altitude_new_input(ref.z, z, vz, self.altitude_gains)                    # eq. 5
         u1 = altitude_thrust(nu_z, th, ph, g)                                # eq. 3
         if u1 > self.u1_max:
             u1 = self.u1_max

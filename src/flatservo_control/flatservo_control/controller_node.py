@@ -42,7 +42,6 @@ class ControllerNode(Node):
         cfg = mode_config(mode)
         fg, ag = cfg.flatness_gains, cfg.altitude_gains
         four = lambda v: len(v) == 4 and all(math.isfinite(a) for a in v)  # noqa: E731
-        self.ctrl = None
         live = lambda name: (lambda v: self.set_gain(name, v))  # noqa: E731
         kx = declare(self, "kx", [float(a) for a in fg.kx], "eq. 35 x gains k21..k24 (default: the mode's; live)", four,
                      "four numbers", live=live("kx"))
@@ -93,11 +92,8 @@ class ControllerNode(Node):
         (refused, GainError, when the error dynamics would not be Hurwitz) and the controller takes them from the next
         step on. classic mode has no eq. 35 chain: its kx, ky, kpsi are refused."""
         ctrl = self.ctrl
-        if ctrl is None:  # still declaring: the start-up values, checked there
-            return
-        if name in ("k11", "k12"):
-            attr = "altitude_gains" if hasattr(ctrl, "altitude_gains") else "kz"
-            setattr(ctrl, attr, dataclasses.replace(getattr(ctrl, attr), **{name: float(value)}))
+        if name in ("k11", "k12"):  # every mode's controller has eq. 5's gains (contract.Controller)
+            ctrl.altitude_gains = dataclasses.replace(ctrl.altitude_gains, **{name: float(value)})
             return
         if not isinstance(getattr(ctrl, "gains", None), FlatnessGains):
             raise ParameterError(f"mode {self.mode!r} has no eq. 35 gains ({type(ctrl).__name__})")

@@ -192,7 +192,7 @@ class DisturbanceObserver:
     """Estimates the unmodelled acceleration d (wind, drag, rotor saturation) from the measured
     velocity:  v_hat' = a_model + d_hat + l1 (v - v_hat),  d_hat' = l2 (v - v_hat),
     l1 = 2 w_o, l2 = w_o^2 (double pole at -w_o). a_model = u1 R e3 - g e3 (eq. 1, no drag).
-    The update is the kernel _observe (FlatnessController.compute runs it inside its own kernel)."""
+    Its state only: the update is the kernel _observe, run inside FlatnessController.compute's kernel."""
 
     omega: float = 20.0
     v_hat: list = field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -203,11 +203,6 @@ class DisturbanceObserver:
     def poles(self) -> tuple[float, float]:
         """(l1, l2) = (2 w_o, w_o^2)."""
         return 2 * self.omega, self.omega ** 2
-
-    def update(self, dt, velocity, a_model) -> None:
-        v_hat, d_hat, self.initialised = _observe(float(dt), _floats(velocity, 3), _floats(a_model, 3), *self.poles,
-                                                  tuple(self.v_hat), tuple(self.d_hat), self.initialised)
-        self.v_hat, self.d_hat = list(v_hat), list(d_hat)
 
 
 @kernel
@@ -256,9 +251,9 @@ class FlatnessController:
     u1_max: float = math.inf
     observer: DisturbanceObserver | None = None
     vehicle: object = None  # a flatservo_common.world.vehicle.QuadrotorParams: with it, commands are desaturated
-    tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (tilt_barrier)
+    tilt_cap_deg: float = math.inf  # improved: the tilt the tracking never asks beyond (_tilt_barrier)
     barrier_rate: float = 12.0      # [1/s] of the tilt barrier
-    tilt_guard_deg: float = math.inf  # improved: from this tilt on the barrier accounts for G's motion (tilt_barrier)
+    tilt_guard_deg: float = math.inf  # improved: from this tilt on the barrier accounts for G's motion (_tilt_barrier)
     guard_rate: float = 12.0          # [1/s] of the tilt barrier above tilt_guard_deg
 
     def __post_init__(self):
@@ -269,7 +264,7 @@ class FlatnessController:
         self.u1_clipped = 0
         self.desaturated = 0
         self.tilt_limited = 0
-        self.tilt_bound_active = 0  # steps in which the tilt barrier was the tighter (tilt_barrier)
+        self.tilt_bound_active = 0  # steps in which the tilt barrier was the tighter (_tilt_barrier)
         self._tan_cap = math.tan(math.radians(self.tilt_cap_deg)) if self.tilt_cap_deg < 90 else math.inf
         self._tan_guard = math.tan(math.radians(self.tilt_guard_deg)) if self.tilt_guard_deg < 90 else math.inf
         self._desat = RotorBudget(self.vehicle) if self.vehicle is not None else None
@@ -310,16 +305,6 @@ class FlatnessController:
             self.desaturated += scaled
         self._last_u1 = u[0]
         return u
-
-    def tilt_barrier(self, r, rd, snap, G: float, G_d: float = 0.0, G_dd: float = 0.0):
-        """The tilt never beyond tilt_cap_deg (_tilt_barrier, whose docstring says how), with this controller's
-        counters."""
-        s0, s1, limited, bound_active = _tilt_barrier(float(r[0]), float(r[1]), float(rd[0]), float(rd[1]), float(snap[0]),
-                                                      float(snap[1]), float(G), float(G_d), float(G_dd), self._tan_cap,
-                                                      self._tan_guard, float(self.barrier_rate), float(self.guard_rate))
-        self.tilt_limited += limited
-        self.tilt_bound_active += bound_active
-        return s0, s1
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
@@ -433,7 +418,6 @@ class RotorBudget:
         span = vehicle.thrust_max - vehicle.thrust_min
         self.lo, self.hi = vehicle.thrust_min + self.MARGIN * span, vehicle.thrust_max - self.MARGIN * span
         self.rows = vehicle.unmixer_rows
-        self._thrusts = vehicle.thrusts_for
         self.last_scaled = 0
 
     def fit(self, u1, u2, u3, u4):

@@ -185,13 +185,10 @@ class IBVSNode(Node):
         """A live set of k1 or k2 (eq. 17): the mode's gains and, once it runs, the generator's law take it."""
         import dataclasses
 
-        from .gains import IBVSGains
-
         gains = dataclasses.replace(self.mode.ibvs_gains, **{name: value})  # GainError (a ValueError) if refused
         self.mode = dataclasses.replace(self.mode, ibvs_gains=gains)
         if self.gen is not None:
-            law = self.gen.ibvs
-            law.p = dataclasses.replace(law.p, gains=IBVSGains(gains.k1, gains.k2))
+            self.gen.ibvs.p = dataclasses.replace(self.gen.ibvs.p, gains=gains)
 
     def diagnostic_sources(self):
         """/diagnostics (ros_diagnostics.Diagnostics): the target, the altitude geofence, the inputs' freshness."""

@@ -43,7 +43,7 @@ J_MAX_CLEAN, S_MAX_CLEAN = 80.0, 600.0
 """improved, clean detections (reference.NoiseSchedule): attitude rate <= ~8 rad/s, attitude acceleration
 <= ~60 rad/s^2, about the rotors' ~68 rad/s^2 pitch authority at hover (eq. 2 with the default airframe);
 what they cannot give is given up by the controller's desaturation (flatness.RotorBudget), yaw first,
-and no tilt beyond TILT_CAP_DEG is asked (flatness.FlatnessController.tilt_barrier)."""
+and no tilt beyond TILT_CAP_DEG is asked (flatness._tilt_barrier)."""
 REF_TILT_DEG = 33.0
 """improved: the reference's tilt limit (atan(a_max / (g + z_dd_d))); TILT_LIMIT_DEG stays the classic
 baseline's and the safety envelope's reference (evaluation.SAFETY_ENVELOPE: TILT_LIMIT_DEG + 8)."""
@@ -73,12 +73,12 @@ FLATNESS_POLES = (8.0, 4.0)
 linearisation) and its disturbance observer's double pole (OBSERVER_POLE)."""
 OBSERVER_POLE = 30.0
 TILT_CAP_DEG = 36.0
-"""improved: the tracking controller never asks for more tilt than this (flatness.FlatnessController.
-tilt_barrier): a gust or a transient that needs more costs position, not the safety envelope's tilt
+"""improved: the tracking controller never asks for more tilt than this (flatness._tilt_barrier): a gust or a
+transient that needs more costs position, not the safety envelope's tilt
 bound (evaluation.SAFETY_ENVELOPE: 38 deg)."""
 TILT_GUARD_DEG = 35.5
 """improved: from this tilt up to TILT_CAP_DEG the tilt barrier also allows for the motion of the vertical
-thrust G (flatness.FlatnessController.tilt_barrier), which a thrust easing off after a climb in strong
+thrust G (flatness._tilt_barrier), which a thrust easing off after a climb in strong
 wind otherwise turns into tilt past the cap; with its own rate TILT_GUARD_RATE [1/s], stiffer than the
 first barrier's 12 /s because it starts only 0.5 deg below the cap (a climb's thrust swinging by
 +-2.5 m/s^2 under an impossible sideways demand: 37.4 deg at 12 /s, 36.5 deg at 30 /s; tests/test_flagship.py)."""

@@ -28,17 +28,6 @@ import numpy as np
 from flatservo_common.jit import kernel
 
 
-def derivatives(jet):
-    """[f, f', f'', ...] from the normalised coefficients."""
-    return [a * math.factorial(k) for k, a in enumerate(jet)]
-
-
-def from_derivatives(ders, order: int):
-    """The jet of order `order` of a function with the derivatives `ders` (missing ones: zero)."""
-    ders = list(ders) + [0.0] * (order + 1 - len(ders))
-    return [ders[k] / math.factorial(k) for k in range(order + 1)]
-
-
 def trailer(p_ders, d_ders, psi0: float, order: int = 4):
     """The camera trajectory of the converged Dynamic IBVS robot (module docstring).
 
@@ -73,8 +62,8 @@ def _padded(p_ders, d_ders, order: int):
 
 @kernel
 def _trailer_ders(px_d, py_d, d_d, psi0, order):
-    """trailer on derivatives: the jets of P's x and y and of d from their derivatives (from_derivatives), the
-    expansion (_trailer), and c's derivatives and psi's (derivatives) back; tuples of order + 1 floats in."""
+    """trailer on derivatives: the jets of P's x and y and of d from their derivatives (f^(k) / k!), the
+    expansion (_trailer), and c's and psi's derivatives back (k! a_k); tuples of order + 1 floats in."""
     n = order + 1
     px, py, d = np.empty(n), np.empty(n), np.empty(n)
     f = 1.0

@@ -79,17 +79,18 @@ def rk4_steps(s, u1, u2, u3, u4, c1, c2, c3, c4, c5, c6, fx, fy, fz, dt, steps, 
 
 
 @kernel
-def rk4_wind_steps(s, u1, u2, u3, u4, c1, c2, c3, c4, c5, c6, m, g, dt, ground, mean, gust, a, b, sigma, normals, k_drag):
-    """len(normals) RK4 steps of dt in wind (flatservo_common.world.wind.Wind, one tick per row of normals):
-    per step the gusts advance first-order Gauss-Markov, gust = a gust + sigma b n (a = exp(-dt / tau),
-    b = sqrt(1 - a^2); a, b, sigma zero without gusts), the wind is mean + gust, and its drag
+def rk4_wind_steps(s, u1, u2, u3, u4, c1, c2, c3, c4, c5, c6, m, g, dt, steps, ground, mean, gust, a, b, sigma, normals,
+                   k_drag):
+    """`steps` RK4 steps of dt in wind (flatservo_common.world.wind.Wind; with gusts, row i of normals is step i's
+    draw): per step the gusts advance first-order Gauss-Markov, gust = a gust + sigma b n (a = exp(-dt / tau),
+    b = sqrt(1 - a^2); a = b = 0 and no rows without gusts), the wind is mean + gust, and its drag
     F = k_drag |w - v| (w - v) (k_drag = rho CdA / 2) on the velocity at the step's start is held over the step
     (F / m on the mass m, -g on z).
     Returns (s, gust)."""
     gx, gy, gz = gust
     mx, my, mz = mean
     sx, sy, sz = sigma
-    for i in range(normals.shape[0]):
+    for i in range(steps):
         if b != 0.0 or a != 0.0:
             gx, gy, gz = gust_next(gx, gy, gz, a, b, sx, sy, sz, normals[i, 0], normals[i, 1], normals[i, 2])
         f0, f1, f2 = drag_force(k_drag, mx + gx, my + gy, mz + gz, s[6], s[7], s[8])

@@ -21,6 +21,8 @@ from flatservo_common.world.vehicle import QuadrotorParams
 
 from .plant_kernels import rk4_steps, rk4_wind_steps
 
+_NO_DRAWS = np.zeros((0, 3))
+
 
 @dataclass
 class SaturationStats:
@@ -102,7 +104,7 @@ class Quadrotor:
         self.sat.steps += steps
         if saturated:
             self.sat.saturated_steps += steps
-        return tuple(float(a) for a in ua)
+        return ua  # floats (_realise)
 
     def _coefficients(self) -> tuple:
         """(c1..c6) of plant_kernels: K1..K3 / m, l K4 / I1, l K5 / I2, K6 / I3."""
@@ -129,11 +131,10 @@ class Quadrotor:
         its drag on the velocity at each step's start held over the step): plant_kernels.rk4_wind_steps, compiled."""
         ua = self._apply(u, steps)
         a, b = wind.coefficients(dt)
-        normals = wind.normals(steps) if wind.p.gusts else np.zeros((steps, 3))
+        normals = wind.normals(steps) if wind.p.gusts else _NO_DRAWS  # no gusts: the kernel draws nothing
         p = self.params
         s, wind.gust = rk4_wind_steps(tuple(map(float, self.state)), *ua, *self._coefficients(), float(p.mass), float(p.g), float(dt),
-                                      self.ground, tuple(float(x) for x in wind.p.mean), wind.gust, a, b,
-                                      tuple(float(x) for x in wind.sigma), normals, wind.k_drag)
+                                      int(steps), self.ground, wind.mean, wind.gust, a, b, wind.sigma, normals, wind.k_drag)
         self.state = list(s)
 
     @staticmethod

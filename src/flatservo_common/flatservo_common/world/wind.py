@@ -66,7 +66,8 @@ class Wind:
         speed = math.hypot(*params.mean)
         sh = params.sigma_h if params.sigma_h is not None else 0.2 * speed
         sw = params.sigma_w if params.sigma_w is not None else sh / 2
-        self.sigma = (sh, sh, sw) if params.gusts else (0.0, 0.0, 0.0)
+        self.sigma = (float(sh), float(sh), float(sw)) if params.gusts else (0.0, 0.0, 0.0)
+        self.mean = tuple(float(m) for m in params.mean)  # [m/s], as the plant's kernel takes it
         self.gust = (0.0, 0.0, 0.0)
         self.k_drag = 0.5 * params.rho * params.cda
         self._dt = None
@@ -108,7 +109,7 @@ class Wind:
             a, b = self.coefficients(dt)
             n = self.normals(1)[0]
             self.gust = gust_next(*self.gust, a, b, *self.sigma, float(n[0]), float(n[1]), float(n[2]))
-        m = self.p.mean
+        m = self.mean
         return m[0] + self.gust[0], m[1] + self.gust[1], m[2] + self.gust[2]
 
     def force(self, wind_velocity, body_velocity) -> tuple:
