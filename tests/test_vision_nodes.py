@@ -1,5 +1,6 @@
 """The camera and detector nodes as two processes in an isolated domain."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -83,7 +84,23 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
             pub_quad.publish(odom(Odometry, stamp, *pose))
             return k * period
 
-        for k in range(1, 13):
+        # A match is seen from one side only: the test sees its readers matched, not whether the
+        # detector's reader has matched the camera's writer (or the detector's writer the test's
+        # reader), and a reliable volatile writer drops what it sends before that. So probe frames,
+        # each with a new stamp, go out until one comes back as a target; the checked frames follow.
+        probe = (0.0, 0.0, 0.0)
+        P0 = car.hood_point(probe)
+        k0, deadline = 0, time.monotonic() + 30.0
+        while True:
+            k0 += 1
+            t0 = send(k0, (P0[0], P0[1], 5.0, 0.0), probe)
+            if ros.spin_until(lambda: targets, 1.0):
+                break
+            assert time.monotonic() < deadline, ("no target back from the camera and detector for 30 s of probe frames: "
+                                                 + cam_node.text() + det_node.text())
+        assert ros.spin_until(lambda: t0 in targets, 10.0), "the last probe frame's target"
+        first = k0 + 1
+        for k in range(first, first + 12):
             th = rng.uniform(-math.pi, math.pi)
             cp = (rng.uniform(-20, 20), rng.uniform(-20, 20), th)
             P = car.hood_point(cp)
@@ -95,10 +112,13 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
             errors.append(math.hypot(m.point.x - u, m.point.y - v))
         assert max(errors) < 0.5, errors
         # image and camera_info carry the pose's stamp, the same frame_id, and the intrinsics
-        assert ros.spin_until(lambda: len(img_stamps) >= 12 and len(info_stamps) >= 12, 10.0), (img_stamps, info_stamps)
-        assert [s[0] for s in img_stamps[:12]] == [s[0] for s in info_stamps[:12]] == [k * period for k in range(1, 13)]
+        checked = [k * period for k in range(first, first + 12)]
+        img_checked = lambda: [s for s in img_stamps if s[0] >= checked[0]]  # noqa: E731
+        info_checked = lambda: [s for s in info_stamps if s[0] >= checked[0]]  # noqa: E731
+        assert ros.spin_until(lambda: len(img_checked()) >= 12 and len(info_checked()) >= 12, 10.0), (img_stamps, info_stamps)
+        assert [s[0] for s in img_checked()[:12]] == [s[0] for s in info_checked()[:12]] == checked
         assert {s[1] for s in img_stamps} == {s[1] for s in info_stamps} == {"camera_optical_frame"}
-        assert img_stamps[0][2:] == ("rgb8", 1920) and info_stamps[0][2] == (400.0, 0.0, 320.0, 0.0, 400.0, 240.0, 0.0, 0.0, 1.0)
+        assert img_checked()[0][2:] == ("rgb8", 1920) and info_checked()[0][2] == (400.0, 0.0, 320.0, 0.0, 400.0, 240.0, 0.0, 0.0, 1.0)
 
         # a malformed image: rows shorter than width * 3
         bad = Image()
