@@ -18,6 +18,7 @@ from test_graph import SHORT, plant_phase, run_graph, until
 
 pytestmark = pytest.mark.slow
 ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
+FLIGHT_B_S = 180
 
 
 def start_rogue(domain, mode, *args, prefix=(), env=None):
@@ -58,7 +59,9 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
     tags at >= 5x the controller's rate (6x flight A's), started (and matched) before the plant starts; a mimic under the
     controller's own node name that copies each controller sample's stamp and tag onto a thrust cut; a replay
     of this run's own samples 0.5 s late; a replay of flight A's recorded commands (another run's key).
-    60 s of graph-short (the car stops at 30 s): long enough for every phase of the attack."""
+    Flight A is 60 s of graph-short (the car stops at 30 s), flight B 180 s: the attack's phases (each rogue's
+    start-up, 7 s of sending, the acknowledgements) take ~10 s of wall time, and 60 s of lockstep flight now takes
+    about as long (once, 93 of the last rogue's samples reached a plant that had landed)."""
     from flatservo_common.ros_domain import DomainLease
     from flatservo_experiments.evaluation import safety_violations
 
@@ -75,8 +78,8 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
         d = lease.domain_id
         flood = start_rogue(d, "flood", "--rate", str(flood_hz), "--duration", "2", "--name", "rogue_flood")
         lease.release()  # handed to run_graph (--domain-id takes the lease itself)
-        p = run_graph(b, "--scenario", SHORT, "--duration", "60", "--domain-id", str(d), "--summary-json", str(b / "m.json"),
-                      wait=False)
+        p = run_graph(b, "--scenario", SHORT, "--duration", str(FLIGHT_B_S), "--domain-id", str(d),
+                      "--summary-json", str(b / "m.json"), wait=False)
         until(p, lambda: plant_phase(b).get("phase") == "running", 120, "flight B stepping")
         # in phases (a rogue's reader of the command topic would drown in the flood's samples, a live replay would
         # resend another rogue's): the flood, the mimic, the live replay, flight A's commands; each sends only once its
@@ -92,6 +95,9 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
             g.touch()
             results.append(rogue_result(r))
         rf, rm, rr, rb = results
+        # every rogue done (each waited until its samples were acknowledged) while the plant still flies: a
+        # reader that has gone also "acknowledges", so a flight that ended first would count short
+        assert p.poll() is None, "flight B ended before the attack did: " + "".join(p.communicate()[1:])
         out, err = p.communicate(timeout=600)
     finally:
         lease.release()
@@ -99,15 +105,17 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
     m = json.loads((b / "m.json").read_text())
     c = m["commands"]
     sent = controller_sent(b)
-    assert sent == 60 * 200 + 1 and c["accepted"] == sent and c["controller_refused"] == 0, c  # every one of ours applied
+    assert sent == FLIGHT_B_S * 200 + 1 and c["accepted"] == sent and c["controller_refused"] == 0, c  # every one of ours applied
     assert rf["sent"] > 0 and rm["sent"] > 0 and rr["sent"] > 0 and rb["sent"] > 0, (rf, rm, rr, rb)
     assert c["forged"] == rf["sent"] + rm["sent"] + rb["sent"], (c, rf, rm, rb)  # exactly the rogues' samples
     assert c["replay"] + c["duplicate"] == rr["sent"], (c, rr)
-    assert m["plant_summary"]["flown_s"] == 60.0  # the whole flight, under attack
+    assert m["plant_summary"]["flown_s"] == FLIGHT_B_S  # the whole flight, under attack
     controller_hz = sent / m["plant_summary"]["flight_wall_s"]
     assert rf["rate_hz"] >= 5 * controller_hz, (rf["rate_hz"], controller_hz)
-    # the flight itself did not change: the same odometry, byte for byte, as the clean flight
-    assert odometry(b / "bag") == odometry(a / "bag")
+    # the flight itself did not change: the same odometry, byte for byte, as the clean flight (its 60 s: lockstep
+    # makes the first 60 s of a longer flight the same flight)
+    odom_a, odom_b = odometry(a / "bag"), odometry(b / "bag")
+    assert len(odom_b) > len(odom_a) > 60 * 200 and odom_b[:len(odom_a)] == odom_a
     assert m["fov_fraction"] == 1.0 and not safety_violations(m), m
     # each rogue named, with its host; the mimic as a second writer under the controller's own name
     names = {i["node"] for i in m["command_intrusions"]}
@@ -119,7 +127,7 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
 
 def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_path):
     """--no-record: the summary JSON is written from the nodes' own accounts, names what it lacks, and an attack
-    still exits 5. The 2 s flood starts once the plant is stepping and the flight is 60 s (about 10 s of wall time
+    still exits 5. The 2 s flood starts once the plant is stepping and the flight is 120 s (about 20 s of wall time
     here): the plant must still be flying when the flood's last sample reaches it (a flood started with the graph
     could outlast a lockstep flight as the loop got faster: 370 of 4,000 samples counted, once)."""
     from flatservo_common.ros_domain import DomainLease
@@ -134,7 +142,7 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
         # run_graph's own code with its runs/ in tmp_path (run_graph.py keeps them in the checkout): the status file
         # to wait on and the check that nothing was recorded both look there
         cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())", "--quiet", "--no-record",
-               "--scenario", SHORT, "--duration", "60", "--domain-id", str(lease.domain_id),
+               "--scenario", SHORT, "--duration", "120", "--domain-id", str(lease.domain_id),
                "--summary-json", str(tmp_path / "m.json")]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
                              start_new_session=True)
@@ -146,12 +154,13 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
         until(p, stepping, 120, "the plant stepping")
         go.touch()
         rf = rogue_result(flood)
+        assert p.poll() is None, "the flight ended before the flood did: " + "".join(p.communicate()[1:])
         out, err = p.communicate(timeout=600)
     finally:
         lease.release()
     assert p.returncode == 5 and "INTRUSION" in err, out + err
     m = json.loads((tmp_path / "m.json").read_text())
-    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 60 * 200 + 1, (m["commands"], rf)
+    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 120 * 200 + 1, (m["commands"], rf)
     assert {"fov_fraction", "pixel_rms_px"} <= set(m["figures_lacking"]) and "fov_fraction" not in m, m
     assert m["safety_violations"] == [] and 4.5 <= m["min_altitude_m"] and m["max_tilt_deg"] <= 38.0, m
     assert [i["node"] for i in m["command_intrusions"]] == ["rogue_flood"], m["command_intrusions"]
