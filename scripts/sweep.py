@@ -13,8 +13,10 @@ By default a LocalCluster with one single-threaded worker process per core runs 
 simulator; --graph runs each point through the node graph (run_graph.py, its own ROS domain each),
 at most one graph per 2 cores unless --workers says otherwise.
 
-Resumable: rows are journalled to DIR/rows.jsonl as they finish; re-running the same command skips
-the rows already there (--retry-failed runs the failed ones again). A run that raises is a row with
+Resumable: rows are journalled to DIR/rows.jsonl as they finish, each with the digest of the code that
+made it (`code_digest`: the content of src/, scenarios/, sweeps/, requirements.txt and this script, committed
+or not); re-running the same command skips the rows already there made by the same code and runs again
+those made by other code (--retry-failed runs the failed ones again). A run that raises is a row with
 status 'failed' and its exception, never lost. --report DIR writes a Markdown summary and PNG figures.
 """
 import argparse
@@ -146,6 +148,26 @@ def write_tables(out: Path, rows: list[dict]) -> None:
     os.replace(out / "results.csv.tmp", out / "results.csv")
 
 
+CODE_PATHS = ("src", "scenarios", "sweeps", "requirements.txt", "scripts/sweep.py")
+"""What a sweep's rows depend on (at least records.DEPENDS' "sweep-" paths; the graph's too: all of src/)."""
+
+
+def code_digest(root: Path = ROOT, paths=CODE_PATHS) -> str:
+    """SHA-256 of the working tree's files under `paths` (tracked or not, ignored ones left out), names and
+    content: rows journalled under one digest were made by the same code, whether or not it was committed."""
+    import hashlib
+    import subprocess
+
+    r = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard", "--", *paths],
+                       cwd=root, capture_output=True, check=True)
+    h = hashlib.sha256()
+    for name in sorted(set(n for n in r.stdout.decode().split("\0") if n)):
+        f = root / name
+        if f.is_file():
+            h.update(name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
+    return h.hexdigest()[:16]
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -156,7 +178,12 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     journal = args.out / "rows.jsonl"
     todo = points(spec)
-    done = {r["key"]: r for r in load_rows(journal)}
+    code = code_digest()
+    journalled = load_rows(journal)
+    done = {r["key"]: r for r in journalled if r.get("code") == code}
+    other = len({r["key"] for r in journalled} - set(done))
+    if other:
+        print(f"sweep: {other} row(s) in {journal} were made by other code (not {code}): run again", flush=True)
     if args.retry_failed:
         done = {k: r for k, r in done.items() if r.get("status") == "ok"}
     keys = {p["key"] for p in todo}
@@ -171,7 +198,7 @@ def main(argv=None) -> int:
     wall0 = time.monotonic()
     failed = 0
     if pending:
-        failed = run_pending(args, pending, journal, done)
+        failed = run_pending(args, pending, journal, done, code)
     rows = [done[p["key"]] for p in todo if p["key"] in done]
     write_tables(args.out, rows)
     wall = time.monotonic() - wall0
@@ -199,8 +226,9 @@ def main(argv=None) -> int:
     return 0 if not failed else 3
 
 
-def run_pending(args, pending, journal: Path, done: dict) -> int:
-    """Run the pending points on Dask; journal each row as it arrives. -> the number of failed rows."""
+def run_pending(args, pending, journal: Path, done: dict, code: str) -> int:
+    """Run the pending points on Dask; journal each row (with `code`, the digest of the code that made it) as it
+    arrives. -> the number of failed rows."""
     import logging
 
     from distributed import Client, LocalCluster, as_completed
@@ -245,6 +273,7 @@ def run_pending(args, pending, journal: Path, done: dict) -> int:
                 except Exception as exc:  # the worker died or the task could not run: still a row
                     row = dict(p, status="failed", error=f"{type(exc).__name__}: {exc}", success=False)
                 row.pop("repo_root", None)
+                row["code"] = code
                 failed += row.get("status") != "ok"
                 jf.write(json.dumps(row) + "\n")
                 jf.flush()

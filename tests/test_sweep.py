@@ -128,7 +128,16 @@ def test_a_six_run_sweep_on_a_local_cluster(tmp_path):
     again = sweep(args)  # resume a finished sweep: nothing runs again
     assert again.returncode == 0, again.stderr
     assert "6 already in" in again.stdout and "0 to run" in again.stdout
-    assert len((out / "rows.jsonl").read_text().splitlines()) == 6
+    journal = out / "rows.jsonl"
+    lines = journal.read_text().splitlines()
+    assert len(lines) == 6 and len({json.loads(x)["code"] for x in lines}) == 1
+    # rows made by other code (another commit, an edit since) are never taken as this code's: run again
+    old = [dict(json.loads(x), code="0" * 16) if i < 2 else json.loads(x) for i, x in enumerate(lines)]
+    journal.write_text("".join(json.dumps(x) + "\n" for x in old))
+    third = sweep(args)
+    assert third.returncode == 0, third.stderr
+    assert "2 row(s) in" in third.stdout and "made by other code" in third.stdout and "2 to run" in third.stdout, third.stdout
+    assert len(journal.read_text().splitlines()) == 8
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
