@@ -200,3 +200,25 @@ def test_the_long_loss_zone_never_grows_past_the_first_locks_reach_and_closes():
     early = lambda k: (326.0, 410.0) if k >= 150 else None  # noqa: E731  (the same car 4 s into it: taken)
     out, lock = run_near([target, early], 250, near, lambda k, i: False)
     assert lock.relocks == 1
+
+
+def test_a_climb_that_shrinks_the_hood_keeps_the_lock_and_a_cut_hood_is_still_partial():
+    """The camera climbs from 5.2 to 6.7 m in 1 s: the whole hood's blob shrinks by 40 % (length, width and area
+    together). Measured on raw area, the shrinking blobs read as partial, taught nothing, and after 0.4 s the lock
+    refused its own target (tuning world 133). The fill (area over length x width) says a climb from a cut."""
+    rng = np.random.default_rng(3)
+    lock = TargetLock()
+    lock.acquire(0.0, [blob(300, 240, rng)], (300, 240))
+    for k in range(1, 31):
+        s = 5.2 / (5.2 + 1.5 * k / 30)  # the image scale
+        c = blob(300 + k, 240, rng, area=13400.0 * s * s, length=137.0 * s, width=98.0 * s)
+        sel = lock.update(k * DT, [c])
+        assert sel.status == LOCKED, (k, sel)
+    assert lock.size == pytest.approx(math.sqrt(137.0 * 98.0) * 5.2 / 6.7, rel=0.05)  # it followed the scale
+    area, size = lock.area, lock.size
+    # a bridge's edge over 20 % of the hood (the projection model's blob: the rectangle whole, the area cut): the
+    # target's, taken as partial (it teaches neither the area nor the size)
+    s = 5.2 / 6.7
+    cut = blob(331, 240, rng, area=0.8 * 13400.0 * s * s, length=137.0 * s, width=98.0 * s)
+    assert lock._partial(cut) and lock.update(31 * DT, [cut]).status == LOCKED
+    assert (lock.area, lock.size) == (area, size)

@@ -7,8 +7,13 @@ answer. `TargetLock` keeps the one it locked onto, frame after frame, from the d
 * motion: a constant-velocity Kalman track of the image point (Stone Soup: `KalmanPredictor` over two
   `ConstantVelocity` models, `KalmanUpdater`, `DistanceHypothesiser` with the Mahalanobis measure -- the
   library's gating and hypotheses for one track), gate chi^2(2 dof) at `gate_sigma`;
-* appearance: a candidate whose area or length/width ratio is not within `size_tolerance` of the track's
-  (a running mean) fails the gate too (a car seen whole vs a merged blob of two, a different vehicle);
+* appearance: a candidate whose size, fill or length/width ratio is not within `size_tolerance` of the track's
+  (running means) fails the gate too (a car seen whole vs a merged blob of two, a different vehicle). Size is
+  sqrt(length x width) of the blob's rectangle and fill its area over length x width: the camera's altitude
+  changes the size only, an occluder's edge or the border over the hood the fill or the shape -- so a climb is
+  not taken for a partial hood (with the raw area, a climb from 5.2 to 6.7 m shrank the blob by 40 %: the
+  shrinking blobs read as partial, taught nothing, and the lock refused its own target after 0.4 s: tuning
+  world 133, lost for good);
 * ambiguity: when more than one candidate passes the gate and the second is not clearly worse (its
   Mahalanobis distance within `ambiguity_margin` of the best) -- two cars side by side, a crossing -- the
   lock does not guess: it predicts, reports no selection and holds until only one remains plausible;
@@ -145,7 +150,7 @@ class TargetLock:
         self.missed = 0  # frames since the last update (coasting, holding)
         self.t_update = math.nan  # stamp of the last update (or lock)
         self._run = []  # the long-loss re-acquisition's steady candidates in a row: [(u, v, area)]
-        self.area = self.aspect = math.nan
+        self.area = self.size = self.fill = self.aspect = math.nan
         self.status = UNLOCKED
         self.counts = {LOCKED: 0, AMBIGUOUS: 0, COASTING: 0, UNLOCKED: 0}
         self.relocks = 0  # long-loss re-acquisitions
@@ -162,26 +167,42 @@ class TargetLock:
         return [Detection(StateVector([c.u, c.v]), timestamp=ts, measurement_model=self._meas, metadata={"i": i})
                 for i, c in enumerate(candidates)]
 
+    @staticmethod
+    def _features(c: Candidate) -> tuple:
+        """(size, fill, aspect) of a blob: sqrt(length x width) [px], area / (length x width), length / width;
+        without a rectangle (NaN length or width): (sqrt(area), NaN, NaN) -- the area alone, as a size."""
+        if math.isfinite(c.length) and math.isfinite(c.width) and c.length > 0 and c.width > 0:
+            lw = c.length * c.width
+            return math.sqrt(lw), (c.area / lw if math.isfinite(c.area) else math.nan), c.length / c.width
+        return (math.sqrt(c.area) if math.isfinite(c.area) and c.area > 0 else math.nan), math.nan, math.nan
+
     def _looks_alike(self, c: Candidate) -> bool:
-        """The candidate's area and shape against the track's (unknown values pass); after reacquire_after frames
-        without an update, within the tighter reacquire_tolerance."""
+        """The candidate's size, fill and shape against the track's (unknown values pass); after reacquire_after
+        frames without an update, within the tighter reacquire_tolerance."""
         tol = 1.0 + (self.p.reacquire_tolerance if self.missed >= self.p.reacquire_after else self.p.size_tolerance)
-        for mine, theirs in ((self.area, c.area), (self.aspect, c.aspect)):
+        for mine, theirs in zip((self.size, self.fill, self.aspect), self._features(c)):
             if math.isfinite(mine) and math.isfinite(theirs) and mine > 0 and theirs > 0:
                 if not 1.0 / tol <= theirs / mine <= tol:
                     return False
         return True
 
     def _partial(self, c: Candidate) -> bool:
-        """Is the candidate's blob smaller than the track's whole-hood area by more than partial_tolerance?"""
+        """Is the candidate's blob part of a hood: its fill below the track's whole hood's by more than
+        partial_tolerance, or its shape off by more than that? (Without a rectangle: its area below the track's.)
+        Its size is not asked: a climb shrinks a whole hood."""
+        _, fill, aspect = self._features(c)
+        if math.isfinite(fill) and math.isfinite(self.fill) and self.fill > 0:
+            tol = 1.0 + self.p.partial_tolerance
+            return fill < self.fill / tol or (math.isfinite(self.aspect) and not 1.0 / tol <= aspect / self.aspect <= tol)
         return (math.isfinite(self.area) and math.isfinite(c.area) and self.area > 0
                 and c.area < self.area / (1.0 + self.p.partial_tolerance))
 
     def _learn(self, c: Candidate, k: float = 0.2):
-        if math.isfinite(c.area):
-            self.area = c.area if not math.isfinite(self.area) else (1 - k) * self.area + k * c.area
-        if math.isfinite(c.aspect):
-            self.aspect = c.aspect if not math.isfinite(self.aspect) else (1 - k) * self.aspect + k * c.aspect
+        """Running means (weight k) of the whole hood's area, size, fill and aspect."""
+        for name, value in zip(("area", "size", "fill", "aspect"), (c.area, *self._features(c))):
+            if math.isfinite(value):
+                mine = getattr(self, name)
+                setattr(self, name, value if not math.isfinite(mine) else (1 - k) * mine + k * value)
 
     def acquire(self, t: float, candidates, near) -> Selection:
         """The first lock: the candidate nearest `near` (u, v), within acquire_px of it and the second-nearest at
@@ -198,7 +219,7 @@ class TargetLock:
         self.track = Track([self._fresh(t, c)])
         self.missed = 0
         self.t_update = t
-        self.area = self.aspect = math.nan
+        self.area = self.size = self.fill = self.aspect = math.nan
         self._learn(c, 1.0)
         self._count(LOCKED)
         return Selection(close[0], LOCKED, (c.u, c.v), tuple(close))
@@ -261,7 +282,7 @@ class TargetLock:
                     c = cands[i]
                     self.track = Track([self._fresh(t, c)])
                     self.missed, self.t_update = 0, t
-                    self.area = math.nan  # the altitude may have changed: learnt again from this blob
+                    self.area = self.size = math.nan  # the altitude may have changed: learnt again from this blob
                     self._learn(c, 1.0)
                     self.relocks += 1
                     self._count(LOCKED)
