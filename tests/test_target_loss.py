@@ -63,8 +63,36 @@ def test_tracking_predicting_searching_by_the_age_of_the_last_detection():
     state, (pos, vel, _), sigma_late = tr.step(t)
     assert state == PREDICTING and pos[0] == pytest.approx(4.0 * t, abs=0.05) and sigma_late > sigma
     state, (pos, vel, acc), _ = tr.step(t + 0.05)
-    assert state == SEARCHING and acc == (0.0, 0.0)
+    # on along the straight road, slowing (drift_tau_s): the acceleration is the velocity's own decay, no turn
+    assert state == SEARCHING and acc[0] == pytest.approx(-vel[0] / p.drift_tau_s) and abs(acc[1]) < 1e-9
     assert [s for _, _, s in tr.transitions][-3:] == [TRACKING, PREDICTING, SEARCHING]
+
+
+def test_the_search_follows_the_road_of_a_car_that_kept_turning():
+    """A car on a 20 m circle at 5 m/s (0.25 rad/s) goes under a bridge: the search's point keeps turning with it
+    (3 s later it is 3 m from the car, the straight line 7 m), its speed decaying, its acceleration the derivative
+    of its velocity."""
+    p = LossPolicy()
+    tr = tracker()
+    w, r = 0.25, 20.0
+
+    def circle(t):
+        return (r * math.sin(w * t), r * (1 - math.cos(w * t)))
+
+    feed(tr, 0.0, 4.0, circle)
+    t_s = 4.0 - 1 / RATE + 0.005 + p.track_timeout_s + p.predict_horizon_s
+    t = t_s + 3.0
+    state, (pos, vel, acc), _ = tr.step(t)
+    truth = circle(t - 0.005)
+    assert state == SEARCHING and math.dist(pos, truth) < 3.0, (pos, truth)
+    # the straight line from where the coasting ended is much farther off
+    p_end, v_end = tr.hold[1], tr.hold[2]
+    straight_line = (p_end[0] + v_end[0] * 3.0, p_end[1] + v_end[1] * 3.0)
+    assert math.dist(straight_line, truth) > 2 * math.dist(pos, truth)
+    h = 1e-4
+    _, (p2, v2, _), _ = tr.step(t + h)
+    assert [(b - a) / h for a, b in zip(pos, p2)] == pytest.approx(list(vel), abs=1e-3)
+    assert [(b - a) / h for a, b in zip(vel, v2)] == pytest.approx(list(acc), abs=1e-3)
 
 
 def test_searching_never_extrapolates_without_bound():

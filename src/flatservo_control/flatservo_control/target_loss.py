@@ -14,10 +14,12 @@ is fed with:
                detections inside the gate of that prediction resume TRACKING (the track is updated
                with them; a single one is not trusted: at low altitude a random pixel falls inside
                a 2 m gate often).
-* SEARCHING  -- past the horizon: a safe reference. The point P is frozen where the prediction
-               ended, with the last velocity decaying exponentially (time constant `drift_tau_s`:
-               the total drift is bounded by |v| tau, never an unbounded extrapolation) and zero
-               acceleration; the altitude loop climbs towards `search_ceiling_m` to widen the
+* SEARCHING  -- past the horizon: a safe reference. The point P moves on from where the prediction
+               ended along the road a car that kept going would take: the last velocity turning at the
+               turn rate seen last (a curve, a U-turn, a figure-eight go on under a bridge; bounded by a
+               5 m radius and target_accel_max sideways) and decaying exponentially (time constant
+               `drift_tau_s`: the path is bounded by |v| tau, never an unbounded extrapolation); the
+               altitude loop climbs towards `search_ceiling_m` to widen the
                field of view (paper Sec. 4.1: the altitude can be controlled independently). A
                detection within the search radius (grows with the time lost at the car's maximum
                speed) starts a tentative track; `confirm_frames` mutually consistent detections in
@@ -40,6 +42,7 @@ the same metrics can be reported for both modes.
 """
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass
 
@@ -68,7 +71,11 @@ class LossPolicy:
         first-order Markov process), its jerk dropped. The filter's own extrapolation carries the
         last jerk on as a cubic: a single biased detection as the hood slides under a bridge (a
         3.5 px step, read as -9 m/s^2 and -40 m/s^3) reversed the predicted car within 0.3 s.
-    search_ceiling_m: altitude the search climbs to (z_d(t) is never lowered by the search).
+    search_ceiling_m: altitude the search climbs to (z_d(t) is never lowered by the search): 20 m, a
+        footprint of 32 x 24 m (at 9.1 m it is 14.6 x 11 m; the car a generated world hides under a bridge
+        or a tree row for 2-10 s can be 5-20 m from where a car that kept going would be); the hood is
+        still 22 x 16 px there.
+    guard_ceiling_m: altitude the field-of-view guard climbs to (below).
     climb_rate_mps / descend_rate_mps: limits of the altitude offset's rate.
     drift_tau_s: time constant of the decaying velocity while SEARCHING.
     drift_min_track_s: a track confirmed less than this before it was lost does not drift (its
@@ -81,7 +88,7 @@ class LossPolicy:
         While TRACKING, when the newest detection, extrapolated fov_guard_lookahead_s ahead with its
         image velocity, is more than fov_guard_on of the way from the principal point to the image
         border (r = max(|u - c_u| / (W/2), |v - c_v| / (H/2))), the altitude loop climbs towards the
-        search ceiling too -- the paper's own remedy (Sec. 1, 4.1: the altitude is controlled
+        guard ceiling -- the paper's own remedy (Sec. 1, 4.1: the altitude is controlled
         independently, and a higher camera sees more) -- and descends again once the detections
         have stayed within fov_guard_off for fov_guard_hold_s. The desired point is at 0.34.
     """
@@ -91,7 +98,8 @@ class LossPolicy:
     predict_horizon_s: float = 1.0
     coast_accel_tau_s: float = 0.5
     target_accel_max_mps2: float = 8.0
-    search_ceiling_m: float = 10.0
+    search_ceiling_m: float = 20.0
+    guard_ceiling_m: float = 10.0
     climb_rate_mps: float = 3.0
     descend_rate_mps: float = 1.0
     drift_tau_s: float = 10.0
@@ -109,6 +117,7 @@ class LossPolicy:
         for name in ("track_timeout_s", "predict_horizon_s", "search_ceiling_m", "climb_rate_mps",
                      "descend_rate_mps", "drift_tau_s", "gate_floor_m", "gate_chi2", "target_speed_max_mps",
                      "fov_guard_on", "fov_guard_off", "fov_guard_hold_s", "fov_guard_lookahead_s", "drift_min_track_s",
+                     "guard_ceiling_m",
                      "coast_accel_tau_s", "target_accel_max_mps2"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
@@ -215,7 +224,7 @@ class TargetTracker:
         if self.est is not None and self.state == PREDICTING:
             admitted = self._gate(t, xy)
         elif self.hold is not None:
-            t_s, p_s, _ = self.hold
+            t_s, p_s, *_ = self.hold
             radius = self.p.gate_floor_m * math.sqrt(self.p.gate_chi2) + self.p.target_speed_max_mps * max(0.0, t - self.t_last)
             admitted = math.hypot(xy[0] - p_s[0], xy[1] - p_s[1]) <= radius
         else:
@@ -283,18 +292,35 @@ class TargetTracker:
             t_s = self.t_last + self.latency + horizon
             p_s = self._clamped(self._coast(t_s))[0]
             # the velocity seen last (not extrapolated), and only from a track old enough to trust it
-            v_s = self._clamped(self.est.at(self.t_last))[1]
+            _, v_s, a_s, *_ = self._clamped(self.est.at(self.t_last))
             if self.t_last - self.t_acquired < self.p.drift_min_track_s:
                 v_s = (0.0, 0.0)
-            self.hold = (t_s, p_s, v_s)
+            w = self._turn_rate(v_s, a_s)
+            turn = cmath.exp(complex(0.0, w * (t_s - self.t_last)))  # the heading it has at t_s, had it kept turning
+            v_s = ((complex(*v_s) * turn).real, (complex(*v_s) * turn).imag)
+            self.hold = (t_s, p_s, v_s, w)
             self._set(t, SEARCHING)
-        t_s, p_s, v_s = self.hold
-        tau = self.p.drift_tau_s
-        e = math.exp(-max(0.0, t - t_s) / tau)
-        p = (p_s[0] + v_s[0] * tau * (1 - e), p_s[1] + v_s[1] * tau * (1 - e))
-        v = (v_s[0] * e, v_s[1] * e)
+        t_s, p_s, v_s, w = self.hold
+        # along the road a car that kept going would take: its velocity turning at the turn rate seen last, its
+        # speed decaying (tau): v(s) = v_s e^((-1/tau + i w) s), p(s) = p_s + v_s (e^((-1/tau + i w) s) - 1) / (-1/tau + i w)
+        lam = complex(-1.0 / self.p.drift_tau_s, w)
+        rot = cmath.exp(lam * max(0.0, t - t_s))
+        v0 = complex(*v_s)
+        dp, v, a = v0 * (rot - 1.0) / lam, v0 * rot, v0 * rot * lam
+        p = (p_s[0] + dp.real, p_s[1] + dp.imag)
         sigma = self.p.gate_floor_m + self.p.target_speed_max_mps * (t - self.latency - self.t_last)
-        return SEARCHING, (p, v, (0.0, 0.0)), sigma
+        return SEARCHING, (p, (v.real, v.imag), (a.real, a.imag)), sigma
+
+    def _turn_rate(self, v, a) -> float:
+        """The turn rate of the estimate [rad/s]: (v x a) / |v|^2, bounded by a 5 m turning radius (|v| / 5 m, every
+        generated car's: world/generate.py) and by target_accel_max_mps2 sideways; 0 below 1 m/s (a turn rate from a
+        crawl's noise means nothing)."""
+        sp2 = v[0] * v[0] + v[1] * v[1]
+        if sp2 < 1.0:
+            return 0.0
+        sp = math.sqrt(sp2)
+        bound = min(sp / 5.0, self.p.target_accel_max_mps2 / sp)
+        return min(max((v[0] * a[1] - v[1] * a[0]) / sp2, -bound), bound)
 
     def image_position(self, t: float, un: float, vn: float) -> None:
         """The field-of-view guard's input: an accepted detection of the frame stamped t, normalised
@@ -351,4 +377,5 @@ class TargetTracker:
         if self.est is None and (self.t_now is None
                                  or self.t_now - self.t_start <= self.p.track_timeout_s + self.p.predict_horizon_s):
             return 0.0  # nothing seen yet: the first detections are expected within the same delay as a loss
-        return max(0.0, self.p.search_ceiling_m - z_nominal)
+        ceiling = self.p.search_ceiling_m if self.state == SEARCHING else self.p.guard_ceiling_m
+        return max(0.0, ceiling - z_nominal)
