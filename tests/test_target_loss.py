@@ -181,7 +181,7 @@ def test_the_generator_climbs_while_searching_and_returns_to_z_d():
     gen = TrajectoryGenerator(cam, mode_config("improved"), (0.0, 0.0, 0.0), 0.9, latency_s=0.005)
     zd = (5.0, 0.0, 0.0, 0.0, 0.0)
     z = []
-    for k in range(int(20 * 200)):
+    for k in range(int(40 * 200)):
         t = k / 200
         if k % 7 == 0 and (t < 2.0 or t > 10.0):  # P seen, then lost for 8 s, then seen again
             gen.measure(t, cam.cx + 108.0, cam.cy, (0.0, 0.0, 5.0, 0.0))
@@ -189,8 +189,12 @@ def test_the_generator_climbs_while_searching_and_returns_to_z_d():
         z.append(ref.z[0])
     z = np.array(z)
     assert z[:300].max() == pytest.approx(5.0, abs=0.05)   # tracking: z_d
-    assert z[int(9.5 * 200)] > 9.0                          # searching: near the 10 m ceiling
-    assert z[-1] < 9.0 and np.all(np.diff(z[int(10.5 * 200):]) <= 1e-9)  # descending again, monotonically
+    p = LossPolicy()
+    assert z[int(9.5 * 200)] > p.guard_ceiling_m              # searching: climbing past the guard's ceiling ...
+    assert z.max() <= p.search_ceiling_m + 1e-6               # ... never past the search's
+    peak = int(np.argmax(z))                                  # seen again at 10 s: the climb brakes (a_down) ...
+    assert 10.0 <= peak / 200 <= 13.0 and np.all(np.diff(z[peak:]) <= 1e-9)  # ... and descends, monotonically ...
+    assert z[-1] == pytest.approx(5.0, abs=0.01)              # ... back to z_d
 
 
 def test_predicting_coasts_on_a_decaying_bounded_acceleration_not_the_filters_cubic():
