@@ -370,15 +370,12 @@ class TargetTracker:
         return (p, (v[0] * vmax / n, v[1] * vmax / n), *rest) if n > vmax else pva
 
     def climb_target(self, z_nominal: float) -> float:
-        """Altitude offset asked for at this step: towards the search ceiling as soon as the track is lost
-        (PREDICTING, then SEARCHING: the climb takes seconds, and a car that turns under a bridge has left a
-        10 m footprint 1.5 s after it was lost, before the search began: tuning world 125), towards the guard
-        ceiling while the field-of-view guard is on, else 0 (back to z_d(t))."""
-        lost = self.state in (PREDICTING, SEARCHING)
-        if not self.p.enabled or not (lost or self.guard):
+        """Altitude offset asked for at this step: towards the ceiling while SEARCHING or while the
+        field-of-view guard is on, else 0 (back to z_d(t))."""
+        if not self.p.enabled or not (self.state == SEARCHING or self.guard):
             return 0.0
         if self.est is None and (self.t_now is None
                                  or self.t_now - self.t_start <= self.p.track_timeout_s + self.p.predict_horizon_s):
             return 0.0  # nothing seen yet: the first detections are expected within the same delay as a loss
-        ceiling = self.p.search_ceiling_m if lost else self.p.guard_ceiling_m
+        ceiling = self.p.search_ceiling_m if self.state == SEARCHING else self.p.guard_ceiling_m
         return max(0.0, ceiling - z_nominal)
