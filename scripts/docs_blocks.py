@@ -838,7 +838,7 @@ def _wind_mc(rec, report: str, bins: int) -> str:
     if bad:
         winds = [r["wind"] for r in bad if r.get("wind") is not None]
         tilts = [r["max_tilt_deg"] for r in bad if r.get("max_tilt_deg") is not None]
-        lost = sum(1 for r in bad if r.get("fov_fraction") != 1)
+        lost = sum(1 for r in bad if _lost(r))
         text += (f"\n{len(bad)} of {len(rows)} runs unsuccessful (wind {fmt(min(winds))}–{fmt(max(winds))} m/s, max tilt "
                  f"{fmt(min(tilts)) if tilts else '-'}–{fmt(max(tilts)) if tilts else '-'}°; {lost} of them lost P).\n")
     else:
@@ -935,18 +935,31 @@ def results_lookalikes(R):
 
 
 def _lock_limits(limits) -> str:
-    if not limits:
+    """The lock (the default) on every single-car hood scenario against the one-car detector (make_results.py
+    section_lookalikes: 'single' and 'lock' per scenario)."""
+    if not limits or "lock" not in limits[0]:
         return ""
-    body = [(x["scenario"], fmt(x["duration_s"]), fmt(x["metrics"]["fov_fraction"]), fmt(x["metrics"]["pixel_rms_px"]),
-             fmt(x["metrics"]["losses"]), ", ".join(f"{k} {v}" for k, v in x["lock_counts"].items() if v)) for x in limits]
-    return ("\n**What the lock cannot follow yet** — single-car scenarios of the library with the lock forced on (rendered; "
-            "run_graph and the simulator use it only with `traffic:`, the detector node's default is the one-car detector):\n\n"
-            + table(("scenario", "duration [s]", "fov", "px RMS", "losses", "lock frames"), body)
-            + "\nIts constant-velocity gate (3.5 σ of about 1 px) does not follow an image point whose velocity jumps — "
-            "eq. 38's step start moves the hood 10 px a frame at once — nor re-locks after a long occlusion where the "
-            "target reappears outside its capped gate (12 px σ); it then coasts for good, as designed, never taking a "
-            "blob outside the gate. A gate that grows with the manoeuvre (an IMM of the image motion) or one in the "
-            "world frame from the ibvs node's target estimate would lift this; not built.\n")
+
+    def worse(x):
+        a, b = x["single"], x["lock"]
+        return b["fov_fraction"] < a["fov_fraction"] or b["pixel_rms_px"] > 1.1 * a["pixel_rms_px"] + 0.05
+
+    body = [(x["scenario"], fmt(x["duration_s"]), fmt(x["single"]["fov_fraction"]), fmt(x["lock"]["fov_fraction"]),
+             fmt(x["single"]["pixel_rms_px"]), fmt(x["lock"]["pixel_rms_px"]), fmt(x["lock"]["losses"]),
+             fmt(x.get("continued", 0)), "worse" if worse(x) else "") for x in limits]
+    bad = [x["scenario"] for x in limits if worse(x)]
+    return ("\n**The lock on single-car scenarios** — every single-car hood scenario of the library, rendered, seed 0, "
+            "with the one-car detector (`--identity single`: the largest blob, the default before issue 33) and with the "
+            "lock (`lock`, the default of the simulator, run_graph and the detector node, look-alikes in view or not). "
+            "Worse: a lower fov, or a px RMS more than 10 % (+0.05 px) higher:\n\n"
+            + table(("scenario", "duration [s]", "fov single", "fov lock", "px RMS single", "px RMS lock", "losses (lock)",
+                     "continued frames", ""), body)
+            + "\nThe lock's constant-velocity gate (3.5 σ of about 1 px) does not follow an image point whose velocity "
+            "jumps — eq. 38's step start moves the hood 10 px a frame at once; the lock then keeps the blob that continues "
+            "the target's own blob of the last frame (the only one within the coasting gate's radius of it, nothing else "
+            "near, hood-shaped: `TargetLock._continued`, counted above), which before this rule it coasted past and lost "
+            "(paper-4.2: fov 0.35). "
+            + (f"**Worse with the lock: {', '.join(bad)}.**\n" if bad else "No scenario is worse with the lock.\n"))
 
 
 LOOKALIKE_NAMES = ("parallel-lanes", "overtake", "crossing", "convoy", "bridge-swap")
@@ -1078,12 +1091,35 @@ def _world_failure(r) -> str:
     why = []
     if r.get("status") != "ok":
         return "run failed"
-    if r.get("fov_fraction") != 1:
-        why.append(f"P lost (fov {fmt(r.get('fov_fraction'))}, {fmt(r.get('time_lost_s'))} s not tracking)")
+    if _lost(r):
+        parts = []
+        if (r.get("lost_while_visible_s") or 0) > 0:
+            parts.append(f"{fmt(r['lost_while_visible_s'])} s out of the image while not under an occluder")
+        if r.get("late_reacquisitions"):
+            parts.append(f"{r['late_reacquisitions']} occlusion(s) not re-acquired within 2 s")
+        parts.append(f"fov {fmt(r.get('fov_fraction'))}, {fmt(r.get('time_lost_s'))} s not tracking")
+        why.append(f"P lost ({'; '.join(parts)})")
     if r.get("wrong_target_frames"):
         why.append(f"wrong target ({r['wrong_target_frames']} frames)")
     why += [f"envelope: {v}" for v in _violations(r)]
     return "; ".join(why) or "-"
+
+
+def _lost(r) -> bool:
+    """Did the run lose P by the success rule it was judged with (evaluation.success: the occlusion rule when its
+    metrics are in the row, else P in the image on every frame)?"""
+    if r.get("lost_while_visible_s") is not None:
+        return r["lost_while_visible_s"] > 0 or bool(r.get("late_reacquisitions"))
+    return r.get("fov_fraction") != 1
+
+
+def _strict_rate(rows) -> str:
+    from flatservo_experiments.sweep_report import wilson
+
+    k = sum(1 for r in rows if r.get("status") == "ok" and r.get("fov_fraction") == 1 and not r.get("wrong_target_frames")
+            and not r.get("safety_violations"))
+    lo, hi = wilson(k, len(rows))
+    return f"{100 * k / len(rows):.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
 
 
 def _worlds_set(rec, label: str) -> tuple:
@@ -1093,12 +1129,12 @@ def _worlds_set(rec, label: str) -> tuple:
     seeds = sorted(int(r["scenario"].rsplit(":", 1)[1]) for r in rows)
     s = summarise(rows)
     bad = [r for r in rows if not r.get("success")]
-    lost = sum(1 for r in bad if r.get("fov_fraction") != 1)
+    lost = sum(1 for r in bad if _lost(r))
     wrong = sum(1 for r in bad if r.get("wrong_target_frames"))
     env = sum(1 for r in bad if _violations(r))
     ok_px = [r["pixel_rms_px"] for r in rows if r.get("success") and r.get("pixel_rms_px") is not None]
     p90 = statistics.quantiles(ok_px, n=10)[-1] if len(ok_px) >= 2 else math.nan
-    return (label, f"{seeds[0]}–{seeds[-1]}", len(rows), rate_text(s), lost, wrong, env, fmt(p90))
+    return (label, f"{seeds[0]}–{seeds[-1]}", len(rows), rate_text(s), _strict_rate(rows), lost, wrong, env, fmt(p90))
 
 
 def _worst_worlds(rec, n: int = 10) -> list:
@@ -1112,8 +1148,8 @@ def _worst_worlds(rec, n: int = 10) -> list:
 def sweep_worlds(R):
     """Generated worlds, projection model, improved: the tuning set and the report set (never looked at while tuning)."""
     tune, rep, hard = R["sweep-worlds-tune"], R["sweep-worlds-report"], R["sweep-worlds-hard"]
-    head = ("set", "difficulty", "seeds", "runs", "success [Wilson 95 %]", "P lost", "wrong target", "outside the envelope",
-            "px RMS p90 (successful runs)")
+    head = ("set", "difficulty", "seeds", "runs", "success [Wilson 95 %]", "strict: P in the image on every frame",
+            "P lost", "wrong target", "outside the envelope", "px RMS p90 (successful runs)")
     sets = [(tune, "tuning", "default"), (rep, "report", "default"), (hard, "hard (no target: where the limit is)", "hard")]
     text = (f"Tuning set: {_cmd_line(tune)}. Report set: {_cmd_line(rep)}. Hard: {_cmd_line(hard)} (not looked at while "
             "tuning either).\n\n"

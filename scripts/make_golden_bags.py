@@ -9,7 +9,8 @@ Each bag is a real graph run (`scripts/run_graph.py --scenario tests/data/golden
 --controller MODE --wind 3 --seed 0`, lockstep, 6 s) rewritten with every topic except the
 camera's, plus /camera/camera_info for every frame (the ibvs node takes its intrinsics from it) and
 /camera/image_raw only inside a window of IMAGE_WINDOW seconds (30 frames), so that a bag stays well
-under 10 MB (a 640x480 frame of the textured ground is ~200 kB after zstd).
+under 10 MB (a 640x480 frame of the textured ground is ~200 kB after zstd); the run records the raw frames
+(--record-raw), and the recorder's JPEG stream is left out.
 
     python3 scripts/make_golden_bags.py --add-camera-info   # bags made before that: add the camera_info
                                                              # of every frame, nothing else changes
@@ -33,7 +34,7 @@ from bootstrap import ROOT, ensure_venv  # noqa: E402
 ensure_venv()
 
 from flatservo_common.frames import CAMERA_OPTICAL  # noqa: E402
-from flatservo_common.graph_table import CAMERA_INFO, IMAGE, TARGET  # noqa: E402
+from flatservo_common.graph_table import CAMERA_INFO, IMAGE, IMAGE_COMPRESSED, TARGET  # noqa: E402
 
 GOLDEN_DIR = ROOT / "tests" / "data" / "golden"
 SCENARIO = ROOT / "tests" / "data" / "golden-4.2.yaml"
@@ -46,7 +47,8 @@ BAGS = {  # name -> (controller mode, keep images)
 
 
 def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
-    """Copy src to dst (rosbag2 v9 / mcap / zstd) keeping the images only inside IMAGE_WINDOW."""
+    """Copy src to dst (rosbag2 v9 / mcap / zstd) keeping the raw images only inside IMAGE_WINDOW, and none of the
+    recorder's JPEG stream (the replay tests play the raw frames)."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
     lo, hi = (int(t * 1e9) for t in IMAGE_WINDOW)
@@ -64,7 +66,7 @@ def filter_bag(src: Path, dst: Path, keep_images: bool, golden: dict) -> dict:
         out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
                                       offered_qos_profiles=c.ext.offered_qos_profiles) for c in r.connections}
         for c, t, raw in r.messages():
-            if c.topic == IMAGE and not (keep_images and lo <= t < hi):
+            if c.topic == IMAGE_COMPRESSED or (c.topic == IMAGE and not (keep_images and lo <= t < hi)):
                 continue
             w.write(out[c.id], t, raw)
             counts[c.topic] = counts.get(c.topic, 0) + 1
@@ -162,7 +164,7 @@ def main(argv=None) -> int:
             continue
         with tempfile.TemporaryDirectory() as tmp:
             cmd = [sys.executable, str(ROOT / "scripts" / "run_graph.py"), "--scenario", str(SCENARIO.relative_to(ROOT)),
-                   "--controller", mode, "--wind", "3", "--seed", "0", "--record", f"{tmp}/bag", "--quiet"]
+                   "--controller", mode, "--wind", "3", "--seed", "0", "--record", f"{tmp}/bag", "--record-raw", "--quiet"]
             print("running:", " ".join(cmd[1:]), flush=True)
             r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
             if r.returncode != 0:

@@ -384,25 +384,30 @@ def section_lookalikes():
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)
     axes[0].set_title("crossing (rendered images): the point each selector answers, against the true image points")
     axes[1].set_xlabel("t [s]")
-    # what the lock cannot follow yet: single-car scenarios with the lock forced on (rendered)
-    from flatservo_common.world.scenario import load_scenario
-    from flatservo_control.ibvs import desired_px
+    # the lock (the default, traffic or not) on every single-car hood scenario of the library against the one-car
+    # detector (`--identity single`), rendered, seed 0, each scenario's whole duration (issue 33: no regression)
+    from flatservo_common.world.scenario import list_scenarios, load_scenario
     from flatservo_experiments.evaluation import evaluate
-    from flatservo_sim.simulator import SimConfig, run
-    from flatservo_vision.identity import TargetLock
-    from flatservo_vision.pipeline import RenderedMeasurement
+    from flatservo_experiments.sweep import configure
+    from flatservo_sim.simulator import run
 
     limits = []
-    for name, dur in (("paper-4.2", 60.0), ("occlusion", None), ("u-turns", None)):
+    for name in list_scenarios():
         sc = load_scenario(name)
-        cfg = SimConfig(duration=dur)
-        cfg.measure_fn = RenderedMeasurement(cfg.camera, cfg.car, occluders=sc.occluders, lock=TargetLock(),
-                                             acquire_at=desired_px(cfg.camera))
-        log = run(sc, cfg)
-        m = evaluate(log.frames, log.ticks, log.meta)
-        limits.append({"scenario": name, "duration_s": log.meta["duration_s"], "lock_counts": dict(cfg.measure_fn.lock.counts),
-                       "metrics": {k: m.get(k) for k in ("fov_fraction", "pixel_rms_px", "losses", "visible_fraction")}})
-        print(f"  lock forced on {name}: {limits[-1]}", flush=True)
+        if sc.traffic or sc.target.kind != "hood":
+            continue
+        entry = {"scenario": name}
+        for variant in ("single", "lock"):
+            sc, cfg = configure(load_scenario(name), "improved", {}, 0, None, True, variant)
+            log = run(sc, cfg)
+            m = evaluate(log.frames, log.ticks, log.meta)
+            entry["duration_s"] = log.meta["duration_s"]
+            entry[variant] = {k: m.get(k) for k in ("fov_fraction", "pixel_rms_px", "losses", "visible_fraction", "max_tilt_deg")}
+            if variant == "lock":
+                entry["lock_counts"] = dict(cfg.measure_fn.lock.counts)
+                entry["continued"] = cfg.measure_fn.lock.continued
+        limits.append(entry)
+        print(f"  single vs lock on {name}: {entry}", flush=True)
     CROSSING_FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(CROSSING_FIGURE, dpi=90)
     plt.close(fig)

@@ -21,7 +21,7 @@ from flatservo_control.modes import DEFAULT_MODE, MODES  # noqa: E402
 from flatservo_experiments.evaluation import evaluate  # noqa: E402
 from flatservo_experiments.summary import format_summary  # noqa: E402
 from flatservo_common.world.scenario import ScenarioError, list_scenarios, load_scenario  # noqa: E402
-from flatservo_vision.identity import IDENTITY_MODES  # noqa: E402
+from flatservo_vision.identity import DETECTOR_MODES  # noqa: E402
 from flatservo_sim.simulator import run  # noqa: E402
 
 
@@ -42,9 +42,10 @@ def build_parser():
     p.add_argument("--render", action="store_true",
                    help="close the loop through the renderer and the hood detector (real pixels) instead of "
                         "the exact projection of P")
-    p.add_argument("--identity", choices=IDENTITY_MODES, default="lock",
-                   help="look-alike traffic: how the target's blob is chosen among the candidates -- lock (the identity "
-                        "lock, flatservo_vision.identity.TargetLock; default) or a rival to compare it with: nearest "
+    p.add_argument("--identity", choices=DETECTOR_MODES, default="lock",
+                   help="how the target's blob is chosen among the hood blobs, look-alikes or not -- lock (the identity "
+                        "lock, flatservo_vision.identity.TargetLock; default), single (the one-car detector, no identity) "
+                        "or a rival to compare it with: nearest "
                         "(nearest the last point, no gate) or largest (the largest blob) (default: %(default)s)")
     p.add_argument("--pixel-noise", type=_nonneg(float), default=None, metavar="SIGMA",
                    help="Gaussian noise on the measured image point [px]; with --render: pixel noise std [grey levels]")

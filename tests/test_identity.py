@@ -159,7 +159,8 @@ def test_after_a_long_loss_it_relocks_where_the_flight_expects_the_target():
 
 def test_a_look_alike_outside_the_grown_zone_is_never_taken_and_two_in_it_are_not_guessed():
     near = (428.0, 240.0)
-    # the twin 3 m aside at 8 m altitude (170 px) while the target is hidden 1.6 s (bridge-swap): zone 72 px
+    # the twin 3 m aside at 8 m altitude (170 px) while the target is hidden 1.6 s (bridge-swap): inside the grown
+    # zone, but in view beside the target before it hid -- another car's lineage, never taken
     target = lambda k: (428.0, 240.0)  # noqa: E731
     twin = lambda k: (428.0, 410.0)  # noqa: E731
     out, _ = run_near([target, twin], 100, near, lambda k, i: i == 0 and 20 <= k < 68)
@@ -169,6 +170,53 @@ def test_a_look_alike_outside_the_grown_zone_is_never_taken_and_two_in_it_are_no
     b = lambda k: (448.0, 180.0) if k >= 20 else None  # noqa: E731
     out, lock = run_near([a, b], 260, near, lambda k, i: 20 <= k < 200)
     assert all(car is None for _, car in out[200:]) and lock.relocks == 0
+
+
+def test_a_car_back_in_view_near_the_expected_point_is_relocked_though_the_coast_drifted_away():
+    """Tuning world 149: the car, moving at 120 px/s in the image, goes under a gantry for 0.5 s and comes out
+    14 px from the expected point (the flight flew its own prediction, which keeps P there), while the lock's
+    image-space coast carried the old image velocity 60 px the other way (outside its 42 px gate). Re-locked
+    on steady frames; before, the zone opened only 1 s into the loss at 42 px and grew at 50 px/s -- the car,
+    drifting off as the flight coasted, was never in it, and the flight lost it for good."""
+    p = LockParams()
+    near = (428.0, 240.0)
+    target = lambda k: (428.0 - 4.0 * (30 - k), 240.0) if k < 30 else (438.0, 250.0)  # noqa: E731
+    out, lock = run_near([target], 90, near, lambda k, i: 30 <= k < 45)
+    first = next(k for k in range(45, 90) if out[k][0] == LOCKED)
+    assert first <= 45 + p.relock_frames and lock.relocks == 1 and wrong(out) == []
+    assert all(out[k] == (LOCKED, 0) for k in range(first, 90))
+
+
+def test_a_look_alike_in_view_beside_the_target_is_never_relocked_when_the_target_hides():
+    """The twin 100 px from the expected point, in view beside the locked target, stays in view while the
+    target is under a bridge for 4 s: it is inside the grown zone, alone, steady and hood-shaped -- and not the
+    target's (its blob was there, not selected, while the target was locked: TargetLock._lineages). The target
+    coming out at the expected point is re-locked."""
+    near = (428.0, 240.0)
+    target = lambda k: (428.0, 240.0)  # noqa: E731
+    twin = lambda k: (428.0, 340.0)  # noqa: E731
+    out, lock = run_near([target, twin], 200, near, lambda k, i: i == 0 and 20 <= k < 140)
+    assert wrong(out) == [] and all(out[k][1] is None for k in range(21, 140))
+    assert lock.relocks == 1 and out[199] == (LOCKED, 0)
+    # the same twin appearing only after the target hid is a new blob: no lineage says whose it is -- taken
+    # (the rule refuses only what it knows is another car's)
+    late = lambda k: (428.0, 340.0) if k >= 40 else None  # noqa: E731
+    out, lock = run_near([target, late], 140, near, lambda k, i: i == 0 and 20 <= k < 140)
+    assert lock.relocks == 1 and wrong(out)
+
+
+def test_an_image_velocity_that_jumps_keeps_the_lock_on_its_own_blob():
+    """Eq. 38's step start: the hood, still, moves 10 px a frame at once -- far outside the motion gate (an
+    acceleration of 9,000 px/s^2 in one frame), but 10 px from its own blob of the last frame and the only blob
+    near it: the lock keeps it (TargetLock._continued; before, it coasted and the rendered paper-4.2 with the lock
+    lost the car, fov 0.35). A twin 30 px beside the target, when the target hides, is not its continuation: it
+    was there, nearer to its own last blob."""
+    target = lambda k: (200.0, 240.0) if k < 30 else (200.0 + 10.0 * (k - 30), 240.0)  # noqa: E731
+    out, lock = run([target], 60, shuffle=False)
+    assert all(s == LOCKED and car == 0 for s, car in out) and lock.continued >= 1
+    twin = lambda k: (230.0, 240.0) if k > 0 else None  # noqa: E731  (in view from the frame after the first lock)
+    out, lock = run([lambda k: (200.0, 240.0), twin], 60, hidden=lambda k, i: i == 0 and k >= 30)
+    assert wrong(out) == [] and lock.continued == 0
 
 
 def test_a_hood_emerging_from_under_a_bridge_is_relocked_whole_not_as_its_sliver():
@@ -222,3 +270,19 @@ def test_a_climb_that_shrinks_the_hood_keeps_the_lock_and_a_cut_hood_is_still_pa
     cut = blob(331, 240, rng, area=0.8 * 13400.0 * s * s, length=137.0 * s, width=98.0 * s)
     assert lock._partial(cut) and lock.update(31 * DT, [cut]).status == LOCKED
     assert (lock.area, lock.size) == (area, size)
+
+
+def test_a_look_alike_that_drives_in_from_the_border_during_a_loss_is_never_relocked():
+    """Tuning world 23: the target hidden, a look-alike enters the image at its border, far outside the long-loss
+    zone, and drives into the zone (grown with the loss) before the target comes out. Born during the loss but
+    not where the target could have come back into view: another car (before this rule: re-locked on it)."""
+    p = LockParams()
+    near = (428.0, 240.0)
+    target = lambda k: (428.0, 240.0) if k < 20 else (440.0, 250.0)  # noqa: E731
+    other = lambda k: (min(4.0 * (k - 40), 300.0), 240.0) if k >= 40 else None  # noqa: E731
+    hidden = lambda k, i: i == 0 and 20 <= k < 150  # noqa: E731  (4.3 s under trees)
+    out, lock = run_near([target, other], 200, near, hidden)
+    assert wrong(out) == [], "re-locked on the look-alike that drove in"
+    assert all(car is None for _, car in out[21:150])
+    first = next(k for k in range(150, 200) if out[k][0] == LOCKED)
+    assert first <= 150 + p.relock_frames and all(out[k] == (LOCKED, 0) for k in range(first, 200))

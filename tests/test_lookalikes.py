@@ -80,3 +80,27 @@ def test_the_locks_motion_model_covers_the_image_acceleration_of_p_on_generated_
     assert len(acc) > 3000
     assert sigma_a > p99 > np.sqrt(1500.0 * rate), (p99, sigma_a)
     assert lock.gate_sigma * sigma_a > worst, (worst, sigma_a)
+
+
+def test_the_lock_is_the_default_without_traffic_too():
+    """Issue 33: a real detector cannot know whether a look-alike will drive into view, so the lock runs on a
+    single-car scenario too -- in the simulator's projection model, the rendered pipeline and the detector node's
+    parameters run_graph gives -- and `single` (the one-car detector) is asked for by name."""
+    from flatservo_bringup.scenario_params import detector_target_params
+    from flatservo_vision.identity import LOCKED, STATUS_CODES, TargetLock
+    from flatservo_vision.pipeline import RenderedMeasurement
+
+    sc = load_scenario("paper-4.2")
+    assert not sc.traffic and sc.target.kind == "hood"
+    assert detector_target_params(sc)["identity"] == "lock"
+    assert detector_target_params(sc, "single")["identity"] == "single"
+    _, cfg = configure(sc, "improved", {}, 0, 3.0, True)
+    assert isinstance(cfg.measure_fn, RenderedMeasurement) and isinstance(cfg.measure_fn.lock, TargetLock)
+    _, cfg = configure(sc, "improved", {}, 0, 3.0, True, "single")
+    assert cfg.measure_fn.lock is None
+    sc2, cfg = configure(sc, "improved", {}, 0, 3.0)
+    log = run(sc2, cfg)
+    codes = log.frames["lock"]
+    assert codes.size > 60 and (codes == STATUS_CODES[LOCKED]).all(), "the projection model ran without the lock"
+    sc2, cfg = configure(sc, "improved", {}, 0, 3.0, False, "single")
+    assert (run(sc2, cfg).frames["lock"] == 0).all()

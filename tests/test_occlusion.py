@@ -74,3 +74,47 @@ def test_flat_parameter_forms_round_trip_and_refuse_bad_input():
         CameraFaults(drop_rate=1.0)
     f = CameraFaults.from_flat(0.2, [1.0, 2.0, 5.0, 6.0], 3)
     assert f.bursts == ((1.0, 2.0), (5.0, 6.0)) and f.bursts_flat() == [1.0, 2.0, 5.0, 6.0]
+
+
+def _occlusion_run(in_view, tracking, occluders):
+    """A 10 s run at 30 Hz: the car drives along x at 2 m/s (P 1.5 m ahead of its axle, under a 4 m bridge across
+    x = 6..10 m from 2.5 s to 4.5 s); in_view(t), tracking(t) -> bool."""
+    t = np.arange(300) / 30.0
+    geom = CarGeometry()
+    cx = 2.0 * t + 1.0 - geom.hood_offset
+    frames = {"t": t, "car_x": cx, "car_y": np.zeros_like(t), "car_theta": np.zeros_like(t),
+              "in_view": np.array([1.0 if in_view(x) else 0.0 for x in t])}
+    tt = np.arange(2000) / 200.0
+    ticks = {"t": tt, "target_state": np.array([0 if tracking(x) else 1 for x in tt])}
+    meta = {"occluders": [o.as_list() + [o.kind] for o in occluders]}
+    return frames, ticks, meta
+
+
+def test_the_occlusion_rule_forgives_a_car_lost_under_a_bridge_and_nothing_else():
+    """evaluation.occlusion_metrics / success: P may leave the image while it is under an occluder; it must be in
+    the image on every other frame except the 2 s after the occlusion ends, and the flight TRACKING within them."""
+    from flatservo_experiments.evaluation import occlusion_metrics, strict_success, success
+
+    bridge = [Occluder(8.0, 0.0, 4.0, 12.0, 5.0, 0.0)]
+    # P under the bridge from t = 2.5 s (P at x = 6 m) to 4.5 s (x = 10 m)
+    ok = lambda t: not 3.0 <= t < 5.0  # noqa: E731  (out of the image 3-5 s: under the bridge, and 0.5 s after)
+    m = occlusion_metrics(*_occlusion_run(ok, ok, bridge))
+    assert m["occlusions"] == 1 and m["longest_occlusion_s"] == pytest.approx(2.0, abs=0.05)
+    assert m["lost_while_visible_s"] == 0 and m["late_reacquisitions"] == 0
+    figures = dict(m, fov_fraction=0.8, max_tilt_deg=20.0, rotor_saturation_fraction=0.0, min_altitude_m=5.0,
+                   max_speed_mps=3.0)
+    assert success(figures) and not strict_success(figures)
+    # out of the image until 7 s: 2.5 s after the bridge -- lost while not under it, and not re-acquired in 2 s
+    late = lambda t: not 3.0 <= t < 7.0  # noqa: E731
+    m = occlusion_metrics(*_occlusion_run(late, late, bridge))
+    assert m["lost_while_visible_s"] == pytest.approx(0.5, abs=0.05) and m["late_reacquisitions"] == 1
+    assert not success(dict(figures, **m))
+    # in the image throughout, but the flight not tracking until 7 s: late
+    m = occlusion_metrics(*_occlusion_run(lambda t: True, late, bridge))
+    assert m["lost_while_visible_s"] == 0 and m["late_reacquisitions"] == 1
+    # no occluder: every frame counts -- the fov_fraction = 1 rule
+    m = occlusion_metrics(*_occlusion_run(ok, ok, []))
+    assert m["occlusions"] == 0 and m["lost_while_visible_s"] == pytest.approx(2.0, abs=0.05)
+    # a low gantry the car does not pass under (below the hood) covers nothing
+    m = occlusion_metrics(*_occlusion_run(ok, ok, [Occluder(8.0, 0.0, 4.0, 12.0, 0.5, 0.0)]))
+    assert m["occlusions"] == 0

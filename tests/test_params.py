@@ -5,6 +5,7 @@ before anything starts."""
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -88,13 +89,21 @@ def param_dump(ros, node_name: str) -> str:
 
     client = AsyncParameterClient(ros.node, node_name)
     assert client.wait_for_services(timeout_sec=30), f"{node_name}: no parameter services"
-    fut = client.list_parameters()
-    assert ros.spin_until(fut.done, 30)
-    names = sorted(fut.result().result.names)
-    fut = client.get_parameters(names)
-    assert ros.spin_until(fut.done, 30)
+
+    def call(request, what, timeout=30.0):
+        # a service seen is not a reply reader matched (a match is seen from one side only: CI lost a first
+        # list_parameters request): ask again until a reply comes
+        deadline = time.monotonic() + timeout
+        while True:
+            fut = request()
+            if ros.spin_until(fut.done, 2.0):
+                return fut.result()
+            assert time.monotonic() < deadline, f"{node_name}: no reply to {what} for {timeout:g} s of requests"
+
+    names = sorted(call(client.list_parameters, "list_parameters").result.names)
+    values = call(lambda: client.get_parameters(names), "get_parameters").values
     tree = {}
-    for name, value in zip(names, fut.result().values):
+    for name, value in zip(names, values):
         d = tree
         *path, leaf = name.split(".")
         for p in path:

@@ -43,7 +43,9 @@ def test_renderer_and_detector_nodes(ros, tmp_path):
     from flatservo_common.ros_conv import ns_to_stamp, stamp_to_ns
 
     cam_node = NodeProcess("flatservo_vision.camera_node", ros.env, tmp_path)
-    det_node = NodeProcess("flatservo_vision.detector_node", ros.env, tmp_path)
+    # the frames below are independent random poses (the per-frame geometry is what is checked), not a flight: the
+    # one-car detector answers each on its own; the identity lock (the default) rightly refuses a hood that jumps
+    det_node = NodeProcess("flatservo_vision.detector_node", ros.env, tmp_path, {"identity": "single"})
     try:
         n = ros.node
         pub_quad = n.create_publisher(Odometry, "/quad/odom", qos("state"))

@@ -67,7 +67,7 @@
     min_area_px: 30.0  # [read-only] smallest blob accepted [px]; must be must be > 0
     target: "hood"  # [read-only] what marks P: hood (its colour) or marker (an AprilTag 36h11: P its centre); must be hood or marker
     marker_id: 0  # [read-only] marker target: the AprilTag 36h11 id to follow (0..586; others ignored); must be in 0..586
-    identity: "single"  # [read-only] hood target: single (one car: the largest blob, PARTIAL at the image edge), lock (keep the identity of the car locked onto among look-alikes: flatservo_vision.identity.TargetLock), or the rivals nearest / largest; must be single or lock or nearest or largest
+    identity: "lock"  # [read-only] hood target: lock (keep the identity of the car locked onto, look-alikes in view or not: flatservo_vision.identity.TargetLock), single (the one-car detector: the largest blob, PARTIAL at the image edge), or the rivals nearest / largest; must be single or lock or nearest or largest
     acquire_u: -1.0  # [read-only] identity lock: u [px] where the target is at the start (-1: the image centre); must be >= 0 or -1
     acquire_v: -1.0  # [read-only] identity lock: v [px] where the target is at the start (-1: the image centre); must be >= 0 or -1
     image_transport: "raw"  # [read-only] the images the detector takes: raw (sensor_msgs/Image, shared memory) or compressed (sensor_msgs/CompressedImage JPEG on <image>/compressed); must be raw or compressed

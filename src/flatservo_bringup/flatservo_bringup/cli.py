@@ -31,7 +31,7 @@ from flatservo_common.ros_domain import DomainLease
 from flatservo_common.ros_process import ros_env
 from flatservo_common.world.scenario import ScenarioError, load_scenario
 from flatservo_control.modes import DEFAULT_MODE, MODES
-from flatservo_vision.identity import IDENTITY_MODES
+from flatservo_vision.identity import DETECTOR_MODES
 
 from .arguments import add_progress_options, domain_id, nonneg, positive as _positive, ros_namespace
 from .graph import PUBLISH_TIMEOUT_S, StartError, connect
@@ -78,9 +78,10 @@ def build_parser():
     p.add_argument("--ground-image-hz", type=_positive, default=5.0, metavar="HZ",
                    help="with --hosts: the JPEG images for the ground, at most this rate (every Nth camera frame; the "
                         "detector onboard still gets every frame); 30: all (default: %(default)s)")
-    p.add_argument("--identity", choices=IDENTITY_MODES, default="lock",
-                   help="look-alike traffic: how the detector chooses the target's blob -- lock (the identity lock; "
-                        "default) or a rival to compare it with: nearest (no gate) or largest (the largest blob) (default: %(default)s)")
+    p.add_argument("--identity", choices=DETECTOR_MODES, default="lock",
+                   help="how the detector chooses the target's blob, look-alikes in view or not -- lock (the identity lock; "
+                        "default), single (the one-car detector, no identity) or a rival to compare it with: nearest (no "
+                        "gate) or largest (the largest blob) (default: %(default)s)")
     p.add_argument("--external-camera", action="store_true",
                    help="no camera node: an outside source (a real camera driver, a bag replay) publishes "
                         "/camera/image_raw (or .../compressed) and /camera/camera_info for the detector and the ibvs node "

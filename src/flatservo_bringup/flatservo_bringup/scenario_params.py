@@ -40,12 +40,10 @@ def ibvs_altitude_params(sc) -> dict:
 
 def detector_target_params(sc, identity: str = "lock", acquire_at=None) -> dict:
     """The detector node's target mode: the hood's colour (default) or the scenario's AprilTag; with look-alike
-    traffic the identity selector `identity` (flatservo_vision.identity.IDENTITY_MODES) acquiring at `acquire_at`
-    (the desired image point), without it the single-car detector -- as the in-process simulator."""
+    traffic or not the identity selector `identity` (flatservo_vision.identity.DETECTOR_MODES; single: the one-car
+    detector) acquiring at `acquire_at` (the desired image point) -- as the in-process simulator."""
     if sc.target.kind == "marker":
         return {"target": "marker", "marker_id": int(sc.target.marker_id)}
-    if not sc.traffic:
-        return {"identity": "single"}
     out = {"identity": identity}
     if acquire_at is not None:
         out.update(acquire_u=float(acquire_at[0]), acquire_v=float(acquire_at[1]))

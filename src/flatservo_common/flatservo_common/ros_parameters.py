@@ -49,7 +49,7 @@ def declare(node, name: str, default, description: str = "", check=None, why: st
             raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
         value = [float(v) for v in items]
     elif is_float and number(value) and not isinstance(value, float):
-        value = float(value)  # served (ros2 param get/dump) as the double it is: _Registry.add re-declares it so
+        value = float(value)  # served (ros2 param get/dump) as a double: _Registry.add re-declares it with this value
     if type(value) is not type(default) and not (isinstance(default, list)):
         raise ParameterError(f"{node.get_name()}: parameter '{name}' must be of type {kind}, got {value!r}")
     if check is not None and not check(value):

@@ -14,6 +14,9 @@ from flatservo_control.target_loss import SEARCHING, TRACKING
 
 METRIC_KEYS = ("scenario", "controller", "duration_s", "frames", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "position_rms_m", "max_tilt_deg", "wall_s", "realtime_factor")
+OCCLUSION_KEYS = ("occlusions", "occluded_s", "longest_occlusion_s", "lost_while_visible_s", "late_reacquisitions")
+REACQUIRE_AFTER_OCCLUSION_S = 2.0
+"""The issue's rule for occlusions: P re-acquired (the flight TRACKING) within this long after every occlusion ends."""
 LOSS_KEYS = ("visible_fraction", "time_lost_s", "losses", "reacquire_s_max", "reacquired_all", "time_searching_s",
              "min_altitude_m", "max_altitude_m", "max_speed_mps")
 
@@ -43,10 +46,66 @@ def safety_violations(metrics: dict) -> list[str]:
 
 
 def success(metrics: dict) -> bool:
-    """A run succeeded when P stayed in the image on every frame, the quadrotor in its safety envelope and no
-    measurement came from a look-alike car (wrong_target_frames = 0)."""
+    """A run succeeded when P was never lost while it was not under an occluder, it was re-acquired within
+    REACQUIRE_AFTER_OCCLUSION_S after every occlusion ended (occlusion_metrics), the quadrotor stayed in its safety
+    envelope and no measurement came from a look-alike car (wrong_target_frames = 0). Without occluders (or
+    without the metrics): P in the image on every frame (fov_fraction = 1), the same rule."""
+    if metrics.get("lost_while_visible_s") is not None:
+        view_ok = metrics["lost_while_visible_s"] == 0 and metrics.get("late_reacquisitions") == 0
+    else:
+        view_ok = metrics.get("fov_fraction") == 1.0
+    return view_ok and not safety_violations(metrics) and not metrics.get("wrong_target_frames")
+
+
+def strict_success(metrics: dict) -> bool:
+    """The stricter rule the generated worlds were first reported with: P in the image on every frame, hidden
+    under an occluder or not (fov_fraction = 1), envelope, no look-alike frame."""
     return (metrics.get("fov_fraction") == 1.0 and not safety_violations(metrics)
             and not metrics.get("wrong_target_frames"))
+
+
+def occlusion_metrics(frames: dict, ticks: dict, meta: dict) -> dict:
+    """The issue's success rule for occlusions, on the ground truth. A frame is *covered* when P is under an
+    occluder (occlusion.covered: inside its rectangle, below its height -- wherever the camera is); an occlusion
+    is a run of covered frames. While covered, P may leave the image (no camera sees through a bridge); every
+    other frame, except the REACQUIRE_AFTER_OCCLUSION_S after an occlusion ends, is one where P must be in the
+    image (lost_while_visible_s: their time with P out of it), and the flight must be TRACKING at some control
+    step within REACQUIRE_AFTER_OCCLUSION_S of each occlusion's end that the run reaches (late_reacquisitions:
+    those where it is not). Without occluders every frame is one where P must be in the image: the
+    fov_fraction = 1 rule."""
+    from flatservo_common.world.car_model import CarGeometry
+    from flatservo_common.world.occlusion import Occluder, covered
+
+    out = {k: None for k in OCCLUSION_KEYS}
+    ft = np.asarray(frames["t"], float)
+    if not ft.size or "car_x" not in frames:
+        return out
+    occluders = tuple(Occluder(*o[:6], kind=o[6]) for o in meta.get("occluders") or [])
+    geom = CarGeometry()
+    cov = np.array([bool(occluders) and covered(geom.hood_point((x, y, th)), occluders)
+                    for x, y, th in zip(frames["car_x"], frames["car_y"], frames["car_theta"])], bool)
+    in_view = np.asarray(frames["in_view"]) > 0.5
+    period = float(np.median(np.diff(ft))) if ft.size > 1 else 0.0
+    edges = np.diff(cov.astype(int))
+    ends = ft[1:][edges == -1]
+    starts = list(ft[1:][edges == 1]) + ([float(ft[0])] if cov[0] else [])
+    grace = np.zeros(ft.size, bool)
+    for e in ends:
+        grace |= (ft >= e) & (ft < e + REACQUIRE_AFTER_OCCLUSION_S)
+    due = ~cov & ~grace
+    lengths = [len(r) for r in np.split(cov, np.flatnonzero(edges) + 1) if r.size and r[0]]
+    late = 0
+    tt, ts = np.asarray(ticks["t"], float), ticks.get("target_state")
+    for e in ends:
+        if e + REACQUIRE_AFTER_OCCLUSION_S > ft[-1]:
+            continue  # the run ended first
+        w = (tt >= e) & (tt <= e + REACQUIRE_AFTER_OCCLUSION_S)
+        if ts is None or not np.any(np.asarray(ts)[w] == TRACKING):
+            late += 1
+    out.update(occlusions=len(starts), occluded_s=float(cov.sum() * period),
+               longest_occlusion_s=float(max(lengths, default=0) * period),
+               lost_while_visible_s=float(np.count_nonzero(due & ~in_view) * period), late_reacquisitions=late)
+    return out
 
 
 IDENTITY_KEYS = ("wrong_target_frames", "id_switches", "time_on_wrong_target_s", "ambiguous_s", "lock_coasting_s")
@@ -235,6 +294,7 @@ def evaluate(frames: dict, ticks: dict, meta: dict) -> dict:
         out["measurement_error_rms_px"] = _rms(de)
         out["frames_without_measurement"] = int(np.count_nonzero(~np.isfinite(frames["u_meas"])))
     out.update(loss_metrics(frames, ticks))
+    out.update(occlusion_metrics(frames, ticks, meta))
     if meta.get("traffic"):  # look-alike cars: whose P the measurements were
         out.update(identity_metrics(frames))
     for k in ("rotor_saturation_fraction", "frames_rejected_by_generator", "rejections", "eq14_guard_hits",

@@ -51,7 +51,8 @@ def bins_of(values: np.ndarray, spec_axis: dict):
 RECORD_KEYS = ("scenario", "controller", "run", "seed", "status", "success", "safety_violations", "fov_fraction", "pixel_rms_px",
                "pixel_max_px", "max_tilt_deg", "rotor_saturation_fraction", "min_altitude_m", "losses", "time_lost_s",
                "reacquire_s_max", "max_altitude_m", "time_above_zd_s", "wrong_target_frames", "id_switches",
-               "time_on_wrong_target_s", "ambiguous_s", "lock_coasting_s", "visible_fraction", "command")
+               "time_on_wrong_target_s", "ambiguous_s", "lock_coasting_s", "visible_fraction", "occlusions", "occluded_s",
+               "longest_occlusion_s", "lost_while_visible_s", "late_reacquisitions", "command")
 
 
 def record_figures(rows, spec) -> dict:

@@ -31,7 +31,7 @@ from flatservo_common.world.wind import Wind
 from flatservo_control.generator import make_generator
 from flatservo_control.modes import ModeConfig, mode_config
 from flatservo_vision.camera import PinholeCamera
-from flatservo_vision.identity import STATUS_CODES, Candidate
+from flatservo_vision.identity import SINGLE, STATUS_CODES, Candidate, LockParams, make_selector
 
 from .car import Car
 from .quadrotor import Quadrotor
@@ -54,7 +54,8 @@ class SimConfig:
     point_noise_px: float = 0.0  # projection only: Gaussian noise [px, 1 sigma] on the measured image point (seeded by seed)
     measure_fn: object = None  # optional (t, quad_pose, car_pose) -> measured (u, v) or (u, v, area), NaN if not found;
     #                            default: the exact projection of P (projection only)
-    identity: str = "lock"  # look-alike traffic: how the target's blob is chosen (flatservo_vision.identity.IDENTITY_MODES)
+    identity: str = "lock"  # how the target's blob is chosen among the hood blobs, look-alikes or not
+    #                         (flatservo_vision.identity.DETECTOR_MODES; "single": the one-car detector, no selector)
     meas_sigma_px: float | None = None  # the detections' nominal noise for the improved estimator; None: exact
     #                                     projections (modes.MEAS_SIGMA_PX), with measure_fn the hood detector's
 
@@ -164,9 +165,7 @@ def run(scenario: Scenario, cfg: SimConfig | None = None, progress=None) -> SimL
     # look-alikes and the hood target: every visible car's blob is a candidate, the identity lock picks one (the
     # detector node's flatservo_vision.identity.TargetLock); a marker target is told by its tag id
     lock = None
-    if traffic and cfg.measure_fn is None and scenario.target.kind == "hood":
-        from flatservo_vision.identity import LockParams, make_selector
-
+    if cfg.measure_fn is None and scenario.target.kind == "hood" and cfg.identity != SINGLE:
         # the lock's measurement model is the measurement's noise: a gate drawn for 0.5 px refuses 2 px noisy points
         lock = make_selector(cfg.identity, LockParams(meas_sigma_px=max(LockParams.meas_sigma_px, cfg.point_noise_px)))
     area_m2 = scenario.target.area_m2(geom)

@@ -32,7 +32,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
 from .detector import NOT_VISIBLE, PARTIAL, VISIBLE, HoodDetector, ImageError, MarkerDetector, select_hood
-from .identity import IDENTITY_MODES, STATUS_CODES, Candidate, make_selector
+from .identity import DETECTOR_MODES, SINGLE, STATUS_CODES, Candidate, make_selector
 from .ros_image import CandidateCloud, RepeatedMessage, camera_from_info, decode_frame
 
 
@@ -51,11 +51,11 @@ class DetectorNode(Node):
                        lambda v: v in TARGET_KINDS, " or ".join(TARGET_KINDS))
         mid = declare(self, "marker_id", 0, f"marker target: the AprilTag 36h11 id to follow (0..{MARKER_ID_MAX}; others ignored)",
                       lambda v: 0 <= v <= MARKER_ID_MAX, f"in 0..{MARKER_ID_MAX}")
-        modes = ("single",) + IDENTITY_MODES
-        ident = declare(self, "identity", "single",
-                        "hood target: single (one car: the largest blob, PARTIAL at the image edge), lock (keep the identity "
-                        "of the car locked onto among look-alikes: flatservo_vision.identity.TargetLock), or the rivals "
-                        "nearest / largest", lambda v: v in modes, " or ".join(modes))
+        modes = DETECTOR_MODES
+        ident = declare(self, "identity", "lock",
+                        "hood target: lock (keep the identity of the car locked onto, look-alikes in view or not: "
+                        "flatservo_vision.identity.TargetLock), single (the one-car detector: the largest blob, PARTIAL at "
+                        "the image edge), or the rivals nearest / largest", lambda v: v in modes, " or ".join(modes))
         au = declare(self, "acquire_u", -1.0, "identity lock: u [px] where the target is at the start (-1: the image centre)",
                      lambda v: v == -1.0 or v >= 0, ">= 0 or -1")
         av = declare(self, "acquire_v", -1.0, "identity lock: v [px] where the target is at the start (-1: the image centre)",
@@ -63,7 +63,7 @@ class DetectorNode(Node):
         self.target = kind
         self.det = HoodDetector(tuple(lo), tuple(hi), area) if kind == "hood" else MarkerDetector(mid)
         # a marker is told from look-alikes by its id: the selector is for the hood target
-        self.selector = make_selector(ident) if kind == "hood" and ident != "single" else None
+        self.selector = make_selector(ident) if kind == "hood" and ident != SINGLE else None
         self.acquire_at = (au, av)  # (-1: the image centre, resolved at the first image)
         self.image_streams = declare_image_streams(self)  # which image topic it takes (and the start-up check's pairs)
         self._compressed = self.image_streams.transport == "compressed"

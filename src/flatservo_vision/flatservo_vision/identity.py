@@ -17,6 +17,11 @@ answer. `TargetLock` keeps the one it locked onto, frame after frame, from the d
 * ambiguity: when more than one candidate passes the gate and the second is not clearly worse (its
   Mahalanobis distance within `ambiguity_margin` of the best) -- two cars side by side, a crossing -- the
   lock does not guess: it predicts, reports no selection and holds until only one remains plausible;
+* continuity: no candidate in the gate, but one that continues the blob selected in the last frame (the only blob
+  within the coasting gate's radius of it, none other within twice that, hood-shaped): the track restarts on it with
+  the velocity between the two blobs (`_continued`) -- an image velocity that jumps (eq. 38's step start: 10 px a
+  frame at once, 9,000 px/s^2) leaves any motion gate but not its own last position (rendered paper-4.2 with the
+  lock forced on: fov 0.35 before this rule);
 * loss: no candidate in the gate -- the track coasts on its prediction (its gate widens with the motion
   model's uncertainty, capped at `max_gate_px`) and re-locks on a candidate that passes the gate;
 * long loss: after `relock_after_s` without an update the image-space prediction means nothing (the camera
@@ -31,8 +36,10 @@ answer. `TargetLock` keeps the one it locked onto, frame after frame, from the d
   (a hood emerging from under a bridge grows by 3x a frame: its sliver is not taken, and is not learnt as
   the hood's area). Before the generated worlds: the lock never re-locked outside its 42 px gate; on the tuning
   worlds 88 of the 91 failures never re-acquired P (world 10: the car back in the image for 0.6 s,
-  refused). A look-alike 3 m aside (170 px at 8 m) is out of the zone for the first
-  relock_after_s + (170 - 42) / relock_rate_px seconds. The zone closes `relock_until_s` after the last
+  refused). Only a blob that may be the target's is taken: one whose lineage (`_lineages`: each blob continues
+  the last frame's nearest within the coasting gate) was the target's, or was born after the last update -- a
+  look-alike in view beside the target while it was locked is another car's however near it is (bridge-swap:
+  the twin 170 px away, inside the zone 1 s into the loss). The zone closes `relock_until_s` after the last
   update: later, a lone hood near the expected point is no evidence of identity (only the gate re-locks).
 
 The first lock: `acquire(t, candidates, near)` takes the one candidate within `acquire_px` of `near`
@@ -47,6 +54,7 @@ neither). The ambiguity hold needs the ranked hypotheses themselves, which the h
 from __future__ import annotations
 
 import datetime
+import functools
 import math
 from dataclasses import dataclass
 
@@ -73,6 +81,16 @@ class Candidate:
     @property
     def aspect(self) -> float:
         return self.length / self.width if self.width > 0 else math.nan
+
+    @functools.cached_property
+    def features(self) -> tuple:
+        """(size, fill, aspect): sqrt(length x width) [px], area / (length x width), length / width; without a
+        rectangle (NaN length or width): (sqrt(area), NaN, NaN) -- the area alone, as a size. Computed once per
+        candidate (the gate, the partial test and the running means all ask for it)."""
+        if math.isfinite(self.length) and math.isfinite(self.width) and self.length > 0 and self.width > 0:
+            lw = self.length * self.width
+            return math.sqrt(lw), (self.area / lw if math.isfinite(self.area) else math.nan), self.length / self.width
+        return (math.sqrt(self.area) if math.isfinite(self.area) and self.area > 0 else math.nan), math.nan, math.nan
 
 
 @dataclass(frozen=True)
@@ -111,9 +129,11 @@ class LockParams:
     #                                  point but its centroid slides, so it updates the track only with partial_sigma_px
     #                                  and teaches it no area (a shrinking blob must not become the new normal)
     partial_sigma_px: float = 25.0   # the partial blob's measurement sigma [px]: about a quarter of a hood at 5 m
-    relock_after_s: float = 1.0      # a loss this long re-acquires around the expected point (module docstring):
-    #                                  the flight's own prediction horizon (track timeout 0.15 s + 1 s)
-    relock_rate_px: float = 50.0     # ... in a zone growing this fast [px/s]: 1 m/s of the car's speed unknown at 8 m
+    relock_after_s: float = 0.15     # a loss this long re-acquires around the expected point (module docstring):
+    #                                  the flight's track timeout (1 s, the flight's prediction horizon, let a car out
+    #                                  of a 0.5 s occlusion drift out of reach as the flight coasted: tuning world 149)
+    relock_rate_px: float = 150.0    # ... in a zone growing this fast [px/s]: 3 m/s of the car's velocity unknown at
+    #                                  8 m (50 px/s, 1 m/s, lagged the car out of a turn under a bridge: world 149)
     relock_frames: int = 3           # ... on this many steady frames in a row
     relock_until_s: float = 6.0      # ... and no longer than this after the last update: by then a car at 6 m/s is
     #                                  36 m from where it was lost (the footprint at 10 m is 15 x 11 m), and a lone hood
@@ -150,6 +170,10 @@ class TargetLock:
         self.missed = 0  # frames since the last update (coasting, holding)
         self.t_update = math.nan  # stamp of the last update (or lock)
         self._run = []  # the long-loss re-acquisition's steady candidates in a row: [(u, v, area)]
+        self._prev = []  # the last frame's candidates' lineages: [(u, v, born_s, was_target, born_in_zone)] (_lineages)
+        self._lines = []  # this frame's, one per candidate
+        self._prev_sel = None  # (t, u, v) of the last frame's selected blob (None: no selection in it)
+        self.continued = 0  # frames taken by blob continuity outside the motion gate (_continued)
         self.area = self.size = self.fill = self.aspect = math.nan
         self.status = UNLOCKED
         self.counts = {LOCKED: 0, AMBIGUOUS: 0, COASTING: 0, UNLOCKED: 0}
@@ -167,20 +191,11 @@ class TargetLock:
         return [Detection(StateVector([c.u, c.v]), timestamp=ts, measurement_model=self._meas, metadata={"i": i})
                 for i, c in enumerate(candidates)]
 
-    @staticmethod
-    def _features(c: Candidate) -> tuple:
-        """(size, fill, aspect) of a blob: sqrt(length x width) [px], area / (length x width), length / width;
-        without a rectangle (NaN length or width): (sqrt(area), NaN, NaN) -- the area alone, as a size."""
-        if math.isfinite(c.length) and math.isfinite(c.width) and c.length > 0 and c.width > 0:
-            lw = c.length * c.width
-            return math.sqrt(lw), (c.area / lw if math.isfinite(c.area) else math.nan), c.length / c.width
-        return (math.sqrt(c.area) if math.isfinite(c.area) and c.area > 0 else math.nan), math.nan, math.nan
-
     def _looks_alike(self, c: Candidate) -> bool:
         """The candidate's size, fill and shape against the track's (unknown values pass); after reacquire_after
         frames without an update, within the tighter reacquire_tolerance."""
         tol = 1.0 + (self.p.reacquire_tolerance if self.missed >= self.p.reacquire_after else self.p.size_tolerance)
-        for mine, theirs in zip((self.size, self.fill, self.aspect), self._features(c)):
+        for mine, theirs in zip((self.size, self.fill, self.aspect), c.features):
             if math.isfinite(mine) and math.isfinite(theirs) and mine > 0 and theirs > 0:
                 if not 1.0 / tol <= theirs / mine <= tol:
                     return False
@@ -190,7 +205,7 @@ class TargetLock:
         """Is the candidate's blob part of a hood: its fill below the track's whole hood's by more than
         partial_tolerance, or its shape off by more than that? (Without a rectangle: its area below the track's.)
         Its size is not asked: a climb shrinks a whole hood."""
-        _, fill, aspect = self._features(c)
+        _, fill, aspect = c.features
         if math.isfinite(fill) and math.isfinite(self.fill) and self.fill > 0:
             tol = 1.0 + self.p.partial_tolerance
             return fill < self.fill / tol or (math.isfinite(self.aspect) and not 1.0 / tol <= aspect / self.aspect <= tol)
@@ -199,12 +214,103 @@ class TargetLock:
 
     def _learn(self, c: Candidate, k: float = 0.2):
         """Running means (weight k) of the whole hood's area, size, fill and aspect."""
-        for name, value in zip(("area", "size", "fill", "aspect"), (c.area, *self._features(c))):
+        for name, value in zip(("area", "size", "fill", "aspect"), (c.area, *c.features)):
             if math.isfinite(value):
                 mine = getattr(self, name)
                 setattr(self, name, value if not math.isfinite(mine) else (1 - k) * mine + k * value)
 
+    def _zone(self, lost_s: float) -> float:
+        """The long-loss re-acquisition zone's radius [px] around the expected point after lost_s without an update:
+        the coasting gate (gate_sigma x max_gate_px), growing at relock_rate_px from relock_after_s, capped at
+        acquire_px."""
+        return min(self.p.acquire_px, self.p.gate_sigma * self.p.max_gate_px
+                   + self.p.relock_rate_px * max(0.0, lost_s - self.p.relock_after_s))
+
+    def _lineages(self, t: float, cands, near=None) -> None:
+        """Each candidate continues a blob of the last frame within the coasting gate (gate_sigma x max_gate_px), one
+        to one, nearest pairs first -- its lineage keeps that blob's birth and whether it was ever the target's -- or
+        is new (born now). The long-loss re-acquisition takes only a lineage that was the target's or was born after the last
+        update: a look-alike that was in view, beside the target, while the target was locked is not the target
+        when the target hides (bridge-swap: the twin 170 px away stays in view while the target is under the
+        bridge), whatever the zone has grown to. A blob born during a loss is the target's only if it was born inside
+        the zone of its time grown by a hood length (born_in_zone: any part of the hood may show first, a sliver out
+        of the trees 70 px from P -- tuning world 107, lost for good without that margin): where the target could
+        have come back into view, not a car that drove into the image far from the expected point while the target
+        was hidden and reached the grown zone later (tuning world 23: 9 frames on the look-alike before this rule,
+        0 after). A look-alike that also hides and comes out again inside the zone is a new blob, and may still be
+        taken (tuning world 64)."""
+        r = self.p.gate_sigma * self.p.max_gate_px
+        zone = self._zone(t - self.t_update) if near is not None and self.track is not None else math.inf
+        if math.isfinite(self.size):  # any part of the hood may show first (a sliver out of the trees): P's zone
+            zone += self.size * math.sqrt(self.aspect if math.isfinite(self.aspect) else 1.0)  # plus a hood length
+        else:
+            zone = math.inf
+        lines = [(c.u, c.v, t, False, near is None or math.hypot(c.u - near[0], c.v - near[1]) <= zone) for c in cands]
+        pairs = sorted((math.hypot(q[0] - c.u, q[1] - c.v), i, j) for i, c in enumerate(cands) for j, q in enumerate(self._prev))
+        taken_c, taken_q = set(), set()
+        for dist, i, j in pairs:  # one to one, nearest pairs first: a blob appearing beside the target's is a new one
+            if dist > r:
+                break
+            if i not in taken_c and j not in taken_q:
+                taken_c.add(i)
+                taken_q.add(j)
+                lines[i] = (cands[i].u, cands[i].v, *self._prev[j][2:])
+        self._lines = lines
+
+    def _may_be_mine(self, i: int) -> bool:
+        """May candidate i be the target's after a frame without it: its lineage was the target's or began after the
+        last update inside the zone of its time (_lineages) -- not a blob that was in view, another car's, while the
+        target was locked, nor one that drove in far from where the target could come back."""
+        _, _, born, was_target, in_zone = self._lines[i]
+        return was_target or (born > self.t_update and in_zone)
+
+    def _end_frame(self, t: float, sel: Selection) -> Selection:
+        self._prev_sel = None
+        if sel.index is not None:
+            line = self._lines[sel.index]
+            self._lines[sel.index] = line[:3] + (True,) + line[4:]
+            u, v = line[0], line[1]
+            self._prev_sel = (t, u, v)
+        self._prev, self._lines = self._lines, []
+        return sel
+
+    def _continued(self, t: float, cands):
+        """The candidate that continues the blob selected in the last frame, when nothing else can: the only one
+        within the coasting gate's radius (gate_sigma x max_gate_px) of it, with no other candidate within twice that,
+        whose nearest blob of the last frame is that one, and hood-shaped like the track (_looks_alike). A hood whose
+        image velocity jumps (eq. 38's step start: 10 px a frame at once) leaves the motion gate but not its own
+        last position; a look-alike next to a hiding target is refused by the second rule, a look-alike crossing it
+        by the third. -> its index, or None."""
+        if self._prev_sel is None:
+            return None
+        t0, u0, v0 = self._prev_sel
+        r = self.p.gate_sigma * self.p.max_gate_px
+        d = [(math.hypot(c.u - u0, c.v - v0), i) for i, c in enumerate(cands)]
+        near = [(di, i) for di, i in d if di <= 2 * r]
+        if len(near) != 1 or near[0][0] > r:
+            return None
+        own, i = near[0]
+        c = cands[i]
+        if any(math.hypot(q[0] - c.u, q[1] - c.v) < own for q in self._prev if (q[0], q[1]) != (u0, v0)):
+            return None
+        return i if self._looks_alike(c) else None
+
     def acquire(self, t: float, candidates, near) -> Selection:
+        """The first lock (see _acquire)."""
+        candidates = list(candidates)
+        self._lineages(t, candidates)
+        return self._end_frame(t, self._acquire(t, candidates, near))
+
+    def update(self, t: float, candidates, near=None) -> Selection:
+        """The selected candidate of the frame at t (after acquire); near: the expected image point (the
+        long-loss re-acquisition's centre; None: no re-acquisition outside the gate). See _update."""
+        if self.track is None:
+            raise RuntimeError("TargetLock.update before a successful acquire")
+        candidates = list(candidates)
+        self._lineages(t, candidates, near)
+        return self._end_frame(t, self._update(t, candidates, near))
+
+    def _acquire(self, t: float, candidates, near) -> Selection:
         """The first lock: the candidate nearest `near` (u, v), within acquire_px of it and the second-nearest at
         least acquire_margin_px farther; none in reach: UNLOCKED, no clear nearest: AMBIGUOUS (no lock)."""
         from stonesoup.types.track import Track
@@ -227,15 +333,18 @@ class TargetLock:
     def _relock(self, t: float, cands, near, lost_s: float):
         """The long-loss re-acquisition (module docstring): the index of the one candidate shaped like the
         track's hood within the grown zone around `near` and clearly the nearest, or None."""
-        zone = min(self.p.acquire_px,
-                   self.p.gate_sigma * self.p.max_gate_px + self.p.relock_rate_px * (lost_s - self.p.relock_after_s))
+        zone = self._zone(lost_s)
         tol = 1.0 + self.p.reacquire_tolerance
         d = sorted((math.hypot(c.u - near[0], c.v - near[1]), i) for i, c in enumerate(cands)
                    if not (math.isfinite(self.aspect) and math.isfinite(c.aspect))
                    or 1.0 / tol <= c.aspect / self.aspect <= tol)
-        if not d or d[0][0] > zone or (len(d) > 1 and d[1][0] - d[0][0] < self.p.acquire_margin_px):
+        # the nearest that may be the target's (_lineages), clearly nearer than every other hood-shaped blob
+        mine = [(di, i) for di, i in d if self._may_be_mine(i)]
+        if (not mine or mine[0][0] > zone
+                or any(i != mine[0][1] and di - mine[0][0] < self.p.acquire_margin_px for di, i in d)):
             self._run = []
             return None
+        d = mine
         c = cands[d[0][1]]
         if self._run:
             u0, v0, a0 = self._run[-1]
@@ -250,28 +359,41 @@ class TargetLock:
         self._run = []
         return d[0][1]
 
-    def _fresh(self, t, c: Candidate):
-        """A track state at the candidate, its velocity unknown (0 +- 20 px/s)."""
+    def _fresh(self, t, c: Candidate, velocity=(0.0, 0.0), velocity_var: float = 400.0):
+        """A track state at the candidate with `velocity` (du/dt, dv/dt [px/s]) of variance velocity_var; by
+        default its velocity unknown (0 +- 20 px/s)."""
         from stonesoup.types.array import StateVector
         from stonesoup.types.state import GaussianState
 
         s2 = self.p.meas_sigma_px ** 2
-        return GaussianState(StateVector([c.u, 0.0, c.v, 0.0]), np.diag([s2, 400.0, s2, 400.0]), timestamp=self._stamp(t))
+        return GaussianState(StateVector([c.u, velocity[0], c.v, velocity[1]]),
+                             np.diag([s2, velocity_var, s2, velocity_var]), timestamp=self._stamp(t))
 
-    def update(self, t: float, candidates, near=None) -> Selection:
-        """The selected candidate of the frame at t (after acquire); near: the expected image point (the
-        long-loss re-acquisition's centre; None: no re-acquisition outside the gate)."""
-        if self.track is None:
-            raise RuntimeError("TargetLock.update before a successful acquire")
-        cands = list(candidates)
+    def _update(self, t: float, cands, near) -> Selection:
+        """update's frame: the gate, the ambiguity hold, the coast and the long-loss re-acquisition."""
         hyps = self._hyp.hypothesise(self.track, self._detections(t, cands), self._stamp(t))
         prediction = hyps[0].prediction
         pu, pv = float(prediction.state_vector[0, 0]), float(prediction.state_vector[2, 0])
         dist = self._distances(prediction, hyps)
         gated = [h for h in hyps if h.measurement and dist[id(h)] <= self.p.gate_sigma
-                 and self._looks_alike(cands[h.measurement.metadata["i"]])]
+                 and self._looks_alike(cands[h.measurement.metadata["i"]])
+                 and (self.missed == 0 or self._may_be_mine(h.measurement.metadata["i"]))]
         gated.sort(key=lambda h: dist[id(h)])
         idx = tuple(h.measurement.metadata["i"] for h in gated)
+        if not gated and (k := self._continued(t, cands)) is not None:
+            # out of the motion gate, but its own blob of the last frame: the track restarts on it, with the image
+            # velocity the blob showed between the two frames
+            c = cands[k]
+            t0, u0, v0 = self._prev_sel
+            dt = max(t - t0, 1e-3)
+            sv = (self.p.gate_sigma * self.p.max_gate_px / dt) ** 2 / 4  # the blob's displacement, half the radius, a frame
+            self.track.append(self._fresh(t, c, ((c.u - u0) / dt, (c.v - v0) / dt), sv))
+            self.missed, self.t_update = 0, t
+            if not self._partial(c):
+                self._learn(c)
+            self.continued += 1
+            self._count(LOCKED)
+            return Selection(k, LOCKED, (pu, pv), (k,))
         if not gated:
             lost_s = t - self.t_update
             if near is not None and self.p.relock_after_s <= lost_s <= self.p.relock_until_s:
@@ -322,7 +444,7 @@ class TargetLock:
         """One frame: acquire (the candidate near `near`, the expected image point) until locked, then update.
         Time going backwards (a bag looping, a restart) starts over."""
         if self.track is not None and t < self._t_last:
-            self.track = None
+            self.track, self._prev = None, []
         self._t_last = t
         if self.track is None:
             return self.acquire(t, candidates, near)
@@ -367,6 +489,11 @@ IDENTITY_MODES = ("lock", "nearest", "largest")
 """How a frame's point is chosen among look-alike candidates: `lock` (TargetLock), or, as rivals to measure it
 against, `nearest` (the candidate nearest the last selected point: nearest-neighbour without a gate) and
 `largest` (the largest blob, what the single-car detector does)."""
+SINGLE = "single"
+DETECTOR_MODES = (SINGLE,) + IDENTITY_MODES
+"""What the hood detector answers: `single` (the one-car detector: the largest blob, PARTIAL at the image edge; no
+identity) or a selector of IDENTITY_MODES over every hood blob. The default everywhere is `lock`, traffic or not:
+a real detector cannot know whether a look-alike will drive into view (issue 33)."""
 
 
 class NearestNeighbour:

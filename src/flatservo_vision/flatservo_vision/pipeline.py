@@ -7,7 +7,7 @@ import math
 from .camera import PinholeCamera
 from flatservo_common.world.car_model import CarGeometry
 from .detector import HoodDetector, make_detector, select_hood
-from .identity import STATUS_CODES, TargetLock, make_selector
+from .identity import SINGLE, STATUS_CODES, TargetLock, make_selector
 from .scene import RenderParams, SceneRenderer
 
 
@@ -36,11 +36,13 @@ class RenderedMeasurement:
     @classmethod
     def for_scenario(cls, scenario, camera: PinholeCamera, car: CarGeometry, params: RenderParams | None = None,
                      acquire_at=None, identity: str = "lock"):
-        """The scenario's scene: its occluders, target and look-alike traffic (with look-alikes, the candidates'
-        selector of `identity`: identity.IDENTITY_MODES)."""
+        """The scenario's scene: its occluders, target and look-alike traffic, and the candidates' selector of
+        `identity` (identity.DETECTOR_MODES: a selector for a hood target, traffic or not, and for a marker with
+        look-alikes; `single`: the one-car detector)."""
         return cls(camera, car, params, occluders=scenario.occluders, target=scenario.target,
                    traffic_marker_ids=scenario.traffic_marker_ids(),
-                   lock=make_selector(identity) if scenario.traffic else None, acquire_at=acquire_at)
+                   lock=(make_selector(identity) if identity != SINGLE and (scenario.traffic or scenario.target.kind == "hood")
+                         else None), acquire_at=acquire_at)
 
     def __call__(self, t, quad_pose, car_pose, traffic=()):
         img = self.renderer.render(quad_pose, car_pose, traffic)

@@ -61,6 +61,14 @@ class Occluder:
         return [self.x, self.y, self.length, self.width, self.height, self.yaw]
 
 
+def covered(point, occluders) -> bool:
+    """True when the world point is under an occluder: inside its rectangle, below its height. The ground truth
+    of an occlusion that does not depend on where the camera is (a car under a bridge is under it wherever the
+    camera looks from; evaluation.occlusion_metrics)."""
+    px, py, pz = point
+    return any(pz < o.height and o.contains_xy(px, py) for o in occluders)
+
+
 def hidden(camera_xyz, point, occluders) -> bool:
     """True when an occluder lies between the camera centre and the world point (strictly between
     their heights) and contains the ray's crossing of its plane."""

@@ -9,25 +9,25 @@ rosbag2_bagfile_information:
       240.0, 0.0, 0.0, 1.0], "r": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], "p":
       [400.0, 0.0, 320.0, 0.0, 0.0, 400.0, 240.0, 0.0, 0.0, 0.0, 1.0, 0.0]}, "hood_offset_m":
       1.107, "hood_height_m": 0.9, "occluders": [], "camera_faults": {"drop_rate":
-      0.0, "drop_bursts": [], "seed": 0}, "targets": [], "seed": 0, "wind_mps": 3.0,
-      "pacing": "lockstep"}'
+      0.0, "drop_bursts": [], "seed": 0}, "targets": [], "seed": 0, "traffic": [],
+      "wind_mps": 3.0, "pacing": "lockstep"}'
     flatservo_derived: '{"/tf": "derived by the recorder from /quad/odom and /car/odom
       (flatservo_common.frames), one per odometry message", "/tf_static": "derived
       by the recorder: quad/base_link -> quad/gimbal (identity)"}'
     golden: '{"made_by": "python3 scripts/make_golden_bags.py", "graph_command": "--scenario
-      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmpj3410x9v/bag
-      --quiet", "commit": "61b7c97fcc21e975c34f8e92c70ff5cca5076799", "image_window_s":
-      null}'
+      tests/data/golden-4.2.yaml --controller paper --wind 3 --seed 0 --record /tmp/tmp0qhjwwg4/bag
+      --record-raw --quiet", "commit": "3d76231d25861c2299d53120908a536e439bcf9c",
+      "image_window_s": null}'
   duration:
     nanoseconds: 6005000000
   files:
   - duration:
       nanoseconds: 6005000000
-    message_count: 8017
+    message_count: 9456
     path: golden-4.2-paper.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 8017
+  message_count: 9456
   relative_file_paths:
   - golden-4.2-paper.mcap
   ros_distro: rosbags
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 248
+  - message_count: 297
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -104,6 +104,29 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+  - message_count: 1201
+    topic_metadata:
+      name: /traffic/poses
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/PoseArray
+      type_description_hash: 
+        RIHS01_af0cc36d190e104d546d168d6b39df04fa4b4ccecf59cb4c9ed328d3d5004aa0
   - message_count: 0
     topic_metadata:
       name: /camera/image_raw
@@ -127,6 +150,29 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Image
       type_description_hash: 
         RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
+  - message_count: 0
+    topic_metadata:
+      name: /camera/image_raw/compressed
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/CompressedImage
+      type_description_hash: 
+        RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
   - message_count: 181
     topic_metadata:
       name: /camera/camera_info
@@ -219,6 +265,29 @@ rosbag2_bagfile_information:
       type: diagnostic_msgs/msg/DiagnosticArray
       type_description_hash: 
         RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+  - message_count: 181
+    topic_metadata:
+      name: /vision/candidates
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 0
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/PointCloud2
+      type_description_hash: 
+        RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5
   - message_count: 1201
     topic_metadata:
       name: /ibvs/reference
@@ -265,7 +334,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/AccelStamped
       type_description_hash: 
         RIHS01_ef1df9eabae0a708cc049a061ebcddc4e2a5f745730100ba680e086a9698b165
-  - message_count: 19
+  - message_count: 27
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:
