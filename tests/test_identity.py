@@ -286,3 +286,63 @@ def test_a_look_alike_that_drives_in_from_the_border_during_a_loss_is_never_relo
     assert all(car is None for _, car in out[21:150])
     first = next(k for k in range(150, 200) if out[k][0] == LOCKED)
     assert first <= 150 + p.relock_frames and all(out[k] == (LOCKED, 0) for k in range(first, 200))
+
+
+def test_the_lock_track_is_stone_soups_kalman_filter():
+    """CVTrack (the lock's constant-velocity track, scalar arithmetic) against Stone Soup's KalmanPredictor over two
+    ConstantVelocity models, its KalmanUpdater and its Mahalanobis measure -- the library the lock ran on before
+    issue 34, kept as the reference: random stamps, measurements, noises and caps, 1e-9 relative."""
+    import datetime
+
+    from stonesoup.measures import Mahalanobis
+    from stonesoup.models.measurement.linear import LinearGaussian
+    from stonesoup.models.transition.linear import CombinedLinearGaussianTransitionModel, ConstantVelocity
+    from stonesoup.predictor.kalman import KalmanPredictor
+    from stonesoup.types.array import StateVector
+    from stonesoup.types.detection import Detection
+    from stonesoup.types.hypothesis import SingleHypothesis
+    from stonesoup.types.state import GaussianState
+    from stonesoup.updater.kalman import KalmanUpdater
+
+    from flatservo_vision.identity import CVTrack
+
+    epoch = datetime.datetime(2000, 1, 1)
+    rng = np.random.default_rng(7)
+    q = 50000.0
+    pred = KalmanPredictor(CombinedLinearGaussianTransitionModel([ConstantVelocity(q), ConstantVelocity(q)]))
+
+    def as_ss(tr):
+        (a, b, c), (d, e, f) = tr.pu, tr.pv
+        P = np.array([[a, b, 0, 0], [b, c, 0, 0], [0, 0, d, e], [0, 0, e, f]], dtype=float)
+        return GaussianState(StateVector(list(tr.x)), P, timestamp=epoch + datetime.timedelta(seconds=tr.t))
+
+    def close(tr, ss):
+        P = np.asarray(ss.covar, dtype=float)
+        ours = [*tr.x, tr.pu[0], tr.pu[1], tr.pu[2], tr.pv[0], tr.pv[1], tr.pv[2]]
+        theirs = [*np.asarray(ss.state_vector, dtype=float).ravel(), P[0, 0], P[0, 1], P[1, 1], P[2, 2], P[2, 3], P[3, 3]]
+        np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+        assert math.isclose(P[0, 1], P[1, 0], rel_tol=1e-9) and abs(P[0, 2]) < 1e-9 and abs(P[1, 3]) < 1e-9  # never coupled
+
+    tr = CVTrack.fresh(0.0, 320.0, 240.0, (rng.normal(0, 50), rng.normal(0, 50)), 0.25, 400.0)
+    t = 0.0
+    updates = coasts = 0
+    for _ in range(300):
+        t = round(t + rng.uniform(1 / 60, 0.2), 6)  # Stone Soup's stamps are datetimes: whole microseconds
+        p_ours, p_ss = tr.predict(t, q), pred.predict(as_ss(tr), timestamp=epoch + datetime.timedelta(seconds=t))
+        close(p_ours, p_ss)
+        r = rng.choice([0.25, 625.0])
+        z = (p_ours.x[0] + rng.normal(0, 30), p_ours.x[2] + rng.normal(0, 30))
+        model = LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.eye(2) * r)
+        det = Detection(StateVector(list(z)), timestamp=p_ss.timestamp, measurement_model=model)
+        mp = KalmanUpdater(model).predict_measurement(p_ss, measurement_model=model)
+        assert math.isclose(p_ours.distance(*z, r), Mahalanobis()(mp, det), rel_tol=1e-9)
+        if rng.random() < 0.3:  # a coast: the position variance capped as the lock caps it
+            cap = rng.uniform(1.0, 400.0)
+            tr = p_ours.capped(cap)
+            assert tr.pu[0] <= cap * (1 + 1e-12) and tr.pv[0] <= cap * (1 + 1e-12)
+            coasts += 1
+        else:
+            tr = p_ours.update(*z, r)
+            close(tr, KalmanUpdater(model).update(SingleHypothesis(p_ss, det)))
+            updates += 1
+    assert updates > 100 and coasts > 50

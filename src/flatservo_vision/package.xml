@@ -16,9 +16,9 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>python3-stonesoup-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-stonesoup-pip</test_depend>  <!-- the lock's Kalman track is held to Stone Soup's in the tests -->
 
   <export>
     <build_type>ament_python</build_type>

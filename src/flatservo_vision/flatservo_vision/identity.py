@@ -4,9 +4,9 @@ A look-alike car of the same colour and size makes a second hood blob; the large
 answer. `TargetLock` keeps the one it locked onto, frame after frame, from the detector's candidates
 (every blob: image point, area, length and width):
 
-* motion: a constant-velocity Kalman track of the image point (Stone Soup: `KalmanPredictor` over two
-  `ConstantVelocity` models, `KalmanUpdater`, `DistanceHypothesiser` with the Mahalanobis measure -- the
-  library's gating and hypotheses for one track), gate chi^2(2 dof) at `gate_sigma`;
+* motion: a constant-velocity Kalman track of the image point (`CVTrack`: u and v each a white-acceleration
+  constant-velocity model, a position measurement, the Mahalanobis distance of each candidate), gate chi^2(2 dof)
+  at `gate_sigma`;
 * appearance: a candidate whose size, fill or length/width ratio is not within `size_tolerance` of the track's
   (running means) fails the gate too (a car seen whole vs a merged blob of two, a different vehicle). Size is
   sqrt(length x width) of the blob's rectangle and fill its area over length x width: the camera's altitude
@@ -46,25 +46,27 @@ The first lock: `acquire(t, candidates, near)` takes the one candidate within `a
 (the image point where the target is expected: the desired image point at the start), refusing while
 two or more are there.
 
-Why Stone Soup's hypothesiser and not its GNN / PDA / JPDA data associators: there is one track; GNN with
-one track is "the best hypothesis in the gate", which is exactly what makes a look-alike steal the lock in
-a crossing, and PDA/JPDA blend the candidates' points into one estimate (the midpoint of two cars is
-neither). The ambiguity hold needs the ranked hypotheses themselves, which the hypothesiser gives.
+Why a Kalman track of our own and not Stone Soup's: this lock ran on Stone Soup's `KalmanPredictor` (two
+`ConstantVelocity` models), `KalmanUpdater` and `DistanceHypothesiser` (Mahalanobis) until issue 34; per frame those
+cost ~2.5 ms (scipy's block_diag, the library's typed states) and importing them ~2.8 s per process -- a third of an
+in-process paper-4.2 run, for one four-state filter whose two axes never couple. `CVTrack` is the same filter in
+scalar arithmetic; tests/test_identity.py holds it to Stone Soup's predictor, updater and Mahalanobis measure
+(1e-9 relative) on random sequences, so the library stays the reference. Why one track's gate and not GNN / PDA /
+JPDA association: there is one track; GNN with one track is "the best hypothesis in the gate", which is exactly what
+makes a look-alike steal the lock in a crossing, and PDA/JPDA blend the candidates' points into one estimate (the
+midpoint of two cars is neither). The ambiguity hold needs the ranked distances themselves.
 """
 from __future__ import annotations
 
-import datetime
 import functools
 import math
 from dataclasses import dataclass
 
-import numpy as np
 
 LOCKED, AMBIGUOUS, COASTING, UNLOCKED = "locked", "ambiguous", "coasting", "unlocked"
 STATUS_CODES = {None: 0, LOCKED: 1, AMBIGUOUS: 2, COASTING: 3, UNLOCKED: 4}
 """A frame's lock status as a number (the simulator's frames["lock"], the detector's /vision/status `lock_code`):
 0 = no lock in use (a single car: the largest blob)."""
-_EPOCH = datetime.datetime(2000, 1, 1)
 
 
 @dataclass(frozen=True)
@@ -150,23 +152,77 @@ class LockParams:
                 raise ValueError(f"TargetLock parameter {name} must be > 0, got {v!r}")
 
 
+class CVTrack:
+    """The image point's constant-velocity Kalman state at stamp t: x = (u, du/dt, v, dv/dt) [px, px/s] and, per
+    axis (they never couple: independent models, a diagonal measurement noise), the 2x2 covariance (p_pp, p_pv,
+    p_vv) -- `pu` for u, `pv` for v. The model of each axis is white acceleration of spectral density q [px^2/s^3]:
+    F = [[1, dt], [0, 1]], Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]] (Stone Soup's ConstantVelocity); the measurement
+    is the position with variance r [px^2]. Immutable: predict, capped and update return new states."""
+
+    __slots__ = ("t", "x", "pu", "pv")
+
+    def __init__(self, t: float, x: tuple, pu: tuple, pv: tuple):
+        self.t, self.x, self.pu, self.pv = t, x, pu, pv
+
+    @classmethod
+    def fresh(cls, t: float, u: float, v: float, velocity=(0.0, 0.0), pos_var: float = 0.25,
+              velocity_var: float = 400.0) -> "CVTrack":
+        return cls(t, (u, velocity[0], v, velocity[1]), (pos_var, 0.0, velocity_var), (pos_var, 0.0, velocity_var))
+
+    @property
+    def point(self) -> tuple:
+        return self.x[0], self.x[2]
+
+    def predict(self, t: float, q: float) -> "CVTrack":
+        """x' = F x, P' = F P F^T + Q over dt = t - self.t."""
+        dt = t - self.t
+        qa, qb, qc = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt
+
+        def axis(p, d, cov):
+            a, b, c = cov
+            return p + dt * d, d, (a + 2.0 * dt * b + dt * dt * c + qa, b + dt * c + qb, c + qc)
+
+        u, du, pu = axis(self.x[0], self.x[1], self.pu)
+        v, dv, pv = axis(self.x[2], self.x[3], self.pv)
+        return CVTrack(t, (u, du, v, dv), pu, pv)
+
+    def capped(self, cap: float) -> "CVTrack":
+        """The position variance of each axis capped at `cap` [px^2]: the axis' row and column scaled by
+        sqrt(cap / p_pp) (its correlation with the velocity kept)."""
+        def axis(cov):
+            a, b, c = cov
+            if a <= cap:
+                return cov
+            k = math.sqrt(cap / a)
+            return a * k * k, b * k, c
+
+        return CVTrack(self.t, self.x, axis(self.pu), axis(self.pv))
+
+    def distance(self, u: float, v: float, r: float) -> float:
+        """Mahalanobis distance of the measurement (u, v) from the predicted position: innovation covariance
+        diag(p_pp(u) + r, p_pp(v) + r)."""
+        nu, nv = u - self.x[0], v - self.x[2]
+        return math.sqrt(nu * nu / (self.pu[0] + r) + nv * nv / (self.pv[0] + r))
+
+    def update(self, u: float, v: float, r: float) -> "CVTrack":
+        """The Kalman update on the position measurement (u, v) of variance r: S = p_pp + r, K = (p_pp, p_pv) / S,
+        x += K nu, P -= K S K^T (per axis)."""
+        def axis(p, d, cov, z):
+            a, b, c = cov
+            s = a + r
+            ka, kb = a / s, b / s
+            nu = z - p
+            return p + ka * nu, d + kb * nu, (a - ka * s * ka, b - ka * s * kb, c - kb * s * kb)
+
+        u1, du1, pu = axis(self.x[0], self.x[1], self.pu, u)
+        v1, dv1, pv = axis(self.x[2], self.x[3], self.pv, v)
+        return CVTrack(self.t, (u1, du1, v1, dv1), pu, pv)
+
+
 class TargetLock:
     def __init__(self, params: LockParams | None = None):
-        from stonesoup.hypothesiser.distance import DistanceHypothesiser
-        from stonesoup.measures import Mahalanobis
-        from stonesoup.models.measurement.linear import LinearGaussian
-        from stonesoup.models.transition.linear import CombinedLinearGaussianTransitionModel, ConstantVelocity
-        from stonesoup.predictor.kalman import KalmanPredictor
-        from stonesoup.updater.kalman import KalmanUpdater
-
         self.p = params or LockParams()
-        q = self.p.accel_px
-        self._meas = LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.eye(2) * self.p.meas_sigma_px ** 2)
-        self._pred = KalmanPredictor(CombinedLinearGaussianTransitionModel([ConstantVelocity(q), ConstantVelocity(q)]))
-        self._meas_partial = LinearGaussian(ndim_state=4, mapping=(0, 2), noise_covar=np.eye(2) * self.p.partial_sigma_px ** 2)
-        self._upd = KalmanUpdater(self._meas)
-        self._hyp = DistanceHypothesiser(self._pred, self._upd, measure=Mahalanobis(), missed_distance=self.p.gate_sigma)
-        self.track = None
+        self.track = None  # the CVTrack of the target's image point (None: not locked)
         self.missed = 0  # frames since the last update (coasting, holding)
         self.t_update = math.nan  # stamp of the last update (or lock)
         self._run = []  # the long-loss re-acquisition's steady candidates in a row: [(u, v, area)]
@@ -178,18 +234,6 @@ class TargetLock:
         self.status = UNLOCKED
         self.counts = {LOCKED: 0, AMBIGUOUS: 0, COASTING: 0, UNLOCKED: 0}
         self.relocks = 0  # long-loss re-acquisitions
-
-    @staticmethod
-    def _stamp(t: float):
-        return _EPOCH + datetime.timedelta(seconds=float(t))
-
-    def _detections(self, t, candidates):
-        from stonesoup.types.array import StateVector
-        from stonesoup.types.detection import Detection
-
-        ts = self._stamp(t)
-        return [Detection(StateVector([c.u, c.v]), timestamp=ts, measurement_model=self._meas, metadata={"i": i})
-                for i, c in enumerate(candidates)]
 
     def _looks_alike(self, c: Candidate) -> bool:
         """The candidate's size, fill and shape against the track's (unknown values pass); after reacquire_after
@@ -313,8 +357,6 @@ class TargetLock:
     def _acquire(self, t: float, candidates, near) -> Selection:
         """The first lock: the candidate nearest `near` (u, v), within acquire_px of it and the second-nearest at
         least acquire_margin_px farther; none in reach: UNLOCKED, no clear nearest: AMBIGUOUS (no lock)."""
-        from stonesoup.types.track import Track
-
         d = sorted((math.hypot(c.u - near[0], c.v - near[1]), i) for i, c in enumerate(candidates))
         close = tuple(i for di, i in d if di <= self.p.acquire_px)
         if not close or (len(d) > 1 and d[1][0] - d[0][0] < self.p.acquire_margin_px):
@@ -322,7 +364,7 @@ class TargetLock:
             return Selection(None, self.status, tuple(near), close)
         close = close[:1]
         c = candidates[close[0]]
-        self.track = Track([self._fresh(t, c)])
+        self.track = self._fresh(t, c)
         self.missed = 0
         self.t_update = t
         self.area = self.size = self.fill = self.aspect = math.nan
@@ -362,24 +404,20 @@ class TargetLock:
     def _fresh(self, t, c: Candidate, velocity=(0.0, 0.0), velocity_var: float = 400.0):
         """A track state at the candidate with `velocity` (du/dt, dv/dt [px/s]) of variance velocity_var; by
         default its velocity unknown (0 +- 20 px/s)."""
-        from stonesoup.types.array import StateVector
-        from stonesoup.types.state import GaussianState
-
-        s2 = self.p.meas_sigma_px ** 2
-        return GaussianState(StateVector([c.u, velocity[0], c.v, velocity[1]]),
-                             np.diag([s2, velocity_var, s2, velocity_var]), timestamp=self._stamp(t))
+        return CVTrack.fresh(t, c.u, c.v, velocity, self.p.meas_sigma_px ** 2, velocity_var)
 
     def _update(self, t: float, cands, near) -> Selection:
         """update's frame: the gate, the ambiguity hold, the coast and the long-loss re-acquisition."""
-        hyps = self._hyp.hypothesise(self.track, self._detections(t, cands), self._stamp(t))
-        prediction = hyps[0].prediction
-        pu, pv = float(prediction.state_vector[0, 0]), float(prediction.state_vector[2, 0])
-        dist = self._distances(prediction, hyps)
-        gated = [h for h in hyps if h.measurement and dist[id(h)] <= self.p.gate_sigma
-                 and self._looks_alike(cands[h.measurement.metadata["i"]])
-                 and (self.missed == 0 or self._may_be_mine(h.measurement.metadata["i"]))]
-        gated.sort(key=lambda h: dist[id(h)])
-        idx = tuple(h.measurement.metadata["i"] for h in gated)
+        prediction = self.track.predict(t, self.p.accel_px)
+        pu, pv = prediction.point
+        capped = prediction.capped(self.p.max_gate_px ** 2)
+        r = self.p.meas_sigma_px ** 2
+        # the gate on the capped prediction's distance: uncapped, the velocity's growing variance enters the predicted
+        # position's at every coasting step, and the gate would grow past the cap (~94 px after 4 s instead of 42)
+        dist = [capped.distance(c.u, c.v, r) for c in cands]
+        gated = sorted((dist[i], i) for i, c in enumerate(cands) if dist[i] <= self.p.gate_sigma
+                       and self._looks_alike(c) and (self.missed == 0 or self._may_be_mine(i)))
+        idx = tuple(i for _, i in gated)
         if not gated and (k := self._continued(t, cands)) is not None:
             # out of the motion gate, but its own blob of the last frame: the track restarts on it, with the image
             # velocity the blob showed between the two frames
@@ -387,7 +425,7 @@ class TargetLock:
             t0, u0, v0 = self._prev_sel
             dt = max(t - t0, 1e-3)
             sv = (self.p.gate_sigma * self.p.max_gate_px / dt) ** 2 / 4  # the blob's displacement, half the radius, a frame
-            self.track.append(self._fresh(t, c, ((c.u - u0) / dt, (c.v - v0) / dt), sv))
+            self.track = self._fresh(t, c, ((c.u - u0) / dt, (c.v - v0) / dt), sv)
             self.missed, self.t_update = 0, t
             if not self._partial(c):
                 self._learn(c)
@@ -399,41 +437,32 @@ class TargetLock:
             if near is not None and self.p.relock_after_s <= lost_s <= self.p.relock_until_s:
                 i = self._relock(t, cands, near, lost_s)
                 if i is not None:
-                    from stonesoup.types.track import Track
-
                     c = cands[i]
-                    self.track = Track([self._fresh(t, c)])
+                    self.track = self._fresh(t, c)
                     self.missed, self.t_update = 0, t
                     self.area = self.size = math.nan  # the altitude may have changed: learnt again from this blob
                     self._learn(c, 1.0)
                     self.relocks += 1
                     self._count(LOCKED)
                     return Selection(i, LOCKED, (pu, pv), (i,))
-            self.track.append(self._capped(prediction))
+            self.track = capped
             self.missed += 1
             self._count(COASTING)
             return Selection(None, COASTING, (pu, pv), ())
-        if len(gated) > 1 and dist[id(gated[1])] - dist[id(gated[0])] < self.p.ambiguity_margin:
-            self.track.append(self._capped(prediction))  # hold: predict until only one is plausible
+        if len(gated) > 1 and gated[1][0] - gated[0][0] < self.p.ambiguity_margin:
+            self.track = capped  # hold: predict until only one is plausible
             self.missed += 1
             self._count(AMBIGUOUS)
             return Selection(None, AMBIGUOUS, (pu, pv), idx)
-        best = gated[0]
         c = cands[idx[0]]
         partial = self._partial(c)
         if self.missed >= self.p.reacquire_after:
             # re-locked after a coast or a hold: the velocity the prediction carried is stale (the camera kept
             # moving on the flight's own estimate); restart it at the candidate, as a first lock
-            self.track.append(self._fresh(t, c))
-        elif partial:  # the target's, but its centroid slides with the occluder's edge: barely moves the track
-            from stonesoup.types.detection import Detection
-            from stonesoup.types.hypothesis import SingleHypothesis
-
-            det = Detection(best.measurement.state_vector, timestamp=best.measurement.timestamp,
-                            measurement_model=self._meas_partial, metadata=best.measurement.metadata)
-            self.track.append(self._upd.update(SingleHypothesis(prediction, det)))
-        else:
-            self.track.append(self._upd.update(best))
+            self.track = self._fresh(t, c)
+        else:  # partial: the target's, but its centroid slides with the occluder's edge: barely moves the track
+            sigma = self.p.partial_sigma_px if partial else self.p.meas_sigma_px
+            self.track = prediction.update(c.u, c.v, sigma ** 2)  # the uncapped prediction, as the gate's hypothesis
         self.missed, self.t_update = 0, t
         if not partial:
             self._learn(c)
@@ -451,34 +480,6 @@ class TargetLock:
         return self.update(t, candidates, near)
 
     _t_last = -math.inf
-
-    def _distances(self, prediction, hyps) -> dict:
-        """Mahalanobis distance of each hypothesis' measurement from the prediction, its position covariance capped
-        at max_gate_px (the hypothesiser's own distance uses the uncapped prediction: while coasting, the velocity's
-        growing variance enters the predicted position's at every step, and the gate would grow past the cap,
-        ~94 px after 4 s instead of 42)."""
-        P = np.array(self._capped(prediction).covar, dtype=float)[np.ix_((0, 2), (0, 2))]
-        S_inv = np.linalg.inv(P + np.eye(2) * self.p.meas_sigma_px ** 2)
-        x = np.array([float(prediction.state_vector[0, 0]), float(prediction.state_vector[2, 0])])
-        out = {}
-        for h in hyps:
-            if h.measurement:
-                nu = np.array(h.measurement.state_vector, dtype=float).ravel() - x
-                out[id(h)] = math.sqrt(float(nu @ S_inv @ nu))
-        return out
-
-    def _capped(self, state):
-        """A coasting prediction whose position uncertainty is capped at max_gate_px (1 sigma)."""
-        cap = self.p.max_gate_px ** 2
-        P = np.array(state.covar, dtype=float)
-        for i in (0, 2):
-            if P[i, i] > cap:
-                k = math.sqrt(cap / P[i, i])
-                P[i, :] *= k
-                P[:, i] *= k
-        from stonesoup.types.state import GaussianState
-
-        return GaussianState(state.state_vector, P, timestamp=state.timestamp)
 
     def _count(self, status: str):
         self.status = status
