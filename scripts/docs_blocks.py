@@ -1106,11 +1106,10 @@ def _world_failure(r) -> str:
 
 
 def _lost(r) -> bool:
-    """Did the run lose P by the success rule it was judged with (evaluation.success: the occlusion rule when its
-    metrics are in the row, else P in the image on every frame)?"""
-    if r.get("lost_while_visible_s") is not None:
-        return r["lost_while_visible_s"] > 0 or bool(r.get("late_reacquisitions"))
-    return r.get("fov_fraction") != 1
+    """Did the run lose P by the success rule it was judged with (evaluation.lost_view)?"""
+    from flatservo_experiments.evaluation import lost_view
+
+    return lost_view(r)
 
 
 def _strict_rate(rows) -> str:

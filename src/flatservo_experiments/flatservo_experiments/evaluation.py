@@ -50,11 +50,16 @@ def success(metrics: dict) -> bool:
     REACQUIRE_AFTER_OCCLUSION_S after every occlusion ended (occlusion_metrics), the quadrotor stayed in its safety
     envelope and no measurement came from a look-alike car (wrong_target_frames = 0). Without occluders (or
     without the metrics): P in the image on every frame (fov_fraction = 1), the same rule."""
+    return not lost_view(metrics) and not safety_violations(metrics) and not metrics.get("wrong_target_frames")
+
+
+def lost_view(metrics: dict) -> bool:
+    """Did the run lose P by success's view rule: out of the image while not under an occluder, or not re-acquired
+    within REACQUIRE_AFTER_OCCLUSION_S of an occlusion's end (occlusion_metrics); without those metrics (a row made
+    before them), P out of the image on any frame (fov_fraction < 1)."""
     if metrics.get("lost_while_visible_s") is not None:
-        view_ok = metrics["lost_while_visible_s"] == 0 and metrics.get("late_reacquisitions") == 0
-    else:
-        view_ok = metrics.get("fov_fraction") == 1.0
-    return view_ok and not safety_violations(metrics) and not metrics.get("wrong_target_frames")
+        return metrics["lost_while_visible_s"] != 0 or metrics.get("late_reacquisitions") != 0
+    return metrics.get("fov_fraction") != 1.0
 
 
 def strict_success(metrics: dict) -> bool:
@@ -88,7 +93,6 @@ def occlusion_metrics(frames: dict, ticks: dict, meta: dict) -> dict:
     period = float(np.median(np.diff(ft))) if ft.size > 1 else 0.0
     edges = np.diff(cov.astype(int))
     ends = ft[1:][edges == -1]
-    starts = list(ft[1:][edges == 1]) + ([float(ft[0])] if cov[0] else [])
     grace = np.zeros(ft.size, bool)
     for e in ends:
         grace |= (ft >= e) & (ft < e + REACQUIRE_AFTER_OCCLUSION_S)
@@ -102,7 +106,7 @@ def occlusion_metrics(frames: dict, ticks: dict, meta: dict) -> dict:
         w = (tt >= e) & (tt <= e + REACQUIRE_AFTER_OCCLUSION_S)
         if ts is None or not np.any(np.asarray(ts)[w] == TRACKING):
             late += 1
-    out.update(occlusions=len(starts), occluded_s=float(cov.sum() * period),
+    out.update(occlusions=len(lengths), occluded_s=float(cov.sum() * period),
                longest_occlusion_s=float(max(lengths, default=0) * period),
                lost_while_visible_s=float(np.count_nonzero(due & ~in_view) * period), late_reacquisitions=late)
     return out

@@ -165,8 +165,9 @@ class CVTrack:
         self.t, self.x, self.pu, self.pv = t, x, pu, pv
 
     @classmethod
-    def fresh(cls, t: float, u: float, v: float, velocity=(0.0, 0.0), pos_var: float = 0.25,
-              velocity_var: float = 400.0) -> "CVTrack":
+    def fresh(cls, t: float, u: float, v: float, velocity, pos_var: float, velocity_var: float) -> "CVTrack":
+        """A state at (u, v) with `velocity` (du/dt, dv/dt), position variance pos_var and velocity variance
+        velocity_var, uncorrelated."""
         return cls(t, (u, velocity[0], v, velocity[1]), (pos_var, 0.0, velocity_var), (pos_var, 0.0, velocity_var))
 
     @property
@@ -460,9 +461,10 @@ class TargetLock:
             # re-locked after a coast or a hold: the velocity the prediction carried is stale (the camera kept
             # moving on the flight's own estimate); restart it at the candidate, as a first lock
             self.track = self._fresh(t, c)
-        else:  # partial: the target's, but its centroid slides with the occluder's edge: barely moves the track
+        else:  # a partial blob is the target's, but its centroid slides with the occluder's edge: it barely moves the
+            # track (partial_sigma_px); the update is of the uncapped prediction
             sigma = self.p.partial_sigma_px if partial else self.p.meas_sigma_px
-            self.track = prediction.update(c.u, c.v, sigma ** 2)  # the uncapped prediction, as the gate's hypothesis
+            self.track = prediction.update(c.u, c.v, sigma ** 2)
         self.missed, self.t_update = 0, t
         if not partial:
             self._learn(c)
