@@ -216,3 +216,22 @@ def test_predicting_coasts_on_a_decaying_bounded_acceleration_not_the_filters_cu
     assert abs(a_c[0]) <= p.target_accel_max_mps2 * math.exp(-(t_end - 1e-3 - 2.0) / p.coast_accel_tau_s) + 1e-9
     assert all(x == (0.0, 0.0) for x in rest)          # no jerk: nothing for the feed-forward to extrapolate
     assert a[0] < -1.0 and cubic < v[0] - 1.0           # the biased point did brake the filter, its cubic more
+
+
+def test_a_new_track_starts_from_the_noise_the_last_track_learnt():
+    """The detector's noise outlives a loss: a track confirmed after SEARCHING starts from the measurement
+    noise its predecessor learnt from the innovations, not from the nominal one (which made a re-acquired
+    track read 1.2 px detections as clean and give the reference its fast gains: generated world hard:1171)."""
+    p = LossPolicy()
+    rng = np.random.default_rng(7)
+    noisy = lambda t: (4.0 * t + rng.normal(0.0, 0.03), rng.normal(0.0, 0.03))  # noqa: E731  6x the nominal 5 mm
+    tr = TargetTracker(p, lambda: IMMTargetEstimator(0.005), latency_s=0.0)
+    feed(tr, 0.0, 8.0, noisy)
+    first = tr.est
+    learnt = first.r2
+    assert learnt > 10 * first.r2_nominal          # the running estimate found the noise
+    t = 8.0 + p.track_timeout_s + p.predict_horizon_s + 0.5
+    assert tr.step(t)[0] == SEARCHING
+    res = feed(tr, t, t + 1.0, noisy)
+    assert "accepted" in res and tr.est is not first and tr.counts["acquisitions"] == 2
+    assert tr.est.r2 >= 0.5 * learnt               # the new track kept it (nominal: 1/36 of the noise variance)

@@ -162,3 +162,17 @@ def test_a_handful_of_generated_worlds_fly_as_their_sweep_record_says(seed):
     for key in ("fov_fraction", "pixel_rms_px", "max_tilt_deg", "min_altitude_m"):
         g, w = (math.nan if x is None else float(x) for x in (got.get(key), want.get(key)))  # a record keeps NaN as null
         assert (math.isnan(g) and math.isnan(w)) or math.isclose(g, w, rel_tol=1e-6, abs_tol=1e-9), (key, g, w)
+
+
+@pytest.mark.slow
+def test_a_re_acquired_track_on_noisy_detections_does_not_tumble():
+    """Generated world hard:1171 (1.2 px point noise, 28 % frame drops, gantries): the car is lost at ~11 s and
+    found again at 12.05 s. When a new track restarted from the nominal noise (0.02 px), the noise schedule gave
+    the reference its fast gains and full feed-forward on 1.2 px detections; the reference chattered, the rotors
+    ran out of authority and the quadrotor tumbled (tilt 179 deg, altitude 0; sweep-worlds-hard at 5c94d9b). Run
+    as the hard sweep runs it (its row's seed)."""
+    from flatservo_experiments.sweep import run_point
+
+    got = run_point({"scenario": "generated:hard:1171", "controller": "improved", "run": 0, "seed": 143566837})
+    assert got["status"] == "ok", got.get("error")
+    assert not got["safety_violations"], got["safety_violations"]

@@ -135,6 +135,12 @@ class TargetEstimator:
     def ready(self) -> bool:
         return self.t is not None
 
+    def continue_noise(self, prev) -> None:
+        """As target_models.IMMTargetEstimator.continue_noise: a new track starts from the noise (the
+        mean NIS) that the last track of the same detector learnt."""
+        if isinstance(prev, TargetEstimator):
+            self.nis, self.r2 = prev.nis, prev.r2
+
     def _predict(self, dt: float) -> None:
         F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
         q = self.q

@@ -241,8 +241,11 @@ class TargetTracker:
         if self.est is not None and self.state == PREDICTING:  # the coasting track resumes with them
             for tc, xyc in self.tentative:
                 self.est.update(tc, xyc)
-        else:  # a new track
-            self.est = self.factory()
+        else:  # a new track, of the same detector: it starts from the noise the last track learnt
+            est = self.factory()
+            if self.est is not None:
+                est.continue_noise(self.est)
+            self.est = est
             for tc, xyc in self.tentative:
                 self.est.update(tc, xyc)
             self.t_acquired = t

@@ -46,6 +46,9 @@ class TurnRateEstimator:
     def ready(self) -> bool:
         return self.t is not None
 
+    def continue_noise(self, prev) -> None:
+        """As IMMTargetEstimator.continue_noise; this model's measurement noise is fixed: nothing to carry."""
+
     def _F(self, T: float) -> np.ndarray:
         x = self.x
         w = x[4]
@@ -245,6 +248,16 @@ class IMMTargetEstimator:
             est = min(float(np.mean(nu[-1] ** 2 - hph[-1])), self.R_CLIP * self.r2)
             r2 = self.r2 + self.R_ALPHA * (est - self.r2)
             self.r2 = min(max(r2, self.r2_nominal), self.r2_nominal * self.R_SCALE_MAX)
+
+    def continue_noise(self, prev) -> None:
+        """A new track of the same detector (target_loss.TargetTracker after a loss) starts from the
+        measurement noise its predecessor learnt, not from the nominal one: the noise is the detector's, not
+        the track's. Restarting at the nominal made a re-acquired track read 1.2 px detections as clean
+        ones (0.02 px) for the ~100 frames the running estimate needs, so the noise schedule gave the
+        reference its fast gains and full feed-forward on noise (generated world hard:1171: a chattering
+        reference, then a tumble)."""
+        if self.adapt and isinstance(prev, IMMTargetEstimator):
+            self.r2 = min(max(prev.r2, self.r2_nominal), self.r2_nominal * self.R_SCALE_MAX)
 
     def at(self, t: float):
         """Predicted position, velocity, acceleration and jerk of P at time t (no state change)."""
