@@ -514,19 +514,19 @@ def suite_video(args):
 
 
 def _junit(path: Path) -> dict:
-    """Counts and per-test times of a pytest junit XML file."""
+    """Counts and per-test times of a pytest junit XML file (its test suites: scripts/test.py writes one per pass)."""
     import xml.etree.ElementTree as ET
 
     root = ET.parse(path).getroot()
-    suite = root if root.tag == "testsuite" else root.find("testsuite")
+    suites = [root] if root.tag == "testsuite" else root.findall("testsuite")  # scripts/test.py: one per pass
     cases = []
-    for c in suite.iter("testcase"):
+    for c in (c for suite in suites for c in suite.iter("testcase")):
         status = "failed" if c.find("failure") is not None or c.find("error") is not None else (
             "skipped" if c.find("skipped") is not None else "passed")
         cases.append({"id": f"{c.get('classname')}::{c.get('name')}", "s": round(float(c.get("time", 0.0)), 2), "status": status})
     return {"tests": len(cases), "passed": sum(c["status"] == "passed" for c in cases),
             "failed": sum(c["status"] == "failed" for c in cases), "skipped": sum(c["status"] == "skipped" for c in cases),
-            "pytest_s": round(float(suite.get("time", 0.0)), 1), "cases": cases}
+            "pytest_s": round(sum(float(suite.get("time", 0.0)) for suite in suites), 1), "cases": cases}
 
 
 def suite_tests(args):

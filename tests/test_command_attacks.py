@@ -16,7 +16,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
 FLIGHT_B_S = 180
 

@@ -258,6 +258,7 @@ def test_bag_tools_on_a_recorded_bag(tmp_path):
     assert r.returncode == 0 and "Topic: /controller/command" in r.stdout, r.stderr
 
 
+@pytest.mark.serial
 def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
     from flatservo_common.ros_domain import DomainLease
 
@@ -277,6 +278,7 @@ def test_bag_play_into_topic_hz_shows_the_recorded_rate(tmp_path):
     assert rates and abs(rates[-1] - recorded) / recorded < 0.05, (rates, r.stderr)
 
 
+@pytest.mark.serial
 def test_realtime_run_reports_latency_and_deadline_misses(tmp_path):
     rc, out, err = run_graph(tmp_path, "--scenario", SHORT, "--duration", "18", "--realtime",
                              "--summary-json", str(tmp_path / "m.json"))

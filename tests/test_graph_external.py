@@ -11,7 +11,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden" / "golden-4.2-improved"
 

@@ -9,7 +9,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 
 def _netns_ok():

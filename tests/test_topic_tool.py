@@ -13,6 +13,7 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.serial
 def test_topic_list_echo_hz():
     from nav_msgs.msg import Odometry
 
