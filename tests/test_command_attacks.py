@@ -18,16 +18,23 @@ from test_graph import SHORT, plant_phase, run_graph, until
 
 pytestmark = [pytest.mark.slow, pytest.mark.serial]
 ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
-FLIGHT_B_S = 180
+FLIGHT_A_S = 30
+FLIGHT_B_WALL_S = 30.0
 
 
-def start_rogue(domain, mode, *args, prefix=(), env=None):
+def start_rogue(domain, mode, *args, prefix=(), env=None, wait=True):
     """A rogue process, in a session of its own (with autogroup scheduling, as much CPU as any process of the
-    graph: not a share of pytest's); returns once its writer exists (its 'ready' line)."""
+    graph: not a share of pytest's); returns once its writer exists (its 'ready' line), or at once with
+    wait=False (then `ready(p)`: several start side by side)."""
     from flatservo_common.ros_process import ros_env
 
     p = subprocess.Popen(list(prefix) + [sys.executable, ROGUE, mode, *args], env=env or ros_env(domain),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return ready(p) if wait else p
+
+
+def ready(p):
+    """p, once its writer exists (the rogue's 'ready' line)."""
     line = p.stdout.readline()
     assert '"ready"' in line, (line, p.stderr.read() if p.poll() is not None else "")
     return p
@@ -59,37 +66,42 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
     tags at >= 5x the controller's rate (6x flight A's), started (and matched) before the plant starts; a mimic under the
     controller's own node name that copies each controller sample's stamp and tag onto a thrust cut; a replay
     of this run's own samples 0.5 s late; a replay of flight A's recorded commands (another run's key).
-    Flight A is 60 s of graph-short (the car stops at 30 s), flight B 180 s: the attack's phases (each rogue's
-    start-up, 7 s of sending, the acknowledgements) take ~10 s of wall time, and 60 s of lockstep flight now takes
-    about as long (once, 93 of the last rogue's samples reached a plant that had landed)."""
+    Flight A is 30 s of graph-short; flight B as long as flight A's pace makes FLIGHT_B_WALL_S of wall time (at
+    least 60 s): the attack's phases (6 s of sending and the acknowledgements, the three later rogues started
+    together while the flood sends) take ~10 s of wall time (once, with a fixed 60 s flight B, a faster graph and the
+    rogues started one after the other, 93 of the last rogue's samples reached a plant that had landed); the test
+    says so if the flight ends first."""
     from flatservo_common.ros_domain import DomainLease
     from flatservo_experiments.evaluation import safety_violations
 
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir(), b.mkdir()
-    rc, out, err = run_graph(a, "--scenario", SHORT, "--duration", "60", "--summary-json", str(a / "m.json"))
+    rc, out, err = run_graph(a, "--scenario", SHORT, "--duration", str(FLIGHT_A_S), "--summary-json", str(a / "m.json"))
     assert rc == 0, out + err
     # the flood at 6x the rate the controller reached in flight A (the graph's speed is this machine's and this
     # code's: a fixed rate would turn into less than 5x when the loop gets faster), at least 5 kHz
     ma = json.loads((a / "m.json").read_text())
     flood_hz = max(5000, math.ceil(6 * controller_sent(a) / ma["plant_summary"]["flight_wall_s"]))
+    flight_b_s = max(60, math.ceil(FLIGHT_B_WALL_S * FLIGHT_A_S / ma["plant_summary"]["flight_wall_s"]))
     lease = DomainLease()
     try:
         d = lease.domain_id
         flood = start_rogue(d, "flood", "--rate", str(flood_hz), "--duration", "2", "--name", "rogue_flood")
         lease.release()  # handed to run_graph (--domain-id takes the lease itself)
-        p = run_graph(b, "--scenario", SHORT, "--duration", str(FLIGHT_B_S), "--domain-id", str(d),
+        p = run_graph(b, "--scenario", SHORT, "--duration", str(flight_b_s), "--domain-id", str(d),
                       "--summary-json", str(b / "m.json"), wait=False)
         until(p, lambda: plant_phase(b).get("phase") == "running", 120, "flight B stepping")
         # in phases (a rogue's reader of the command topic would drown in the flood's samples, a live replay would
         # resend another rogue's): the flood, the mimic, the live replay, flight A's commands; each sends only once its
         # writer has matched the plant, the recorder and its own reader (--readers 3)
         go = [tmp_path / f"go{i}" for i in range(3)]
-        others = [start_rogue(d, "mimic", "--duration", "1.5", "--name", "controller", "--readers", "3", "--go", str(go[0])),
+        others = [start_rogue(d, "mimic", "--duration", "1.5", "--name", "controller", "--readers", "3", "--go", str(go[0]),
+                              wait=False),
                   start_rogue(d, "replay-live", "--duration", "1.5", "--delay", "0.5", "--name", "rogue_replay",
-                              "--readers", "3", "--go", str(go[1])),
+                              "--readers", "3", "--go", str(go[1]), wait=False),
                   start_rogue(d, "replay-bag", "--bag", str(a / "bag"), "--rate", "1000", "--duration", "1",
-                              "--name", "rogue_bag", "--go", str(go[2]))]
+                              "--name", "rogue_bag", "--go", str(go[2]), wait=False)]
+        others = [ready(r) for r in others]
         results = [rogue_result(flood)]
         for g, r in zip(go, others):
             g.touch()
@@ -105,17 +117,17 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
     m = json.loads((b / "m.json").read_text())
     c = m["commands"]
     sent = controller_sent(b)
-    assert sent == FLIGHT_B_S * 200 + 1 and c["accepted"] == sent and c["controller_refused"] == 0, c  # every one of ours applied
+    assert sent == flight_b_s * 200 + 1 and c["accepted"] == sent and c["controller_refused"] == 0, c  # every one of ours applied
     assert rf["sent"] > 0 and rm["sent"] > 0 and rr["sent"] > 0 and rb["sent"] > 0, (rf, rm, rr, rb)
     assert c["forged"] == rf["sent"] + rm["sent"] + rb["sent"], (c, rf, rm, rb)  # exactly the rogues' samples
     assert c["replay"] + c["duplicate"] == rr["sent"], (c, rr)
-    assert m["plant_summary"]["flown_s"] == FLIGHT_B_S  # the whole flight, under attack
+    assert m["plant_summary"]["flown_s"] == flight_b_s  # the whole flight, under attack
     controller_hz = sent / m["plant_summary"]["flight_wall_s"]
     assert rf["rate_hz"] >= 5 * controller_hz, (rf["rate_hz"], controller_hz)
-    # the flight itself did not change: the same odometry, byte for byte, as the clean flight (its 60 s: lockstep
-    # makes the first 60 s of a longer flight the same flight)
+    # the flight itself did not change: the same odometry, byte for byte, as the clean flight (its 30 s: lockstep
+    # makes the first 30 s of a longer flight the same flight)
     odom_a, odom_b = odometry(a / "bag"), odometry(b / "bag")
-    assert len(odom_b) > len(odom_a) > 60 * 200 and odom_b[:len(odom_a)] == odom_a
+    assert len(odom_b) > len(odom_a) > FLIGHT_A_S * 200 and odom_b[:len(odom_a)] == odom_a
     assert m["fov_fraction"] == 1.0 and not safety_violations(m), m
     # each rogue named, with its host; the mimic as a second writer under the controller's own name
     names = {i["node"] for i in m["command_intrusions"]}
