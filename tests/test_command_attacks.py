@@ -16,7 +16,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = [pytest.mark.slow, pytest.mark.serial]
+pytestmark = pytest.mark.slow
 ROGUE = str(Path(__file__).with_name("rogue_commander.py"))
 FLIGHT_A_S = 30
 FLIGHT_B_WALL_S = 30.0
@@ -61,6 +61,7 @@ def controller_sent(tmp):
     return read_status(tmp / "status-controller.json")["published"]["/controller/command"]
 
 
+@pytest.mark.serial  # the flood's rate, against the controller's
 def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_path):
     """Lockstep, one host. A clean flight A; then flight B with four rogues: a flood of thrust cuts with made-up
     tags at >= 5x the controller's rate (6x flight A's), started (and matched) before the plant starts; a mimic under the
@@ -139,9 +140,11 @@ def test_rogues_at_five_times_the_rate_mimics_and_replays_get_no_sample_in(tmp_p
 
 def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_path):
     """--no-record: the summary JSON is written from the nodes' own accounts, names what it lacks, and an attack
-    still exits 5. The 2 s flood starts once the plant is stepping and the flight is 120 s (about 20 s of wall time
-    here): the plant must still be flying when the flood's last sample reaches it (a flood started with the graph
-    could outlast a lockstep flight as the loop got faster: 370 of 4,000 samples counted, once)."""
+    still exits 5. The 2 s flood starts once the plant is stepping and the flight is 60 s (about 30 s of wall time
+    here, beside another test): the plant must still be flying when the flood's last sample reaches it (a flood
+    started with the graph could outlast a lockstep flight as the loop got faster: 370 of 4,000 samples counted,
+    once); the test says so if it was not. Lockstep and exact counts, nothing measured against a rate: it runs beside
+    other tests."""
     from flatservo_common.ros_domain import DomainLease
     from flatservo_common.ros_status import read_status
 
@@ -154,7 +157,7 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
         # run_graph's own code with its runs/ in tmp_path (run_graph.py keeps them in the checkout): the status file
         # to wait on and the check that nothing was recorded both look there
         cmd = [sys.executable, "-c", "import sys; from flatservo_bringup.cli import main; sys.exit(main())", "--quiet", "--no-record",
-               "--scenario", SHORT, "--duration", "120", "--domain-id", str(lease.domain_id),
+               "--scenario", SHORT, "--duration", "60", "--domain-id", str(lease.domain_id),
                "--summary-json", str(tmp_path / "m.json")]
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
                              start_new_session=True)
@@ -172,13 +175,14 @@ def test_without_a_bag_the_run_still_reports_the_attack_and_its_envelope(tmp_pat
         lease.release()
     assert p.returncode == 5 and "INTRUSION" in err, out + err
     m = json.loads((tmp_path / "m.json").read_text())
-    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 120 * 200 + 1, (m["commands"], rf)
+    assert m["commands"]["forged"] == rf["sent"] > 0 and m["commands"]["accepted"] == 60 * 200 + 1, (m["commands"], rf)
     assert {"fov_fraction", "pixel_rms_px"} <= set(m["figures_lacking"]) and "fov_fraction" not in m, m
     assert m["safety_violations"] == [] and 4.5 <= m["min_altitude_m"] and m["max_tilt_deg"] <= 38.0, m
     assert [i["node"] for i in m["command_intrusions"]] == ["rogue_flood"], m["command_intrusions"]
     assert not list(tmp_path.glob("runs/*/bag")), "nothing recorded"
 
 
+@pytest.mark.serial  # realtime
 def test_a_controller_that_dies_in_flight_leaves_the_vehicle_to_the_failsafe(tmp_path):
     """Realtime, a process per node: the controller killed (SIGKILL) at t ~ 8 s. The plant holds the last
     command for failsafe_after_s, then brakes, holds failsafe_hold_s and lands; ERROR on /diagnostics; run_graph

@@ -11,7 +11,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = [pytest.mark.slow, pytest.mark.serial]
+pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden" / "golden-4.2-improved"
 
@@ -28,6 +28,7 @@ def targets(bag):
     return out
 
 
+@pytest.mark.serial  # realtime
 def test_an_outside_camera_drives_the_detector(tmp_path):
     p = run_graph(tmp_path, "--scenario", SHORT, "--duration", "20", "--realtime", "--external-camera",
                   "--summary-json", str(tmp_path / "m.json"), wait=False)

@@ -9,7 +9,7 @@ import pytest
 
 from test_graph import SHORT, plant_phase, run_graph, until
 
-pytestmark = [pytest.mark.slow, pytest.mark.serial]
+pytestmark = pytest.mark.slow
 
 
 def _netns_ok():
@@ -102,6 +102,7 @@ def realtime(tmp, name, *extra):
 
 
 @needs_netns
+@pytest.mark.serial  # realtime, a link's timing
 def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
     """Realtime, 20 s: the link down for 3 s from t = 8 s, or capped at 20 mbit. The onboard loop keeps flying
     (fov 1.0, pixel RMS and deadline misses within noise of the same run without the fault); the state topics
@@ -136,6 +137,7 @@ def test_an_outage_and_a_thin_link_leave_the_onboard_loop_alone(tmp_path):
 
 
 @needs_netns
+@pytest.mark.serial  # realtime, the flood's rate
 def test_rogues_on_the_ground_and_onboard_get_no_sample_in(tmp_path):
     """Realtime, two hosts, 25 s. A flood of thrust cuts paced at 10x the controller's 200 Hz from the ground host
     (asserted: at least 5x),
