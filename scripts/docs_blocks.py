@@ -663,7 +663,9 @@ def readme_tests(R):
             "(node, graph, replay and bag processes, the scenario library in-process and through the graph) brings the "
             f"whole suite to {full['tests']} tests in {_minutes(full['pytest_s'])} of pytest on 2 cores "
             f"({_minutes(full['wall_s'])} for the command; the first command on a fresh clone also spends "
-            f"{_minutes(f['setup_s'])} creating `.venv`). CI (`.ci/run`) runs exactly `python3 scripts/test.py`.\n"
+            f"{_minutes(f['setup_s'])} creating `.venv`). CI (`.ci/run`) runs exactly `python3 scripts/test.py`. It runs in two "
+            "passes: the tests side by side on one pytest-xdist worker per core (each has its own ROS domain), then the ones "
+            "marked `serial` alone (realtime flights, rates measured against the controller's: pytest.ini).\n"
             + provenance(r))
 
 
